@@ -1,0 +1,203 @@
+//! Typed errors of the library.
+//!
+//! Readers return a [`FormatError`] (they see bytes, not paths); [`crate::io::read`]
+//! attaches the path and turns it into an [`Error`]. Every [`Error`] names the file it
+//! is about and maps to one report `error.kind` through [`Error::kind`].
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// `Result` with the library's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The report's `error.kind`: what sort of failure a file had.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorKind {
+    /// The file could not be read or an output could not be written.
+    Io,
+    /// The bytes are not a well-formed mesh file of the format.
+    Parse,
+    /// The file is well-formed but the mesh it describes is unusable (an index out of
+    /// range, a non-finite coordinate, no faces).
+    InvalidMesh,
+    /// A numerical method failed (a factorization, a non-finite iterate).
+    Numerical,
+    /// The per-file `--timeout` ran out.
+    Timeout,
+    /// A bug in meshfix (a caught panic). Please report it with the file.
+    Internal,
+}
+
+impl ErrorKind {
+    /// The report spelling of the kind (`"invalid_mesh"`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ErrorKind::Io => "io",
+            ErrorKind::Parse => "parse",
+            ErrorKind::InvalidMesh => "invalid_mesh",
+            ErrorKind::Numerical => "numerical",
+            ErrorKind::Timeout => "timeout",
+            ErrorKind::Internal => "internal",
+        }
+    }
+}
+
+/// A problem a reader found in the bytes of a mesh file, with its location where known.
+///
+/// `kind` is [`ErrorKind::Parse`] or [`ErrorKind::InvalidMesh`]. `line` is 1-based (text
+/// formats); `offset` is a byte offset from the start of the file (binary formats, or
+/// the start of the offending line).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FormatError {
+    /// [`ErrorKind::Parse`] or [`ErrorKind::InvalidMesh`].
+    pub kind: ErrorKind,
+    /// What is wrong, in words a user can act on.
+    pub message: String,
+    /// 1-based line number, for text formats.
+    pub line: Option<u64>,
+    /// Byte offset from the start of the file.
+    pub offset: Option<u64>,
+}
+
+impl FormatError {
+    /// A malformed file: fix or re-export it.
+    pub fn parse(message: impl Into<String>) -> Self {
+        FormatError { kind: ErrorKind::Parse, message: message.into(), line: None, offset: None }
+    }
+
+    /// A well-formed file describing an unusable mesh.
+    pub fn invalid(message: impl Into<String>) -> Self {
+        FormatError {
+            kind: ErrorKind::InvalidMesh,
+            message: message.into(),
+            line: None,
+            offset: None,
+        }
+    }
+
+    /// The same error, located at 1-based `line`.
+    pub fn at_line(mut self, line: u64) -> Self {
+        self.line = Some(line);
+        self
+    }
+
+    /// The same error, located at byte `offset`.
+    pub fn at_offset(mut self, offset: u64) -> Self {
+        self.offset = Some(offset);
+        self
+    }
+}
+
+impl fmt::Display for FormatError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.line, self.offset) {
+            (Some(l), _) => write!(f, "line {l}: {}", self.message),
+            (None, Some(o)) => write!(f, "byte {o}: {}", self.message),
+            (None, None) => f.write_str(&self.message),
+        }
+    }
+}
+
+impl std::error::Error for FormatError {}
+
+/// The library's error: always names the file it is about.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Reading an input or writing an output failed. Check the path and permissions.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not a mesh meshfix can read (see the message and location), or the
+    /// mesh in it is unusable. Re-export it from the program that made it.
+    #[error("{}: {source}", path.display())]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong and where.
+        #[source]
+        source: FormatError,
+    },
+    /// The file's extension is not one of .obj .ply .stl .off.
+    #[error("{}: unsupported file extension (expected .obj, .ply, .stl or .off)", path.display())]
+    UnsupportedFormat {
+        /// The file.
+        path: PathBuf,
+    },
+    /// An output would overwrite an input. Choose another `--out` folder.
+    #[error("{}: refusing to overwrite an input file", path.display())]
+    WouldOverwriteInput {
+        /// The output path that is also an input.
+        path: PathBuf,
+    },
+    /// The per-file `--timeout` ran out. Raise it, or leave it unset.
+    #[error("{}: timed out after {secs} s (--timeout)", path.display())]
+    Timeout {
+        /// The file.
+        path: PathBuf,
+        /// The limit that ran out.
+        secs: f64,
+    },
+    /// A numerical method failed on this mesh.
+    #[error("{}: {message}", path.display())]
+    Numerical {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// A bug in meshfix (a panic caught while processing the file). Please report it.
+    #[error("{}: internal error: {message}", path.display())]
+    Internal {
+        /// The file.
+        path: PathBuf,
+        /// The panic message.
+        message: String,
+    },
+}
+
+impl Error {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        Error::Io { path: path.to_path_buf(), source }
+    }
+
+    /// A reader's error on `path`.
+    pub fn format(path: &Path, source: FormatError) -> Self {
+        Error::Format { path: path.to_path_buf(), source }
+    }
+
+    /// The report `error.kind` of this error.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::Io { .. } | Error::WouldOverwriteInput { .. } => ErrorKind::Io,
+            Error::Format { source, .. } => source.kind,
+            Error::UnsupportedFormat { .. } => ErrorKind::Parse,
+            Error::Timeout { .. } => ErrorKind::Timeout,
+            Error::Numerical { .. } => ErrorKind::Numerical,
+            Error::Internal { .. } => ErrorKind::Internal,
+        }
+    }
+
+    /// The 1-based line the error is at, where known.
+    pub fn line(&self) -> Option<u64> {
+        match self {
+            Error::Format { source, .. } => source.line,
+            _ => None,
+        }
+    }
+
+    /// The byte offset the error is at, where known.
+    pub fn offset(&self) -> Option<u64> {
+        match self {
+            Error::Format { source, .. } => source.offset,
+            _ => None,
+        }
+    }
+}

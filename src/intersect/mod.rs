@@ -1,0 +1,3 @@
+//! Exact self-intersection detection (placeholder).
+
+pub mod tri_tri;

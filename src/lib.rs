@@ -1,0 +1,24 @@
+//! meshfix: batch diagnosis and repair of triangle meshes.
+//!
+//! The data flows one way (see `DESIGN.md`):
+//!
+//! ```text
+//! io (read) → mesh (weld, topology, stats) → intersect (BVH + exact tri-tri)
+//!           → flow → volume → io (write)
+//! pipeline: files → rayon → process_file → FileReport → report (serde)
+//! ```
+//!
+//! The library never depends on clap or indicatif; the `meshfix` binary (feature
+//! `cli`, on by default) is a thin layer over [`pipeline`].
+
+pub mod error;
+pub mod intersect;
+pub mod io;
+pub mod mesh;
+pub mod pipeline;
+pub mod predicates;
+pub mod report;
+pub mod sum;
+
+pub use error::{Error, ErrorKind, Result};
+pub use mesh::TriMesh;

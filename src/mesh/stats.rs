@@ -1,0 +1,5 @@
+//! Mesh statistics (placeholder).
+/// Placeholder.
+pub struct Topology;
+/// Placeholder.
+pub fn mesh_stats() {}

@@ -1,0 +1,5 @@
+//! Welding (placeholder).
+/// Placeholder.
+pub struct Welded;
+/// Placeholder.
+pub fn weld() {}

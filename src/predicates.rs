@@ -1,0 +1,1 @@
+//! Exact orientation predicates: the only place `robust` is called (placeholder).
