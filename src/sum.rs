@@ -1,1 +1,93 @@
-//! Accurate summation (placeholder).
+//! Accurate floating-point summation.
+//!
+//! Area and signed volume are sums of one term per face; a plain `f64` sum of a million
+//! small terms loses up to ~20 bits. [`Sum`] is Neumaier's variant of Kahan–Babuška
+//! compensated summation (A. Neumaier, "Rundungsfehleranalyse einiger Verfahren zur
+//! Summation endlicher Summen", ZAMM 54, 1974): the result is as accurate as if it had
+//! been accumulated in twice the precision and rounded once, independent of the number
+//! of terms, and independent of their order up to that last rounding.
+
+/// A compensated running sum.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Sum {
+    sum: f64,
+    /// The running rounding error of `sum`, to be added at the end.
+    compensation: f64,
+}
+
+impl Sum {
+    /// An empty sum (0).
+    pub fn new() -> Self {
+        Sum::default()
+    }
+
+    /// Adds `x`.
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        // Neumaier: the rounding error of `sum + x` is exact in f64 (TwoSum on the
+        // larger-magnitude operand first).
+        if self.sum.abs() >= x.abs() {
+            self.compensation += (self.sum - t) + x;
+        } else {
+            self.compensation += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    /// Adds another partial sum (so chunks summed in parallel can be combined).
+    pub fn merge(&mut self, other: Sum) {
+        self.add(other.sum);
+        self.compensation += other.compensation;
+    }
+
+    /// The sum, rounded once.
+    pub fn value(&self) -> f64 {
+        self.sum + self.compensation
+    }
+}
+
+impl FromIterator<f64> for Sum {
+    fn from_iter<I: IntoIterator<Item = f64>>(iter: I) -> Self {
+        let mut s = Sum::new();
+        for x in iter {
+            s.add(x);
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_million_small_terms_keep_their_digits() {
+        // 1 + 1e6 × 1e-16: a plain sum returns exactly 1.0 (each term is below half an
+        // ulp of 1); the true sum is 1 + 1e-10.
+        let mut s = Sum::new();
+        s.add(1.0);
+        for _ in 0..1_000_000 {
+            s.add(1e-16);
+        }
+        let plain: f64 = std::iter::once(1.0).chain(std::iter::repeat_n(1e-16, 1_000_000)).sum();
+        assert_eq!(plain, 1.0);
+        let exact = 1.0 + 1e-10;
+        assert!((s.value() - exact).abs() <= f64::EPSILON * exact, "{}", s.value());
+    }
+
+    #[test]
+    fn cancellation_is_exact() {
+        let s: Sum = [1e100, 1.0, -1e100].into_iter().collect();
+        assert_eq!(s.value(), 1.0);
+    }
+
+    #[test]
+    fn merge_equals_sequential() {
+        let xs: Vec<f64> = (0..1000).map(|i| 1.0 / (i as f64 + 1.0)).collect();
+        let all: Sum = xs.iter().copied().collect();
+        let mut a: Sum = xs[..500].iter().copied().collect();
+        a.merge(xs[500..].iter().copied().collect());
+        assert!((all.value() - a.value()).abs() <= 2.0 * f64::EPSILON * all.value());
+    }
+}

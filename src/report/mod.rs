@@ -1,1 +1,220 @@
-//! Report types (placeholder).
+//! The JSON report (DESIGN.md "Report", schema_version 1): serialize-only types.
+//!
+//! Keys are fixed by the contract; fields are emitted in declaration order and files are
+//! sorted by path, so two reports of the same inputs diff cleanly. Floats are finite or
+//! `null` (never NaN): every float field is an `Option<f64>` filled through [`finite`].
+//! Timing fields are `None` under `--no-timings` and then left out, which makes reports
+//! byte-identical from run to run and for any `--jobs`.
+
+use serde::Serialize;
+
+use crate::error::{Error, ErrorKind};
+
+/// The report's schema version.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// `Some(x)` when `x` is finite, else `None` (serialized as `null`).
+pub fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// The whole report of one run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Always [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Which program wrote this.
+    pub tool: Tool,
+    /// `"check"` or `"flow"`.
+    pub command: String,
+    /// Every effective option (see `pipeline::Config::settings`).
+    pub settings: serde_json::Value,
+    /// One entry per input file, sorted by path.
+    pub files: Vec<FileReport>,
+    /// Totals over `files`.
+    pub summary: Summary,
+}
+
+/// The program's name and version.
+#[derive(Clone, Debug, Serialize)]
+pub struct Tool {
+    /// `"meshfix"`.
+    pub name: &'static str,
+    /// The crate version.
+    pub version: &'static str,
+}
+
+impl Default for Tool {
+    fn default() -> Self {
+        Tool { name: "meshfix", version: env!("CARGO_PKG_VERSION") }
+    }
+}
+
+/// Totals of a run.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Summary {
+    /// Files processed.
+    pub files: usize,
+    /// Files with `status: "ok"`.
+    pub ok: usize,
+    /// Files with `status: "failed"`.
+    pub failed: usize,
+    /// Ok files whose input self-intersects (counted only where the test ran).
+    pub intersecting: usize,
+    /// Ok files found free of self-intersections (for `check`: the input; for `flow`:
+    /// the output).
+    pub embedded: usize,
+    /// Wall-clock seconds of the whole run; left out under `--no-timings`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub elapsed_s: Option<f64>,
+}
+
+/// `"ok"` or `"failed"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// The file was processed.
+    Ok,
+    /// The file could not be processed; see `error`.
+    Failed,
+}
+
+/// The report of one input file.
+#[derive(Clone, Debug, Serialize)]
+pub struct FileReport {
+    /// The path as found (relative paths stay relative), with `/` separators.
+    pub path: String,
+    /// Whether the file was processed.
+    pub status: Status,
+    /// What went wrong; only when `status` is `"failed"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<ErrorReport>,
+    /// Statistics of the input mesh (after welding); absent when loading failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input: Option<MeshStats>,
+    /// Files written besides the report (`--export-intersections`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub exports: Vec<String>,
+    /// Wall-clock seconds for this file; left out under `--no-timings`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub elapsed_s: Option<f64>,
+    /// Seconds per phase; left out under `--no-timings`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timings_s: Option<Timings>,
+}
+
+/// A failed file's error.
+#[derive(Clone, Debug, Serialize)]
+pub struct ErrorReport {
+    /// The kind of failure.
+    pub kind: ErrorKind,
+    /// The whole message, naming the file and, where known, the line or byte offset.
+    pub message: String,
+    /// 1-based line of the problem, where known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<u64>,
+    /// Byte offset of the problem, where known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub offset: Option<u64>,
+}
+
+impl From<&Error> for ErrorReport {
+    fn from(e: &Error) -> Self {
+        ErrorReport { kind: e.kind(), message: e.to_string(), line: e.line(), offset: e.offset() }
+    }
+}
+
+/// Seconds per phase of one file; a phase that did not run is left out.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Timings {
+    /// Reading and parsing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub load: Option<f64>,
+    /// Welding and [`MeshStats`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stats: Option<f64>,
+    /// The exact self-intersection test.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub self_intersections: Option<f64>,
+    /// The solid volume.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solid_volume: Option<f64>,
+    /// The flow.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flow: Option<f64>,
+    /// Writing outputs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub write: Option<f64>,
+}
+
+/// Axis-aligned bounding box of the welded, referenced vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Bbox {
+    /// Smallest x, y, z.
+    pub min: [f64; 3],
+    /// Largest x, y, z.
+    pub max: [f64; 3],
+}
+
+/// Self-intersections found by the exact test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct SelfIntersections {
+    /// Unordered pairs of intersecting faces.
+    pub pairs: usize,
+    /// Distinct faces in some intersecting pair.
+    pub faces: usize,
+}
+
+/// DESIGN.md `MeshStats`: everything is computed on the exactly welded mesh whose
+/// vertices are those some face uses.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MeshStats {
+    /// Welded vertices that some face uses.
+    pub vertices: usize,
+    /// Triangles (polygons fan-triangulated).
+    pub faces: usize,
+    /// File vertices merged into another with a bit-identical position.
+    pub duplicate_vertices: usize,
+    /// Welded vertices no face uses (dropped).
+    pub unreferenced_vertices: usize,
+    /// Faces of exactly zero area (collinear or repeated corners).
+    pub degenerate_faces: usize,
+    /// Faces with the same vertex set as an earlier face (later copies counted).
+    pub duplicate_faces: usize,
+    /// Distinct undirected edges.
+    pub edges: usize,
+    /// Edges used by exactly one face.
+    pub boundary_edges: usize,
+    /// Connected components of the boundary edges.
+    pub boundary_loops: usize,
+    /// Edges used by more than two faces.
+    pub non_manifold_edges: usize,
+    /// Vertices on a non-manifold edge or whose faces form more than one fan.
+    pub non_manifold_vertices: usize,
+    /// Edges used by exactly two faces that traverse it in the same direction.
+    pub inconsistent_edges: usize,
+    /// Connected components, connected through shared edges.
+    pub components: usize,
+    /// V − E + F.
+    pub euler_characteristic: i64,
+    /// Sum over components of (2 − χ)/2; `null` unless closed and manifold (or when a
+    /// component's χ is odd, i.e. it is not orientable).
+    pub genus: Option<i64>,
+    /// No boundary edges.
+    pub closed: bool,
+    /// No non-manifold edges or vertices.
+    pub manifold: bool,
+    /// No inconsistent edges.
+    pub oriented: bool,
+    /// Total area (compensated sum).
+    pub area: Option<f64>,
+    /// Divergence-theorem volume Σ a·(b×c)/6 (compensated sum); positive for a closed
+    /// mesh with outward (counter-clockwise seen from outside) faces.
+    pub signed_volume: Option<f64>,
+    /// Volume of the region of positive winding number; `null` until implemented.
+    pub solid_volume: Option<f64>,
+    /// Bounding box.
+    pub bbox: Bbox,
+    /// Exact self-intersections; `null` when the test was not run.
+    pub self_intersections: Option<SelfIntersections>,
+}
