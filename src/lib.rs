@@ -11,6 +11,7 @@
 //! The library never depends on clap or indicatif; the `meshfix` binary (feature
 //! `cli`, on by default) is a thin layer over [`pipeline`].
 
+pub mod deadline;
 pub mod error;
 pub mod intersect;
 pub mod io;
@@ -19,6 +20,7 @@ pub mod pipeline;
 pub mod predicates;
 pub mod report;
 pub mod sum;
+pub use pipeline::{Config, FailOn};
 
 pub use error::{Error, ErrorKind, Result};
 pub use mesh::TriMesh;

@@ -1,1 +1,33 @@
-fn main(){}
+//! The `meshfix` binary: flags in, [`meshfix::pipeline::run_batch`], exit code out.
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(code) => ExitCode::from(code),
+        Err(err) => {
+            // A closed pipe (`meshfix check . | head`) is not an error (ripgrep).
+            if err.chain().any(|e| {
+                e.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("meshfix: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> anyhow::Result<u8> {
+    let cli::Command::Check(args) = cli::Args::parse().command;
+    let (config, quiet) = args.into_config()?;
+    let progress = cli::StderrProgress::new(quiet);
+    let outcome = meshfix::pipeline::run_batch(&config, &progress)?;
+    progress.summary(&outcome.report);
+    Ok(outcome.exit_code)
+}

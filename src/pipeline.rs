@@ -1,1 +1,544 @@
-//! The batch pipeline (placeholder).
+//! The batch pipeline: inputs → files → rayon → [`process_file`] → [`Report`].
+//!
+//! A file that fails (or panics) becomes a `failed` entry and the batch goes on
+//! (oxipng's `process_file`); the exit code is decided here from the report and
+//! `--fail-on`, deliberately: 0 only when nothing listed in `--fail-on` was found.
+
+use std::io::Write;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde_json::json;
+
+use crate::deadline::{Deadline, TimedOut};
+use crate::error::{Error, Result};
+use crate::intersect;
+use crate::io::{self, Format};
+use crate::mesh::{mesh_stats, weld, TriMesh};
+use crate::report::{
+    ErrorReport, FileReport, MeshStats, Report, SelfIntersections, Status, Summary,
+    Timings, Tool,
+};
+
+/// Findings that can make the exit code 1 (`--fail-on`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FailOn {
+    /// A file failed (`error`).
+    pub error: bool,
+    /// A mesh self-intersects (`intersecting`).
+    pub intersecting: bool,
+    /// A mesh has boundary edges (`open`).
+    pub open: bool,
+    /// A mesh is not manifold (`non-manifold`).
+    pub non_manifold: bool,
+    /// A mesh has zero-area faces (`degenerate`).
+    pub degenerate: bool,
+}
+
+impl Default for FailOn {
+    /// `error,intersecting`.
+    fn default() -> Self {
+        FailOn {
+            error: true,
+            intersecting: true,
+            open: false,
+            non_manifold: false,
+            degenerate: false,
+        }
+    }
+}
+
+impl FailOn {
+    /// Parses a comma-separated list (`"error,open"`); `"none"` or an empty list selects
+    /// nothing.
+    pub fn parse(list: &str) -> std::result::Result<FailOn, String> {
+        let mut f = FailOn {
+            error: false,
+            intersecting: false,
+            open: false,
+            non_manifold: false,
+            degenerate: false,
+        };
+        for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match item {
+                "error" => f.error = true,
+                "intersecting" => f.intersecting = true,
+                "open" => f.open = true,
+                "non-manifold" => f.non_manifold = true,
+                "degenerate" => f.degenerate = true,
+                "none" => {}
+                other => {
+                    return Err(format!(
+                        "unknown --fail-on item '{other}' (expected error, intersecting, \
+                         open, non-manifold, degenerate or none)"
+                    ))
+                }
+            }
+        }
+        Ok(f)
+    }
+
+    /// The selected items, in a fixed order.
+    pub fn names(&self) -> Vec<&'static str> {
+        let all = [
+            (self.error, "error"),
+            (self.intersecting, "intersecting"),
+            (self.open, "open"),
+            (self.non_manifold, "non-manifold"),
+            (self.degenerate, "degenerate"),
+        ];
+        all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()
+    }
+
+    /// Whether `file` shows something selected.
+    pub fn triggered_by(&self, file: &FileReport) -> bool {
+        if file.status == Status::Failed {
+            return self.error;
+        }
+        let Some(s) = &file.input else { return false };
+        (self.intersecting && s.self_intersections.is_some_and(|x| x.pairs > 0))
+            || (self.open && !s.closed)
+            || (self.non_manifold && !s.manifold)
+            || (self.degenerate && s.degenerate_faces > 0)
+    }
+}
+
+/// Where the report goes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ReportTarget {
+    /// Standard output.
+    Stdout,
+    /// A file, written atomically (JSON) or appended line by line (`--jsonl`).
+    File(PathBuf),
+}
+
+/// Everything a run needs, resolved and validated (ripgrep's `HiArgs`): the binary
+/// builds it from its flags, tests build it directly.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// `"check"` (the only command so far).
+    pub command: String,
+    /// Files and directories as given.
+    pub inputs: Vec<PathBuf>,
+    /// Worker threads (≥ 1).
+    pub jobs: usize,
+    /// Where the report goes.
+    pub report: ReportTarget,
+    /// One JSON object per file, written as each finishes, instead of one report.
+    pub jsonl: bool,
+    /// What makes the exit code 1.
+    pub fail_on: FailOn,
+    /// Per-file time limit.
+    pub timeout: Option<Duration>,
+    /// Process only slice `k` (1-based) of `n`.
+    pub shard: Option<(usize, usize)>,
+    /// Leave every timing field out of the report.
+    pub no_timings: bool,
+    /// Run the exact self-intersection test.
+    pub self_intersections: bool,
+    /// Write a coloured PLY and a pair list for every intersecting mesh into this folder.
+    pub export_intersections: Option<PathBuf>,
+}
+
+impl Config {
+    /// A `check` of `inputs` with the default options.
+    pub fn check(inputs: Vec<PathBuf>) -> Self {
+        Config {
+            command: "check".into(),
+            inputs,
+            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            report: ReportTarget::Stdout,
+            jsonl: false,
+            fail_on: FailOn::default(),
+            timeout: None,
+            shard: None,
+            no_timings: false,
+            self_intersections: true,
+            export_intersections: None,
+        }
+    }
+
+    /// The report's `settings`: every effective option. `jobs` changes only speed, so
+    /// it is left out under `--no-timings`, which promises identical bytes for any
+    /// `--jobs`.
+    pub fn settings(&self) -> serde_json::Value {
+        let mut s = json!({
+            "inputs": self.inputs.iter().map(|p| display_path(p)).collect::<Vec<_>>(),
+            "report": match &self.report {
+                ReportTarget::Stdout => "-".to_string(),
+                ReportTarget::File(p) => display_path(p),
+            },
+            "jsonl": self.jsonl,
+            "fail_on": self.fail_on.names(),
+            "timeout_s": self.timeout.map(|d| d.as_secs_f64()),
+            "shard": self.shard.map(|(k, n)| format!("{k}/{n}")),
+            "no_timings": self.no_timings,
+            "self_intersections": self.self_intersections,
+            "export_intersections": self.export_intersections.as_deref().map(display_path),
+        });
+        if !self.no_timings {
+            s["jobs"] = json!(self.jobs);
+        }
+        s
+    }
+}
+
+/// Observes a batch as it runs (the binary draws a progress bar with it).
+pub trait Progress: Sync {
+    /// The batch will process `files` files.
+    fn begin(&self, files: usize) {
+        let _ = files;
+    }
+    /// One file finished.
+    fn file_done(&self, report: &FileReport) {
+        let _ = report;
+    }
+    /// The batch finished.
+    fn end(&self) {}
+}
+
+/// A [`Progress`] that shows nothing.
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// The result of a batch.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The report as written.
+    pub report: Report,
+    /// 0 when nothing in `--fail-on` was found, else 1.
+    pub exit_code: u8,
+}
+
+/// A file to process: its path and its path relative to the input it was found under
+/// (for mirroring into output folders).
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct InputFile {
+    /// The path to open.
+    pub path: PathBuf,
+    /// `path` relative to the input argument it came from (the file name for a file
+    /// argument).
+    pub relative: PathBuf,
+}
+
+/// `p` with `/` separators, as the report shows paths.
+pub fn display_path(p: &Path) -> String {
+    let s = p.to_string_lossy();
+    if std::path::MAIN_SEPARATOR == '/' {
+        s.into_owned()
+    } else {
+        s.replace(std::path::MAIN_SEPARATOR, "/")
+    }
+}
+
+/// Expands `inputs` into the sorted, de-duplicated list of mesh files: directories are
+/// walked recursively with entries sorted and symbolic links not followed; files are
+/// picked by extension (.obj .ply .stl .off, any case). A file named explicitly is kept
+/// whatever its extension (it then fails as unsupported), and so is a path that does not
+/// exist (it fails as an I/O error), so that no input silently disappears.
+pub fn collect_files(inputs: &[PathBuf]) -> Vec<InputFile> {
+    let mut files = Vec::new();
+    for input in inputs {
+        if input.is_dir() {
+            walk(input, input, &mut files);
+        } else {
+            let relative = input.file_name().map_or_else(|| input.clone(), PathBuf::from);
+            files.push(InputFile { path: input.clone(), relative });
+        }
+    }
+    files.sort_by(|a, b| display_path(&a.path).cmp(&display_path(&b.path)));
+    files.dedup_by(|a, b| a.path == b.path);
+    files
+}
+
+fn walk(root: &Path, dir: &Path, out: &mut Vec<InputFile>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        // An unreadable folder is reported as a failed entry, not skipped silently.
+        out.push(InputFile { path: dir.to_path_buf(), relative: relative_to(root, dir) });
+        return;
+    };
+    let mut paths: Vec<_> = entries.filter_map(|e| e.ok()).collect();
+    paths.sort_by_key(|e| e.file_name());
+    for entry in paths {
+        let Ok(kind) = entry.file_type() else { continue };
+        let path = entry.path();
+        if kind.is_symlink() {
+            continue;
+        } else if kind.is_dir() {
+            walk(root, &path, out);
+        } else if kind.is_file() && Format::from_path(&path).is_some() {
+            out.push(InputFile { relative: relative_to(root, &path), path });
+        }
+    }
+}
+
+/// `Err(WouldOverwriteInput)` when writing `out` could replace an input: `out` exists
+/// and is one of the `inputs` named as files, or is a mesh file inside an input folder
+/// (compared after resolving links, erring on the side of refusing).
+pub fn refuse_input(out: &Path, inputs: &[PathBuf]) -> Result<()> {
+    let Ok(target) = out.canonicalize() else { return Ok(()) };
+    let is_mesh = Format::from_path(out).is_some();
+    for input in inputs {
+        let Ok(input) = input.canonicalize() else { continue };
+        if target == input || (is_mesh && input.is_dir() && target.starts_with(&input)) {
+            return Err(Error::WouldOverwriteInput { path: out.to_path_buf() });
+        }
+    }
+    Ok(())
+}
+
+fn relative_to(root: &Path, path: &Path) -> PathBuf {
+    path.strip_prefix(root).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
+
+/// Keeps slice `k` (1-based) of `n` of the sorted list: files `k-1, k-1+n, …`.
+/// Round-robin slices balance sizes better than contiguous ones when names cluster.
+pub fn shard(files: Vec<InputFile>, shard: Option<(usize, usize)>) -> Vec<InputFile> {
+    match shard {
+        None => files,
+        Some((k, n)) => files
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % n == k - 1)
+            .map(|(_, f)| f)
+            .collect(),
+    }
+}
+
+/// What [`analyze`] found in one mesh.
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    /// The welded mesh.
+    pub mesh: TriMesh,
+    /// Its statistics.
+    pub stats: MeshStats,
+    /// Intersecting face pairs (sorted), when the test ran.
+    pub pairs: Option<Vec<[u32; 2]>>,
+}
+
+fn seconds(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64()
+}
+
+/// Processes one file: load, weld, stats, exact self-intersections, exports. Never
+/// panics: a panic inside becomes a `failed` entry of kind `internal`.
+pub fn process_file(file: &InputFile, config: &Config) -> FileReport {
+    let start = Instant::now();
+    let mut timings = Timings::default();
+    let result =
+        catch_unwind(AssertUnwindSafe(|| process_inner(file, config, &mut timings)))
+            .unwrap_or_else(|panic| {
+                let message = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "panic".into());
+                Err(Error::Internal { path: file.path.clone(), message })
+            });
+    let (status, error, input, exports) = match result {
+        Ok((stats, exports)) => (Status::Ok, None, Some(stats), exports),
+        Err(e) => (Status::Failed, Some(ErrorReport::from(&e)), None, Vec::new()),
+    };
+    FileReport {
+        path: display_path(&file.path),
+        status,
+        error,
+        input,
+        exports,
+        elapsed_s: (!config.no_timings).then(|| seconds(start)),
+        timings_s: (!config.no_timings).then_some(timings),
+    }
+}
+
+fn process_inner(
+    file: &InputFile,
+    config: &Config,
+    timings: &mut Timings,
+) -> Result<(MeshStats, Vec<String>)> {
+    let deadline = Deadline::after(config.timeout);
+    let timed_out = |_: TimedOut| Error::Timeout {
+        path: file.path.clone(),
+        secs: config.timeout.map_or(0.0, |d| d.as_secs_f64()),
+    };
+    let t = Instant::now();
+    let raw = io::read(&file.path)?;
+    timings.load = Some(seconds(t));
+    deadline.check().map_err(timed_out)?;
+
+    let t = Instant::now();
+    let welded = weld(&raw);
+    drop(raw);
+    let mut stats = mesh_stats(&welded);
+    timings.stats = Some(seconds(t));
+    deadline.check().map_err(timed_out)?;
+
+    let mut exports = Vec::new();
+    if config.self_intersections {
+        let t = Instant::now();
+        let pairs =
+            intersect::self_intersections(&welded.mesh, &deadline).map_err(timed_out)?;
+        stats.self_intersections = Some(SelfIntersections {
+            pairs: pairs.len(),
+            faces: intersect::intersecting_faces(&pairs).len(),
+        });
+        timings.self_intersections = Some(seconds(t));
+        if let (Some(dir), false) = (&config.export_intersections, pairs.is_empty()) {
+            let t = Instant::now();
+            exports = intersect::export(
+                &welded.mesh,
+                &pairs,
+                dir,
+                &file.relative,
+                &config.inputs,
+            )?;
+            timings.write = Some(seconds(t));
+        }
+    }
+    Ok((stats, exports))
+}
+
+/// Runs a whole batch as `config` says, writing the report, and returns it with the
+/// exit code. `Err` only for fatal errors (the report cannot be written): exit code 2.
+pub fn run_batch(config: &Config, progress: &dyn Progress) -> Result<Outcome> {
+    let start = Instant::now();
+    let files = shard(collect_files(&config.inputs), config.shard);
+    let mut sink = ReportSink::open(config)?;
+    progress.begin(files.len());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.jobs.max(1))
+        .build()
+        .map_err(|e| Error::Internal {
+            path: PathBuf::from("<thread pool>"),
+            message: e.to_string(),
+        })?;
+    let sink_lock = Mutex::new(&mut sink);
+    let reports: Vec<FileReport> = pool.install(|| {
+        files
+            .par_iter()
+            .map(|f| {
+                let r = process_file(f, config);
+                if let Ok(mut s) = sink_lock.lock() {
+                    s.file_done(&r);
+                }
+                progress.file_done(&r);
+                r
+            })
+            .collect()
+    });
+    progress.end();
+    let mut report = Report {
+        schema_version: crate::report::SCHEMA_VERSION,
+        tool: Tool::default(),
+        command: config.command.clone(),
+        settings: config.settings(),
+        summary: summarize(&reports),
+        files: reports,
+    };
+    report.files.sort_by(|a, b| a.path.cmp(&b.path));
+    if !config.no_timings {
+        report.summary.elapsed_s = Some(seconds(start));
+    }
+    let exit_code = u8::from(report.files.iter().any(|f| config.fail_on.triggered_by(f)));
+    sink.finish(&report)?;
+    Ok(Outcome { report, exit_code })
+}
+
+fn summarize(files: &[FileReport]) -> Summary {
+    let mut s = Summary { files: files.len(), ..Summary::default() };
+    for f in files {
+        match f.status {
+            Status::Ok => s.ok += 1,
+            Status::Failed => s.failed += 1,
+        }
+        if let Some(x) = f.input.as_ref().and_then(|i| i.self_intersections) {
+            if x.pairs > 0 {
+                s.intersecting += 1;
+            } else {
+                s.embedded += 1;
+            }
+        }
+    }
+    s
+}
+
+/// Writes the report: the whole JSON at the end (atomically, for a file), or JSONL lines
+/// as files finish.
+struct ReportSink {
+    target: ReportTarget,
+    jsonl: bool,
+    line_out: Option<Box<dyn Write + Send>>,
+    failed: Option<Error>,
+}
+
+impl ReportSink {
+    /// Opens the target before any work, so an unwritable report fails at once (exit 2)
+    /// instead of after an hour of processing.
+    fn open(config: &Config) -> Result<Self> {
+        let mut sink = ReportSink {
+            target: config.report.clone(),
+            jsonl: config.jsonl,
+            line_out: None,
+            failed: None,
+        };
+        match (&config.report, config.jsonl) {
+            (ReportTarget::Stdout, true) => {
+                sink.line_out = Some(Box::new(std::io::stdout()))
+            }
+            (ReportTarget::File(p), true) => {
+                let f = std::fs::File::create(p).map_err(|e| Error::io(p, e))?;
+                sink.line_out = Some(Box::new(std::io::BufWriter::new(f)));
+            }
+            (ReportTarget::File(p), false) => {
+                // An empty placeholder report proves the location writable.
+                io::write_atomic(p, |w| w.write_all(b"{}\n"))?;
+            }
+            (ReportTarget::Stdout, false) => {}
+        }
+        Ok(sink)
+    }
+
+    fn file_done(&mut self, r: &FileReport) {
+        if let (true, Some(out)) = (self.jsonl, self.line_out.as_mut()) {
+            let res = serde_json::to_writer(&mut *out, r)
+                .map_err(std::io::Error::from)
+                .and_then(|_| out.write_all(b"\n"))
+                .and_then(|_| out.flush());
+            if let (Err(e), None) = (res, &self.failed) {
+                self.failed = Some(Error::io(&self.path(), e));
+            }
+        }
+    }
+
+    fn path(&self) -> PathBuf {
+        match &self.target {
+            ReportTarget::Stdout => PathBuf::from("<stdout>"),
+            ReportTarget::File(p) => p.clone(),
+        }
+    }
+
+    fn finish(mut self, report: &Report) -> Result<()> {
+        if let Some(e) = self.failed.take() {
+            return Err(e);
+        }
+        if self.jsonl {
+            return Ok(());
+        }
+        let write = |w: &mut dyn Write| -> std::io::Result<()> {
+            serde_json::to_writer_pretty(&mut *w, report)?;
+            w.write_all(b"\n")
+        };
+        match &self.target {
+            ReportTarget::Stdout => {
+                let stdout = std::io::stdout();
+                let mut lock = stdout.lock();
+                write(&mut lock)
+                    .and_then(|_| lock.flush())
+                    .map_err(|e| Error::io(Path::new("<stdout>"), e))
+            }
+            ReportTarget::File(p) => io::write_atomic(p, write),
+        }
+    }
+}

@@ -70,7 +70,8 @@ mod tests {
         for _ in 0..1_000_000 {
             s.add(1e-16);
         }
-        let plain: f64 = std::iter::once(1.0).chain(std::iter::repeat_n(1e-16, 1_000_000)).sum();
+        let plain: f64 =
+            std::iter::once(1.0).chain(std::iter::repeat_n(1e-16, 1_000_000)).sum();
         assert_eq!(plain, 1.0);
         let exact = 1.0 + 1e-10;
         assert!((s.value() - exact).abs() <= f64::EPSILON * exact, "{}", s.value());

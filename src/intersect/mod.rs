@@ -1,3 +1,136 @@
-//! Exact self-intersection detection (placeholder).
+//! Exact self-intersection detection (DESIGN.md "Self-intersection").
+//!
+//! A broad phase on a BVH of face boxes ([`bvh`]) feeds every overlapping pair of faces
+//! to the exact narrow phase [`tri_tri::faces_intersect`], which knows which vertices
+//! the two faces share by index and decides only by the signs of exact orientation
+//! predicates. Two entry points serve the two uses:
+//!
+//! * [`self_intersections`]: every intersecting pair, sorted — the report, the exports
+//!   and, later, the solid volume (which splits faces along each pair's segment);
+//! * [`SelfIntersector::any`]: stops at the first intersecting pair — the flow's
+//!   "is it embedded yet?" test after every step, on a mesh whose positions change and
+//!   whose faces do not, so the tree is built once and [refitted](SelfIntersector::refit).
 
+pub mod bvh;
 pub mod tri_tri;
+
+use std::path::{Path, PathBuf};
+
+use crate::deadline::{Deadline, TimedOut};
+use crate::error::{Error, Result};
+use crate::mesh::TriMesh;
+
+pub use bvh::Bvh;
+
+/// The exact self-intersection test of one mesh's faces, reusable while only the
+/// positions change.
+#[derive(Clone, Debug)]
+pub struct SelfIntersector {
+    bvh: Bvh,
+}
+
+impl SelfIntersector {
+    /// Builds the broad phase for `mesh` (welded: distinct indices must have distinct
+    /// positions for the shared-vertex rules to hold).
+    pub fn new(mesh: &TriMesh) -> Self {
+        SelfIntersector { bvh: Bvh::new(mesh) }
+    }
+
+    /// Updates the broad phase to `mesh`'s current positions; `mesh` must have the faces
+    /// this was built with. Cheaper than [`SelfIntersector::new`] (no sort).
+    pub fn refit(&mut self, mesh: &TriMesh) {
+        self.bvh.refit(mesh);
+    }
+
+    /// Every intersecting pair `[f, g]` with `f < g`, sorted.
+    pub fn all_pairs(
+        &self,
+        mesh: &TriMesh,
+        deadline: &Deadline,
+    ) -> Result<Vec<[u32; 2]>, TimedOut> {
+        self.bvh.self_pairs(|f, g| narrow(mesh, f, g), false, deadline)
+    }
+
+    /// Whether any pair intersects; returns as soon as one is found.
+    pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
+        Ok(!self.bvh.self_pairs(|f, g| narrow(mesh, f, g), true, deadline)?.is_empty())
+    }
+}
+
+#[inline]
+fn narrow(mesh: &TriMesh, f: u32, g: u32) -> bool {
+    tri_tri::faces_intersect(
+        &mesh.positions,
+        mesh.faces[f as usize],
+        mesh.faces[g as usize],
+    )
+}
+
+/// Every intersecting pair of faces of the welded `mesh`, `[f, g]` with `f < g`, sorted.
+pub fn self_intersections(
+    mesh: &TriMesh,
+    deadline: &Deadline,
+) -> Result<Vec<[u32; 2]>, TimedOut> {
+    SelfIntersector::new(mesh).all_pairs(mesh, deadline)
+}
+
+/// Whether the welded `mesh` has any intersecting pair of faces (early exit).
+pub fn has_self_intersection(
+    mesh: &TriMesh,
+    deadline: &Deadline,
+) -> Result<bool, TimedOut> {
+    SelfIntersector::new(mesh).any(mesh, deadline)
+}
+
+/// The distinct faces of `pairs`, sorted.
+pub fn intersecting_faces(pairs: &[[u32; 2]]) -> Vec<u32> {
+    let mut faces: Vec<u32> = pairs.iter().flatten().copied().collect();
+    faces.sort_unstable();
+    faces.dedup();
+    faces
+}
+
+/// Colour of intersecting faces in exports.
+const RED: [u8; 3] = [220, 30, 30];
+/// Colour of the other faces.
+const GREY: [u8; 3] = [180, 180, 180];
+
+/// Writes, under `dir` at the input's `relative` path, `<stem>.intersections.ply` (the
+/// welded mesh with intersecting faces red, the rest grey: open it in MeshLab or
+/// Blender) and `<stem>.intersections.json` (the face pairs). Returns the paths
+/// written. Refuses to write over any of `inputs`.
+pub fn export(
+    mesh: &TriMesh,
+    pairs: &[[u32; 2]],
+    dir: &Path,
+    relative: &Path,
+    inputs: &[PathBuf],
+) -> Result<Vec<String>> {
+    let base = dir.join(relative);
+    let stem =
+        base.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let folder = base.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
+    std::fs::create_dir_all(&folder).map_err(|e| Error::io(&folder, e))?;
+    let ply = folder.join(format!("{stem}.intersections.ply"));
+    let json = folder.join(format!("{stem}.intersections.json"));
+    for out in [&ply, &json] {
+        crate::pipeline::refuse_input(out, inputs)?;
+    }
+    let mut colors = vec![GREY; mesh.faces.len()];
+    for &f in &intersecting_faces(pairs) {
+        colors[f as usize] = RED;
+    }
+    crate::io::write_atomic(&ply, |mut w| {
+        crate::io::ply::write_with_face_colors(&mut w, mesh, &colors)
+    })?;
+    let list = serde_json::json!({
+        "faces": mesh.faces.len(),
+        "pairs": pairs,
+        "note": "face indices are 0-based, into the welded mesh written beside this file",
+    });
+    crate::io::write_atomic(&json, |w| {
+        serde_json::to_writer_pretty(&mut *w, &list)?;
+        w.write_all(b"\n")
+    })?;
+    Ok(vec![crate::pipeline::display_path(&ply), crate::pipeline::display_path(&json)])
+}

@@ -107,8 +107,11 @@ pub fn topology(mesh: &TriMesh) -> Topology {
             let (u, v) = (f[k], f[(k + 1) % 3]);
             if u != v {
                 let slot = &mut fill[u.min(v) as usize];
-                sides[*slot as usize] =
-                    Side { other: u.max(v), side: 3 * fi as u32 + k as u32, forward: u < v };
+                sides[*slot as usize] = Side {
+                    other: u.max(v),
+                    side: 3 * fi as u32 + k as u32,
+                    forward: u < v,
+                };
                 *slot += 1;
             }
         }
@@ -157,7 +160,10 @@ pub fn topology(mesh: &TriMesh) -> Topology {
                         topo.inconsistent_edges += 1;
                     }
                     for x in [u, v] {
-                        corner_fans.union(corner_at(edge[0].side, x), corner_at(edge[1].side, x));
+                        corner_fans.union(
+                            corner_at(edge[0].side, x),
+                            corner_at(edge[1].side, x),
+                        );
                     }
                 }
                 _ => {
@@ -227,9 +233,13 @@ pub fn topology(mesh: &TriMesh) -> Topology {
     }
     let referenced = vertex_seen.iter().filter(|&&b| b).count();
     topo.euler_characteristic = referenced as i64 - topo.edges as i64 + nf as i64;
-    topo.genus_sum = chi
-        .iter()
-        .try_fold(0i64, |g, &c| if (2 - c) % 2 == 0 { Some(g + (2 - c) / 2) } else { None });
+    topo.genus_sum = chi.iter().try_fold(0i64, |g, &c| {
+        if (2 - c) % 2 == 0 {
+            Some(g + (2 - c) / 2)
+        } else {
+            None
+        }
+    });
     topo.duplicate_faces = duplicate_faces(faces);
     topo
 }
@@ -332,9 +342,18 @@ mod tests {
 
     /// The unit cube, outward faces.
     pub(crate) fn cube() -> TriMesh {
-        let p = (0..8).map(|i| [(i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64]);
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+        let p =
+            (0..8).map(|i| [(i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64]);
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let faces =
+            quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
         TriMesh::new(p.collect(), faces)
     }
 
@@ -403,7 +422,13 @@ mod tests {
     #[test]
     fn bowtie_vertex_has_two_fans() {
         let m = TriMesh::new(
-            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]],
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [-1.0, -1.0, 0.0],
+            ],
             vec![[0, 1, 2], [0, 3, 4]],
         );
         let s = stats(&m);
@@ -433,7 +458,10 @@ mod tests {
         let mut positions = Vec::new();
         for i in 0..n {
             for j in 0..k {
-                let (a, b) = (i as f64 / n as f64 * std::f64::consts::TAU, j as f64 / k as f64 * std::f64::consts::TAU);
+                let (a, b) = (
+                    i as f64 / n as f64 * std::f64::consts::TAU,
+                    j as f64 / k as f64 * std::f64::consts::TAU,
+                );
                 let r = 2.0 + b.cos();
                 positions.push([r * a.cos(), r * a.sin(), b.sin()]);
             }

@@ -85,7 +85,13 @@ pub fn weld(mesh: &TriMesh) -> Welded {
     let faces = mesh
         .faces
         .iter()
-        .map(|f| [vertex_map[f[0] as usize], vertex_map[f[1] as usize], vertex_map[f[2] as usize]])
+        .map(|f| {
+            [
+                vertex_map[f[0] as usize],
+                vertex_map[f[1] as usize],
+                vertex_map[f[2] as usize],
+            ]
+        })
         .collect();
     Welded {
         mesh: TriMesh { positions, faces },
@@ -126,7 +132,11 @@ mod tests {
     fn nearly_equal_positions_stay_apart() {
         let x = 0.1_f64;
         let mesh = TriMesh::new(
-            vec![[x, 0.0, 0.0], [f64::from_bits(x.to_bits() + 1), 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![
+                [x, 0.0, 0.0],
+                [f64::from_bits(x.to_bits() + 1), 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
             vec![[0, 1, 2]],
         );
         let w = weld(&mesh);

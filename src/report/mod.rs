@@ -120,7 +120,12 @@ pub struct ErrorReport {
 
 impl From<&Error> for ErrorReport {
     fn from(e: &Error) -> Self {
-        ErrorReport { kind: e.kind(), message: e.to_string(), line: e.line(), offset: e.offset() }
+        ErrorReport {
+            kind: e.kind(),
+            message: e.to_string(),
+            line: e.line(),
+            offset: e.offset(),
+        }
     }
 }
 
