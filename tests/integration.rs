@@ -1,1 +1,7 @@
-//! Integration tests.
+//! The one integration-test binary (ripgrep's layout): modules by area.
+
+mod util;
+
+mod cli;
+mod intersect;
+mod shared_meshes;

@@ -1,0 +1,1 @@
+//! Mesh-level intersection tests (filled after the narrow phase lands).

@@ -1,0 +1,82 @@
+//! The real meshes of `../shared/meshes/` against the reference facts in its SOURCES.md
+//! (statistics, exact self-intersection counts) and VOLUMES.md (signed volumes).
+//! Skipped, with a note, when that folder is absent (a clone without `shared/`).
+
+use std::collections::BTreeMap;
+
+use crate::expected_got;
+use crate::util::*;
+
+/// One row of the SOURCES.md table, by column name.
+fn sources_rows(text: &str) -> Vec<BTreeMap<String, String>> {
+    let mut lines = text.lines().filter(|l| l.starts_with('|'));
+    let header: Vec<String> = match lines.next() {
+        Some(h) => h.split('|').map(|c| c.trim().to_string()).collect(),
+        None => return Vec::new(),
+    };
+    lines
+        .filter(|l| !l.starts_with("|---"))
+        .map(|l| header.iter().cloned().zip(l.split('|').map(|c| c.trim().to_string())).collect())
+        .collect()
+}
+
+fn leading_number(s: &str) -> Option<usize> {
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// `"161 (41 faces); libigl: 31 (33 faces)"` → (161, Some(41)); `"0 (exact probe)"` → (0, None).
+fn pairs_and_faces(s: &str) -> (usize, Option<usize>) {
+    let pairs = leading_number(s).expect("a pair count");
+    let faces = s.split('(').nth(1).and_then(|r| r.split_whitespace().next()).and_then(|n| n.parse().ok());
+    (pairs, faces)
+}
+
+#[test]
+fn shared_meshes_match_sources_and_volumes() {
+    let Some(dir) = shared_meshes() else {
+        eprintln!("note: ../shared/meshes is absent; skipping the real-mesh checks");
+        return;
+    };
+    let sources = std::fs::read_to_string(dir.join("SOURCES.md")).expect("SOURCES.md");
+    let rows = sources_rows(&sources);
+    assert!(rows.len() >= 20, "parsed the SOURCES.md table ({} rows)", rows.len());
+    let out = meshfix(&["check", dir.to_str().unwrap(), "--no-timings", "-q", "--fail-on", "none"]);
+    expected_got!(0, code(&out), "exit code with --fail-on none");
+    let r = report(&out);
+    expected_got!(rows.len(), r.files.len(), "every shared mesh is reported");
+    for row in &rows {
+        let name = &row["file"];
+        let f = file(&r, &format!("/{name}"));
+        expected_got!("ok", f.status.as_str(), "{name} loads: {:?}", f.error);
+        let s = f.input.as_ref().unwrap();
+        let num = |k: &str| row[k].parse::<usize>().unwrap_or_else(|_| panic!("{name}: {k} = {}", row[k]));
+        let flag = |k: &str| row[k] == "True";
+        expected_got!(num("V"), s.vertices, "{name}: V");
+        expected_got!(num("F"), s.faces, "{name}: F");
+        expected_got!(num("duplicate V"), s.duplicate_vertices, "{name}: duplicate V");
+        expected_got!(num("unreferenced V"), s.unreferenced_vertices, "{name}: unreferenced V");
+        expected_got!(num("degenerate F"), s.degenerate_faces, "{name}: degenerate F");
+        expected_got!(num("boundary edges"), s.boundary_edges, "{name}: boundary edges");
+        expected_got!(num("non-manifold edges"), s.non_manifold_edges, "{name}: non-manifold edges");
+        expected_got!(flag("closed"), s.closed, "{name}: closed");
+        expected_got!(flag("manifold"), s.manifold, "{name}: manifold");
+        expected_got!(row["genus"].parse::<i64>().ok(), s.genus, "{name}: genus");
+        expected_got!(num("comps"), s.components, "{name}: components");
+        let (pairs, faces) = pairs_and_faces(&row["self-intersecting pairs"]);
+        let si = s.self_intersections.expect("self_intersections computed");
+        expected_got!(pairs, si.pairs, "{name}: intersecting pairs");
+        if let Some(faces) = faces {
+            expected_got!(faces, si.faces, "{name}: intersecting faces");
+        }
+    }
+
+    let volumes = std::fs::read_to_string(dir.join("VOLUMES.md")).expect("VOLUMES.md");
+    for row in sources_rows(&volumes) {
+        let name = &row["file"];
+        let want: f64 = row["signed volume"].parse().expect("a number");
+        let got = file(&r, &format!("/{name}")).input.as_ref().unwrap().signed_volume.unwrap();
+        // VOLUMES.md is a plain float64 numpy sum; ours is compensated, so they agree to
+        // the reference's own rounding error.
+        assert!((want - got).abs() <= 1e-9 * want.abs(), "{name}: signed volume {want} vs {got}");
+    }
+}
