@@ -14,7 +14,8 @@ Run from the repository root:
 The expected values below are derived by hand from the construction (see the comment next
 to each mesh); `--check` is only a cross-check of those hand values, not their source.
 Coordinates are small integers, halves and quarters, so areas and volumes are exact in
-binary floating point wherever the geometry allows it (the octahedron's area is 4*sqrt(3)).
+binary floating point wherever the geometry allows it (not: the octahedron's area 4*sqrt(3)
+and volume 4/3, the open box's signed volume 2/3).
 
 fixtures/predicates/ belongs to someone else and is never touched.
 """
@@ -701,11 +702,20 @@ def build_bad():
             "OFF header claiming 10^12 vertices, followed by 3 (must not allocate)")
 
     # Garbage: deterministic pseudo-random bytes; 2000 bytes is never 84 + 50 n.
-    for seed, ext in enumerate(("obj", "off", "ply", "stl"), start=1):
+    # The seeds are fixed; each file is checked to be no valid file by accident: not UTF-8
+    # (so not a text mesh), no 'solid'/'ply'/'OFF' start, no OBJ 'v'/'f' line start.
+    for k, ext in enumerate(("obj", "off", "ply", "stl"), start=1):
+        seed = (0x9E3779B9 * k) & 0xFFFFFFFF
         g = lcg_bytes(2000, seed)
         assert not g[:5].lower().startswith((b"solid", b"ply", b"off"))
+        assert not any(g.startswith(p) or (b"\n" + p) in g for p in (b"v ", b"f ", b"v\t"))
+        try:
+            g.decode("utf-8")
+            raise AssertionError("garbage is valid UTF-8")
+        except UnicodeDecodeError:
+            pass
         add_bad("garbage." + ext, g, "parse", None,
-                "2000 pseudo-random bytes (fixed LCG seed %d) named ." % seed + ext)
+                "2000 pseudo-random bytes (fixed LCG seed %#x) named ." % seed + ext)
 
 
 # ----------------------------------------------------------------------------------------
@@ -964,9 +974,9 @@ Regenerate (from the repository root):
   `self_intersecting`, and `solid_volume` where it is certain (`null` = not defined: an
   open mesh). A key left out, or `boundary_loops: null`, means "not pinned down here".
 - Coordinates are small integers, halves and quarters: areas and volumes are exact in
-  binary floating point except the octahedron's area (4*sqrt(3)) and the open box's
-  signed volume (2/3). Compare floats with a relative tolerance of about 1e-12 anyway
-  (summation order).
+  binary floating point except the octahedron's area (4*sqrt(3)) and volume (4/3) and the
+  open box's signed volume (2/3). Compare floats with a relative tolerance of about 1e-12
+  anyway (summation order).
 - `bad.<file>`: `kind` (`parse` | `invalid_mesh`) and `message_contains`, one lowercase
   word the error message should contain (compare case-insensitively), or `null` where
   only the failure itself is pinned down.
