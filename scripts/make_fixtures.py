@@ -190,8 +190,13 @@ def stl_facet(verts, t):
     return struct.pack("<12fH", *tri_normal(a, b, c), *a, *b, *c, 0)
 
 
-def stl_binary(header, verts, tris):
+def stl_binary(header, verts, tris, attributes=None):
     body = b"".join(stl_facet(verts, t) for t in tris)
+    if attributes:  # {facet: uint16} written into the "attribute byte count" (colours)
+        body = bytearray(body)
+        for k, a in attributes.items():
+            struct.pack_into("<H", body, 50 * k + 48, a)
+        body = bytes(body)
     return stl_header(header) + struct.pack("<I", len(tris)) + body
 
 
@@ -374,16 +379,18 @@ def build_meshes():
                      [("vertex", len(TORUS_V),
                        ["float confidence", "float x", "float y", "float z",
                         "float nx", "float ny", "float nz"]),
-                      ("face", len(TORUS_Q), ["list uchar int vertex_indices"])],
+                      ("face", len(TORUS_Q), ["list uchar int vertex_indices", "int flags"])],
                      ["same torus as torus.ply, as 32 quads (fan-split like torus.ply)",
-                      "an extra property (confidence) comes BEFORE x y z"])
+                      "an extra property (confidence) comes BEFORE x y z",
+                      "faces carry an extra int property after the index list"])
     L = []
     for i, (p, n) in enumerate(zip(TORUS_V, TORUS_N)):
         L.append(" ".join([fmt((i % 4) / 4)] + [fmt(c) for c in p] + ["%.6f" % c for c in n]))
-    L += ["4 " + " ".join(str(v) for v in q) for q in TORUS_Q]
+    L += ["4 " + " ".join(str(v) for v in q) + " %d" % (k % 3) for k, q in enumerate(TORUS_Q)]
     add_mesh("torus_ascii.ply", hdr + ("\n".join(L) + "\n").encode("ascii"),
              stats("the same torus as ASCII PLY with quads, extra vertex properties "
-                   "(confidence before x, nx ny nz after), list uchar int vertex_indices",
+                   "(confidence before x, nx ny nz after), list uchar int vertex_indices, "
+                   "an extra face property after the list",
                    **torus_kw))
 
     # cube_be_double.ply ---------------------------------------------------------------
@@ -436,9 +443,10 @@ def build_meshes():
                         "vertices after welding", file_vertices=36, duplicate_vertices=28))
     add_mesh("box_binary.stl",
              stl_binary("solid box_binary: a BINARY STL whose header starts with 'solid'",
-                        CUBE_V, CUBE_T),
+                        CUBE_V, CUBE_T, {0: 0x7C00, 5: 0x801F, 11: 0xFFFF}),
              cube_stats("the same cube as binary STL; the 80-byte header starts with "
-                        "'solid', so binary must be detected by the file size",
+                        "'solid', so binary must be detected by the file size; 3 facets "
+                        "carry non-zero attribute (colour) bytes, to be ignored",
                         file_vertices=36, duplicate_vertices=28))
 
     # nonmanifold_fin.obj ------------------------------------------------------------------
@@ -517,6 +525,32 @@ def build_meshes():
                    non_manifold_vertices=3, area=6.5, signed_volume=1,
                    bbox=((0, 0, 0), (4, 1, 1)), closed=False, manifold=False,
                    self_intersecting=True, solid_volume=None))
+
+    # cube_groups.obj: o/g/s lines; the groups share vertices ------------------------------
+    # The file stores each vertex once, so duplicate_vertices is 0 even though an OBJ
+    # library may hand the groups over as separate models with their own vertex copies.
+    L = ["# unit cube in three groups that share vertices", "o cube"]
+    L += ["v " + vline(p) for p in CUBE_V]
+    for gname, quads in (("bottom_top", CUBE_Q[0:2]), ("front_back", CUBE_Q[2:4]),
+                         ("left_right", CUBE_Q[4:6])):
+        L += ["g " + gname, "s 1" if gname != "left_right" else "s off"]
+        L += ["f " + " ".join(str(i + 1) for i in t) for t in fan_all(quads)]
+    add_mesh("cube_groups.obj", ("\n".join(L) + "\n").encode("ascii"),
+             cube_stats("cube in one 'o' with three 'g' groups (and 's' lines) that share "
+                        "vertices: still 8 file vertices, 0 duplicates"))
+
+    # cube_crlf_tabs.off: CRLF line endings, tabs, no final newline ----------------------
+    L = ["OFF", "8\t6\t12"] + ["\t".join(fmt(c) for c in p) for p in CUBE_V]
+    L += ["4\t" + "\t".join(str(i) for i in qd) for qd in CUBE_Q]
+    add_mesh("cube_crlf_tabs.off", "\r\n".join(L).encode("ascii"),
+             cube_stats("cube as OFF quads with CRLF line endings, tab separators and no "
+                        "newline at the end of the file"))
+
+    # cube_upper_ext.OBJ: the extension is matched case-insensitively ---------------------
+    add_mesh("cube_upper_ext.OBJ",
+             obj_text(CUBE_V, CUBE_T, ["unit cube; upper-case extension .OBJ"]),
+             cube_stats("the unit cube with an upper-case extension (.OBJ): picked up and "
+                        "read as OBJ (extensions are case-insensitive)"))
 
     # interpenetrating_cubes.obj ---------------------------------------------------------
     # A = [0,2]^3, B = A + (1, 0.5, 0.25) = [1,3]x[0.5,2.5]x[0.25,2.25]; no face of one is
@@ -927,7 +961,7 @@ READERS = {"obj": read_obj, "off": read_off, "ply": read_ply, "stl": read_stl}
 def check():
     bad = 0
     for name, data in MESH_FILES.items():
-        got = compute_stats(*READERS[name.rsplit(".", 1)[1]](data))
+        got = compute_stats(*READERS[name.rsplit(".", 1)[1].lower()](data))
         exp = EXPECTED_MESHES[name]
         for k, g in got.items():
             e = exp[k]
