@@ -1036,6 +1036,16 @@ def write_all():
     expected = {
         "schema": 1,
         "generator": "scripts/make_fixtures.py",
+        "conventions": [
+            "meshes: hand-derived MeshStats per DESIGN.md; faces counted after fan "
+            "triangulation, degenerate and duplicate faces included; bbox of referenced "
+            "vertices; signed_volume about the origin",
+            "a key left out (solid_volume, self_intersecting) or boundary_loops null: not "
+            "pinned down by this fixture; solid_volume null: undefined (open mesh)",
+            "floats: compare with relative tolerance ~1e-12",
+            "bad: kind is parse|invalid_mesh; message_contains is one word matched "
+            "case-insensitively, null = only the failure and its kind are pinned down",
+        ],
         "meshes": {k: EXPECTED_MESHES[k] for k in sorted(EXPECTED_MESHES)},
         "bad": {k: EXPECTED_BAD[k] for k in sorted(EXPECTED_BAD)},
     }
