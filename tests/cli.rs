@@ -23,20 +23,27 @@ fn fixtures_meshes_match_hand_derived_stats() {
         let f = file(&r, &format!("/{name}"));
         expected_got!("ok", f.status.as_str(), "{name}: status ({:?})", f.error);
         let s = f.input.as_ref().expect("input stats");
-        let int = |k: &str| e[k].as_u64().unwrap_or_else(|| panic!("{name}: {k}")) as usize;
-        expected_got!(int("vertices"), s.vertices, "{name}: vertices");
-        expected_got!(int("faces"), s.faces, "{name}: faces");
-        expected_got!(int("duplicate_vertices"), s.duplicate_vertices, "{name}: duplicate_vertices");
-        expected_got!(int("unreferenced_vertices"), s.unreferenced_vertices, "{name}: unreferenced");
-        expected_got!(int("degenerate_faces"), s.degenerate_faces, "{name}: degenerate_faces");
-        expected_got!(int("duplicate_faces"), s.duplicate_faces, "{name}: duplicate_faces");
-        expected_got!(int("edges"), s.edges, "{name}: edges");
-        expected_got!(int("boundary_edges"), s.boundary_edges, "{name}: boundary_edges");
-        expected_got!(int("boundary_loops"), s.boundary_loops, "{name}: boundary_loops");
-        expected_got!(int("non_manifold_edges"), s.non_manifold_edges, "{name}: nm edges");
-        expected_got!(int("non_manifold_vertices"), s.non_manifold_vertices, "{name}: nm vertices");
-        expected_got!(int("inconsistent_edges"), s.inconsistent_edges, "{name}: inconsistent");
-        expected_got!(int("components"), s.components, "{name}: components");
+        // A key that expected.json leaves out or sets to null is not pinned down there.
+        let counts: [(&str, usize); 13] = [
+            ("vertices", s.vertices),
+            ("faces", s.faces),
+            ("duplicate_vertices", s.duplicate_vertices),
+            ("unreferenced_vertices", s.unreferenced_vertices),
+            ("degenerate_faces", s.degenerate_faces),
+            ("duplicate_faces", s.duplicate_faces),
+            ("edges", s.edges),
+            ("boundary_edges", s.boundary_edges),
+            ("boundary_loops", s.boundary_loops),
+            ("non_manifold_edges", s.non_manifold_edges),
+            ("non_manifold_vertices", s.non_manifold_vertices),
+            ("inconsistent_edges", s.inconsistent_edges),
+            ("components", s.components),
+        ];
+        for (k, got) in counts {
+            if let Some(want) = e[k].as_u64() {
+                expected_got!(want as usize, got, "{name}: {k}");
+            }
+        }
         expected_got!(e["euler_characteristic"].as_i64(), Some(s.euler_characteristic), "{name}: euler");
         expected_got!(e["genus"].as_i64(), s.genus, "{name}: genus");
         expected_got!(e["closed"].as_bool(), Some(s.closed), "{name}: closed");

@@ -1,1 +1,119 @@
-//! Mesh-level intersection tests (filled after the narrow phase lands).
+//! Mesh-level properties of the exact self-intersection test: the BVH finds exactly what
+//! an all-pairs loop finds, and the answer does not depend on face order, vertex
+//! rotation, power-of-two scaling, integer translation or thread count.
+
+use meshfix::deadline::Deadline;
+use meshfix::intersect::{self, tri_tri, SelfIntersector};
+use meshfix::mesh::{weld, TriMesh};
+use proptest::prelude::*;
+
+/// A welded mesh on a small pool of integer points, so that shared vertices and edges,
+/// coplanar, touching, degenerate and duplicate faces are all common.
+fn small_mesh() -> impl Strategy<Value = TriMesh> {
+    (
+        prop::collection::vec(prop::array::uniform3(-4i32..=4), 4..14),
+        prop::collection::vec(prop::array::uniform3(0u32..64), 1..40),
+    )
+        .prop_map(|(points, faces)| {
+            let n = points.len() as u32;
+            let positions = points.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+            let faces = faces.iter().map(|f| [f[0] % n, f[1] % n, f[2] % n]).collect();
+            weld(&TriMesh::new(positions, faces)).mesh
+        })
+}
+
+fn pairs(mesh: &TriMesh) -> Vec<[u32; 2]> {
+    intersect::self_intersections(mesh, &Deadline::none()).expect("no deadline")
+}
+
+fn brute_force(mesh: &TriMesh) -> Vec<[u32; 2]> {
+    let mut out = Vec::new();
+    for f in 0..mesh.faces.len() {
+        for g in f + 1..mesh.faces.len() {
+            if tri_tri::faces_intersect(&mesh.positions, mesh.faces[f], mesh.faces[g]) {
+                out.push([f as u32, g as u32]);
+            }
+        }
+    }
+    out
+}
+
+fn transformed(mesh: &TriMesh, map: impl Fn([f64; 3]) -> [f64; 3]) -> TriMesh {
+    TriMesh::new(mesh.positions.iter().map(|&p| map(p)).collect(), mesh.faces.clone())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn bvh_finds_what_all_pairs_finds(mesh in small_mesh()) {
+        prop_assert_eq!(pairs(&mesh), brute_force(&mesh));
+        let any = SelfIntersector::new(&mesh).any(&mesh, &Deadline::none()).unwrap();
+        prop_assert_eq!(any, !brute_force(&mesh).is_empty());
+    }
+
+    #[test]
+    fn face_order_and_vertex_rotation_do_not_matter(mesh in small_mesh(), seed in any::<u64>()) {
+        let n = mesh.faces.len();
+        // A permutation of the faces and a rotation of each face's corners.
+        let mut perm: Vec<usize> = (0..n).collect();
+        let mut s = seed | 1;
+        for i in (1..n).rev() {
+            s ^= s << 13; s ^= s >> 7; s ^= s << 17;
+            perm.swap(i, (s % (i as u64 + 1)) as usize);
+        }
+        let faces = perm.iter().enumerate().map(|(i, &f)| {
+            let [a, b, c] = mesh.faces[f];
+            match i % 3 { 0 => [a, b, c], 1 => [b, c, a], _ => [c, a, b] }
+        }).collect();
+        let shuffled = TriMesh::new(mesh.positions.clone(), faces);
+        let mut back: Vec<[u32; 2]> = pairs(&shuffled).iter().map(|&[f, g]| {
+            let (f, g) = (perm[f as usize] as u32, perm[g as usize] as u32);
+            [f.min(g), f.max(g)]
+        }).collect();
+        back.sort_unstable();
+        prop_assert_eq!(back, pairs(&mesh));
+    }
+
+    #[test]
+    fn power_of_two_scaling_and_integer_translation_do_not_matter(
+        mesh in small_mesh(), k in -60i32..60, t in prop::array::uniform3(-1000i32..1000),
+    ) {
+        let want = pairs(&mesh);
+        let s = 2f64.powi(k);
+        prop_assert_eq!(&pairs(&transformed(&mesh, |p| [p[0] * s, p[1] * s, p[2] * s])), &want);
+        let t = [t[0] as f64, t[1] as f64, t[2] as f64];
+        prop_assert_eq!(&pairs(&transformed(&mesh, |p| [p[0] + t[0], p[1] + t[1], p[2] + t[2]])), &want);
+        // Mirroring flips every orientation sign; intersection must not care.
+        prop_assert_eq!(&pairs(&transformed(&mesh, |p| [-p[0], p[1], p[2]])), &want);
+    }
+}
+
+#[test]
+fn thread_count_does_not_matter() {
+    // A bigger soup so the traversal really forks.
+    let mut s = 0x9e3779b97f4a7c15u64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s % 2001) as f64 / 100.0
+    };
+    let mut positions = Vec::new();
+    let mut faces = Vec::new();
+    for f in 0..4000u32 {
+        let c = [next(), next(), next()];
+        for _ in 0..3 {
+            positions.push([c[0] + next() / 20.0, c[1] + next() / 20.0, c[2] + next() / 20.0]);
+        }
+        faces.push([3 * f, 3 * f + 1, 3 * f + 2]);
+    }
+    let mesh = weld(&TriMesh::new(positions, faces)).mesh;
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| pairs(&mesh))
+    };
+    let one = run(1);
+    assert!(!one.is_empty(), "the soup has intersections");
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+}
