@@ -7,10 +7,14 @@
 //! Writers go through [`write`], which writes a temporary file beside the target and
 //! renames it into place, so an interrupted run never leaves a half-written mesh.
 
+mod atomic;
 pub mod obj;
 pub mod off;
 pub mod ply;
 pub mod stl;
+mod text;
+
+pub use atomic::write_atomic;
 
 use std::path::Path;
 
@@ -82,8 +86,89 @@ pub fn read_bytes(bytes: &[u8], format: Format) -> Result<TriMesh, FormatError> 
 }
 
 /// Writes `mesh` to `path` as `format`, atomically: a temporary file in the same folder,
-/// then a rename over the target.
+/// then a rename over the target (see [`write_atomic`]).
 pub fn write(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
-    let _ = (path, mesh, format);
-    todo!("helper: atomic write")
+    write_atomic(path, |w| write_to(w, mesh, format))
+}
+
+/// Writes `mesh` as `format` to any writer (OBJ and OFF as text, STL as binary, PLY as
+/// binary little-endian with double coordinates).
+pub fn write_to(
+    mut w: &mut dyn std::io::Write,
+    mesh: &TriMesh,
+    format: Format,
+) -> std::io::Result<()> {
+    match format {
+        Format::Obj => obj::write(&mut w, mesh),
+        Format::Ply => ply::write(&mut w, mesh),
+        Format::Stl => stl::write(&mut w, mesh),
+        Format::Off => off::write(&mut w, mesh),
+    }
+}
+
+/// `mesh` with its positions rounded as `format` stores them, so that a mesh can be
+/// re-checked exactly as it was written: STL stores f32 (each coordinate is rounded to
+/// the nearest f32); OBJ and OFF are written with round-tripping f64 text and PLY with
+/// `double` coordinates, so they are unchanged.
+pub fn as_written(mesh: &TriMesh, format: Format) -> TriMesh {
+    match format {
+        Format::Stl => TriMesh {
+            positions: mesh.positions.iter().map(|p| p.map(|c| c as f32 as f64)).collect(),
+            faces: mesh.faces.clone(),
+        },
+        Format::Obj | Format::Ply | Format::Off => mesh.clone(),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    //! Checks shared by the readers' tests.
+
+    use crate::error::FormatError;
+    use crate::mesh::TriMesh;
+
+    /// A reader under test.
+    pub(crate) type Reader = fn(&[u8]) -> Result<TriMesh, FormatError>;
+
+    /// Asserts that an `Ok` mesh is usable: indices in range, coordinates finite.
+    pub(crate) fn assert_usable(mesh: &TriMesh) {
+        assert!(!mesh.faces.is_empty());
+        let n = mesh.positions.len();
+        assert!(mesh.faces.iter().flatten().all(|&v| (v as usize) < n));
+        assert!(mesh.positions.iter().flatten().all(|c| c.is_finite()));
+    }
+
+    /// Feeds every prefix of `bytes` and many random corruptions of it to `read`: it
+    /// must return (either way) without panicking, and any mesh it returns must be
+    /// usable.
+    pub(crate) fn assert_robust(read: Reader, bytes: &[u8]) {
+        for end in 0..=bytes.len() {
+            if let Ok(m) = read(&bytes[..end]) {
+                assert_usable(&m);
+            }
+        }
+        // A fixed xorshift sequence: reproducible without a dependency.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let special = [0u8, 0xff, b'-', b'9', b'\n', b' ', b'/', b'e', b'.', 0x80];
+        for _ in 0..2000 {
+            let mut v = bytes.to_vec();
+            for _ in 0..(1 + next() % 4) {
+                if v.is_empty() {
+                    break;
+                }
+                let i = (next() % v.len() as u64) as usize;
+                let r = next();
+                v[i] = if r % 2 == 0 { r as u8 } else { special[(r / 2) as usize % special.len()] };
+            }
+            if let Ok(m) = read(&v) {
+                assert_usable(&m);
+            }
+        }
+    }
 }

@@ -8,3 +8,9 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
     let _ = bytes;
     Err(FormatError::parse("not implemented"))
 }
+
+/// Placeholder writer.
+pub fn write<W: std::io::Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
+    let _ = (w, mesh);
+    Ok(())
+}

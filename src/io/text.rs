@@ -1,0 +1,70 @@
+//! Small helpers shared by the text readers (OFF, ASCII STL, the OBJ line scan).
+//!
+//! They work on bytes rather than `&str` so that a stray non-UTF-8 byte in a comment
+//! does not reject an otherwise good file; only the tokens that are parsed as numbers
+//! must be ASCII.
+
+use crate::error::FormatError;
+
+/// Iterates over the lines of `bytes` as `(1-based line number, byte offset, line)`,
+/// with the `\n` and a trailing `\r` removed.
+pub(crate) fn lines(bytes: &[u8]) -> impl Iterator<Item = (u64, usize, &[u8])> {
+    let mut start = 0usize;
+    let mut number = 0u64;
+    std::iter::from_fn(move || {
+        if start >= bytes.len() {
+            return None;
+        }
+        let rest = &bytes[start..];
+        let (line, advance) = match rest.iter().position(|&b| b == b'\n') {
+            Some(end) => (&rest[..end], end + 1),
+            None => (rest, rest.len()),
+        };
+        let line = line.strip_suffix(b"\r").unwrap_or(line);
+        let offset = start;
+        start += advance;
+        number += 1;
+        Some((number, offset, line))
+    })
+}
+
+/// The whitespace-separated tokens of `line`.
+pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
+    line.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty())
+}
+
+/// `token` as text for an error message (lossy, shortened).
+pub(crate) fn show(token: &[u8]) -> String {
+    let s = String::from_utf8_lossy(token);
+    if s.chars().count() > 40 {
+        let short: String = s.chars().take(40).collect();
+        format!("{short}…")
+    } else {
+        s.into_owned()
+    }
+}
+
+/// Parses `token` as an f64 (any spelling Rust accepts, including `nan` and `inf`:
+/// finiteness is checked by the caller, which can say which vertex it was).
+pub(crate) fn parse_f64(token: &[u8], what: &str) -> Result<f64, FormatError> {
+    std::str::from_utf8(token)
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .ok_or_else(|| FormatError::parse(format!("{what}: '{}' is not a number", show(token))))
+}
+
+/// Parses `token` as a decimal integer.
+pub(crate) fn parse_i64(token: &[u8], what: &str) -> Result<i64, FormatError> {
+    std::str::from_utf8(token)
+        .ok()
+        .and_then(|s| s.parse::<i64>().ok())
+        .ok_or_else(|| {
+            FormatError::parse(format!("{what}: '{}' is not an integer", show(token)))
+        })
+}
+
+/// The error for a non-finite coordinate of vertex `index` (as the file numbers it).
+pub(crate) fn non_finite(index: usize, p: [f64; 3]) -> FormatError {
+    let bad = p.iter().find(|c| !c.is_finite()).copied().unwrap_or(f64::NAN);
+    FormatError::invalid(format!("vertex {index} has a non-finite coordinate ({bad})"))
+}
