@@ -287,7 +287,7 @@ mod tests {
         assert!(e.message.contains("claims 3 vertices and 1 faces"), "{e}");
         let e = err(b"OFF\n3 1 0\n0.0000 0.0000 0.0000\n1.0000 0.0000 0.0000\n");
         assert!(e.message.contains("ends after 2 of 3 vertices"), "{e}");
-        let e = err(b"OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+        let e = err(b"OFF\n3 2 0\n0.0 0.0 0.0\n1 0 0\n0 1 0\n3 0 1 2\n");
         assert!(e.message.contains("ends after 1 of 2 faces"), "{e}");
         let e = err(b"OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 2\n");
         assert!(e.message.contains("fewer than 3"), "{e}");
