@@ -1,16 +1,538 @@
-//! ply reader and writer (placeholder).
+//! PLY reader (ASCII, binary little- and big-endian) and writers.
+//!
+//! The header and the element records are parsed by `ply-rs-bw`, through its typed
+//! [`PropertyAccess`] route (one small struct per element kind, read one record at a
+//! time and converted at once) rather than its `DefaultElement`, a map per record. We
+//! stream records with `read_*_element` instead of collecting a `Vec` per element, so
+//! nothing is sized by the header's counts: those are checked against the bytes that
+//! follow the header first (`count × smallest record ≤ remaining bytes`).
+//!
+//! Accepted: `x y z` of any scalar type; faces in an element `face` with a list named
+//! `vertex_indices` or `vertex_index` of any integer type (fan-triangulated), triangle
+//! strips in an element `tristrips` (as `common-3d-test-models/igea.ply` has; `-1`
+//! restarts a strip); every other property and element is ignored. `ply-rs-bw` does not
+//! range-check indices, so we do.
 
+use std::io::Write;
+
+use ply_rs_bw::parser::{ParseError, Parser, Reader};
+use ply_rs_bw::ply::{
+    BeginList, ElementDef, Encoding, Header, PropertyAccess, PropertyAccessResult, PropertyType,
+    ScalarType,
+};
+
+use super::text::{lines, non_finite};
 use crate::error::FormatError;
 use crate::mesh::TriMesh;
 
-/// Parses a whole ply file.
-pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
-    let _ = bytes;
-    Err(FormatError::parse("not implemented"))
+/// A `vertex` record: only x, y, z are kept.
+struct Vertex([f64; 3]);
+
+impl Vertex {
+    fn set(&mut self, name: &str, v: f64) -> PropertyAccessResult {
+        let i = match name {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return PropertyAccessResult::Ignored,
+        };
+        self.0[i] = v;
+        PropertyAccessResult::Set
+    }
 }
 
-/// Placeholder writer.
-pub fn write<W: std::io::Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
-    let _ = (w, mesh);
+impl PropertyAccess for Vertex {
+    fn new() -> Self {
+        Vertex([0.0; 3])
+    }
+    fn set_char(&mut self, name: &str, v: i8) -> PropertyAccessResult {
+        self.set(name, v.into())
+    }
+    fn set_uchar(&mut self, name: &str, v: u8) -> PropertyAccessResult {
+        self.set(name, v.into())
+    }
+    fn set_short(&mut self, name: &str, v: i16) -> PropertyAccessResult {
+        self.set(name, v.into())
+    }
+    fn set_ushort(&mut self, name: &str, v: u16) -> PropertyAccessResult {
+        self.set(name, v.into())
+    }
+    fn set_int(&mut self, name: &str, v: i32) -> PropertyAccessResult {
+        self.set(name, v.into())
+    }
+    fn set_uint(&mut self, name: &str, v: u32) -> PropertyAccessResult {
+        self.set(name, v.into())
+    }
+    fn set_float(&mut self, name: &str, v: f32) -> PropertyAccessResult {
+        self.set(name, v.into())
+    }
+    fn set_double(&mut self, name: &str, v: f64) -> PropertyAccessResult {
+        self.set(name, v)
+    }
+}
+
+/// A `face` or `tristrips` record: only the vertex index list is kept. `int` and
+/// `uint` lists (nearly all files) are filled in place; the narrower types are widened.
+#[derive(Default)]
+struct Face {
+    ints: Vec<i32>,
+    uints: Vec<u32>,
+}
+
+fn is_index_list(name: &str) -> bool {
+    name == "vertex_indices" || name == "vertex_index"
+}
+
+impl Face {
+    fn widen<T: Into<i32>>(&mut self, name: &str, v: Vec<T>) -> PropertyAccessResult {
+        if !is_index_list(name) {
+            return PropertyAccessResult::Ignored;
+        }
+        self.ints = v.into_iter().map(Into::into).collect();
+        PropertyAccessResult::Set
+    }
+
+    /// The indices, in order, as i64.
+    fn indices(&self) -> impl Iterator<Item = i64> + '_ {
+        let ints = self.ints.iter().map(|&i| i64::from(i));
+        ints.chain(self.uints.iter().map(|&u| i64::from(u)))
+    }
+
+    fn len(&self) -> usize {
+        self.ints.len() + self.uints.len()
+    }
+}
+
+impl PropertyAccess for Face {
+    fn new() -> Self {
+        Face::default()
+    }
+    fn begin_list_int(&mut self, name: &str, _len: usize) -> BeginList<'_, i32> {
+        if is_index_list(name) {
+            BeginList::Fill(&mut self.ints)
+        } else {
+            BeginList::UseSetter
+        }
+    }
+    fn begin_list_uint(&mut self, name: &str, _len: usize) -> BeginList<'_, u32> {
+        if is_index_list(name) {
+            BeginList::Fill(&mut self.uints)
+        } else {
+            BeginList::UseSetter
+        }
+    }
+    fn set_list_char(&mut self, name: &str, v: Vec<i8>) -> PropertyAccessResult {
+        self.widen(name, v)
+    }
+    fn set_list_uchar(&mut self, name: &str, v: Vec<u8>) -> PropertyAccessResult {
+        self.widen(name, v)
+    }
+    fn set_list_short(&mut self, name: &str, v: Vec<i16>) -> PropertyAccessResult {
+        self.widen(name, v)
+    }
+    fn set_list_ushort(&mut self, name: &str, v: Vec<u16>) -> PropertyAccessResult {
+        self.widen(name, v)
+    }
+    fn set_list_float(&mut self, name: &str, _: Vec<f32>) -> PropertyAccessResult {
+        if is_index_list(name) {
+            PropertyAccessResult::UnsupportedType
+        } else {
+            PropertyAccessResult::Ignored
+        }
+    }
+    fn set_list_double(&mut self, name: &str, _: Vec<f64>) -> PropertyAccessResult {
+        if is_index_list(name) {
+            PropertyAccessResult::UnsupportedType
+        } else {
+            PropertyAccessResult::Ignored
+        }
+    }
+}
+
+/// A record of an element we do not use; every property is dropped.
+struct Ignored;
+
+impl PropertyAccess for Ignored {
+    fn new() -> Self {
+        Ignored
+    }
+}
+
+/// Size in bytes of a binary scalar.
+fn scalar_size(t: &ScalarType) -> u128 {
+    match t {
+        ScalarType::Char | ScalarType::UChar => 1,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    }
+}
+
+/// The fewest bytes one record of `e` can take: binary, the scalars and the list counts
+/// (an empty list); ASCII, one character and one separator per property. At least 1,
+/// so that even a record without properties bounds the count by the file size.
+fn min_record_bytes(e: &ElementDef, encoding: Encoding) -> u128 {
+    let bytes: u128 = e
+        .properties
+        .values()
+        .map(|p| match (&p.data_type, encoding) {
+            (_, Encoding::Ascii) => 2,
+            (PropertyType::Scalar(t), _) => scalar_size(t),
+            (PropertyType::List(count, _), _) => scalar_size(count),
+        })
+        .sum();
+    bytes.max(1)
+}
+
+/// A `ply-rs-bw` error as one line of text.
+fn describe(e: &ParseError) -> String {
+    let s = e.to_string();
+    let s = match e.line() {
+        Some(l) => s.strip_prefix(&format!("Line {l}: ")).unwrap_or(&s).to_owned(),
+        None => s,
+    };
+    s.replace("\n\t", "; ").replace('\n', " ")
+}
+
+/// Where the body reader is, to locate errors: a byte offset for binary files, a
+/// line for ASCII ones.
+enum Body<'a> {
+    Binary { rest: &'a [u8], big_endian: bool, total: usize },
+    Ascii { lines: Box<dyn Iterator<Item = (u64, usize, &'a [u8])> + 'a>, last_line: u64 },
+}
+
+impl<'a> Body<'a> {
+    /// Reads the next record of `def` as `E`; `k` and `nk` for messages.
+    fn record<E: PropertyAccess>(
+        &mut self,
+        parser: &Parser<E>,
+        def: &ElementDef,
+        k: usize,
+    ) -> Result<E, FormatError> {
+        let truncated = || {
+            FormatError::parse(format!(
+                "the file ends inside '{}' element {k} of {} (truncated?)",
+                def.name, def.count
+            ))
+        };
+        match self {
+            Body::Binary { rest, big_endian, total } => {
+                let offset = (*total - rest.len()) as u64;
+                let r = if *big_endian {
+                    parser.read_big_endian_element(rest, def)
+                } else {
+                    parser.read_little_endian_element(rest, def)
+                };
+                r.map_err(|e| {
+                    if e.kind() == std::io::ErrorKind::UnexpectedEof {
+                        truncated()
+                    } else {
+                        FormatError::parse(format!("'{}' element {k}: {}", def.name, describe(&e)))
+                    }
+                    .at_offset(offset)
+                })
+            }
+            Body::Ascii { lines, last_line } => {
+                let Some((no, _, line)) = lines.next() else {
+                    return Err(truncated().at_line(*last_line));
+                };
+                *last_line = no;
+                let bad = |msg: String| FormatError::parse(msg).at_line(no);
+                let line = std::str::from_utf8(line)
+                    .map_err(|_| bad(format!("'{}' element {k} is not text", def.name)))?;
+                parser.read_ascii_element(line, def).map_err(|e| {
+                    bad(format!("'{}' element {k}: {}", def.name, describe(&e)))
+                })
+            }
+        }
+    }
+
+    /// Locates an error found in the record that was just read.
+    fn locate(&self, e: FormatError, record_offset: u64) -> FormatError {
+        match self {
+            Body::Binary { .. } => e.at_offset(record_offset),
+            Body::Ascii { last_line, .. } => e.at_line(*last_line),
+        }
+    }
+
+    fn offset(&self) -> u64 {
+        match self {
+            Body::Binary { rest, total, .. } => (*total - rest.len()) as u64,
+            Body::Ascii { .. } => 0,
+        }
+    }
+}
+
+/// Parses the header with `ply-rs-bw`, returning it and the body bytes.
+fn read_header(bytes: &[u8]) -> Result<(Header, &[u8]), FormatError> {
+    if !bytes.starts_with(b"ply") {
+        return Err(FormatError::parse("not a PLY file (it does not start with 'ply')")
+            .at_line(1));
+    }
+    let mut reader = Reader::new(bytes);
+    let header = Parser::<Ignored>::new().read_header(&mut reader).map_err(|e| {
+        let err = FormatError::parse(format!("bad PLY header: {}", describe(&e)));
+        match e.line() {
+            Some(l) => err.at_line(l as u64),
+            None => err,
+        }
+    })?;
+    Ok((header, reader.into_inner()))
+}
+
+/// Parses a whole PLY file (ASCII or binary).
+///
+/// Returns the `vertex` element's x y z in file order and the faces (polygons
+/// fan-triangulated, strips decoded); no welding, unreferenced vertices kept.
+pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
+    let (header, body_bytes) = read_header(bytes)?;
+    let encoding = header.encoding;
+    let header_len = bytes.len() - body_bytes.len();
+    let header_lines = bytes[..header_len].iter().filter(|&&b| b == b'\n').count() as u64;
+
+    // Every claimed count against the bytes that remain, before anything is allocated.
+    let mut needed: u128 = 0;
+    for e in header.elements.values() {
+        needed += e.count as u128 * min_record_bytes(e, encoding);
+    }
+    let slack = u128::from(encoding == Encoding::Ascii);
+    if needed > body_bytes.len() as u128 + slack {
+        let claims: Vec<String> =
+            header.elements.values().map(|e| format!("{} '{}'", e.count, e.name)).collect();
+        return Err(FormatError::parse(format!(
+            "the header claims {} elements (at least {needed} bytes) but only {} bytes \
+             follow the header",
+            claims.join(" and "),
+            body_bytes.len()
+        ))
+        .at_offset(header_len as u64));
+    }
+
+    let vdef = header
+        .elements
+        .get("vertex")
+        .ok_or_else(|| FormatError::invalid("the PLY file has no 'vertex' element"))?;
+    for axis in ["x", "y", "z"] {
+        match vdef.properties.get(axis).map(|p| &p.data_type) {
+            Some(PropertyType::Scalar(_)) => {}
+            Some(PropertyType::List(..)) => {
+                return Err(FormatError::invalid(format!(
+                    "vertex property '{axis}' is a list, not a number"
+                )));
+            }
+            None => {
+                return Err(FormatError::invalid(format!(
+                    "the 'vertex' element has no '{axis}' property"
+                )));
+            }
+        }
+    }
+    let nv = vdef.count;
+    if nv > u32::MAX as usize {
+        return Err(FormatError::invalid(format!("too many vertices ({nv})")));
+    }
+    let face_elements = ["face", "tristrips"];
+    let has_faces = header.elements.values().any(|e| {
+        face_elements.contains(&e.name.as_str())
+            && e.properties.keys().any(|k| is_index_list(k))
+    });
+    if !has_faces {
+        return Err(FormatError::invalid(
+            "the PLY file has no 'face' element with a 'vertex_indices' list",
+        ));
+    }
+
+    let mut body = match encoding {
+        Encoding::Ascii => Body::Ascii {
+            lines: Box::new(
+                lines(body_bytes).map(move |(n, off, l)| (n + header_lines, off + header_len, l)),
+            ),
+            last_line: header_lines,
+        },
+        Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => Body::Binary {
+            rest: body_bytes,
+            big_endian: encoding == Encoding::BinaryBigEndian,
+            total: bytes.len(),
+        },
+    };
+
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    let mut faces: Vec<[u32; 3]> = Vec::new();
+    let vparser = Parser::<Vertex>::new();
+    let fparser = Parser::<Face>::new();
+    let iparser = Parser::<Ignored>::new();
+    let mut poly: Vec<u32> = Vec::new();
+    for def in header.elements.values() {
+        let is_faces = face_elements.contains(&def.name.as_str())
+            && def.properties.keys().any(|k| is_index_list(k));
+        if def.name == "vertex" {
+            positions.reserve_exact(def.count);
+            for k in 0..def.count {
+                let at = body.offset();
+                let Vertex(p) = body.record(&vparser, def, k)?;
+                if !p.iter().all(|c| c.is_finite()) {
+                    return Err(body.locate(non_finite(k, p), at));
+                }
+                positions.push(p);
+            }
+        } else if is_faces {
+            let strips = def.name == "tristrips";
+            // A polygon adds at least one triangle; a strip record can hold many.
+            if !strips {
+                faces.reserve(def.count);
+            }
+            for k in 0..def.count {
+                let at = body.offset();
+                let face = body.record(&fparser, def, k)?;
+                poly.clear();
+                for v in face.indices() {
+                    if strips && v == -1 {
+                        decode_strip(&poly, &mut faces);
+                        poly.clear();
+                        continue;
+                    }
+                    if v < 0 || v >= nv as i64 {
+                        let what = if strips { "triangle strip" } else { "face" };
+                        return Err(body.locate(
+                            FormatError::invalid(format!(
+                                "{what} {k} refers to vertex {v} but the file has {nv} vertices"
+                            )),
+                            at,
+                        ));
+                    }
+                    poly.push(v as u32);
+                }
+                if strips {
+                    decode_strip(&poly, &mut faces);
+                } else if face.len() < 3 {
+                    return Err(body.locate(
+                        FormatError::invalid(format!(
+                            "face {k} has {} vertices (a face needs at least 3)",
+                            face.len()
+                        )),
+                        at,
+                    ));
+                } else {
+                    for w in poly[1..].windows(2) {
+                        faces.push([poly[0], w[0], w[1]]);
+                    }
+                }
+            }
+        } else {
+            for k in 0..def.count {
+                body.record(&iparser, def, k)?;
+            }
+        }
+    }
+    if faces.is_empty() {
+        return Err(FormatError::invalid("the file has no faces"));
+    }
+    Ok(TriMesh { positions, faces })
+}
+
+/// Appends the triangles of strip `s`: `(s[i], s[i+1], s[i+2])`, every other one
+/// flipped to keep the orientation. Triangles with a repeated index are the zero-area
+/// "stitches" strip makers use to join strips, not faces, and are skipped.
+fn decode_strip(s: &[u32], faces: &mut Vec<[u32; 3]>) {
+    for (i, w) in s.windows(3).enumerate() {
+        let t = if i % 2 == 0 { [w[0], w[1], w[2]] } else { [w[1], w[0], w[2]] };
+        if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+            faces.push(t);
+        }
+    }
+}
+
+/// Whether vertex indices must be written as `uint` (more than `i32::MAX` vertices).
+fn index_type(mesh: &TriMesh) -> &'static str {
+    if mesh.positions.len() > i32::MAX as usize {
+        "uint"
+    } else {
+        "int"
+    }
+}
+
+fn write_header<W: Write>(
+    w: &mut W,
+    mesh: &TriMesh,
+    format: &str,
+    colors: bool,
+) -> std::io::Result<()> {
+    write!(
+        w,
+        "ply\nformat {format} 1.0\ncomment written by meshfix\nelement vertex {}\n\
+         property double x\nproperty double y\nproperty double z\nelement face {}\n\
+         property list uchar {} vertex_indices\n",
+        mesh.positions.len(),
+        mesh.faces.len(),
+        index_type(mesh)
+    )?;
+    if colors {
+        w.write_all(b"property uchar red\nproperty uchar green\nproperty uchar blue\n")?;
+    }
+    w.write_all(b"end_header\n")
+}
+
+fn write_binary<W: Write>(
+    w: &mut W,
+    mesh: &TriMesh,
+    colors: Option<&[[u8; 3]]>,
+) -> std::io::Result<()> {
+    write_header(w, mesh, "binary_little_endian", colors.is_some())?;
+    for p in &mesh.positions {
+        for c in p {
+            w.write_all(&c.to_le_bytes())?;
+        }
+    }
+    for (f, face) in mesh.faces.iter().enumerate() {
+        let mut rec = [0u8; 16];
+        rec[0] = 3;
+        for (k, v) in face.iter().enumerate() {
+            rec[1 + 4 * k..5 + 4 * k].copy_from_slice(&v.to_le_bytes());
+        }
+        let len = match colors.and_then(|c| c.get(f)) {
+            Some(rgb) => {
+                rec[13..16].copy_from_slice(rgb);
+                16
+            }
+            None => 13,
+        };
+        w.write_all(&rec[..len])?;
+    }
+    Ok(())
+}
+
+/// Writes `mesh` as binary little-endian PLY: `double` x y z, faces as a `uchar`-counted
+/// `int` list `vertex_indices` (`uint` beyond `i32::MAX` vertices). Lossless.
+pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
+    write_binary(w, mesh, None)
+}
+
+/// Writes `mesh` as binary PLY with a `red green blue` (uchar) colour per face, e.g. to
+/// show intersecting faces in red in MeshLab or Blender. `colors` has one entry per face.
+///
+/// Fails with `InvalidInput` if `colors.len() != mesh.faces.len()`.
+pub fn write_with_face_colors<W: Write>(
+    w: &mut W,
+    mesh: &TriMesh,
+    colors: &[[u8; 3]],
+) -> std::io::Result<()> {
+    if colors.len() != mesh.faces.len() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{} face colours for {} faces", colors.len(), mesh.faces.len()),
+        ));
+    }
+    write_binary(w, mesh, Some(colors))
+}
+
+/// Writes `mesh` as ASCII PLY, coordinates with full f64 precision (`{}` round-trips).
+pub fn write_ascii<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
+    write_header(w, mesh, "ascii", false)?;
+    for [x, y, z] in &mesh.positions {
+        writeln!(w, "{x} {y} {z}")?;
+    }
+    for [a, b, c] in &mesh.faces {
+        writeln!(w, "3 {a} {b} {c}")?;
+    }
     Ok(())
 }
