@@ -536,3 +536,236 @@ pub fn write_ascii<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::ErrorKind;
+    use crate::io::test_util::{assert_robust, assert_usable};
+
+    const ASCII: &[u8] = b"ply\nformat ascii 1.0\ncomment hand made\nelement vertex 4\n\
+        property float x\nproperty float y\nproperty float z\nproperty uchar red\n\
+        element face 2\nproperty list uchar int vertex_indices\nproperty float quality\n\
+        element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n\
+        0 0 0 255\n1 0 0 255\n1 1 0 255\n0 1 0.5 255\n4 0 1 2 3 0.5\n3 0 2 1 1.5\n0 1\n";
+
+    fn tetra() -> TriMesh {
+        TriMesh::new(
+            vec![[0.1, 0.0, -0.0], [1.0, 1.0 / 3.0, 0.0], [0.0, 1.0, 1e-300], [0.0, 0.0, 1e30]],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+    }
+
+    /// A binary PLY of `tetra()` with the given types, for either byte order.
+    fn binary(big: bool, coord: &str, count: &str, index: &str, name: &str) -> Vec<u8> {
+        let m = tetra();
+        let enc = if big { "binary_big_endian" } else { "binary_little_endian" };
+        let mut v = format!(
+            "ply\nformat {enc} 1.0\nelement vertex 4\nproperty {coord} x\nproperty {coord} y\n\
+             property {coord} z\nelement face 4\nproperty list {count} {index} {name}\nend_header\n"
+        )
+        .into_bytes();
+        let put = |v: &mut Vec<u8>, le: &[u8]| {
+            if big {
+                v.extend(le.iter().rev());
+            } else {
+                v.extend_from_slice(le);
+            }
+        };
+        for p in &m.positions {
+            for &c in p {
+                match coord {
+                    "float" => put(&mut v, &(c as f32).to_le_bytes()),
+                    "double" => put(&mut v, &c.to_le_bytes()),
+                    "int" => put(&mut v, &(c as i32).to_le_bytes()),
+                    _ => unreachable!(),
+                }
+            }
+        }
+        for f in &m.faces {
+            match count {
+                "uchar" => v.push(3),
+                "int" => put(&mut v, &3i32.to_le_bytes()),
+                "ushort" => put(&mut v, &3u16.to_le_bytes()),
+                _ => unreachable!(),
+            }
+            for &i in f {
+                match index {
+                    "int" => put(&mut v, &(i as i32).to_le_bytes()),
+                    "uint" => put(&mut v, &i.to_le_bytes()),
+                    "uchar" => v.push(i as u8),
+                    "short" => put(&mut v, &(i as i16).to_le_bytes()),
+                    _ => unreachable!(),
+                }
+            }
+        }
+        v
+    }
+
+    fn err(bytes: &[u8]) -> FormatError {
+        read(bytes).expect_err("must be an error")
+    }
+
+    #[test]
+    fn reads_ascii_with_extra_properties_and_elements() {
+        let m = read(ASCII).expect("valid");
+        assert_eq!(m.positions.len(), 4);
+        assert_eq!(m.positions[3], [0.0, 1.0, 0.5]);
+        assert_eq!(m.faces, vec![[0, 1, 2], [0, 2, 3], [0, 2, 1]]);
+    }
+
+    #[test]
+    fn reads_binary_in_every_type_and_byte_order() {
+        let want = tetra();
+        for big in [false, true] {
+            for (coord, count, index) in [
+                ("float", "uchar", "int"),
+                ("double", "uchar", "uint"),
+                ("double", "int", "uchar"),
+                ("int", "ushort", "short"),
+            ] {
+                for name in ["vertex_indices", "vertex_index"] {
+                    let b = binary(big, coord, count, index, name);
+                    let m = read(&b).unwrap_or_else(|e| panic!("{coord} {count} {index}: {e}"));
+                    assert_eq!(m.faces, want.faces);
+                    let round = |c: f64| match coord {
+                        "float" => c as f32 as f64,
+                        "int" => c as i32 as f64,
+                        _ => c,
+                    };
+                    for (a, b) in m.positions.iter().zip(&want.positions) {
+                        assert_eq!(*a, b.map(round));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn reads_triangle_strips() {
+        let src = b"ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\n\
+            property float y\nproperty float z\nelement tristrips 1\n\
+            property list int int vertex_indices\nend_header\n\
+            0 0 0\n1 0 0\n0 1 0\n1 1 0\n2 1 0\n9 0 1 2 3 -1 1 3 3 4\n";
+        let m = read(src).expect("valid");
+        // Strip 0 1 2 3 gives (0,1,2) and (2,1,3); strip 1 3 3 4 only stitches.
+        assert_eq!(m.faces, vec![[0, 1, 2], [2, 1, 3]]);
+    }
+
+    #[test]
+    fn header_errors() {
+        assert!(err(b"").message.contains("not a PLY file"));
+        assert!(err(b"OFF\n").message.contains("not a PLY file"));
+        let e = err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
+        assert!(e.message.contains("bad PLY header"), "{e}");
+        let e = err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty flot x\nend_header\n");
+        assert!(e.message.contains("bad PLY header"), "{e}");
+        assert_eq!(e.line, Some(4));
+        let e = err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n\
+            property float y\nend_header\n0 0\n");
+        assert_eq!(e.kind, ErrorKind::InvalidMesh);
+        assert!(e.message.contains("no 'z' property"), "{e}");
+        let e = err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n\
+            property float y\nproperty float z\nend_header\n0 0 0\n");
+        assert!(e.message.contains("no 'face' element"), "{e}");
+    }
+
+    #[test]
+    fn huge_header_count_is_refused_before_allocating() {
+        let mut b = binary(false, "float", "uchar", "int", "vertex_indices");
+        let text = String::from_utf8_lossy(&b).replace("element vertex 4", "element vertex 4000000000");
+        b = text.into_bytes();
+        let e = err(&b);
+        assert_eq!(e.kind, ErrorKind::Parse);
+        assert!(e.message.contains("claims 4000000000 'vertex' and 4 'face' elements"), "{e}");
+        let e = err(b"ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\n\
+            property float y\nproperty float z\nelement face 1\n\
+            property list uchar int vertex_indices\nend_header\n0 0 0\n");
+        assert!(e.message.contains("claims 99999999999 'vertex'"), "{e}");
+    }
+
+    #[test]
+    fn truncated_binary() {
+        let b = binary(false, "float", "uchar", "int", "vertex_indices");
+        // Drop the last face's last byte: the counts still fit, the record does not.
+        let e = err(&b[..b.len() - 1]);
+        assert!(e.message.contains("ends inside 'face' element 3 of 4"), "{e}");
+        assert_eq!(e.offset, Some((b.len() - 13) as u64));
+    }
+
+    #[test]
+    fn bad_values() {
+        let nan = ASCII.to_vec();
+        // ply-rs-bw's ASCII grammar refuses the word `nan` (a parse error on its line);
+        // an overflowing number reads as infinity.
+        let s = String::from_utf8_lossy(&nan).replace("1 1 0 255", "1 nan 0 255");
+        let e = err(s.as_bytes());
+        assert_eq!((e.kind, e.line), (ErrorKind::Parse, Some(18)), "{e}");
+        let s = String::from_utf8_lossy(&nan).replace("1 1 0 255", "1 1e999 0 255");
+        let e = err(s.as_bytes());
+        assert_eq!(e.kind, ErrorKind::InvalidMesh, "{e}");
+        assert_eq!(e.message, "vertex 2 has a non-finite coordinate (inf)");
+        assert_eq!(e.line, Some(18));
+        let s = String::from_utf8_lossy(ASCII).replace("3 0 2 1 1.5", "3 0 2 4 1.5");
+        let e = err(s.as_bytes());
+        assert_eq!(e.message, "face 1 refers to vertex 4 but the file has 4 vertices");
+        assert_eq!(e.line, Some(21));
+        let s = String::from_utf8_lossy(ASCII).replace("3 0 2 1 1.5", "3 0 -2 1 1.5");
+        assert!(err(s.as_bytes()).message.contains("refers to vertex -2"));
+        let s = String::from_utf8_lossy(ASCII).replace("3 0 2 1 1.5", "2 0 2 1.5");
+        assert!(err(s.as_bytes()).message.contains("face 1 has 2 vertices"));
+        let s = String::from_utf8_lossy(ASCII).replace("3 0 2 1 1.5", "3 0 zwei 1 1.5");
+        let e = err(s.as_bytes());
+        assert_eq!(e.kind, ErrorKind::Parse);
+        assert_eq!(e.line, Some(21));
+        // A binary float infinity, located by byte offset.
+        let mut b = binary(false, "float", "uchar", "int", "vertex_indices");
+        let body = b.len() - 4 * 12 - 4 * 13;
+        b[body + 12 + 4..body + 12 + 8].copy_from_slice(&f32::INFINITY.to_le_bytes());
+        let e = err(&b);
+        assert_eq!(e.message, "vertex 1 has a non-finite coordinate (inf)");
+        assert_eq!(e.offset, Some((body + 12) as u64));
+        // An index out of range in binary.
+        let mut b = binary(false, "float", "uchar", "int", "vertex_indices");
+        let last = b.len() - 4;
+        b[last..].copy_from_slice(&7i32.to_le_bytes());
+        let e = err(&b);
+        assert_eq!(e.message, "face 3 refers to vertex 7 but the file has 4 vertices");
+        assert_eq!(e.offset, Some((b.len() - 13) as u64));
+    }
+
+    #[test]
+    fn garbage_never_panics() {
+        assert_robust(read, ASCII);
+        assert_robust(read, &binary(false, "float", "uchar", "int", "vertex_indices"));
+        assert_robust(read, &binary(true, "double", "int", "uint", "vertex_index"));
+    }
+
+    fn assert_same(a: &TriMesh, b: &TriMesh) {
+        assert_eq!(a.faces, b.faces);
+        assert_eq!(a.positions.len(), b.positions.len());
+        for (p, q) in a.positions.iter().zip(&b.positions) {
+            assert_eq!(p.map(f64::to_bits), q.map(f64::to_bits));
+        }
+    }
+
+    #[test]
+    fn round_trips() {
+        let m = tetra();
+        let mut buf = Vec::new();
+        write(&mut buf, &m).expect("write");
+        assert_same(&read(&buf).expect("binary back"), &m);
+        let mut buf = Vec::new();
+        write_ascii(&mut buf, &m).expect("write");
+        assert_same(&read(&buf).expect("ascii back"), &m);
+        let colors = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [1, 2, 3]];
+        let mut buf = Vec::new();
+        write_with_face_colors(&mut buf, &m, &colors).expect("write");
+        let back = read(&buf).expect("coloured back");
+        assert_usable(&back);
+        assert_same(&back, &m);
+        assert!(buf.ends_with(&[3, 1, 0, 0, 0, 2, 0, 0, 0, 3, 0, 0, 0, 1, 2, 3]));
+        let mut buf = Vec::new();
+        assert!(write_with_face_colors(&mut buf, &m, &colors[..2]).is_err());
+    }
+}
