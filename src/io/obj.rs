@@ -1,16 +1,419 @@
-//! obj reader and writer (placeholder).
+//! Wavefront OBJ reader (through `tobj`) and writer.
+//!
+//! `tobj` is used only through [`tobj::load_obj_buf`] with a material loader that
+//! refuses every request without touching the file system: a mesh file must never make
+//! meshfix open another file (`mtllib /dev/zero`, `mtllib /etc/passwd`), and materials
+//! do not matter for geometry.
+//!
+//! `tobj` does not return the file's vertex list: it splits the file into a model per
+//! `o`/`g` (and per `usemtl` change), and each model holds only the vertices its faces
+//! use, renumbered in order of first use. We need the file's `v` lines in file order,
+//! unreferenced ones included, with the file's indexing. So before handing the bytes to
+//! `tobj` we (1) comment out `o`, `g`, `usemtl` and `l` lines (one model; polylines are
+//! not faces, and `tobj` would triangulate an `l` with three or more points), and
+//! (2) put a synthetic first face `f 1 2 … N` in front, using all N vertices in order.
+//! `tobj` then numbers vertex `i` of the file as `i`, and the faces after the synthetic
+//! one's triangles are the file's faces with the file's (0-based) indices. Positive face
+//! indices are checked by `tobj` only when the model is exported, after every `v` line,
+//! so the synthetic face is valid wherever the `v` lines are; negative (relative)
+//! indices are resolved as the file has them.
+//!
+//! `tobj` errors carry no line number, so on an error (and for a non-finite
+//! coordinate, which `tobj` accepts) a cheap scan of the lines finds the offending one.
+//! Messages number vertices and faces from 1, as OBJ itself does.
 
+use std::io::Write;
+
+use tobj::{LoadError, LoadOptions};
+
+use super::text::{lines, parse_f64, show, tokens};
 use crate::error::FormatError;
 use crate::mesh::TriMesh;
 
-/// Parses a whole obj file.
-pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
-    let _ = bytes;
-    Err(FormatError::parse("not implemented"))
+/// The first token of `line`.
+fn keyword(line: &[u8]) -> &[u8] {
+    tokens(line).next().unwrap_or_default()
 }
 
-/// Placeholder writer.
-pub fn write<W: std::io::Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
-    let _ = (w, mesh);
+/// Parses a whole OBJ file.
+///
+/// Returns the `v` lines in file order and the faces fan-triangulated (`f v`, `f v/vt`,
+/// `f v//vn`, `f v/vt/vn`, negative indices relative to the vertices read so far); no
+/// welding, unreferenced vertices kept. Points, lines, texture coordinates, normals and
+/// materials are ignored.
+pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
+    // Pass 1: count the vertices, check the faces' arity, find the lines to hide.
+    let mut nv = 0usize;
+    let mut nf = 0usize;
+    let mut hide = Vec::new();
+    for (no, off, line) in lines(bytes) {
+        let kw = keyword(line);
+        match kw {
+            b"v" => nv += 1,
+            b"f" => {
+                nf += 1;
+                let n = tokens(line).count() - 1;
+                if n < 3 {
+                    return Err(FormatError::invalid(format!(
+                        "face {nf} has {n} vertices (a face needs at least 3)"
+                    ))
+                    .at_line(no));
+                }
+            }
+            b"o" | b"g" | b"usemtl" | b"l" => {
+                let start = line.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);
+                hide.push(off + start);
+            }
+            _ => {}
+        }
+    }
+    if nf == 0 {
+        return Err(FormatError::invalid("the file has no faces ('f' lines)"));
+    }
+    if nv > u32::MAX as usize {
+        return Err(FormatError::invalid(format!("too many vertices ({nv})")));
+    }
+
+    let synthetic = synthetic_face(nv);
+    let mut feed = Vec::with_capacity(synthetic.len() + bytes.len());
+    feed.extend_from_slice(&synthetic);
+    feed.extend_from_slice(bytes);
+    for off in hide {
+        feed[synthetic.len() + off] = b'#';
+    }
+
+    let options = LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    // Refuse every material library: never open a file a mesh names.
+    let refuse = |_: &std::path::Path| Err(LoadError::OpenFileFailed);
+    let (models, _materials) = tobj::load_obj_buf(&mut &feed[..], &options, refuse)
+        .map_err(|e| locate(bytes, &e))?;
+
+    let synthetic_tris = if nv >= 3 { nv - 2 } else { 1 };
+    let mut models = models.into_iter();
+    let (Some(model), None) = (models.next(), models.next()) else {
+        return Err(FormatError::parse("internal: tobj returned more than one model"));
+    };
+    let mesh = model.mesh;
+    if mesh.positions.len() != 3 * nv || mesh.indices.len() < 3 * synthetic_tris {
+        return Err(FormatError::parse(format!(
+            "internal: tobj returned {} coordinates for {nv} vertices",
+            mesh.positions.len()
+        )));
+    }
+    let positions: Vec<[f64; 3]> =
+        mesh.positions.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    if let Some(k) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        let p = positions[k];
+        let bad = p.iter().copied().find(|c| !c.is_finite()).unwrap_or(f64::NAN);
+        let e = FormatError::invalid(format!(
+            "vertex {} has a non-finite coordinate ({bad})",
+            k + 1
+        ));
+        return Err(match nth_line(bytes, b"v", k) {
+            Some(no) => e.at_line(no),
+            None => e,
+        });
+    }
+    let faces = mesh.indices[3 * synthetic_tris..]
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    Ok(TriMesh { positions, faces })
+}
+
+/// The synthetic first face that makes `tobj` number the vertices as the file does.
+/// With fewer than 3 vertices it repeats one (one triangle, dropped afterwards).
+fn synthetic_face(nv: usize) -> Vec<u8> {
+    use std::fmt::Write as _;
+    let mut s = String::from("f");
+    match nv {
+        0 => return Vec::new(),
+        1 => s.push_str(" 1 1 1"),
+        2 => s.push_str(" 1 2 2"),
+        _ => {
+            for i in 1..=nv {
+                let _ = write!(s, " {i}");
+            }
+        }
+    }
+    s.push('\n');
+    s.into_bytes()
+}
+
+/// The line of the `k`-th (0-based) line whose keyword is `kw`.
+fn nth_line(bytes: &[u8], kw: &[u8], k: usize) -> Option<u64> {
+    lines(bytes).filter(|(_, _, l)| keyword(l) == kw).nth(k).map(|(no, _, _)| no)
+}
+
+/// Turns a `tobj` error into a located [`FormatError`], scanning for the line at fault.
+fn locate(bytes: &[u8], e: &LoadError) -> FormatError {
+    let found = match e {
+        LoadError::ReadError => lines(bytes)
+            .find(|(_, _, l)| std::str::from_utf8(l).is_err())
+            .map(|(no, _, _)| (no, "the line is not valid UTF-8 text".to_owned())),
+        LoadError::PositionParseError => bad_numbers(bytes, b"v", 3),
+        LoadError::NormalParseError => bad_numbers(bytes, b"vn", 3),
+        LoadError::TexcoordParseError => bad_numbers(bytes, b"vt", 2),
+        LoadError::ScalingByZeroError => lines(bytes)
+            .find(|(_, _, l)| {
+                let t: Vec<&[u8]> = tokens(l).collect();
+                t.first() == Some(&&b"v"[..])
+                    && t.len() == 5
+                    && parse_f64(t[4], "").is_ok_and(|w| w == 0.0)
+            })
+            .map(|(no, _, _)| (no, "vertex has weight w = 0".to_owned())),
+        LoadError::ColorParseError => lines(bytes)
+            .find(|(_, _, l)| keyword(l) == b"v" && ![4, 5, 7].contains(&tokens(l).count()))
+            .map(|(no, _, _)| {
+                (no, "vertex line needs x y z, x y z w or x y z r g b".to_owned())
+            }),
+        LoadError::FaceParseError
+        | LoadError::FaceVertexOutOfBounds
+        | LoadError::FaceTexCoordOutOfBounds
+        | LoadError::FaceNormalOutOfBounds => bad_face(bytes),
+        LoadError::FaceColorOutOfBounds => Some((
+            0,
+            "some vertices have colours (x y z r g b) and others do not".to_owned(),
+        )),
+        _ => None,
+    };
+    let kind_invalid = matches!(
+        e,
+        LoadError::FaceVertexOutOfBounds
+            | LoadError::FaceTexCoordOutOfBounds
+            | LoadError::FaceNormalOutOfBounds
+            | LoadError::ScalingByZeroError
+    );
+    let make = |msg: String| {
+        if kind_invalid {
+            FormatError::invalid(msg)
+        } else {
+            FormatError::parse(msg)
+        }
+    };
+    match found {
+        Some((0, msg)) => make(msg),
+        Some((no, msg)) => make(msg).at_line(no),
+        None => make(format!("OBJ: {e}")),
+    }
+}
+
+/// The first `kw` line whose first `n` values are missing or not numbers.
+fn bad_numbers(bytes: &[u8], kw: &[u8], n: usize) -> Option<(u64, String)> {
+    lines(bytes).find_map(|(no, _, l)| {
+        if keyword(l) != kw {
+            return None;
+        }
+        let vals: Vec<&[u8]> = tokens(l).skip(1).take(n).collect();
+        if vals.len() < n {
+            return Some((no, format!("'{}' line needs {n} numbers", show(kw))));
+        }
+        vals.iter()
+            .find_map(|t| parse_f64(t, &format!("'{}' line", show(kw))).err())
+            .map(|e| (no, e.message))
+    })
+}
+
+/// The first face with an unparsable or out-of-range index, resolving relative indices
+/// as `tobj` does (against the counts read so far; positive ones against the totals).
+fn bad_face(bytes: &[u8]) -> Option<(u64, String)> {
+    let kinds: [&[u8]; 3] = [b"v", b"vt", b"vn"];
+    let mut totals = [0i64; 3];
+    for (_, _, l) in lines(bytes) {
+        if let Some(i) = kinds.iter().position(|k| keyword(l) == *k) {
+            totals[i] += 1;
+        }
+    }
+    let names = ["vertex", "texture coordinate", "normal"];
+    let plurals = ["vertices", "texture coordinates", "normals"];
+    let mut so_far = [0i64; 3];
+    let mut face = 0usize;
+    for (no, _, l) in lines(bytes) {
+        let kw = keyword(l);
+        if let Some(i) = kinds.iter().position(|k| kw == *k) {
+            so_far[i] += 1;
+            continue;
+        }
+        if kw != b"f" {
+            continue;
+        }
+        face += 1;
+        for corner in tokens(l).skip(1) {
+            let parts: Vec<&[u8]> = corner.split(|&b| b == b'/').collect();
+            if parts.len() > 3 {
+                return Some((no, format!("face {face}: '{}' is not v/vt/vn", show(corner))));
+            }
+            for (slot, part) in parts.iter().enumerate() {
+                if part.is_empty() && slot > 0 {
+                    continue;
+                }
+                let Some(x) = std::str::from_utf8(part).ok().and_then(|s| s.parse::<i64>().ok())
+                else {
+                    return Some((
+                        no,
+                        format!("face {face}: '{}' is not a valid index", show(corner)),
+                    ));
+                };
+                let resolved = if x < 0 { so_far[slot] + x + 1 } else { x };
+                if resolved < 1 || resolved > totals[slot] {
+                    return Some((
+                        no,
+                        format!(
+                            "face {face} refers to {} {x} but the file has {} {}",
+                            names[slot], totals[slot], plurals[slot]
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Writes `mesh` as OBJ: `v x y z` with full f64 precision (`{}` round-trips), then
+/// `f a b c` with 1-based indices.
+pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
+    writeln!(w, "# written by meshfix")?;
+    for [x, y, z] in &mesh.positions {
+        writeln!(w, "v {x} {y} {z}")?;
+    }
+    for [a, b, c] in &mesh.faces {
+        writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::ErrorKind;
+    use crate::io::test_util::{assert_robust, assert_usable};
+
+    const QUADS: &[u8] = b"# two groups\nmtllib cube.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n\
+        vt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\no first\nusemtl red\nf 1/1/1 2/2/1 3/3/1 4/1/1\n\
+        v 5 5 5\ng second\nusemtl blue\nv 0 0 1\nf 1//1 2//1 6//1\nf -3 -2 -1\nl 1 2 3\n";
+
+    fn err(bytes: &[u8]) -> FormatError {
+        read(bytes).expect_err("must be an error")
+    }
+
+    #[test]
+    fn keeps_file_order_and_indexing_across_groups() {
+        let m = read(QUADS).expect("valid");
+        assert_eq!(
+            m.positions,
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [5.0, 5.0, 5.0],
+                [0.0, 0.0, 1.0]
+            ]
+        );
+        // Quad fanned, `v//vn`, relative indices; vertex 5 is unreferenced but kept;
+        // the `l` polyline is not a face.
+        assert_eq!(m.faces, vec![[0, 1, 2], [0, 2, 3], [0, 1, 5], [3, 4, 5]]);
+        assert_usable(&m);
+    }
+
+    #[test]
+    fn tiny_vertex_counts_and_crlf() {
+        let m = read(b"v 0 0 0\r\nv 1 0 0\r\nf 1 2 2\r\n").expect("valid");
+        assert_eq!((m.positions.len(), m.faces), (2, vec![[0, 1, 1]]));
+        let m = read(b"v 0 0 0\nf 1 1 1\n").expect("valid");
+        assert_eq!(m.faces, vec![[0, 0, 0]]);
+        let m = read(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").expect("valid");
+        assert_eq!(m.faces, vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn full_precision_and_weights() {
+        let m = read(b"v 0.1 1e-300 -2.5e10\nv 2 4 6 2\nv 0 1 0\nf 1 2 3\n").expect("valid");
+        assert_eq!(m.positions[0], [0.1, 1e-300, -2.5e10]);
+        assert_eq!(m.positions[1], [1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn never_opens_material_files() {
+        for lib in ["/etc/passwd", "/dev/zero", "../../../../etc/shadow", "nonexistent.mtl"] {
+            let src = format!("mtllib {lib}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n");
+            let m = read(src.as_bytes()).expect("geometry loads");
+            assert_eq!(m.faces.len(), 1);
+        }
+    }
+
+    #[test]
+    fn errors_with_lines() {
+        let e = err(b"");
+        assert_eq!(e.kind, ErrorKind::InvalidMesh);
+        let e = err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+        assert!(e.message.contains("no faces"), "{e}");
+        let e = err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n");
+        assert_eq!(e.kind, ErrorKind::InvalidMesh);
+        assert_eq!(e.message, "face 1 refers to vertex 4 but the file has 3 vertices");
+        assert_eq!(e.line, Some(4));
+        let e = err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 0\n");
+        assert!(e.message.contains("face 2 refers to vertex 0"), "{e}");
+        assert_eq!(e.line, Some(5));
+        let e = err(b"v 0 0 0\nv 1 0 0\nf -3 1 2\nv 0 1 0\n");
+        assert!(e.message.contains("refers to vertex -3"), "{e}");
+        assert_eq!(e.line, Some(3));
+        let e = err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/5 2 3\nvt 0 0\n");
+        assert!(e.message.contains("texture coordinate 5"), "{e}");
+        let e = err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n");
+        assert_eq!(e.message, "face 1 has 2 vertices (a face needs at least 3)");
+        assert_eq!(e.line, Some(4));
+        let e = err(b"v 0 0 0\nv 1 zero 0\nv 0 1 0\nf 1 2 3\n");
+        assert_eq!(e.kind, ErrorKind::Parse);
+        assert!(e.message.contains("'zero' is not a number"), "{e}");
+        assert_eq!(e.line, Some(2));
+        let e = err(b"v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n");
+        assert_eq!(e.line, Some(2));
+        let e = err(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n");
+        assert!(e.message.contains("'x' is not a valid index"), "{e}");
+        assert_eq!(e.line, Some(4));
+        let e = err(b"v 0 0 0\nv 1 0 0 0\nv 0 1 0\nf 1 2 3\n");
+        assert_eq!(e.line, Some(2));
+        let e = err(b"v 0 0 0\n\xff\xfe\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        assert!(e.message.contains("UTF-8"), "{e}");
+        assert_eq!(e.line, Some(2));
+    }
+
+    #[test]
+    fn non_finite_coordinates() {
+        let e = err(b"v 0 0 0\n# c\nv 1 0 inf\nv 0 1 0\nf 1 2 3\n");
+        assert_eq!(e.kind, ErrorKind::InvalidMesh);
+        assert_eq!(e.message, "vertex 2 has a non-finite coordinate (inf)");
+        assert_eq!(e.line, Some(3));
+        let e = err(b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n");
+        assert_eq!(e.line, Some(3));
+    }
+
+    #[test]
+    fn garbage_never_panics() {
+        assert_robust(read, QUADS);
+        assert_robust(read, b"v 1 2 3\nv 4 5 6\nv 7 8 9 1\nvn 0 0 1\nf 1//1 -2//1 3//1\n");
+    }
+
+    #[test]
+    fn round_trip() {
+        let m = TriMesh::new(
+            vec![[0.1, -2.0 / 3.0, 1e-310], [1e300, 0.0, -0.0], [std::f64::consts::PI, 1.0, 2.0]],
+            vec![[0, 1, 2], [2, 1, 0]],
+        );
+        let mut buf = Vec::new();
+        write(&mut buf, &m).expect("write");
+        let back = read(&buf).expect("read back");
+        assert_eq!(back.faces, m.faces);
+        for (a, b) in back.positions.iter().zip(&m.positions) {
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        }
+    }
 }
