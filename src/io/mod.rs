@@ -172,3 +172,92 @@ pub(crate) mod test_util {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> TriMesh {
+        TriMesh::new(
+            vec![[0.1, 0.2, 0.3], [1.0, 0.0, 0.0], [0.0, 1.0 / 3.0, 0.0], [0.0, 0.0, 1.0]],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+    }
+
+    #[test]
+    fn write_then_read_every_format() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let m = sample();
+        for format in [Format::Obj, Format::Ply, Format::Stl, Format::Off] {
+            let path = dir.path().join(format!("out.{}", format.extension().to_uppercase()));
+            write(&path, &m, format).expect("write");
+            let back = read(&path).expect("read");
+            assert_eq!(back.faces.len(), m.faces.len());
+            let written = as_written(&m, format);
+            if format == Format::Stl {
+                assert_eq!(back.positions.len(), 3 * m.faces.len());
+                for (f, face) in m.faces.iter().enumerate() {
+                    for k in 0..3 {
+                        let want = written.positions[face[k] as usize];
+                        assert_eq!(back.positions[3 * f + k], want);
+                    }
+                }
+                assert_ne!(written.positions[0], m.positions[0]);
+            } else {
+                assert_eq!(back, written);
+                assert_eq!(written, m);
+            }
+        }
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+    }
+
+    #[test]
+    fn read_errors_name_the_path() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("bad.off");
+        std::fs::write(&path, b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").expect("write");
+        let e = read(&path).expect_err("bad index");
+        assert_eq!(e.kind(), crate::ErrorKind::InvalidMesh);
+        assert_eq!(e.line(), Some(6));
+        assert!(e.to_string().contains("bad.off"), "{e}");
+        let e = read(&dir.path().join("empty.stl")).expect_err("missing");
+        assert_eq!(e.kind(), crate::ErrorKind::Io);
+        let e = read(&dir.path().join("x.txt")).expect_err("extension");
+        assert_eq!(e.kind(), crate::ErrorKind::Parse);
+        assert!(read_bytes(b"", Format::Ply).is_err());
+    }
+
+    /// Every mesh in the shared test set reads with the vertex and face counts that
+    /// `SOURCES.md` lists ("file V" and "F").
+    #[test]
+    fn shared_meshes_match_sources_md() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes"));
+        let Ok(table) = std::fs::read_to_string(dir.join("SOURCES.md")) else {
+            eprintln!("note: {} not found; skipping the shared-mesh check", dir.display());
+            return;
+        };
+        let mut checked = 0;
+        for row in table.lines().filter(|l| l.starts_with("| ")) {
+            let cols: Vec<&str> = row.split('|').map(str::trim).collect();
+            let (name, file_v, f) = (cols[1], cols[5], cols[7]);
+            let (Ok(file_v), Ok(f)) = (file_v.parse::<usize>(), f.parse::<usize>()) else {
+                continue;
+            };
+            let m = read(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!((m.positions.len(), m.faces.len()), (file_v, f), "{name}");
+            assert!(m.faces.iter().flatten().all(|&v| (v as usize) < m.positions.len()));
+            checked += 1;
+        }
+        let files = std::fs::read_dir(dir)
+            .expect("meshes dir")
+            .flatten()
+            .filter(|e| Format::from_path(&e.path()).is_some())
+            .count();
+        assert_eq!(checked, files, "every mesh file has a SOURCES.md row");
+    }
+}
