@@ -22,7 +22,9 @@ use crate::error::{Error, FormatError, Result};
 use crate::mesh::TriMesh;
 
 /// A mesh file format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
     /// Wavefront OBJ (text).
@@ -66,8 +68,8 @@ impl Format {
 
 /// Reads the mesh at `path`, choosing the reader by extension.
 pub fn read(path: &Path) -> Result<TriMesh> {
-    let format =
-        Format::from_path(path).ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
+    let format = Format::from_path(path)
+        .ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     read_bytes(&bytes, format).map_err(|e| Error::format(path, e))
 }
@@ -113,7 +115,11 @@ pub fn write_to(
 pub fn as_written(mesh: &TriMesh, format: Format) -> TriMesh {
     match format {
         Format::Stl => TriMesh {
-            positions: mesh.positions.iter().map(|p| p.map(|c| c as f32 as f64)).collect(),
+            positions: mesh
+                .positions
+                .iter()
+                .map(|p| p.map(|c| c as f32 as f64))
+                .collect(),
             faces: mesh.faces.clone(),
         },
         Format::Obj | Format::Ply | Format::Off => mesh.clone(),
@@ -164,7 +170,11 @@ pub(crate) mod test_util {
                 }
                 let i = (next() % v.len() as u64) as usize;
                 let r = next();
-                v[i] = if r % 2 == 0 { r as u8 } else { special[(r / 2) as usize % special.len()] };
+                v[i] = if r % 2 == 0 {
+                    r as u8
+                } else {
+                    special[(r / 2) as usize % special.len()]
+                };
             }
             if let Ok(m) = read(&v) {
                 assert_usable(&m);
@@ -179,7 +189,12 @@ mod tests {
 
     fn sample() -> TriMesh {
         TriMesh::new(
-            vec![[0.1, 0.2, 0.3], [1.0, 0.0, 0.0], [0.0, 1.0 / 3.0, 0.0], [0.0, 0.0, 1.0]],
+            vec![
+                [0.1, 0.2, 0.3],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0 / 3.0, 0.0],
+                [0.0, 0.0, 1.0],
+            ],
             vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
         )
     }
@@ -189,7 +204,8 @@ mod tests {
         let dir = tempfile::tempdir().expect("tempdir");
         let m = sample();
         for format in [Format::Obj, Format::Ply, Format::Stl, Format::Off] {
-            let path = dir.path().join(format!("out.{}", format.extension().to_uppercase()));
+            let path =
+                dir.path().join(format!("out.{}", format.extension().to_uppercase()));
             write(&path, &m, format).expect("write");
             let back = read(&path).expect("read");
             assert_eq!(back.faces.len(), m.faces.len());
@@ -197,9 +213,11 @@ mod tests {
             if format == Format::Stl {
                 assert_eq!(back.positions.len(), 3 * m.faces.len());
                 for (f, face) in m.faces.iter().enumerate() {
-                    for k in 0..3 {
-                        let want = written.positions[face[k] as usize];
-                        assert_eq!(back.positions[3 * f + k], want);
+                    for (k, &v) in face.iter().enumerate() {
+                        assert_eq!(
+                            back.positions[3 * f + k],
+                            written.positions[v as usize]
+                        );
                     }
                 }
                 assert_ne!(written.positions[0], m.positions[0]);
@@ -220,7 +238,8 @@ mod tests {
     fn read_errors_name_the_path() {
         let dir = tempfile::tempdir().expect("tempdir");
         let path = dir.path().join("bad.off");
-        std::fs::write(&path, b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").expect("write");
+        std::fs::write(&path, b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n")
+            .expect("write");
         let e = read(&path).expect_err("bad index");
         assert_eq!(e.kind(), crate::ErrorKind::InvalidMesh);
         assert_eq!(e.line(), Some(6));
@@ -238,14 +257,18 @@ mod tests {
     fn shared_meshes_match_sources_md() {
         let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes"));
         let Ok(table) = std::fs::read_to_string(dir.join("SOURCES.md")) else {
-            eprintln!("note: {} not found; skipping the shared-mesh check", dir.display());
+            eprintln!(
+                "note: {} not found; skipping the shared-mesh check",
+                dir.display()
+            );
             return;
         };
         let mut checked = 0;
         for row in table.lines().filter(|l| l.starts_with("| ")) {
             let cols: Vec<&str> = row.split('|').map(str::trim).collect();
             let (name, file_v, f) = (cols[1], cols[5], cols[7]);
-            let (Ok(file_v), Ok(f)) = (file_v.parse::<usize>(), f.parse::<usize>()) else {
+            let (Ok(file_v), Ok(f)) = (file_v.parse::<usize>(), f.parse::<usize>())
+            else {
                 continue;
             };
             let m = read(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -61,7 +61,8 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
                 }
             }
             b"o" | b"g" | b"usemtl" | b"l" => {
-                let start = line.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);
+                let start =
+                    line.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);
                 hide.push(off + start);
             }
             _ => {}
@@ -87,7 +88,6 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     // Refuse every material library: never open a file a mesh names.
     let refuse = |_: &std::path::Path| Err(LoadError::OpenFileFailed);
@@ -169,7 +169,9 @@ fn locate(bytes: &[u8], e: &LoadError) -> FormatError {
             })
             .map(|(no, _, _)| (no, "vertex has weight w = 0".to_owned())),
         LoadError::ColorParseError => lines(bytes)
-            .find(|(_, _, l)| keyword(l) == b"v" && ![4, 5, 7].contains(&tokens(l).count()))
+            .find(|(_, _, l)| {
+                keyword(l) == b"v" && ![4, 5, 7].contains(&tokens(l).count())
+            })
             .map(|(no, _, _)| {
                 (no, "vertex line needs x y z, x y z w or x y z r g b".to_owned())
             }),
@@ -247,13 +249,17 @@ fn bad_face(bytes: &[u8]) -> Option<(u64, String)> {
         for corner in tokens(l).skip(1) {
             let parts: Vec<&[u8]> = corner.split(|&b| b == b'/').collect();
             if parts.len() > 3 {
-                return Some((no, format!("face {face}: '{}' is not v/vt/vn", show(corner))));
+                return Some((
+                    no,
+                    format!("face {face}: '{}' is not v/vt/vn", show(corner)),
+                ));
             }
             for (slot, part) in parts.iter().enumerate() {
                 if part.is_empty() && slot > 0 {
                     continue;
                 }
-                let Some(x) = std::str::from_utf8(part).ok().and_then(|s| s.parse::<i64>().ok())
+                let Some(x) =
+                    std::str::from_utf8(part).ok().and_then(|s| s.parse::<i64>().ok())
                 else {
                     return Some((
                         no,
@@ -335,15 +341,19 @@ mod tests {
 
     #[test]
     fn full_precision_and_weights() {
-        let m = read(b"v 0.1 1e-300 -2.5e10\nv 2 4 6 2\nv 0 1 0\nf 1 2 3\n").expect("valid");
+        let m =
+            read(b"v 0.1 1e-300 -2.5e10\nv 2 4 6 2\nv 0 1 0\nf 1 2 3\n").expect("valid");
         assert_eq!(m.positions[0], [0.1, 1e-300, -2.5e10]);
         assert_eq!(m.positions[1], [1.0, 2.0, 3.0]);
     }
 
     #[test]
     fn never_opens_material_files() {
-        for lib in ["/etc/passwd", "/dev/zero", "../../../../etc/shadow", "nonexistent.mtl"] {
-            let src = format!("mtllib {lib}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n");
+        for lib in
+            ["/etc/passwd", "/dev/zero", "../../../../etc/shadow", "nonexistent.mtl"]
+        {
+            let src =
+                format!("mtllib {lib}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n");
             let m = read(src.as_bytes()).expect("geometry loads");
             assert_eq!(m.faces.len(), 1);
         }
@@ -399,13 +409,20 @@ mod tests {
     #[test]
     fn garbage_never_panics() {
         assert_robust(read, QUADS);
-        assert_robust(read, b"v 1 2 3\nv 4 5 6\nv 7 8 9 1\nvn 0 0 1\nf 1//1 -2//1 3//1\n");
+        assert_robust(
+            read,
+            b"v 1 2 3\nv 4 5 6\nv 7 8 9 1\nvn 0 0 1\nf 1//1 -2//1 3//1\n",
+        );
     }
 
     #[test]
     fn round_trip() {
         let m = TriMesh::new(
-            vec![[0.1, -2.0 / 3.0, 1e-310], [1e300, 0.0, -0.0], [std::f64::consts::PI, 1.0, 2.0]],
+            vec![
+                [0.1, -2.0 / 3.0, 1e-310],
+                [1e300, 0.0, -0.0],
+                [std::f64::consts::PI, 1.0, 2.0],
+            ],
             vec![[0, 1, 2], [2, 1, 0]],
         );
         let mut buf = Vec::new();

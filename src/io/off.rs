@@ -62,7 +62,9 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
         }
         toks.remove(0);
         if toks.first().is_some_and(|t| t.eq_ignore_ascii_case(b"BINARY")) {
-            return Err(FormatError::parse("binary OFF is not supported").at_line(counts_no));
+            return Err(
+                FormatError::parse("binary OFF is not supported").at_line(counts_no)
+            );
         }
         if toks.is_empty() {
             // The counts are on the next line that is not blank or a comment.
@@ -100,7 +102,9 @@ fn read_body<'a>(
     let nv = parse_i64(counts[0], "vertex count").map_err(at)?;
     let nf = parse_i64(counts[1], "face count").map_err(at)?;
     if nv < 0 || nf < 0 {
-        return Err(at(FormatError::parse(format!("negative count ({nv} vertices, {nf} faces)"))));
+        return Err(at(FormatError::parse(format!(
+            "negative count ({nv} vertices, {nf} faces)"
+        ))));
     }
     let (nv, nf) = (nv as u64, nf as u64);
     // Check the counts against the bytes left before allocating by them.
@@ -146,7 +150,9 @@ fn read_body<'a>(
     let mut poly: Vec<u32> = Vec::new();
     for f in 0..nf {
         let Some((no, _, line)) = it.next() else {
-            return Err(FormatError::parse(format!("the file ends after {f} of {nf} faces")));
+            return Err(FormatError::parse(format!(
+                "the file ends after {f} of {nf} faces"
+            )));
         };
         let at = |e: FormatError| e.at_line(no);
         let toks: Vec<&[u8]> = tokens(line).collect();
@@ -230,8 +236,9 @@ mod tests {
         let m = read(b"COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 0 0\n3 0 1 2\n")
             .expect("valid");
         assert_eq!(m.positions[1], [1.0, 0.0, 0.0]);
-        let m = read(b"NOFF\n3 1\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2 1 0 0\n")
-            .expect("valid");
+        let m =
+            read(b"NOFF\n3 1\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2 1 0 0\n")
+                .expect("valid");
         assert_eq!(m.faces, vec![[0, 1, 2]]);
     }
 
@@ -247,7 +254,8 @@ mod tests {
 
     #[test]
     fn full_precision_coordinates() {
-        let m = read(b"OFF\n3 1 0\n0.1 1e-300 -2.5e10\n1 0 0\n0 1 0\n3 0 1 2\n").expect("valid");
+        let m = read(b"OFF\n3 1 0\n0.1 1e-300 -2.5e10\n1 0 0\n0 1 0\n3 0 1 2\n")
+            .expect("valid");
         assert_eq!(m.positions[0], [0.1, 1e-300, -2.5e10]);
     }
 
@@ -331,7 +339,11 @@ mod tests {
     #[test]
     fn round_trip() {
         let m = TriMesh::new(
-            vec![[0.1, -2.0 / 3.0, 1e-310], [1e300, 0.0, -0.0], [std::f64::consts::PI, 1.0, 2.0]],
+            vec![
+                [0.1, -2.0 / 3.0, 1e-310],
+                [1e300, 0.0, -0.0],
+                [std::f64::consts::PI, 1.0, 2.0],
+            ],
             vec![[0, 1, 2], [2, 1, 0]],
         );
         let mut buf = Vec::new();

@@ -17,8 +17,8 @@ use std::io::Write;
 
 use ply_rs_bw::parser::{ParseError, Parser, Reader};
 use ply_rs_bw::ply::{
-    BeginList, ElementDef, Encoding, Header, PropertyAccess, PropertyAccessResult, PropertyType,
-    ScalarType,
+    BeginList, ElementDef, Encoding, Header, PropertyAccess, PropertyAccessResult,
+    PropertyType, ScalarType,
 };
 
 use super::text::{lines, non_finite};
@@ -227,7 +227,11 @@ impl<'a> Body<'a> {
                     if e.kind() == std::io::ErrorKind::UnexpectedEof {
                         truncated()
                     } else {
-                        FormatError::parse(format!("'{}' element {k}: {}", def.name, describe(&e)))
+                        FormatError::parse(format!(
+                            "'{}' element {k}: {}",
+                            def.name,
+                            describe(&e)
+                        ))
                     }
                     .at_offset(offset)
                 })
@@ -238,8 +242,9 @@ impl<'a> Body<'a> {
                 };
                 *last_line = no;
                 let bad = |msg: String| FormatError::parse(msg).at_line(no);
-                let line = std::str::from_utf8(line)
-                    .map_err(|_| bad(format!("'{}' element {k} is not text", def.name)))?;
+                let line = std::str::from_utf8(line).map_err(|_| {
+                    bad(format!("'{}' element {k} is not text", def.name))
+                })?;
                 parser.read_ascii_element(line, def).map_err(|e| {
                     bad(format!("'{}' element {k}: {}", def.name, describe(&e)))
                 })
@@ -297,8 +302,11 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
     }
     let slack = u128::from(encoding == Encoding::Ascii);
     if needed > body_bytes.len() as u128 + slack {
-        let claims: Vec<String> =
-            header.elements.values().map(|e| format!("{} '{}'", e.count, e.name)).collect();
+        let claims: Vec<String> = header
+            .elements
+            .values()
+            .map(|e| format!("{} '{}'", e.count, e.name))
+            .collect();
         return Err(FormatError::parse(format!(
             "the header claims {} elements (at least {needed} bytes) but only {} bytes \
              follow the header",
@@ -345,7 +353,8 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
     let mut body = match encoding {
         Encoding::Ascii => Body::Ascii {
             lines: Box::new(
-                lines(body_bytes).map(move |(n, off, l)| (n + header_lines, off + header_len, l)),
+                lines(body_bytes)
+                    .map(move |(n, off, l)| (n + header_lines, off + header_len, l)),
             ),
             last_line: header_lines,
         },
@@ -551,7 +560,12 @@ mod tests {
 
     fn tetra() -> TriMesh {
         TriMesh::new(
-            vec![[0.1, 0.0, -0.0], [1.0, 1.0 / 3.0, 0.0], [0.0, 1.0, 1e-300], [0.0, 0.0, 1e30]],
+            vec![
+                [0.1, 0.0, -0.0],
+                [1.0, 1.0 / 3.0, 0.0],
+                [0.0, 1.0, 1e-300],
+                [0.0, 0.0, 1e30],
+            ],
             vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
         )
     }
@@ -626,7 +640,8 @@ mod tests {
             ] {
                 for name in ["vertex_indices", "vertex_index"] {
                     let b = binary(big, coord, count, index, name);
-                    let m = read(&b).unwrap_or_else(|e| panic!("{coord} {count} {index}: {e}"));
+                    let m = read(&b)
+                        .unwrap_or_else(|e| panic!("{coord} {count} {index}: {e}"));
                     assert_eq!(m.faces, want.faces);
                     let round = |c: f64| match coord {
                         "float" => c as f32 as f64,
@@ -658,7 +673,9 @@ mod tests {
         assert!(err(b"OFF\n").message.contains("not a PLY file"));
         let e = err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
         assert!(e.message.contains("bad PLY header"), "{e}");
-        let e = err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty flot x\nend_header\n");
+        let e = err(
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty flot x\nend_header\n",
+        );
         assert!(e.message.contains("bad PLY header"), "{e}");
         assert_eq!(e.line, Some(4));
         let e = err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n\
@@ -673,12 +690,17 @@ mod tests {
     #[test]
     fn huge_header_count_is_refused_before_allocating() {
         let mut b = binary(false, "float", "uchar", "int", "vertex_indices");
-        let text = String::from_utf8_lossy(&b).replace("element vertex 4", "element vertex 4000000000");
+        let text = String::from_utf8_lossy(&b)
+            .replace("element vertex 4", "element vertex 4000000000");
         b = text.into_bytes();
         let e = err(&b);
         assert_eq!(e.kind, ErrorKind::Parse);
-        assert!(e.message.contains("claims 4000000000 'vertex' and 4 'face' elements"), "{e}");
-        let e = err(b"ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\n\
+        assert!(
+            e.message.contains("claims 4000000000 'vertex' and 4 'face' elements"),
+            "{e}"
+        );
+        let e =
+            err(b"ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\n\
             property float y\nproperty float z\nelement face 1\n\
             property list uchar int vertex_indices\nend_header\n0 0 0\n");
         assert!(e.message.contains("claims 99999999999 'vertex'"), "{e}");

@@ -76,7 +76,8 @@ fn claimed_triangles(bytes: &[u8]) -> Option<u32> {
 
 /// Whether the first word (after leading whitespace) is `solid`, in any case.
 fn starts_with_solid(bytes: &[u8]) -> bool {
-    let start = bytes.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(bytes.len());
+    let start =
+        bytes.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(bytes.len());
     let word = &bytes[start..];
     word.len() >= 5
         && word[..5].eq_ignore_ascii_case(b"solid")
@@ -154,11 +155,10 @@ impl<'a> Tokens<'a> {
     fn expect(&mut self, word: &str) -> Result<(), FormatError> {
         match self.next() {
             Some((_, t)) if t.eq_ignore_ascii_case(word.as_bytes()) => Ok(()),
-            Some((line, t)) => Err(FormatError::parse(format!(
-                "expected '{word}', found '{}'",
-                show(t)
-            ))
-            .at_line(line)),
+            Some((line, t)) => {
+                Err(FormatError::parse(format!("expected '{word}', found '{}'", show(t)))
+                    .at_line(line))
+            }
             None => Err(FormatError::parse(format!(
                 "the file ends where '{word}' was expected (truncated?)"
             ))
@@ -170,8 +170,10 @@ impl<'a> Tokens<'a> {
     fn number(&mut self, what: &str) -> Result<f64, FormatError> {
         match self.next() {
             Some((line, t)) => parse_f64(t, what).map_err(|e| e.at_line(line)),
-            None => Err(FormatError::parse(format!("the file ends inside {what} (truncated?)"))
-                .at_line(self.line)),
+            None => Err(FormatError::parse(format!(
+                "the file ends inside {what} (truncated?)"
+            ))
+            .at_line(self.line)),
         }
     }
 }
@@ -258,7 +260,10 @@ const WRITE_HEADER: &[u8] = b"binary STL written by meshfix";
 /// Fails with `InvalidInput` if the mesh has more than `u32::MAX` faces.
 pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
     let n = u32::try_from(mesh.faces.len()).map_err(|_| {
-        std::io::Error::new(std::io::ErrorKind::InvalidInput, "too many faces for binary STL")
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "too many faces for binary STL",
+        )
     })?;
     let mut header = [0u8; 80];
     header[..WRITE_HEADER.len()].copy_from_slice(WRITE_HEADER);
@@ -280,7 +285,8 @@ pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
 fn unit_normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let n =
+        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
     let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
     if len > 0.0 && len.is_finite() {
         n.map(|x| x / len)
@@ -337,7 +343,8 @@ mod tests {
 
     #[test]
     fn ascii_tolerates_missing_name_case_whitespace_and_missing_endsolid() {
-        let src = b"solid\r\nFACET NORMAL 0 0 1 OUTER LOOP\tVERTEX 0 0 0 vertex 1 0 0\r\n\
+        let src =
+            b"solid\r\nFACET NORMAL 0 0 1 OUTER LOOP\tVERTEX 0 0 0 vertex 1 0 0\r\n\
             vertex 0 1 0 endloop endfacet";
         let m = read(src).expect("valid");
         assert_eq!(m.faces.len(), 1);
@@ -400,13 +407,17 @@ mod tests {
         assert!(e.message.contains("not an STL file"), "{e}");
         let e = err(b"solid x\nendsolid x\n");
         assert_eq!(e.kind, ErrorKind::InvalidMesh);
-        let e = err(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0\n");
+        let e =
+            err(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0\n");
         assert!(e.message.contains("ends"), "{e}");
-        let e = err(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\n\
-            vertex 0 1 0\nendloop\nendfacet\n");
+        let e = err(
+            b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\n\
+            vertex 0 1 0\nendloop\nendfacet\n",
+        );
         assert_eq!(e.message, "vertex 1 has a non-finite coordinate (NaN)");
         assert_eq!(e.line, Some(5));
-        let e = err(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n\
+        let e =
+            err(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n\
             vertex 0 1 0\nvertex 1 1 1\nendloop\nendfacet\n");
         assert!(e.message.contains("expected 'endloop', found 'vertex'"), "{e}");
         assert_eq!(e.line, Some(7));
@@ -427,7 +438,12 @@ mod tests {
     #[test]
     fn round_trip_after_f32_rounding() {
         let m = TriMesh::new(
-            vec![[0.1, 0.2, 0.3], [1.0, 0.0, 0.0], [0.0, 1.0 / 3.0, 1e5], [0.0, 0.0, 0.0]],
+            vec![
+                [0.1, 0.2, 0.3],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0 / 3.0, 1e5],
+                [0.0, 0.0, 0.0],
+            ],
             vec![[0, 1, 2], [0, 2, 3]],
         );
         let mut buf = Vec::new();
@@ -438,13 +454,15 @@ mod tests {
         let expected = crate::io::as_written(&m, crate::io::Format::Stl);
         assert_eq!(back.faces.len(), 2);
         for (f, face) in m.faces.iter().enumerate() {
-            for k in 0..3 {
-                assert_eq!(back.positions[3 * f + k], expected.positions[face[k] as usize]);
+            for (k, &v) in face.iter().enumerate() {
+                assert_eq!(back.positions[3 * f + k], expected.positions[v as usize]);
             }
         }
         // The stored normal of the first face is its unit normal.
         let n: Vec<f32> = (0..3)
-            .map(|i| f32::from_le_bytes(buf[84 + 4 * i..88 + 4 * i].try_into().expect("4")))
+            .map(|i| {
+                f32::from_le_bytes(buf[84 + 4 * i..88 + 4 * i].try_into().expect("4"))
+            })
             .collect();
         let want = unit_normal(m.positions[0], m.positions[1], m.positions[2]);
         for i in 0..3 {

@@ -47,20 +47,16 @@ pub(crate) fn show(token: &[u8]) -> String {
 /// Parses `token` as an f64 (any spelling Rust accepts, including `nan` and `inf`:
 /// finiteness is checked by the caller, which can say which vertex it was).
 pub(crate) fn parse_f64(token: &[u8], what: &str) -> Result<f64, FormatError> {
-    std::str::from_utf8(token)
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-        .ok_or_else(|| FormatError::parse(format!("{what}: '{}' is not a number", show(token))))
+    std::str::from_utf8(token).ok().and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| {
+        FormatError::parse(format!("{what}: '{}' is not a number", show(token)))
+    })
 }
 
 /// Parses `token` as a decimal integer.
 pub(crate) fn parse_i64(token: &[u8], what: &str) -> Result<i64, FormatError> {
-    std::str::from_utf8(token)
-        .ok()
-        .and_then(|s| s.parse::<i64>().ok())
-        .ok_or_else(|| {
-            FormatError::parse(format!("{what}: '{}' is not an integer", show(token)))
-        })
+    std::str::from_utf8(token).ok().and_then(|s| s.parse::<i64>().ok()).ok_or_else(|| {
+        FormatError::parse(format!("{what}: '{}' is not an integer", show(token)))
+    })
 }
 
 /// The error for a non-finite coordinate of vertex `index` (as the file numbers it).
