@@ -165,7 +165,7 @@ fn locate(bytes: &[u8], e: &LoadError) -> FormatError {
                 let t: Vec<&[u8]> = tokens(l).collect();
                 t.first() == Some(&&b"v"[..])
                     && t.len() == 5
-                    && parse_f64(t[4], "").is_ok_and(|w| w == 0.0)
+                    && parse_f64(t[4], String::new).is_ok_and(|w| w == 0.0)
             })
             .map(|(no, _, _)| (no, "vertex has weight w = 0".to_owned())),
         LoadError::ColorParseError => lines(bytes)
@@ -217,7 +217,7 @@ fn bad_numbers(bytes: &[u8], kw: &[u8], n: usize) -> Option<(u64, String)> {
             return Some((no, format!("'{}' line needs {n} numbers", show(kw))));
         }
         vals.iter()
-            .find_map(|t| parse_f64(t, &format!("'{}' line", show(kw))).err())
+            .find_map(|t| parse_f64(t, || format!("'{}' line", show(kw))).err())
             .map(|e| (no, e.message))
     })
 }

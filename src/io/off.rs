@@ -75,7 +75,7 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
             (counts_no, counts_off) = (no, off);
             toks = tokens(line).collect();
         }
-    } else if parse_i64(first, "").is_err() {
+    } else if parse_i64(first, String::new).is_err() {
         return Err(FormatError::parse(format!(
             "not an OFF file: expected 'OFF' or the vertex and face counts, found '{}'",
             show(first)
@@ -99,8 +99,8 @@ fn read_body<'a>(
             "expected the vertex and face counts (\"#V #F #E\") after OFF",
         )));
     }
-    let nv = parse_i64(counts[0], "vertex count").map_err(at)?;
-    let nf = parse_i64(counts[1], "face count").map_err(at)?;
+    let nv = parse_i64(counts[0], || "vertex count".into()).map_err(at)?;
+    let nf = parse_i64(counts[1], || "face count".into()).map_err(at)?;
     if nv < 0 || nf < 0 {
         return Err(at(FormatError::parse(format!(
             "negative count ({nv} vertices, {nf} faces)"
@@ -138,7 +138,7 @@ fn read_body<'a>(
                 FormatError::parse(format!("vertex {i} has fewer than 3 coordinates"))
                     .at_line(no)
             })?;
-            *c = parse_f64(tok, &format!("vertex {i}")).map_err(|e| e.at_line(no))?;
+            *c = parse_f64(tok, || format!("vertex {i}")).map_err(|e| e.at_line(no))?;
         }
         if !p.iter().all(|c| c.is_finite()) {
             return Err(non_finite(i, p).at_line(no));
@@ -148,6 +148,7 @@ fn read_body<'a>(
 
     let mut faces = Vec::with_capacity(nf);
     let mut poly: Vec<u32> = Vec::new();
+    let mut toks: Vec<&[u8]> = Vec::new();
     for f in 0..nf {
         let Some((no, _, line)) = it.next() else {
             return Err(FormatError::parse(format!(
@@ -155,9 +156,10 @@ fn read_body<'a>(
             )));
         };
         let at = |e: FormatError| e.at_line(no);
-        let toks: Vec<&[u8]> = tokens(line).collect();
+        toks.clear();
+        toks.extend(tokens(line));
         let first = toks.first().copied().unwrap_or_default();
-        let n = parse_i64(first, &format!("face {f} vertex count")).map_err(at)?;
+        let n = parse_i64(first, || format!("face {f} vertex count")).map_err(at)?;
         if n < 3 {
             return Err(at(FormatError::invalid(format!(
                 "face {f} has {n} vertices (a face needs at least 3)"
@@ -172,7 +174,7 @@ fn read_body<'a>(
         }
         poly.clear();
         for tok in &toks[1..=n as usize] {
-            let v = parse_i64(tok, &format!("face {f}")).map_err(at)?;
+            let v = parse_i64(tok, || format!("face {f}")).map_err(at)?;
             if v < 0 || v as u64 >= nv as u64 {
                 return Err(at(FormatError::invalid(format!(
                     "face {f} refers to vertex {v} but the file has {nv} vertices"

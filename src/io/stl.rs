@@ -167,11 +167,12 @@ impl<'a> Tokens<'a> {
     }
 
     /// The next token as a number.
-    fn number(&mut self, what: &str) -> Result<f64, FormatError> {
+    fn number(&mut self, what: impl Fn() -> String) -> Result<f64, FormatError> {
         match self.next() {
-            Some((line, t)) => parse_f64(t, what).map_err(|e| e.at_line(line)),
+            Some((line, t)) => parse_f64(t, &what).map_err(|e| e.at_line(line)),
             None => Err(FormatError::parse(format!(
-                "the file ends inside {what} (truncated?)"
+                "the file ends inside {} (truncated?)",
+                what()
             ))
             .at_line(self.line)),
         }
@@ -229,8 +230,8 @@ fn read_ascii(bytes: &[u8]) -> Result<TriMesh, FormatError> {
         for k in 0..3 {
             t.expect("vertex")?;
             let vline = t.line;
-            let what = format!("vertex {} of facet {facet}", k + 1);
-            let p = [t.number(&what)?, t.number(&what)?, t.number(&what)?];
+            let what = || format!("vertex {} of facet {facet}", k + 1);
+            let p = [t.number(what)?, t.number(what)?, t.number(what)?];
             if !p.iter().all(|c| c.is_finite()) {
                 return Err(non_finite(positions.len(), p).at_line(vline));
             }

@@ -45,17 +45,25 @@ pub(crate) fn show(token: &[u8]) -> String {
 }
 
 /// Parses `token` as an f64 (any spelling Rust accepts, including `nan` and `inf`:
-/// finiteness is checked by the caller, which can say which vertex it was).
-pub(crate) fn parse_f64(token: &[u8], what: &str) -> Result<f64, FormatError> {
+/// finiteness is checked by the caller, which can say which vertex it was). `what`
+/// names the value for the error message; it is called only on failure, so the fast
+/// path formats no string per number.
+pub(crate) fn parse_f64(
+    token: &[u8],
+    what: impl FnOnce() -> String,
+) -> Result<f64, FormatError> {
     std::str::from_utf8(token).ok().and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| {
-        FormatError::parse(format!("{what}: '{}' is not a number", show(token)))
+        FormatError::parse(format!("{}: '{}' is not a number", what(), show(token)))
     })
 }
 
-/// Parses `token` as a decimal integer.
-pub(crate) fn parse_i64(token: &[u8], what: &str) -> Result<i64, FormatError> {
+/// Parses `token` as a decimal integer (`what` as for [`parse_f64`]).
+pub(crate) fn parse_i64(
+    token: &[u8],
+    what: impl FnOnce() -> String,
+) -> Result<i64, FormatError> {
     std::str::from_utf8(token).ok().and_then(|s| s.parse::<i64>().ok()).ok_or_else(|| {
-        FormatError::parse(format!("{what}: '{}' is not an integer", show(token)))
+        FormatError::parse(format!("{}: '{}' is not an integer", what(), show(token)))
     })
 }
 
