@@ -657,6 +657,19 @@ mod tests {
     }
 
     #[test]
+    fn reads_crlf_ascii_and_binary_headers() {
+        let crlf = String::from_utf8_lossy(ASCII).replace('\n', "\r\n");
+        let m = read(crlf.as_bytes()).expect("CRLF ascii");
+        assert_eq!(m.faces.len(), 3);
+        let b = binary(false, "float", "uchar", "int", "vertex_indices");
+        let end = b.windows(11).position(|w| w == b"end_header\n").expect("header end");
+        let head = String::from_utf8_lossy(&b[..end + 11]).replace('\n', "\r\n");
+        let mut crlf = head.into_bytes();
+        crlf.extend_from_slice(&b[end + 11..]);
+        assert_eq!(read(&crlf).expect("CRLF binary header").faces, tetra().faces);
+    }
+
+    #[test]
     fn reads_triangle_strips() {
         let src = b"ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\n\
             property float y\nproperty float z\nelement tristrips 1\n\
