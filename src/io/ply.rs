@@ -395,7 +395,8 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
                 let face = body.record(&fparser, def, k)?;
                 poly.clear();
                 for v in face.indices() {
-                    if strips && v == -1 {
+                    // `-1` ends a strip; in a `uint` list it reads as `u32::MAX`.
+                    if strips && (v == -1 || v == i64::from(u32::MAX)) {
                         decode_strip(&poly, &mut faces);
                         poly.clear();
                         continue;
