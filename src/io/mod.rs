@@ -7,10 +7,14 @@
 //! Writers go through [`write`], which writes a temporary file beside the target and
 //! renames it into place, so an interrupted run never leaves a half-written mesh.
 
+mod atomic;
 pub mod obj;
 pub mod off;
 pub mod ply;
 pub mod stl;
+mod text;
+
+pub use atomic::write_atomic;
 
 use std::path::Path;
 
@@ -84,10 +88,201 @@ pub fn read_bytes(bytes: &[u8], format: Format) -> Result<TriMesh, FormatError> 
 }
 
 /// Writes `mesh` to `path` as `format`, atomically: a temporary file in the same folder,
-/// then a rename over the target.
+/// then a rename over the target (see [`write_atomic`]).
 pub fn write(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
-    let _ = (path, mesh, format);
-    todo!("helper: atomic write")
+    write_atomic(path, |w| write_to(w, mesh, format))
+}
+
+/// Writes `mesh` as `format` to any writer (OBJ and OFF as text, STL as binary, PLY as
+/// binary little-endian with double coordinates).
+pub fn write_to(
+    mut w: &mut dyn std::io::Write,
+    mesh: &TriMesh,
+    format: Format,
+) -> std::io::Result<()> {
+    match format {
+        Format::Obj => obj::write(&mut w, mesh),
+        Format::Ply => ply::write(&mut w, mesh),
+        Format::Stl => stl::write(&mut w, mesh),
+        Format::Off => off::write(&mut w, mesh),
+    }
+}
+
+/// `mesh` with its positions rounded as `format` stores them, so that a mesh can be
+/// re-checked exactly as it was written: STL stores f32 (each coordinate is rounded to
+/// the nearest f32); OBJ and OFF are written with round-tripping f64 text and PLY with
+/// `double` coordinates, so they are unchanged.
+pub fn as_written(mesh: &TriMesh, format: Format) -> TriMesh {
+    match format {
+        Format::Stl => TriMesh {
+            positions: mesh
+                .positions
+                .iter()
+                .map(|p| p.map(|c| c as f32 as f64))
+                .collect(),
+            faces: mesh.faces.clone(),
+        },
+        Format::Obj | Format::Ply | Format::Off => mesh.clone(),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    //! Checks shared by the readers' tests.
+
+    use crate::error::FormatError;
+    use crate::mesh::TriMesh;
+
+    /// A reader under test.
+    pub(crate) type Reader = fn(&[u8]) -> Result<TriMesh, FormatError>;
+
+    /// Asserts that an `Ok` mesh is usable: indices in range, coordinates finite.
+    pub(crate) fn assert_usable(mesh: &TriMesh) {
+        assert!(!mesh.faces.is_empty());
+        let n = mesh.positions.len();
+        assert!(mesh.faces.iter().flatten().all(|&v| (v as usize) < n));
+        assert!(mesh.positions.iter().flatten().all(|c| c.is_finite()));
+    }
+
+    /// Feeds every prefix of `bytes` and many random corruptions of it to `read`: it
+    /// must return (either way) without panicking, and any mesh it returns must be
+    /// usable.
+    pub(crate) fn assert_robust(read: Reader, bytes: &[u8]) {
+        for end in 0..=bytes.len() {
+            if let Ok(m) = read(&bytes[..end]) {
+                assert_usable(&m);
+            }
+        }
+        // A fixed xorshift sequence: reproducible without a dependency.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let special = [0u8, 0xff, b'-', b'9', b'\n', b' ', b'/', b'e', b'.', 0x80];
+        for _ in 0..2000 {
+            let mut v = bytes.to_vec();
+            for _ in 0..(1 + next() % 4) {
+                if v.is_empty() {
+                    break;
+                }
+                let i = (next() % v.len() as u64) as usize;
+                let r = next();
+                v[i] = if r % 2 == 0 {
+                    r as u8
+                } else {
+                    special[(r / 2) as usize % special.len()]
+                };
+            }
+            if let Ok(m) = read(&v) {
+                assert_usable(&m);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> TriMesh {
+        TriMesh::new(
+            vec![
+                [0.1, 0.2, 0.3],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0 / 3.0, 0.0],
+                [0.0, 0.0, 1.0],
+            ],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+    }
+
+    #[test]
+    fn write_then_read_every_format() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let m = sample();
+        for format in [Format::Obj, Format::Ply, Format::Stl, Format::Off] {
+            let path =
+                dir.path().join(format!("out.{}", format.extension().to_uppercase()));
+            write(&path, &m, format).expect("write");
+            let back = read(&path).expect("read");
+            assert_eq!(back.faces.len(), m.faces.len());
+            let written = as_written(&m, format);
+            if format == Format::Stl {
+                assert_eq!(back.positions.len(), 3 * m.faces.len());
+                for (f, face) in m.faces.iter().enumerate() {
+                    for (k, &v) in face.iter().enumerate() {
+                        assert_eq!(
+                            back.positions[3 * f + k],
+                            written.positions[v as usize]
+                        );
+                    }
+                }
+                assert_ne!(written.positions[0], m.positions[0]);
+            } else {
+                assert_eq!(back, written);
+                assert_eq!(written, m);
+            }
+        }
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+    }
+
+    #[test]
+    fn read_errors_name_the_path() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("bad.off");
+        std::fs::write(&path, b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n")
+            .expect("write");
+        let e = read(&path).expect_err("bad index");
+        assert_eq!(e.kind(), crate::ErrorKind::InvalidMesh);
+        assert_eq!(e.line(), Some(6));
+        assert!(e.to_string().contains("bad.off"), "{e}");
+        let e = read(&dir.path().join("empty.stl")).expect_err("missing");
+        assert_eq!(e.kind(), crate::ErrorKind::Io);
+        let e = read(&dir.path().join("x.txt")).expect_err("extension");
+        assert_eq!(e.kind(), crate::ErrorKind::Parse);
+        assert!(read_bytes(b"", Format::Ply).is_err());
+    }
+
+    /// Every mesh in the shared test set reads with the vertex and face counts that
+    /// `SOURCES.md` lists ("file V" and "F").
+    #[test]
+    fn shared_meshes_match_sources_md() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes"));
+        let Ok(table) = std::fs::read_to_string(dir.join("SOURCES.md")) else {
+            eprintln!(
+                "note: {} not found; skipping the shared-mesh check",
+                dir.display()
+            );
+            return;
+        };
+        let mut checked = 0;
+        for row in table.lines().filter(|l| l.starts_with("| ")) {
+            let cols: Vec<&str> = row.split('|').map(str::trim).collect();
+            let (name, file_v, f) = (cols[1], cols[5], cols[7]);
+            let (Ok(file_v), Ok(f)) = (file_v.parse::<usize>(), f.parse::<usize>())
+            else {
+                continue;
+            };
+            let m = read(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!((m.positions.len(), m.faces.len()), (file_v, f), "{name}");
+            assert!(m.faces.iter().flatten().all(|&v| (v as usize) < m.positions.len()));
+            checked += 1;
+        }
+        let files = std::fs::read_dir(dir)
+            .expect("meshes dir")
+            .flatten()
+            .filter(|e| Format::from_path(&e.path()).is_some())
+            .count();
+        assert_eq!(checked, files, "every mesh file has a SOURCES.md row");
+    }
 }
 
 /// Temporary until the writers land.
