@@ -15,7 +15,8 @@ use parry3d_f64::math::Vector;
 use parry3d_f64::partitioning::{Bvh as ParryBvh, BvhBuildStrategy};
 
 fn load(name: &str) -> Option<TriMesh> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes").join(name);
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes").join(name);
     let raw = meshfix::io::read(&path).ok()?;
     Some(weld(&raw).mesh)
 }
@@ -24,7 +25,10 @@ fn parry_boxes(mesh: &TriMesh) -> Vec<Aabb> {
     (0..mesh.faces.len())
         .map(|f| {
             let b = meshfix::intersect::bvh::Aabb::of_triangle(&mesh.triangle(f));
-            Aabb::new(Vector::new(b.min[0], b.min[1], b.min[2]), Vector::new(b.max[0], b.max[1], b.max[2]))
+            Aabb::new(
+                Vector::new(b.min[0], b.min[1], b.min[2]),
+                Vector::new(b.max[0], b.max[1], b.max[2]),
+            )
         })
         .collect()
 }
@@ -63,9 +67,13 @@ fn bench(c: &mut Criterion) {
             b.iter_batched(|| ours.clone(), |mut t| t.refit(&mesh), BatchSize::LargeInput)
         });
         g.bench_function("all_pairs", |b| {
-            b.iter(|| SelfIntersector::new(&mesh).all_pairs(&mesh, &none).map(|p| p.len()))
+            b.iter(|| {
+                SelfIntersector::new(&mesh).all_pairs(&mesh, &none).map(|p| p.len())
+            })
         });
-        g.bench_function("any", |b| b.iter(|| SelfIntersector::new(&mesh).any(&mesh, &none)));
+        g.bench_function("any", |b| {
+            b.iter(|| SelfIntersector::new(&mesh).any(&mesh, &none))
+        });
         g.finish();
     }
 }

@@ -44,7 +44,11 @@ fn fixtures_meshes_match_hand_derived_stats() {
                 expected_got!(want as usize, got, "{name}: {k}");
             }
         }
-        expected_got!(e["euler_characteristic"].as_i64(), Some(s.euler_characteristic), "{name}: euler");
+        expected_got!(
+            e["euler_characteristic"].as_i64(),
+            Some(s.euler_characteristic),
+            "{name}: euler"
+        );
         expected_got!(e["genus"].as_i64(), s.genus, "{name}: genus");
         expected_got!(e["closed"].as_bool(), Some(s.closed), "{name}: closed");
         expected_got!(e["manifold"].as_bool(), Some(s.manifold), "{name}: manifold");
@@ -52,14 +56,25 @@ fn fixtures_meshes_match_hand_derived_stats() {
         let close = |k: &str, got: Option<f64>| {
             let want = e[k].as_f64().unwrap_or_else(|| panic!("{name}: {k}"));
             let got = got.unwrap_or_else(|| panic!("{name}: {k} is null"));
-            assert!((want - got).abs() <= 1e-12 * want.abs().max(1.0), "{name}: {k}: {want} vs {got}");
+            assert!(
+                (want - got).abs() <= 1e-12 * want.abs().max(1.0),
+                "{name}: {k}: {want} vs {got}"
+            );
         };
         close("area", s.area);
         close("signed_volume", s.signed_volume);
         let bb = &e["bbox"];
         for k in 0..3 {
-            expected_got!(bb["min"][k].as_f64(), Some(s.bbox.min[k]), "{name}: bbox.min[{k}]");
-            expected_got!(bb["max"][k].as_f64(), Some(s.bbox.max[k]), "{name}: bbox.max[{k}]");
+            expected_got!(
+                bb["min"][k].as_f64(),
+                Some(s.bbox.min[k]),
+                "{name}: bbox.min[{k}]"
+            );
+            expected_got!(
+                bb["max"][k].as_f64(),
+                Some(s.bbox.max[k]),
+                "{name}: bbox.max[{k}]"
+            );
         }
         if let Some(want) = e["self_intersecting"].as_bool() {
             let si = s.self_intersections.expect("self_intersections computed");
@@ -73,7 +88,13 @@ fn fixtures_meshes_match_hand_derived_stats() {
 
 #[test]
 fn every_bad_file_fails_cleanly_and_the_batch_goes_on() {
-    let out = meshfix(&["check", "fixtures/bad", "fixtures/meshes/cube.obj", "--no-timings", "-q"]);
+    let out = meshfix(&[
+        "check",
+        "fixtures/bad",
+        "fixtures/meshes/cube.obj",
+        "--no-timings",
+        "-q",
+    ]);
     expected_got!(1, code(&out), "exit code with failed files");
     let r = report(&out);
     let exp = expected();
@@ -87,7 +108,11 @@ fn every_bad_file_fails_cleanly_and_the_batch_goes_on() {
             expected_got!(kind, err.kind.as_str(), "{name}: kind ({})", err.message);
         }
         assert_ne!(err.kind, "internal", "{name}: a panic was caught: {}", err.message);
-        assert!(err.message.contains(name.as_str()), "{name}: message names the file: {}", err.message);
+        assert!(
+            err.message.contains(name.as_str()),
+            "{name}: message names the file: {}",
+            err.message
+        );
         if let Some(word) = e["message_contains"].as_str() {
             assert!(
                 err.message.to_lowercase().contains(word),
@@ -133,17 +158,37 @@ fn fail_on_selects_what_sets_exit_code_1() {
     let clean = "fixtures/meshes/cube.obj";
     expected_got!(0, code(&meshfix(&["check", clean, "-q"])), "clean cube");
     let open = "fixtures/meshes/open_box.stl";
-    expected_got!(0, code(&meshfix(&["check", open, "-q"])), "open is not in the default list");
-    expected_got!(1, code(&meshfix(&["check", open, "-q", "--fail-on", "open"])), "--fail-on open");
+    expected_got!(
+        0,
+        code(&meshfix(&["check", open, "-q"])),
+        "open is not in the default list"
+    );
+    expected_got!(
+        1,
+        code(&meshfix(&["check", open, "-q", "--fail-on", "open"])),
+        "--fail-on open"
+    );
     let fin = "fixtures/meshes/nonmanifold_fin.obj";
-    expected_got!(1, code(&meshfix(&["check", fin, "-q", "--fail-on", "non-manifold"])), "non-manifold");
+    expected_got!(
+        1,
+        code(&meshfix(&["check", fin, "-q", "--fail-on", "non-manifold"])),
+        "non-manifold"
+    );
     let deg = "fixtures/meshes/degenerate.off";
-    expected_got!(1, code(&meshfix(&["check", deg, "-q", "--fail-on", "degenerate"])), "degenerate");
+    expected_got!(
+        1,
+        code(&meshfix(&["check", deg, "-q", "--fail-on", "degenerate"])),
+        "degenerate"
+    );
     let bad = "fixtures/bad/garbage.stl";
     expected_got!(0, code(&meshfix(&["check", bad, "-q", "--fail-on", "none"])), "none");
     let cubes = "fixtures/meshes/interpenetrating_cubes.obj";
     expected_got!(1, code(&meshfix(&["check", cubes, "-q"])), "intersecting by default");
-    expected_got!(0, code(&meshfix(&["check", cubes, "-q", "--fail-on", "error"])), "error only");
+    expected_got!(
+        0,
+        code(&meshfix(&["check", cubes, "-q", "--fail-on", "error"])),
+        "error only"
+    );
 }
 
 #[test]
@@ -166,13 +211,29 @@ fn usage_errors_exit_2() {
 
 #[test]
 fn shards_partition_the_files_and_jsonl_concatenates() {
-    let all = report(&meshfix(&["check", "fixtures", "--no-timings", "-q", "--fail-on", "none"]));
+    let all = report(&meshfix(&[
+        "check",
+        "fixtures",
+        "--no-timings",
+        "-q",
+        "--fail-on",
+        "none",
+    ]));
     let mut seen = Vec::new();
     for k in 1..=3 {
         let shard = format!("{k}/3");
-        let out = meshfix(&["check", "fixtures", "--no-timings", "-q", "--jsonl", "--shard", &shard]);
+        let out = meshfix(&[
+            "check",
+            "fixtures",
+            "--no-timings",
+            "-q",
+            "--jsonl",
+            "--shard",
+            &shard,
+        ]);
         for line in String::from_utf8_lossy(&out.stdout).lines() {
-            let f: FileReport = serde_json::from_str(line).expect("each line is one file report");
+            let f: FileReport =
+                serde_json::from_str(line).expect("each line is one file report");
             seen.push(f.path);
         }
     }
@@ -185,7 +246,13 @@ fn shards_partition_the_files_and_jsonl_concatenates() {
 fn report_file_is_written_and_stdout_stays_clean() {
     let dir = tempdir();
     let path = dir.path().join("report.json");
-    let out = meshfix(&["check", "fixtures/meshes/cube.obj", "-q", "--report", path.to_str().unwrap()]);
+    let out = meshfix(&[
+        "check",
+        "fixtures/meshes/cube.obj",
+        "-q",
+        "--report",
+        path.to_str().unwrap(),
+    ]);
     expected_got!(0, code(&out), "exit code");
     assert!(out.stdout.is_empty(), "machine output only in the report file");
     let v = read_json(&path);
@@ -210,21 +277,42 @@ fn export_intersections_writes_a_coloured_ply_and_pairs() {
     expected_got!(2, f.exports.len(), "two exports");
     let pairs = read_json(&dir.path().join("interpenetrating_cubes.intersections.json"));
     let n = f.input.as_ref().unwrap().self_intersections.unwrap().pairs;
-    expected_got!(Some(n), pairs["pairs"].as_array().map(|a| a.len()), "pair list length");
-    let ply = std::fs::read(dir.path().join("interpenetrating_cubes.intersections.ply")).unwrap();
+    expected_got!(
+        Some(n),
+        pairs["pairs"].as_array().map(|a| a.len()),
+        "pair list length"
+    );
+    let ply = std::fs::read(dir.path().join("interpenetrating_cubes.intersections.ply"))
+        .unwrap();
     assert!(ply.starts_with(b"ply\n"));
     let header = String::from_utf8_lossy(&ply[..ply.len().min(600)]).into_owned();
     assert!(header.contains("property uchar red"), "{header}");
-    assert!(!dir.path().join("cube.intersections.ply").exists(), "clean meshes are not exported");
+    assert!(
+        !dir.path().join("cube.intersections.ply").exists(),
+        "clean meshes are not exported"
+    );
     // The exported PLY is itself a mesh meshfix reads, with the same intersections.
-    let again = report(&meshfix(&["check", dir.path().join("interpenetrating_cubes.intersections.ply").to_str().unwrap(), "-q"]));
-    expected_got!(Some(n), again.files[0].input.as_ref().and_then(|s| s.self_intersections).map(|x| x.pairs), "round trip");
+    let again = report(&meshfix(&[
+        "check",
+        dir.path().join("interpenetrating_cubes.intersections.ply").to_str().unwrap(),
+        "-q",
+    ]));
+    expected_got!(
+        Some(n),
+        again.files[0].input.as_ref().and_then(|s| s.self_intersections).map(|x| x.pairs),
+        "round trip"
+    );
 }
 
 #[test]
 fn an_obj_never_opens_the_files_its_mtllib_names() {
     let r = report(&meshfix(&["check", "fixtures/meshes/mtllib_outside.obj", "-q"]));
-    expected_got!("ok", r.files[0].status.as_str(), "geometry loads ({:?})", r.files[0].error);
+    expected_got!(
+        "ok",
+        r.files[0].status.as_str(),
+        "geometry loads ({:?})",
+        r.files[0].error
+    );
 }
 
 #[test]

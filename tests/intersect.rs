@@ -16,7 +16,8 @@ fn small_mesh() -> impl Strategy<Value = TriMesh> {
     )
         .prop_map(|(points, faces)| {
             let n = points.len() as u32;
-            let positions = points.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+            let positions =
+                points.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
             let faces = faces.iter().map(|f| [f[0] % n, f[1] % n, f[2] % n]).collect();
             weld(&TriMesh::new(positions, faces)).mesh
         })
@@ -104,13 +105,21 @@ fn thread_count_does_not_matter() {
     for f in 0..4000u32 {
         let c = [next(), next(), next()];
         for _ in 0..3 {
-            positions.push([c[0] + next() / 20.0, c[1] + next() / 20.0, c[2] + next() / 20.0]);
+            positions.push([
+                c[0] + next() / 20.0,
+                c[1] + next() / 20.0,
+                c[2] + next() / 20.0,
+            ]);
         }
         faces.push([3 * f, 3 * f + 1, 3 * f + 2]);
     }
     let mesh = weld(&TriMesh::new(positions, faces)).mesh;
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| pairs(&mesh))
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| pairs(&mesh))
     };
     let one = run(1);
     assert!(!one.is_empty(), "the soup has intersections");

@@ -16,7 +16,13 @@ fn sources_rows(text: &str) -> Vec<BTreeMap<String, String>> {
     };
     lines
         .filter(|l| !l.starts_with("|---"))
-        .map(|l| header.iter().cloned().zip(l.split('|').map(|c| c.trim().to_string())).collect())
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split('|').map(|c| c.trim().to_string()))
+                .collect()
+        })
         .collect()
 }
 
@@ -27,7 +33,11 @@ fn leading_number(s: &str) -> Option<usize> {
 /// `"161 (41 faces); libigl: 31 (33 faces)"` → (161, Some(41)); `"0 (exact probe)"` → (0, None).
 fn pairs_and_faces(s: &str) -> (usize, Option<usize>) {
     let pairs = leading_number(s).expect("a pair count");
-    let faces = s.split('(').nth(1).and_then(|r| r.split_whitespace().next()).and_then(|n| n.parse().ok());
+    let faces = s
+        .split('(')
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok());
     (pairs, faces)
 }
 
@@ -40,7 +50,14 @@ fn shared_meshes_match_sources_and_volumes() {
     let sources = std::fs::read_to_string(dir.join("SOURCES.md")).expect("SOURCES.md");
     let rows = sources_rows(&sources);
     assert!(rows.len() >= 20, "parsed the SOURCES.md table ({} rows)", rows.len());
-    let out = meshfix(&["check", dir.to_str().unwrap(), "--no-timings", "-q", "--fail-on", "none"]);
+    let out = meshfix(&[
+        "check",
+        dir.to_str().unwrap(),
+        "--no-timings",
+        "-q",
+        "--fail-on",
+        "none",
+    ]);
     expected_got!(0, code(&out), "exit code with --fail-on none");
     let r = report(&out);
     expected_got!(rows.len(), r.files.len(), "every shared mesh is reported");
@@ -49,15 +66,25 @@ fn shared_meshes_match_sources_and_volumes() {
         let f = file(&r, &format!("/{name}"));
         expected_got!("ok", f.status.as_str(), "{name} loads: {:?}", f.error);
         let s = f.input.as_ref().unwrap();
-        let num = |k: &str| row[k].parse::<usize>().unwrap_or_else(|_| panic!("{name}: {k} = {}", row[k]));
+        let num = |k: &str| {
+            row[k].parse::<usize>().unwrap_or_else(|_| panic!("{name}: {k} = {}", row[k]))
+        };
         let flag = |k: &str| row[k] == "True";
         expected_got!(num("V"), s.vertices, "{name}: V");
         expected_got!(num("F"), s.faces, "{name}: F");
         expected_got!(num("duplicate V"), s.duplicate_vertices, "{name}: duplicate V");
-        expected_got!(num("unreferenced V"), s.unreferenced_vertices, "{name}: unreferenced V");
+        expected_got!(
+            num("unreferenced V"),
+            s.unreferenced_vertices,
+            "{name}: unreferenced V"
+        );
         expected_got!(num("degenerate F"), s.degenerate_faces, "{name}: degenerate F");
         expected_got!(num("boundary edges"), s.boundary_edges, "{name}: boundary edges");
-        expected_got!(num("non-manifold edges"), s.non_manifold_edges, "{name}: non-manifold edges");
+        expected_got!(
+            num("non-manifold edges"),
+            s.non_manifold_edges,
+            "{name}: non-manifold edges"
+        );
         expected_got!(flag("closed"), s.closed, "{name}: closed");
         expected_got!(flag("manifold"), s.manifold, "{name}: manifold");
         expected_got!(row["genus"].parse::<i64>().ok(), s.genus, "{name}: genus");
@@ -74,9 +101,13 @@ fn shared_meshes_match_sources_and_volumes() {
     for row in sources_rows(&volumes) {
         let name = &row["file"];
         let want: f64 = row["signed volume"].parse().expect("a number");
-        let got = file(&r, &format!("/{name}")).input.as_ref().unwrap().signed_volume.unwrap();
+        let got =
+            file(&r, &format!("/{name}")).input.as_ref().unwrap().signed_volume.unwrap();
         // VOLUMES.md is a plain float64 numpy sum; ours is compensated, so they agree to
         // the reference's own rounding error.
-        assert!((want - got).abs() <= 1e-9 * want.abs(), "{name}: signed volume {want} vs {got}");
+        assert!(
+            (want - got).abs() <= 1e-9 * want.abs(),
+            "{name}: signed volume {want} vs {got}"
+        );
     }
 }

@@ -284,12 +284,3 @@ mod tests {
         assert_eq!(checked, files, "every mesh file has a SOURCES.md row");
     }
 }
-
-/// Temporary until the writers land.
-pub fn write_atomic(
-    path: &Path,
-    write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
-) -> Result<()> {
-    let mut f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    write(&mut f).map_err(|e| Error::io(path, e))
-}

@@ -805,13 +805,3 @@ mod tests {
         assert!(write_with_face_colors(&mut buf, &m, &colors[..2]).is_err());
     }
 }
-
-/// Temporary.
-pub fn write_with_face_colors<W: std::io::Write>(
-    w: &mut W,
-    mesh: &TriMesh,
-    colors: &[[u8; 3]],
-) -> std::io::Result<()> {
-    let _ = (w, mesh, colors);
-    Ok(())
-}
