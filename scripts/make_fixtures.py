@@ -729,7 +729,7 @@ def build_bad():
             "OFF header says 10 faces, the file has 2")
     data = b"OFF\n4 4 0\n" + b"".join(vline(p).encode() + b"\n" for p in TET_V)
     data += b"3 0 2 1\n3 0 1 3\n2 0 3\n3 1 2 3\n"
-    add_bad("off_face_too_few.off", data, "parse", "face",
+    add_bad("off_face_too_few.off", data, "invalid_mesh", "face",
             "OFF face line with only 2 vertices")
     data = b"OFF\n1000000000000 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
     add_bad("huge_count.off", data, "parse", None,

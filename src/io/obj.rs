@@ -42,6 +42,21 @@ fn keyword(line: &[u8]) -> &[u8] {
 /// welding, unreferenced vertices kept. Points, lines, texture coordinates, normals and
 /// materials are ignored.
 pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
+    // OBJ is text: a NUL or another control byte means binary data (a mislabelled or
+    // corrupt file), which would otherwise "parse" as an OBJ without faces. Bytes ≥ 0x80
+    // are allowed: comments and names are often Latin-1.
+    if let Some(at) = bytes
+        .iter()
+        .position(|&b| b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r' | 0x0b | 0x0c))
+    {
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count() as u64;
+        return Err(FormatError::parse(format!(
+            "binary data (byte 0x{:02x}) in a text OBJ file: not an OBJ file, or corrupt",
+            bytes[at]
+        ))
+        .at_line(line)
+        .at_offset(at as u64));
+    }
     // Pass 1: count the vertices, check the faces' arity, find the lines to hide.
     let mut nv = 0usize;
     let mut nf = 0usize;

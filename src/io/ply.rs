@@ -246,6 +246,17 @@ impl<'a> Body<'a> {
                     bad(format!("'{}' element {k} is not text", def.name))
                 })?;
                 parser.read_ascii_element(line, def).map_err(|e| {
+                    // ply-rs-bw's grammar has no nan/inf tokens: say what is wrong.
+                    if let Some(t) = line
+                        .split_ascii_whitespace()
+                        .find(|t| t.parse::<f64>().is_ok_and(|x| !x.is_finite()))
+                    {
+                        return FormatError::invalid(format!(
+                            "'{}' element {k} has a non-finite value ({t})",
+                            def.name
+                        ))
+                        .at_line(no);
+                    }
                     bad(format!("'{}' element {k}: {}", def.name, describe(&e)))
                 })
             }
@@ -732,11 +743,12 @@ mod tests {
     #[test]
     fn bad_values() {
         let nan = ASCII.to_vec();
-        // ply-rs-bw's ASCII grammar refuses the word `nan` (a parse error on its line);
-        // an overflowing number reads as infinity.
+        // ply-rs-bw's ASCII grammar refuses the word `nan`; the reader still says it is
+        // a non-finite value. An overflowing number reads as infinity.
         let s = String::from_utf8_lossy(&nan).replace("1 1 0 255", "1 nan 0 255");
         let e = err(s.as_bytes());
-        assert_eq!((e.kind, e.line), (ErrorKind::Parse, Some(18)), "{e}");
+        assert_eq!((e.kind, e.line), (ErrorKind::InvalidMesh, Some(18)), "{e}");
+        assert!(e.message.contains("non-finite"), "{e}");
         let s = String::from_utf8_lossy(&nan).replace("1 1 0 255", "1 1e999 0 255");
         let e = err(s.as_bytes());
         assert_eq!(e.kind, ErrorKind::InvalidMesh, "{e}");
