@@ -11,7 +11,8 @@ use std::time::{Duration, Instant};
 pub struct Deadline(Option<Instant>);
 
 /// Returned by work that stopped because its [`Deadline`] passed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the time limit ran out")]
 pub struct TimedOut;
 
 impl Deadline {

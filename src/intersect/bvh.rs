@@ -1,26 +1,27 @@
 //! A linear BVH over the faces of one mesh, built from Morton codes, with a parallel
 //! dual-tree self traversal and a refit for meshes whose positions change.
 //!
-//! Why not parry's `Bvh`: on igea (268 k faces) its binned SAH build alone takes
-//! ≈135 ms here, more than the whole exact test's budget, while sorting Morton codes
-//! and splitting at their highest differing bit (Karras, "Maximizing parallelism in the
-//! construction of BVHs, octrees, and k-d trees", HPG 2012; Lauterbach et al., "Fast
-//! BVH construction on GPUs", 2009) takes ≈15 ms and traverses about as fast on
-//! scanned surfaces. BENCHMARKS.md has the side-by-side numbers.
+//! Faces are sorted by the 30-bit Morton code of their box centres and the sorted run is
+//! split recursively where the highest differing code bit changes (Lauterbach et al.,
+//! "Fast BVH construction on GPUs", Eurographics 2009; Karras, "Maximizing parallelism
+//! in the construction of BVHs, octrees, and k-d trees", HPG 2012). Every leaf holds one
+//! face, so a subtree over `n` faces has exactly `2n − 1` nodes: the depth-first layout
+//! of both halves is known before they are built, and they are built in parallel
+//! straight into their final place. Why not parry3d-f64's `Bvh` (DESIGN.md's first
+//! choice): its binned SAH build alone costs more than this whole build plus traversal on
+//! the shared meshes; BENCHMARKS.md has the side-by-side numbers
+//! (`cargo bench --bench intersect`).
 //!
-//! Boxes are f64 so that the broad phase is conservative at every scale (f32 boxes of
-//! a mesh near 1e-300 would all collapse to one box: quadratic work).
-//! The tree's shape depends only on the positions at build time; [`Bvh::refit`] keeps
-//! the shape and recomputes the boxes, which is what the flow needs after each step.
+//! Boxes are f64, so the broad phase is conservative at every scale (f32 boxes of a
+//! mesh near 1e-300 would all collapse into one: quadratic work). The tree's shape is
+//! fixed at build time; [`Bvh::refit`] recomputes the boxes for new positions of the
+//! same faces, which is what the flow needs after each step.
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::deadline::{Deadline, TimedOut};
 use crate::mesh::TriMesh;
-
-/// Primitives per leaf at most.
-const LEAF_SIZE: usize = 4;
 
 /// An axis-aligned box `[min, max]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,10 +38,9 @@ impl Aabb {
     /// The box of a triangle.
     #[inline]
     pub fn of_triangle(t: &[[f64; 3]; 3]) -> Aabb {
-        let mut b = Aabb::EMPTY;
-        for p in t {
-            b.grow(p);
-        }
+        let mut b = Aabb { min: t[0], max: t[0] };
+        b.grow(&t[1]);
+        b.grow(&t[2]);
         b
     }
 
@@ -74,124 +74,91 @@ impl Aabb {
     }
 }
 
-/// A node: internal (`count == 0`, children `self + 1` and `index`) or a leaf
-/// (primitives `index .. index + count` of [`Bvh::order`]).
+/// A node: a leaf holding face `index` (`leaf`), or internal with children `self + 1`
+/// and `index`.
 #[derive(Clone, Copy, Debug)]
 struct Node {
     aabb: Aabb,
     index: u32,
-    count: u32,
+    leaf: bool,
 }
+
+const PLACEHOLDER: Node = Node { aabb: Aabb::EMPTY, index: 0, leaf: true };
 
 /// The BVH of a mesh's faces.
 #[derive(Clone, Debug)]
 pub struct Bvh {
-    /// Nodes in depth-first preorder; node 0 is the root.
+    /// `2F − 1` nodes in depth-first preorder; node 0 is the root.
     nodes: Vec<Node>,
-    /// Face ids in leaf order.
-    order: Vec<u32>,
-    /// Face boxes in leaf order (`boxes[i]` is the box of face `order[i]`).
-    boxes: Vec<Aabb>,
 }
 
-/// Spreads the low 21 bits of `x` to every third bit.
+/// Spreads the low 10 bits of `x` to every third bit (a 30-bit Morton code).
 #[inline]
-fn spread(mut x: u64) -> u64 {
-    x &= 0x1f_ffff;
-    x = (x | x << 32) & 0x1f00000000ffff;
-    x = (x | x << 16) & 0x1f0000ff0000ff;
-    x = (x | x << 8) & 0x100f00f00f00f00f;
-    x = (x | x << 4) & 0x10c30c30c30c30c3;
-    x = (x | x << 2) & 0x1249249249249249;
+fn spread(mut x: u32) -> u32 {
+    x &= 0x3ff;
+    x = (x | x << 16) & 0x030000ff;
+    x = (x | x << 8) & 0x0300f00f;
+    x = (x | x << 4) & 0x030c30c3;
+    x = (x | x << 2) & 0x09249249;
     x
 }
+
+/// Subtrees over more faces than this are built (and refitted) in parallel.
+const PARALLEL_BUILD: usize = 4096;
 
 impl Bvh {
     /// Builds the tree over the faces of `mesh` (which may be empty).
     pub fn new(mesh: &TriMesh) -> Bvh {
         let nf = mesh.faces.len();
-        let boxes: Vec<Aabb> = (0..nf)
-            .into_par_iter()
-            .map(|f| Aabb::of_triangle(&mesh.triangle(f)))
-            .collect();
-        let bounds = boxes.iter().fold(Aabb::EMPTY, |a, b| a.merge(b));
-        // Quantize box centres to 21 bits per axis over the mesh's bounding box.
-        let scale: Vec<f64> = (0..3)
-            .map(|k| {
-                let extent = bounds.max[k] - bounds.min[k];
-                if extent > 0.0 && extent.is_finite() {
-                    ((1u64 << 21) - 1) as f64 / extent
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        let mut keyed: Vec<(u64, u32)> = boxes
+        if nf == 0 {
+            return Bvh { nodes: Vec::new() };
+        }
+        let bounds = mesh
+            .positions
             .par_iter()
-            .enumerate()
-            .map(|(f, b)| {
+            .fold(
+                || Aabb::EMPTY,
+                |mut b, p| {
+                    b.grow(p);
+                    b
+                },
+            )
+            .reduce(|| Aabb::EMPTY, |a, b| a.merge(&b));
+        // Quantize box centres to 10 bits per axis over the mesh's bounding box. A key
+        // packs the code above the face id, so one u64 sort orders by code with ties
+        // broken by face id (deterministic).
+        let scale: [f64; 3] = std::array::from_fn(|k| {
+            let extent = bounds.max[k] - bounds.min[k];
+            if extent > 0.0 && extent.is_finite() {
+                1023.0 / extent
+            } else {
+                0.0
+            }
+        });
+        let mut keys: Vec<u64> = (0..nf)
+            .into_par_iter()
+            .map(|f| {
+                let b = Aabb::of_triangle(&mesh.triangle(f));
                 let mut code = 0;
                 for k in 0..3 {
                     let c = 0.5 * b.min[k] + 0.5 * b.max[k];
-                    let q = ((c - bounds.min[k]) * scale[k])
-                        .clamp(0.0, ((1u64 << 21) - 1) as f64);
-                    code |= spread(q as u64) << k;
+                    let q = ((c - bounds.min[k]) * scale[k]).clamp(0.0, 1023.0);
+                    code |= spread(q as u32) << k;
                 }
-                (code, f as u32)
+                (code as u64) << 32 | f as u64
             })
             .collect();
-        keyed.par_sort_unstable();
-        let order: Vec<u32> = keyed.iter().map(|&(_, f)| f).collect();
-        let codes: Vec<u64> = keyed.iter().map(|&(c, _)| c).collect();
-        drop(keyed);
-        let boxes: Vec<Aabb> = order.iter().map(|&f| boxes[f as usize]).collect();
-        let mut bvh =
-            Bvh { nodes: Vec::with_capacity(2 * nf / LEAF_SIZE + 1), order, boxes };
-        if nf > 0 {
-            bvh.build(&codes, 0, nf);
-        }
-        bvh
-    }
-
-    /// Appends the subtree over leaf-order primitives `lo..hi` and returns its box.
-    fn build(&mut self, codes: &[u64], lo: usize, hi: usize) -> Aabb {
-        let id = self.nodes.len();
-        self.nodes.push(Node {
-            aabb: Aabb::EMPTY,
-            index: lo as u32,
-            count: (hi - lo) as u32,
-        });
-        if hi - lo <= LEAF_SIZE {
-            let aabb = self.boxes[lo..hi].iter().fold(Aabb::EMPTY, |a, b| a.merge(b));
-            self.nodes[id].aabb = aabb;
-            return aabb;
-        }
-        let mid = split(codes, lo, hi);
-        let left = self.build(codes, lo, mid);
-        let right_id = self.nodes.len();
-        let right = self.build(codes, mid, hi);
-        let aabb = left.merge(&right);
-        self.nodes[id] = Node { aabb, index: right_id as u32, count: 0 };
-        aabb
+        keys.par_sort_unstable();
+        let mut nodes = vec![PLACEHOLDER; 2 * nf - 1];
+        build(mesh, &keys, &mut nodes, 0);
+        Bvh { nodes }
     }
 
     /// Recomputes every box from `mesh`'s current positions, keeping the tree's shape.
     /// `mesh` must have the faces the tree was built from.
     pub fn refit(&mut self, mesh: &TriMesh) {
-        let order = &self.order;
-        self.boxes
-            .par_iter_mut()
-            .zip(order.par_iter())
-            .for_each(|(b, &f)| *b = Aabb::of_triangle(&mesh.triangle(f as usize)));
-        // Preorder: children come after their parent, so a reverse sweep sees them first.
-        for id in (0..self.nodes.len()).rev() {
-            let n = self.nodes[id];
-            self.nodes[id].aabb = if n.count > 0 {
-                let (lo, hi) = (n.index as usize, (n.index + n.count) as usize);
-                self.boxes[lo..hi].iter().fold(Aabb::EMPTY, |a, b| a.merge(b))
-            } else {
-                self.nodes[id + 1].aabb.merge(&self.nodes[n.index as usize].aabb)
-            };
+        if !self.nodes.is_empty() {
+            refit(mesh, &mut self.nodes, 0);
         }
     }
 
@@ -212,7 +179,7 @@ impl Bvh {
             return Ok(Vec::new());
         }
         let ctx = Traversal {
-            bvh: self,
+            nodes: &self.nodes,
             test: &test,
             first_only,
             found: AtomicBool::new(false),
@@ -231,37 +198,81 @@ impl Bvh {
     }
 }
 
-/// Split point of `lo..hi` (sorted codes): where the highest bit that differs between
-/// the first and last code changes; the middle when all codes are equal.
-fn split(codes: &[u64], lo: usize, hi: usize) -> usize {
-    let (first, last) = (codes[lo], codes[hi - 1]);
+/// Builds the subtree over the sorted `keys` into `nodes` (exactly `2·keys.len() − 1`
+/// of them, the subtree's root first; child indices are absolute, `base` being the
+/// index of `nodes[0]`) and returns its box.
+fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> Aabb {
+    if keys.len() == 1 {
+        let f = keys[0] as u32;
+        let aabb = Aabb::of_triangle(&mesh.triangle(f as usize));
+        nodes[0] = Node { aabb, index: f, leaf: true };
+        return aabb;
+    }
+    let mid = split(keys);
+    let (root, rest) = nodes.split_at_mut(1);
+    let (left, right) = rest.split_at_mut(2 * mid - 1);
+    let right_base = base + 2 * mid as u32;
+    let (a, b) = if keys.len() > PARALLEL_BUILD {
+        rayon::join(
+            || build(mesh, &keys[..mid], left, base + 1),
+            || build(mesh, &keys[mid..], right, right_base),
+        )
+    } else {
+        (
+            build(mesh, &keys[..mid], left, base + 1),
+            build(mesh, &keys[mid..], right, right_base),
+        )
+    };
+    let aabb = a.merge(&b);
+    root[0] = Node { aabb, index: right_base, leaf: false };
+    aabb
+}
+
+/// Recomputes the boxes of the subtree whose root is `nodes[0]` (`2n − 1` nodes).
+fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> Aabb {
+    let n = nodes[0];
+    if n.leaf {
+        let aabb = Aabb::of_triangle(&mesh.triangle(n.index as usize));
+        nodes[0].aabb = aabb;
+        return aabb;
+    }
+    let (root, rest) = nodes.split_at_mut(1);
+    let (left, right) = rest.split_at_mut((n.index - base - 1) as usize);
+    let (a, b) = if rest_len(left, right) > 2 * PARALLEL_BUILD {
+        rayon::join(|| refit(mesh, left, base + 1), || refit(mesh, right, n.index))
+    } else {
+        (refit(mesh, left, base + 1), refit(mesh, right, n.index))
+    };
+    root[0].aabb = a.merge(&b);
+    root[0].aabb
+}
+
+#[inline]
+fn rest_len(a: &[Node], b: &[Node]) -> usize {
+    a.len() + b.len()
+}
+
+/// Split point of sorted `keys` (≥ 2): where the highest bit that differs between the
+/// first and last Morton code changes; the middle when all codes are equal (many faces
+/// in one cell), which keeps the tree balanced there.
+fn split(keys: &[u64]) -> usize {
+    let code = |k: u64| (k >> 32) as u32;
+    let (first, last) = (code(keys[0]), code(keys[keys.len() - 1]));
     if first == last {
-        return (lo + hi) / 2;
+        return keys.len() / 2;
     }
     let prefix = (first ^ last).leading_zeros();
-    // Binary search for the last index sharing more than `prefix` leading bits with
-    // `first`.
-    let (mut a, mut b) = (lo, hi - 1);
-    while b - a > 1 {
-        let m = (a + b) / 2;
-        if (first ^ codes[m]).leading_zeros() > prefix {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    let mid = a + 1;
-    // Keep both sides non-empty and avoid very lopsided splits of tiny ranges.
-    mid.clamp(lo + 1, hi - 1)
+    // The first key whose code has the differing bit set; both sides are non-empty.
+    keys.partition_point(|&k| (first ^ code(k)).leading_zeros() > prefix)
 }
 
 /// Levels of the recursion that fork rayon tasks.
 const PARALLEL_DEPTH: u32 = 10;
 /// Leaf pairs visited between two deadline checks.
-const DEADLINE_EVERY: u32 = 4096;
+const DEADLINE_EVERY: u32 = 1 << 14;
 
 struct Traversal<'a, T> {
-    bvh: &'a Bvh,
+    nodes: &'a [Node],
     test: &'a T,
     first_only: bool,
     found: AtomicBool,
@@ -278,14 +289,8 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
 
     /// Pairs within node `id`'s subtree.
     fn self_node(&self, id: usize, depth: u32) -> Vec<[u32; 2]> {
-        if depth == 0 {
-            let mut out = Vec::new();
-            let mut budget = DEADLINE_EVERY;
-            self.self_seq(id, &mut out, &mut budget);
-            return out;
-        }
-        let n = self.bvh.nodes[id];
-        if n.count > 0 {
+        let n = self.nodes[id];
+        if depth == 0 || n.leaf {
             let mut out = Vec::new();
             let mut budget = DEADLINE_EVERY;
             self.self_seq(id, &mut out, &mut budget);
@@ -306,15 +311,16 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         a
     }
 
+    /// Pairs between the subtrees of nodes `a` and `b`, forking while `depth` lasts.
     fn cross_par(&self, a: usize, b: usize, depth: u32) -> Vec<[u32; 2]> {
-        let (na, nb) = (self.bvh.nodes[a], self.bvh.nodes[b]);
-        if depth == 0 || (na.count > 0 && nb.count > 0) || !na.aabb.overlaps(&nb.aabb) {
+        let (na, nb) = (self.nodes[a], self.nodes[b]);
+        if depth == 0 || (na.leaf && nb.leaf) || !na.aabb.overlaps(&nb.aabb) {
             let mut out = Vec::new();
             let mut budget = DEADLINE_EVERY;
             self.cross_seq(a, b, &mut out, &mut budget);
             return out;
         }
-        let (x, y) = if nb.count > 0 || (na.count == 0 && self.size(a) >= self.size(b)) {
+        let (x, y) = if self.descend_a(&na, &nb) {
             ((a + 1, b), (na.index as usize, b))
         } else {
             ((a, b + 1), (a, nb.index as usize))
@@ -327,25 +333,24 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         p
     }
 
-    /// A rough size of a subtree: its box's half perimeter.
-    fn size(&self, id: usize) -> f64 {
-        let b = self.bvh.nodes[id].aabb;
-        (b.max[0] - b.min[0]) + (b.max[1] - b.min[1]) + (b.max[2] - b.min[2])
+    /// Whether to split `a` (rather than `b`) when crossing them: the larger box, so
+    /// that both sides shrink evenly.
+    #[inline]
+    fn descend_a(&self, a: &Node, b: &Node) -> bool {
+        if a.leaf || b.leaf {
+            return b.leaf;
+        }
+        let size = |n: &Node| {
+            (n.aabb.max[0] - n.aabb.min[0])
+                + (n.aabb.max[1] - n.aabb.min[1])
+                + (n.aabb.max[2] - n.aabb.min[2])
+        };
+        size(a) >= size(b)
     }
 
     fn self_seq(&self, id: usize, out: &mut Vec<[u32; 2]>, budget: &mut u32) {
-        if self.stop() {
-            return;
-        }
-        let n = self.bvh.nodes[id];
-        if n.count > 0 {
-            let (lo, hi) = (n.index as usize, (n.index + n.count) as usize);
-            for i in lo..hi {
-                for j in i + 1..hi {
-                    self.leaf_pair(i, j, out);
-                }
-            }
-            self.tick(budget);
+        let n = self.nodes[id];
+        if n.leaf || self.stop() {
             return;
         }
         let (l, r) = (id + 1, n.index as usize);
@@ -355,63 +360,36 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
     }
 
     fn cross_seq(&self, a: usize, b: usize, out: &mut Vec<[u32; 2]>, budget: &mut u32) {
-        let (na, nb) = (self.bvh.nodes[a], self.bvh.nodes[b]);
-        if !na.aabb.overlaps(&nb.aabb) || self.stop() {
+        let (na, nb) = (self.nodes[a], self.nodes[b]);
+        if !na.aabb.overlaps(&nb.aabb) {
             return;
         }
-        match (na.count > 0, nb.count > 0) {
-            (true, true) => {
-                let (alo, ahi) = (na.index as usize, (na.index + na.count) as usize);
-                let (blo, bhi) = (nb.index as usize, (nb.index + nb.count) as usize);
-                for i in alo..ahi {
-                    for j in blo..bhi {
-                        self.leaf_pair(i, j, out);
-                    }
-                }
-                self.tick(budget);
-            }
-            (false, true) => {
-                self.cross_seq(a + 1, b, out, budget);
-                self.cross_seq(na.index as usize, b, out, budget);
-            }
-            (true, false) => {
-                self.cross_seq(a, b + 1, out, budget);
-                self.cross_seq(a, nb.index as usize, out, budget);
-            }
-            (false, false) => {
-                if self.size(a) >= self.size(b) {
-                    self.cross_seq(a + 1, b, out, budget);
-                    self.cross_seq(na.index as usize, b, out, budget);
-                } else {
-                    self.cross_seq(a, b + 1, out, budget);
-                    self.cross_seq(a, nb.index as usize, out, budget);
+        if na.leaf && nb.leaf {
+            let (f, g) = (na.index, nb.index);
+            if (self.test)(f, g) {
+                out.push([f.min(g), f.max(g)]);
+                if self.first_only {
+                    self.found.store(true, Ordering::Relaxed);
                 }
             }
-        }
-    }
-
-    #[inline]
-    fn leaf_pair(&self, i: usize, j: usize, out: &mut Vec<[u32; 2]>) {
-        if !self.bvh.boxes[i].overlaps(&self.bvh.boxes[j]) {
+            *budget -= 1;
+            if *budget == 0 {
+                *budget = DEADLINE_EVERY;
+                if self.deadline.expired() {
+                    self.timed_out.store(true, Ordering::Relaxed);
+                }
+            }
             return;
         }
-        let (f, g) = (self.bvh.order[i], self.bvh.order[j]);
-        if (self.test)(f, g) {
-            out.push([f.min(g), f.max(g)]);
-            if self.first_only {
-                self.found.store(true, Ordering::Relaxed);
-            }
+        if self.stop() {
+            return;
         }
-    }
-
-    #[inline]
-    fn tick(&self, budget: &mut u32) {
-        *budget -= 1;
-        if *budget == 0 {
-            *budget = DEADLINE_EVERY;
-            if self.deadline.expired() {
-                self.timed_out.store(true, Ordering::Relaxed);
-            }
+        if self.descend_a(&na, &nb) {
+            self.cross_seq(a + 1, b, out, budget);
+            self.cross_seq(na.index as usize, b, out, budget);
+        } else {
+            self.cross_seq(a, b + 1, out, budget);
+            self.cross_seq(a, nb.index as usize, out, budget);
         }
     }
 }

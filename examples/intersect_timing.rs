@@ -1,0 +1,81 @@
+//! Times the phases of the exact self-intersection test on one mesh and prints one JSON
+//! object of medians: `scripts/bench` runs it beside the peers (libigl, CGAL).
+//!
+//! `cargo run --release --example intersect_timing -- MESH [RUNS]`
+
+use std::time::Instant;
+
+use meshfix::deadline::Deadline;
+use meshfix::intersect::{Bvh, SelfIntersector};
+use meshfix::mesh::weld;
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut out = None;
+    let ts = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            out = Some(f());
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    (median(ts), out.expect("runs >= 1"))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().ok_or("usage: intersect_timing MESH [RUNS]")?;
+    let runs: usize = args.next().map_or(Ok(7), |r| r.parse())?.max(1);
+    let (load_s, raw) = time(1, || meshfix::io::read(path.as_ref()));
+    let mesh = weld(&raw?).mesh;
+    let none = Deadline::none();
+    let (build_s, bvh) = time(runs, || Bvh::new(&mesh));
+    let (broad_s, _) = time(runs, || bvh.self_pairs(|_, _| false, false, &none));
+    let mut candidates = 0u64;
+    let counter = std::sync::atomic::AtomicU64::new(0);
+    bvh.self_pairs(
+        |_, _| {
+            counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            false
+        },
+        false,
+        &none,
+    )?;
+    candidates += counter.into_inner();
+    let (refit_s, _) = time(runs, || {
+        let mut b = bvh.clone();
+        b.refit(&mesh);
+        b
+    });
+    let (clone_s, _) = time(runs, || bvh.clone());
+    let (all_s, pairs) =
+        time(runs, || SelfIntersector::new(&mesh).all_pairs(&mesh, &none));
+    let pairs = pairs?;
+    let (any_s, any) = time(runs, || SelfIntersector::new(&mesh).any(&mesh, &none));
+    let si = SelfIntersector::new(&mesh);
+    let (any_prebuilt_s, _) = time(runs, || si.any(&mesh, &none));
+    let faces = meshfix::intersect::intersecting_faces(&pairs).len();
+    println!(
+        "{}",
+        serde_json::json!({
+            "mesh": path, "faces": mesh.faces.len(), "runs": runs,
+            "threads": rayon::current_num_threads(),
+            "load_s": load_s,
+            "candidate_pairs": candidates,
+            "pairs": pairs.len(), "intersecting_faces": faces, "any": any?,
+            "median_s": {
+                "bvh_build": build_s,
+                "broad_phase_traversal": broad_s,
+                "bvh_refit": (refit_s - clone_s).max(0.0),
+                "all_pairs": all_s,
+                "any": any_s,
+                "any_prebuilt_bvh": any_prebuilt_s,
+            }
+        })
+    );
+    Ok(())
+}
