@@ -8,6 +8,8 @@
 //! joined across manifold edges, gives the fans around each vertex, so a vertex with
 //! more than one fan (a "bowtie") is non-manifold even when all its edges are manifold.
 
+use rayon::prelude::*;
+
 use crate::predicates::is_degenerate_triangle;
 use crate::report::{finite, Bbox, MeshStats};
 use crate::sum::Sum;
@@ -145,6 +147,9 @@ pub fn topology(mesh: &TriMesh) -> Topology {
             }
             let edge = &bucket[i..j];
             topo.edges += 1;
+            if edge.len() > 1 {
+                topo.duplicate_faces += duplicates_at_edge(faces, edge, u, v);
+            }
             for s in &edge[1..] {
                 face_sets.union(edge[0].side / 3, s.side / 3);
             }
@@ -240,24 +245,48 @@ pub fn topology(mesh: &TriMesh) -> Topology {
             None
         }
     });
-    topo.duplicate_faces = duplicate_faces(faces);
+    topo.duplicate_faces += point_face_duplicates(faces);
     topo
 }
 
-/// Faces whose vertex set equals an earlier face's (either orientation), counted once
-/// per later copy.
-fn duplicate_faces(faces: &[[u32; 3]]) -> usize {
-    use rayon::prelude::*;
-    let mut keys: Vec<u128> = faces
-        .par_iter()
-        .map(|f| {
-            let mut s = *f;
-            s.sort_unstable();
-            (s[0] as u128) << 64 | (s[1] as u128) << 32 | s[2] as u128
-        })
-        .collect();
-    keys.par_sort_unstable();
-    keys.windows(2).filter(|w| w[0] == w[1]).count()
+/// A face's vertices, sorted.
+#[inline]
+fn sorted(f: [u32; 3]) -> [u32; 3] {
+    let mut s = f;
+    s.sort_unstable();
+    s
+}
+
+/// Duplicate faces found at edge `{u, v}` (`u < v`) whose sides are `edge`: a face
+/// that repeats an earlier face's vertex set shares every edge with it, so it is found
+/// at its "home" edge (its two smallest distinct vertices) by comparing it with the few
+/// other faces on that edge. Counting only at the home edge counts each copy once.
+fn duplicates_at_edge(faces: &[[u32; 3]], edge: &[Side], u: u32, v: u32) -> usize {
+    let mut count = 0;
+    for (k, s) in edge.iter().enumerate() {
+        let f = s.side / 3;
+        let key = sorted(faces[f as usize]);
+        let home = if key[0] != key[1] { (key[0], key[1]) } else { (key[1], key[2]) };
+        // A face with a repeated index has two sides on this edge: look at it once.
+        if home != (u, v) || edge[..k].iter().any(|t| t.side / 3 == f) {
+            continue;
+        }
+        if edge
+            .iter()
+            .any(|t| t.side / 3 < f && sorted(faces[(t.side / 3) as usize]) == key)
+        {
+            count += 1;
+        }
+    }
+    count
+}
+
+/// Duplicates among faces whose three indices are equal (points: they have no edge).
+fn point_face_duplicates(faces: &[[u32; 3]]) -> usize {
+    let mut points: Vec<u32> =
+        faces.iter().filter(|f| f[0] == f[1] && f[1] == f[2]).map(|f| f[0]).collect();
+    points.sort_unstable();
+    points.windows(2).filter(|w| w[0] == w[1]).count()
 }
 
 /// The complete `MeshStats` of a welded mesh, with `solid_volume` and
@@ -265,19 +294,32 @@ fn duplicate_faces(faces: &[[u32; 3]]) -> usize {
 pub fn mesh_stats(welded: &Welded) -> MeshStats {
     let mesh = &welded.mesh;
     let topo = topology(mesh);
-    let mut area = Sum::new();
-    let mut volume = Sum::new();
-    let mut degenerate_faces = 0;
-    for f in 0..mesh.faces.len() {
-        let [a, b, c] = mesh.triangle(f);
-        if is_degenerate_triangle(&a, &b, &c) {
-            degenerate_faces += 1;
-        }
-        let u = sub(&b, &a);
-        let v = sub(&c, &a);
-        area.add(norm(&cross(&u, &v)));
-        volume.add(dot(&a, &cross(&b, &c)));
-    }
+    // Per face: |(b−a)×(c−a)| (twice the area), a·(b×c) (six times the signed volume)
+    // and whether the area is exactly zero. Fixed chunks merged in order keep the sums
+    // identical for any thread count.
+    let (area, volume, degenerate_faces) = mesh
+        .faces
+        .par_chunks(4096)
+        .enumerate()
+        .map(|(chunk, faces)| {
+            let (mut area, mut volume, mut degenerate) = (Sum::new(), Sum::new(), 0usize);
+            for k in 0..faces.len() {
+                let [a, b, c] = mesh.triangle(chunk * 4096 + k);
+                if is_degenerate_triangle(&a, &b, &c) {
+                    degenerate += 1;
+                }
+                area.add(norm(&cross(&sub(&b, &a), &sub(&c, &a))));
+                volume.add(dot(&a, &cross(&b, &c)));
+            }
+            (area, volume, degenerate)
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold((Sum::new(), Sum::new(), 0), |(mut a, mut v, d), (ca, cv, cd)| {
+            a.merge(ca);
+            v.merge(cv);
+            (a, v, d + cd)
+        });
     let mut bbox = Bbox { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
     for p in &mesh.positions {
         for k in 0..3 {

@@ -31,29 +31,49 @@ fn key(p: &[f64; 3]) -> [u64; 3] {
     [(p[0] + 0.0).to_bits(), (p[1] + 0.0).to_bits(), (p[2] + 0.0).to_bits()]
 }
 
+/// A 64-bit mix of a position key (splitmix64 finalizer on each word).
+#[inline]
+fn hash(k: &[u64; 3]) -> u64 {
+    let mix = |mut z: u64| {
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+        z ^ (z >> 31)
+    };
+    mix(k[0] ^ mix(k[1] ^ mix(k[2])))
+}
+
 /// Welds `mesh` exactly (DESIGN.md "Welding").
 ///
 /// `mesh.faces` must index into `mesh.positions` (readers guarantee it).
 pub fn weld(mesh: &TriMesh) -> Welded {
     let n = mesh.positions.len();
-    // Sort vertex ids by position key, ties by id, so the representative of each group
-    // (its first element) is the group's first occurrence in the file.
-    let mut order: Vec<u32> = (0..n as u32).collect();
+    // Sort (hash of the position, id) pairs — 16-byte records sort far faster than
+    // indirect comparisons of 24-byte keys — then split each run of equal hashes by the
+    // exact key (runs are almost always one vertex long). The representative of a
+    // group is its smallest id: its first occurrence in the file.
     let keys: Vec<[u64; 3]> = mesh.positions.par_iter().map(key).collect();
-    order.par_sort_unstable_by_key(|&i| (keys[i as usize], i));
-    let mut representative: Vec<u32> = vec![0; n];
+    let mut order: Vec<(u64, u32)> =
+        keys.par_iter().enumerate().map(|(i, k)| (hash(k), i as u32)).collect();
+    order.par_sort_unstable();
+    let mut representative: Vec<u32> = (0..n as u32).collect();
     let mut duplicate_vertices = 0;
     let mut start = 0;
     while start < n {
-        let head = order[start];
         let mut end = start + 1;
-        while end < n && keys[order[end] as usize] == keys[head as usize] {
+        while end < n && order[end].0 == order[start].0 {
             end += 1;
         }
-        for &i in &order[start..end] {
-            representative[i as usize] = head;
+        // Ids ascend within the run, so the first match of each id is its group's
+        // smallest id.
+        for a in start + 1..end {
+            let ia = order[a].1;
+            if let Some(b) =
+                (start..a).find(|&b| keys[order[b].1 as usize] == keys[ia as usize])
+            {
+                representative[ia as usize] = representative[order[b].1 as usize];
+                duplicate_vertices += 1;
+            }
         }
-        duplicate_vertices += end - start - 1;
         start = end;
     }
     drop(keys);

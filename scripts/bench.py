@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""Side-by-side timings of meshfix and its peers (driven by scripts/bench).
+
+Every measurement is repeated --runs times, the tools interleaved run by run so that
+machine noise hits them alike; tables give medians (and the spread) and ratios
+peer / meshfix. Peers time their own work in-process (no interpreter start-up);
+meshfix's "wall" figures are whole processes (start-up, reading, report) while its
+"in-process" figures come from its own timers, like the peers'.
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+MESHES = os.path.join(ROOT, '..', 'shared', 'meshes')
+PEERS = os.path.join(ROOT, '..', 'shared', 'peers')
+MESHFIX = os.path.join(ROOT, 'target', 'release', 'meshfix')
+TIMING = os.path.join(ROOT, 'target', 'release', 'examples', 'intersect_timing')
+
+
+def med(xs):
+    return statistics.median(xs)
+
+
+def spread(xs):
+    return '%.3f–%.3f' % (min(xs), max(xs))
+
+
+def run_json(cmd):
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    if out.returncode not in (0, 1):
+        raise RuntimeError('%s failed (%d): %s' % (cmd, out.returncode, out.stderr[-2000:]))
+    return json.loads(out.stdout)
+
+
+def trimesh_load(path):
+    code = ('import time,sys,trimesh; t=time.perf_counter(); m=trimesh.load(sys.argv[1]); '
+            'print(time.perf_counter()-t, len(m.faces))')
+    out = subprocess.run([sys.executable, '-c', code, path], capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[0])
+
+
+def meshfix_check(path, intersections):
+    with tempfile.TemporaryDirectory() as d:
+        report = os.path.join(d, 'r.json')
+        cmd = [MESHFIX, 'check', path, '-q', '--report', report, '--fail-on', 'none']
+        if not intersections:
+            cmd.append('--no-self-intersections')
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True)
+        wall = time.perf_counter() - t
+        with open(report) as f:
+            r = json.load(f)
+    ts = r['files'][0]['timings_s']
+    return wall, ts
+
+
+def bench_load(runs, names):
+    print('\n### Load + stats (`meshfix check --no-self-intersections`) vs trimesh load\n')
+    print('| mesh | faces | meshfix wall s (process) | meshfix load+stats s (in-process) | trimesh.load s (in-process) | trimesh / meshfix wall |')
+    print('|---|---|---|---|---|---|')
+    for name in names:
+        path = os.path.join(MESHES, name)
+        wall, inproc, tm = [], [], []
+        faces = None
+        for _ in range(runs):
+            w, ts = meshfix_check(path, False)
+            wall.append(w)
+            inproc.append(ts['load'] + ts['stats'])
+            tm.append(trimesh_load(path))
+        faces = run_json([MESHFIX, 'check', path, '-q', '--no-self-intersections', '--no-timings'])['files'][0]['input']['faces']
+        print('| %s | %d | %.3f (%s) | %.3f | %.3f (%s) | %.1f× |' % (
+            name, faces, med(wall), spread(wall), med(inproc), med(tm), spread(tm), med(tm) / med(wall)))
+
+
+def peer_times(path, peers):
+    r = run_json([sys.executable, os.path.join(PEERS, 'selfintersect_peers.py'), path, '--peers', ','.join(peers)])
+    return {p: v for p, v in r['peers'].items()}
+
+
+def bench_intersect(runs, names, cgal_max_faces):
+    print('\n### Exact self-intersection detection (detection only, seconds, medians of %d runs)\n' % runs)
+    print('| mesh | faces | candidate pairs | pairs | meshfix all pairs | meshfix any (early exit) | libigl all pairs | libigl first_only | CGAL all pairs | CGAL does_self_intersect | libigl / meshfix (all) | CGAL / meshfix (all) | libigl first / meshfix any |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+    details = []
+    for name in names:
+        path = os.path.join(MESHES, name)
+        faces = None
+        ours = []
+        peers = {}
+        for _ in range(runs):
+            o = run_json([TIMING, path, '5'])
+            faces = o['faces']
+            ours.append(o)
+            use = ['igl', 'igl_first'] + (['cgal', 'cgal_does'] if faces <= cgal_max_faces else [])
+            for p, v in peer_times(path, use).items():
+                peers.setdefault(p, []).append(v)
+        m = lambda k: med([o['median_s'][k] for o in ours])
+        ps = lambda p: med([v['seconds'] for v in peers[p]]) if p in peers and all('seconds' in v for v in peers[p]) else None
+        fmt = lambda x: '—' if x is None else '%.4f' % x
+        ratio = lambda a, b: '—' if a is None else '%.1f×' % (a / b)
+        igl_pairs = peers['igl'][0].get('pairs') if 'igl' in peers else None
+        print('| %s | %d | %d | %d (libigl %s) | %.4f | %.4f | %s | %s | %s | %s | %s | %s | %s |' % (
+            name, faces, ours[0]['candidate_pairs'], ours[0]['pairs'], igl_pairs, m('all_pairs'), m('any'),
+            fmt(ps('igl')), fmt(ps('igl_first')), fmt(ps('cgal')), fmt(ps('cgal_does')),
+            ratio(ps('igl'), m('all_pairs')), ratio(ps('cgal'), m('all_pairs')), ratio(ps('igl_first'), m('any'))))
+        details.append((name, m))
+    print('\n### Where meshfix spends the time (medians, seconds)\n')
+    print('| mesh | BVH build | broad-phase traversal alone | narrow phase (all pairs − build − traversal) | refit | any, prebuilt BVH (a flow step) |')
+    print('|---|---|---|---|---|---|')
+    for name, m in details:
+        narrow = m('all_pairs') - m('bvh_build') - m('broad_phase_traversal')
+        print('| %s | %.4f | %.4f | %.4f | %.4f | %.4f |' % (
+            name, m('bvh_build'), m('broad_phase_traversal'), max(narrow, 0.0), m('bvh_refit'), m('any_prebuilt_bvh')))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--runs', type=int, default=5)
+    ap.add_argument('--only', choices=['load', 'intersect'])
+    ap.add_argument('--quick', action='store_true', help='fewer meshes')
+    a = ap.parse_args()
+    print('meshfix benchmarks, %s, %d cores; runs=%d' % (time.strftime('%Y-%m-%d'), os.cpu_count(), a.runs))
+    if a.only in (None, 'load'):
+        bench_load(a.runs, ['derived_igea_loop1.ply', 'c3d_nefertiti.obj'])
+    if a.only in (None, 'intersect'):
+        names = ['c3d_igea.ply', 'vhacd_crank.off'] if a.quick else [
+            'c3d_igea.ply', 'derived_igea_loop1.ply', 'vhacd_crank.off', 'vhacd_mannequin-devil.off', 'igltut_cow.off']
+        bench_intersect(a.runs, names, cgal_max_faces=300000)
+
+
+if __name__ == '__main__':
+    main()
