@@ -1,1 +1,353 @@
-//! Exact orientation predicates: the only place `robust` is called (placeholder).
+//! Exact orientation predicates: the only place `robust` is called.
+//!
+//! Everything in `intersect` decides by the *signs* returned here, never by a float
+//! compared against a tolerance. The exact arithmetic is Shewchuk's adaptive
+//! expansion arithmetic (J. R. Shewchuk, "Adaptive Precision Floating-Point
+//! Arithmetic and Fast Robust Geometric Predicates", DCG 18, 1997), as ported by the
+//! georust `robust` crate (`robust` 1.2, `src/lib.rs`).
+//!
+//! # Sign conventions
+//!
+//! * [`orient3d`]`(a, b, c, d)` is the sign of `det[b−a; c−a; d−a] = (d−a)·((b−a)×(c−a))`:
+//!   [`Orientation::Positive`] when `d` lies on the side of the plane `abc` into which
+//!   the right-hand normal `(b−a)×(c−a)` points (i.e. `a, b, c` appear
+//!   counter-clockwise seen from `d`). This is the *opposite* of `robust::orient3d`'s
+//!   raw sign, which is positive when `d` is below.
+//! * [`orient2d`]`(a, b, c)` is the sign of `(b−a)×(c−a)`: positive when `c` lies to the
+//!   left of the directed line `a→b` (counter-clockwise), as `robust::orient2d`.
+//! * [`project`] drops one coordinate and keeps the other two in cyclic order, so that
+//!   [`orient2d_projected`]`(a, b, c, axis)` has the sign of component `axis` of
+//!   `(b−a)×(c−a)`.
+//!
+//! # Exactness range
+//!
+//! Shewchuk's arithmetic is exact as long as no intermediate product overflows or
+//! loses bits to underflow. With `M` the largest `|coordinate|` among the points of one
+//! call (for [`orient3d`]), every intermediate is a polynomial of degree ≤ 3 in the
+//! coordinate differences, so it is exact when `M ≤ 2^300` and every coordinate is an
+//! integer multiple of `2^-358` (all intermediates are then multiples of `2^-1074`, the
+//! subnormal spacing, and below `2^1000`). To cover the whole `f64` range, the public
+//! functions here (and the triangle tests in `intersect::tri_tri`, once per pair)
+//! first rescale their points by a power of two — exact, and sign-preserving — when `M`
+//! lies outside [`SAFE_MIN`]`..=`[`SAFE_MAX`], so that `M` lands in `[2^299, 2^300)`.
+//! The guarantee is therefore: **the sign is exact when every non-zero coordinate `c`
+//! satisfies `|c| ≥ 2^-306` (≈ 7.6e-93) if `2^-200 ≤ M ≤ 2^300`, or `|c| ≥ 2^-605·M`
+//! otherwise** — in particular for any mesh whose coordinates are uniformly scaled into
+//! `1e-300 … 1e300`. Only pairs mixing coordinates more than ~600 binades apart fall
+//! outside it. NaN and infinite inputs are not supported (the readers reject them).
+//!
+//! # Floating-point filter
+//!
+//! [`PlaneSide`] caches the normal of a plane `abc` so that several points can be
+//! classified against it with a 6-multiply dot product, plus the semi-static
+//! error bound `O3DERRBOUND_A · permanent` of Shewchuk's `orient3d` stage A (the same
+//! expression tree with the rows relabelled, so the same bound holds). It only
+//! returns a sign when `|det|` strictly exceeds that bound; otherwise it calls the
+//! exact [`robust::orient3d`].
+
+use robust::{Coord, Coord3D};
+
+/// Smallest `max |coordinate|` that needs no rescaling (`2^-200`).
+pub const SAFE_MIN: f64 = 6.223015277861142e-61;
+/// Largest `max |coordinate|` that needs no rescaling (`2^300`).
+pub const SAFE_MAX: f64 = 2.037035976334486e90;
+
+/// Machine epsilon of Shewchuk's papers: half an ulp of 1, `2^-53`.
+const EPSILON: f64 = 1.1102230246251565e-16;
+/// Shewchuk's stage-A error bound coefficient for `orient3d`, `(7 + 56ε)ε`.
+const O3D_ERRBOUND_A: f64 = (7.0 + 56.0 * EPSILON) * EPSILON;
+
+/// The sign of an orientation determinant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Orientation {
+    /// Strictly negative determinant.
+    Negative,
+    /// Exactly zero determinant (degenerate: coplanar / collinear).
+    Zero,
+    /// Strictly positive determinant.
+    Positive,
+}
+
+impl Orientation {
+    /// The sign of `x` (`0.0` and `-0.0` give [`Orientation::Zero`]).
+    #[inline]
+    pub fn of(x: f64) -> Orientation {
+        if x > 0.0 {
+            Orientation::Positive
+        } else if x < 0.0 {
+            Orientation::Negative
+        } else {
+            Orientation::Zero
+        }
+    }
+
+    /// `-1`, `0` or `1`.
+    #[inline]
+    pub fn as_i8(self) -> i8 {
+        match self {
+            Orientation::Negative => -1,
+            Orientation::Zero => 0,
+            Orientation::Positive => 1,
+        }
+    }
+
+    /// The opposite sign (`Zero` stays `Zero`).
+    #[inline]
+    pub fn reversed(self) -> Orientation {
+        match self {
+            Orientation::Negative => Orientation::Positive,
+            Orientation::Zero => Orientation::Zero,
+            Orientation::Positive => Orientation::Negative,
+        }
+    }
+}
+
+/// A coordinate axis; as a projection, the axis that is dropped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Axis {
+    /// Drop `x`, keep `(y, z)`.
+    X = 0,
+    /// Drop `y`, keep `(z, x)`.
+    Y = 1,
+    /// Drop `z`, keep `(x, y)`.
+    Z = 2,
+}
+
+impl Axis {
+    /// All three axes, in the order `X, Y, Z`.
+    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+}
+
+/// Projects `p` onto the coordinate plane perpendicular to `drop`, keeping the two
+/// remaining coordinates in cyclic order (`X → (y, z)`, `Y → (z, x)`, `Z → (x, y)`), so
+/// that 2-D counter-clockwise means "counter-clockwise seen from `+drop`".
+#[inline]
+pub fn project(p: &[f64; 3], drop: Axis) -> [f64; 2] {
+    match drop {
+        Axis::X => [p[1], p[2]],
+        Axis::Y => [p[2], p[0]],
+        Axis::Z => [p[0], p[1]],
+    }
+}
+
+/// Exact sign of `(b−a)×(c−a)` for 2-D points: [`Orientation::Positive`] when `c` is
+/// left of the directed line `a→b` (`a, b, c` counter-clockwise), `Zero` when collinear.
+///
+/// Exact under the range conditions of the module docs (with `M` over these 6
+/// coordinates); rescales by a power of two outside `SAFE_MIN..=SAFE_MAX`.
+#[inline]
+pub fn orient2d(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2]) -> Orientation {
+    let m = a[0].abs().max(a[1].abs()).max(b[0].abs()).max(b[1].abs());
+    let m = m.max(c[0].abs()).max(c[1].abs());
+    if in_safe_range(m) {
+        orient2d_raw(a, b, c)
+    } else {
+        let s = rescale_factor(m);
+        let sc = |p: &[f64; 2]| scale2(p, s);
+        orient2d_raw(&sc(a), &sc(b), &sc(c))
+    }
+}
+
+/// [`orient2d`] of the projections of `a, b, c` along `drop`: the exact sign of
+/// component `drop` of `(b−a)×(c−a)`.
+#[inline]
+pub fn orient2d_projected(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], drop: Axis) -> Orientation {
+    orient2d(&project(a, drop), &project(b, drop), &project(c, drop))
+}
+
+/// Exact sign of `det[b−a; c−a; d−a]`: [`Orientation::Positive`] when `d` lies on the
+/// side of plane `abc` that `(b−a)×(c−a)` points to, `Zero` when the four points are
+/// coplanar (including when `a, b, c` are collinear).
+///
+/// Exact under the range conditions of the module docs; rescales by a power of two
+/// when the largest coordinate is outside `SAFE_MIN..=SAFE_MAX`.
+pub fn orient3d(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], d: &[f64; 3]) -> Orientation {
+    let mut pts = [*a, *b, *c, *d];
+    normalize_scale(&mut pts);
+    let [a, b, c, d] = pts;
+    PlaneSide::new(&a, &b, &c).side(&d)
+}
+
+/// `orient3d` for points already known to be in the safe range (see
+/// [`normalize_scale`]): Shewchuk's stage-A filter, then the exact adaptive path.
+#[inline]
+pub(crate) fn orient3d_in_range(
+    a: &[f64; 3],
+    b: &[f64; 3],
+    c: &[f64; 3],
+    d: &[f64; 3],
+) -> Orientation {
+    PlaneSide::new(a, b, c).side(d)
+}
+
+#[inline]
+fn orient2d_raw(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2]) -> Orientation {
+    let c2 = |p: &[f64; 2]| Coord { x: p[0], y: p[1] };
+    Orientation::of(robust::orient2d(c2(a), c2(b), c2(c)))
+}
+
+/// The exact sign of `det[b−a; c−a; d−a]` by `robust` (whose raw sign is the opposite).
+#[cold]
+#[inline(never)]
+fn orient3d_exact(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], d: &[f64; 3]) -> Orientation {
+    let c3 = |p: &[f64; 3]| Coord3D { x: p[0], y: p[1], z: p[2] };
+    Orientation::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).reversed()
+}
+
+/// The plane through `a, b, c` prepared for repeated exact [`orient3d`] queries
+/// `side(d) = orient3d(a, b, c, d)`.
+///
+/// Stores `u = b−a`, `v = c−a`, the normal `n = u×v` and the per-component
+/// "permanent" `|u_y v_z| + |u_z v_y|, …`. For `w = d−a`, `det = w·n` is Shewchuk's
+/// `orient3d` expression tree with the rows relabelled `(ad, bd, cd) → (w, u, v)`
+/// (each term is a rounded difference times a rounded 2×2 determinant, summed left to
+/// right), so his stage-A bound `|det − exact| ≤ (7+56ε)ε · Σ|w_k|·perm_k` applies; a
+/// sign is returned only when `|det|` exceeds it, else the exact path decides.
+/// Valid for points in the safe range of the module docs.
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneSide {
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+    n: [f64; 3],
+    perm: [f64; 3],
+}
+
+impl PlaneSide {
+    /// Prepares plane `abc` (points in the safe range; see [`normalize_scale`]).
+    #[inline]
+    pub fn new(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> PlaneSide {
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let (p0, q0) = (u[1] * v[2], u[2] * v[1]);
+        let (p1, q1) = (u[2] * v[0], u[0] * v[2]);
+        let (p2, q2) = (u[0] * v[1], u[1] * v[0]);
+        PlaneSide {
+            a: *a,
+            b: *b,
+            c: *c,
+            n: [p0 - q0, p1 - q1, p2 - q2],
+            perm: [p0.abs() + q0.abs(), p1.abs() + q1.abs(), p2.abs() + q2.abs()],
+        }
+    }
+
+    /// `orient3d(a, b, c, d)`: the side of the plane `d` lies on (positive towards
+    /// `(b−a)×(c−a)`), exact.
+    #[inline]
+    pub fn side(&self, d: &[f64; 3]) -> Orientation {
+        let w = [d[0] - self.a[0], d[1] - self.a[1], d[2] - self.a[2]];
+        let det = w[0] * self.n[0] + w[1] * self.n[1] + w[2] * self.n[2];
+        let permanent =
+            w[0].abs() * self.perm[0] + w[1].abs() * self.perm[1] + w[2].abs() * self.perm[2];
+        let bound = O3D_ERRBOUND_A * permanent;
+        if det > bound {
+            Orientation::Positive
+        } else if -det > bound {
+            Orientation::Negative
+        } else {
+            orient3d_exact(&self.a, &self.b, &self.c, d)
+        }
+    }
+}
+
+#[inline]
+fn in_safe_range(m: f64) -> bool {
+    (SAFE_MIN..=SAFE_MAX).contains(&m)
+}
+
+/// The largest `|coordinate|` of `points`.
+#[inline]
+pub fn max_abs(points: &[[f64; 3]]) -> f64 {
+    let mut m = 0.0f64;
+    for p in points {
+        m = m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs());
+    }
+    m
+}
+
+/// Rescales `points` in place by one power of two so that their largest `|coordinate|`
+/// lies in the safe range (`[2^299, 2^300)` after rescaling), unless it already does or
+/// all coordinates are zero. Returns whether it rescaled. Orientation signs and
+/// intersection results are unchanged (scaling by `2^k` is exact under the module's
+/// range conditions).
+#[inline]
+pub fn normalize_scale(points: &mut [[f64; 3]]) -> bool {
+    let m = max_abs(points);
+    if in_safe_range(m) || m == 0.0 || !m.is_finite() {
+        return false;
+    }
+    let s = rescale_factor(m);
+    for p in points.iter_mut() {
+        *p = scale3(p, s);
+    }
+    true
+}
+
+/// A power-of-two scale `(2^k1, 2^k2)` applied as two multiplications (so each factor
+/// is representable) that brings `m` into `[2^299, 2^300)`.
+#[cold]
+fn rescale_factor(m: f64) -> (f64, f64) {
+    // exponent of m, computed exactly from the bits (subnormals first scaled up by 2^64)
+    let (m2, pre) = if m < f64::MIN_POSITIVE { (m * 2f64.powi(64), 64) } else { (m, 0) };
+    let e = ((m2.to_bits() >> 52) & 0x7ff) as i32 - 1023 - pre;
+    let k = 299 - e;
+    let k1 = k / 2;
+    let k2 = k - k1;
+    (2f64.powi(k1), 2f64.powi(k2))
+}
+
+#[inline]
+fn scale3(p: &[f64; 3], s: (f64, f64)) -> [f64; 3] {
+    [p[0] * s.0 * s.1, p[1] * s.0 * s.1, p[2] * s.0 * s.1]
+}
+
+#[inline]
+fn scale2(p: &[f64; 2], s: (f64, f64)) -> [f64; 2] {
+    [p[0] * s.0 * s.1, p[1] * s.0 * s.1]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sign_conventions() {
+        let o = [0.0, 0.0, 0.0];
+        let x = [1.0, 0.0, 0.0];
+        let y = [0.0, 1.0, 0.0];
+        let z = [0.0, 0.0, 1.0];
+        assert_eq!(orient3d(&o, &x, &y, &z), Orientation::Positive);
+        assert_eq!(orient3d(&o, &y, &x, &z), Orientation::Negative);
+        assert_eq!(orient3d(&o, &x, &y, &[5.0, 7.0, 0.0]), Orientation::Zero);
+        assert_eq!(orient2d(&[0.0, 0.0], &[1.0, 0.0], &[0.0, 1.0]), Orientation::Positive);
+        for axis in Axis::ALL {
+            let k = axis as usize;
+            let mut e = [0.0; 3];
+            e[(k + 1) % 3] = 1.0;
+            let mut f = [0.0; 3];
+            f[(k + 2) % 3] = 1.0;
+            assert_eq!(orient2d_projected(&o, &e, &f, axis), Orientation::Positive);
+        }
+    }
+
+    #[test]
+    fn safe_range_constants_are_powers_of_two() {
+        assert_eq!(SAFE_MIN, 2f64.powi(-200));
+        assert_eq!(SAFE_MAX, 2f64.powi(300));
+    }
+
+    #[test]
+    fn extreme_scales_are_exact() {
+        // d displaced from the plane z = 0 by one ulp-sized step, at several scales
+        for k in [-1000, -700, -300, 0, 300, 700, 960] {
+            let s = 2f64.powi(k);
+            let a = [0.0, 0.0, 0.0];
+            let b = [s, 0.0, 0.0];
+            let c = [0.0, s, 0.0];
+            let d = [s * 0.5, s * 0.25, s * 2f64.powi(-52)];
+            assert_eq!(orient3d(&a, &b, &c, &d), Orientation::Positive, "k = {k}");
+            let d0 = [s * 0.5, s * 0.25, 0.0];
+            assert_eq!(orient3d(&a, &b, &c, &d0), Orientation::Zero, "k = {k}");
+        }
+    }
+}
