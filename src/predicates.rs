@@ -151,7 +151,12 @@ pub fn orient2d(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2]) -> Orientation {
 /// [`orient2d`] of the projections of `a, b, c` along `drop`: the exact sign of
 /// component `drop` of `(b−a)×(c−a)`.
 #[inline]
-pub fn orient2d_projected(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], drop: Axis) -> Orientation {
+pub fn orient2d_projected(
+    a: &[f64; 3],
+    b: &[f64; 3],
+    c: &[f64; 3],
+    drop: Axis,
+) -> Orientation {
     orient2d(&project(a, drop), &project(b, drop), &project(c, drop))
 }
 
@@ -237,8 +242,9 @@ impl PlaneSide {
     pub fn side(&self, d: &[f64; 3]) -> Orientation {
         let w = [d[0] - self.a[0], d[1] - self.a[1], d[2] - self.a[2]];
         let det = w[0] * self.n[0] + w[1] * self.n[1] + w[2] * self.n[2];
-        let permanent =
-            w[0].abs() * self.perm[0] + w[1].abs() * self.perm[1] + w[2].abs() * self.perm[2];
+        let permanent = w[0].abs() * self.perm[0]
+            + w[1].abs() * self.perm[1]
+            + w[2].abs() * self.perm[2];
         let bound = O3D_ERRBOUND_A * permanent;
         if det > bound {
             Orientation::Positive
@@ -319,7 +325,10 @@ mod tests {
         assert_eq!(orient3d(&o, &x, &y, &z), Orientation::Positive);
         assert_eq!(orient3d(&o, &y, &x, &z), Orientation::Negative);
         assert_eq!(orient3d(&o, &x, &y, &[5.0, 7.0, 0.0]), Orientation::Zero);
-        assert_eq!(orient2d(&[0.0, 0.0], &[1.0, 0.0], &[0.0, 1.0]), Orientation::Positive);
+        assert_eq!(
+            orient2d(&[0.0, 0.0], &[1.0, 0.0], &[0.0, 1.0]),
+            Orientation::Positive
+        );
         for axis in Axis::ALL {
             let k = axis as usize;
             let mut e = [0.0; 3];
