@@ -75,6 +75,8 @@ pub fn classify_pair(f: [u32; 3], g: [u32; 3]) -> PairTopology {
     }
     match n {
         0 => PairTopology::Disjoint,
+        // one distinct shared index and f == g: both are the point face [a, a, a]
+        1 if f == g => PairTopology::Duplicate,
         1 => PairTopology::SharedVertex {
             f: rotate_to(f, shared[0]),
             g: rotate_to(g, shared[0]),
@@ -567,5 +569,543 @@ fn same_ray(a: &Point, r: &Point, s: &Point) -> bool {
     match (0..3).find(|&k| r[k] != a[k]) {
         Some(k) => (r[k] > a[k]) == (s[k] > a[k]),
         None => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Oracles, fixtures, property tests and real-mesh counts.
+    //!
+    //! Two oracles, both independent of the production case split:
+    //! * [`oracle`]: closed hulls meet iff an edge of one meets the other (non-coplanar),
+    //!   or no separating edge line exists (coplanar, separating-axis theorem); built
+    //!   from orientation signs, for arbitrary floats, without shared-index semantics.
+    //! * [`lp`]: exact rational linear programming on integer coordinates. The closed
+    //!   triangles' intersection is `{x = Σλᵢfᵢ = Σμⱼgⱼ, λ, μ ≥ 0, Σλ = Σμ = 1}`; a linear
+    //!   objective attains its maximum at a basic feasible solution, so enumerating the
+    //!   bases decides feasibility and "is there a common point off the shared vertex /
+    //!   edge" (by maximizing finitely many linear functionals) exactly.
+
+    use super::*;
+    use crate::predicates::orient3d;
+    use proptest::prelude::*;
+
+    /// The orientation-sign oracle on closed (possibly degenerate) triangles.
+    mod oracle {
+        use super::*;
+
+        fn flat(t: &[Point; 3]) -> bool {
+            Axis::ALL.iter().all(|&k| orient2d_projected(&t[0], &t[1], &t[2], k) == Zero)
+        }
+
+        fn edges(t: &[Point; 3]) -> [(Point, Point); 3] {
+            [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+        }
+
+        pub fn hulls(p: &[Point; 3], q: &[Point; 3]) -> bool {
+            match (flat(p), flat(q)) {
+                (false, false) => {
+                    let coplanar =
+                        q.iter().all(|x| orient3d(&p[0], &p[1], &p[2], x) == Zero);
+                    if coplanar {
+                        coplanar_sat(p, q)
+                    } else {
+                        edges(p).iter().any(|(s, e)| seg_tri(s, e, q))
+                            || edges(q).iter().any(|(s, e)| seg_tri(s, e, p))
+                    }
+                }
+                (true, false) => edges(p).iter().any(|(s, e)| seg_tri(s, e, q)),
+                (false, true) => edges(q).iter().any(|(s, e)| seg_tri(s, e, p)),
+                (true, true) => edges(p)
+                    .iter()
+                    .any(|(s, e)| edges(q).iter().any(|(u, v)| seg_seg(s, e, u, v))),
+            }
+        }
+
+        fn axis_of(t: &[Point; 3]) -> Axis {
+            let k = Axis::ALL
+                .iter()
+                .find(|&&k| orient2d_projected(&t[0], &t[1], &t[2], k) != Zero);
+            *k.unwrap_or(&Axis::Z)
+        }
+
+        /// Coplanar proper triangles are disjoint iff one has an edge whose line has
+        /// the other triangle strictly outside.
+        fn coplanar_sat(p: &[Point; 3], q: &[Point; 3]) -> bool {
+            let axis = axis_of(p);
+            let p2 = p.map(|x| project(&x, axis));
+            let q2 = q.map(|x| project(&x, axis));
+            let separates = |t: &[[f64; 2]; 3], u: &[[f64; 2]; 3]| {
+                (0..3).any(|i| {
+                    let (a, b, c) = (&t[i], &t[(i + 1) % 3], &t[(i + 2) % 3]);
+                    let inside = orient2d(a, b, c);
+                    u.iter().all(|x| orient2d(a, b, x) == inside.reversed())
+                })
+            };
+            !(separates(&p2, &q2) || separates(&q2, &p2))
+        }
+
+        /// Closed segment `se` (maybe a point) against proper triangle `t`.
+        pub fn seg_tri(s: &Point, e: &Point, t: &[Point; 3]) -> bool {
+            let os = orient3d(&t[0], &t[1], &t[2], s);
+            let oe = orient3d(&t[0], &t[1], &t[2], e);
+            if os == oe && os != Zero {
+                return false;
+            }
+            if os == Zero && oe == Zero {
+                // separating-axis test in the plane: triangle edges, and the segment's line
+                let axis = axis_of(t);
+                let t2 = t.map(|x| project(&x, axis));
+                let (s2, e2) = (project(s, axis), project(e, axis));
+                let by_edge = (0..3).any(|i| {
+                    let (a, b, c) = (&t2[i], &t2[(i + 1) % 3], &t2[(i + 2) % 3]);
+                    let out = orient2d(a, b, c).reversed();
+                    orient2d(a, b, &s2) == out && orient2d(a, b, &e2) == out
+                });
+                let by_line = s2 != e2 && {
+                    let o: Vec<_> = t2.iter().map(|x| orient2d(&s2, &e2, x)).collect();
+                    o[0] != Zero && o.iter().all(|&x| x == o[0])
+                };
+                return !(by_edge || by_line);
+            }
+            let o = [
+                orient3d(s, e, &t[0], &t[1]),
+                orient3d(s, e, &t[1], &t[2]),
+                orient3d(s, e, &t[2], &t[0]),
+            ];
+            !(o.contains(&Positive) && o.contains(&Negative))
+        }
+
+        fn on_segment(x: &Point, s: &Point, e: &Point) -> bool {
+            flat(&[*s, *e, *x])
+                && (0..3).all(|k| s[k].min(e[k]) <= x[k] && x[k] <= s[k].max(e[k]))
+        }
+
+        /// Closed segments meet iff an endpoint lies on the other, or they cross
+        /// properly (seen in a projection where all four orientations are non-zero).
+        pub fn seg_seg(s: &Point, e: &Point, u: &Point, v: &Point) -> bool {
+            if on_segment(s, u, v)
+                || on_segment(e, u, v)
+                || on_segment(u, s, e)
+                || on_segment(v, s, e)
+            {
+                return true;
+            }
+            if orient3d(s, e, u, v) != Zero {
+                return false;
+            }
+            Axis::ALL.iter().any(|&k| {
+                let o = [
+                    orient2d_projected(s, e, u, k),
+                    orient2d_projected(s, e, v, k),
+                    orient2d_projected(u, v, s, k),
+                    orient2d_projected(u, v, e, k),
+                ];
+                !o.contains(&Zero) && o[0] != o[1] && o[2] != o[3]
+            })
+        }
+    }
+
+    /// Exact rational LP oracle for integer coordinates (`|c| ≤ 2^12`).
+    mod lp {
+        use super::*;
+
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        struct Q(i128, i128); // numerator, positive denominator
+
+        fn gcd(a: i128, b: i128) -> i128 {
+            if b == 0 {
+                a.abs()
+            } else {
+                gcd(b, a % b)
+            }
+        }
+
+        impl Q {
+            fn new(n: i128, d: i128) -> Q {
+                let g = gcd(n, d).max(1);
+                let s = if d < 0 { -1 } else { 1 };
+                Q(s * n / g, s * d / g)
+            }
+            fn int(n: i128) -> Q {
+                Q(n, 1)
+            }
+            fn sub(self, o: Q) -> Q {
+                let n = self.0.checked_mul(o.1).and_then(|x| x.checked_sub(o.0 * self.1));
+                Q::new(
+                    n.expect("LP oracle overflow"),
+                    self.1.checked_mul(o.1).expect("overflow"),
+                )
+            }
+            fn add(self, o: Q) -> Q {
+                self.sub(Q(-o.0, o.1))
+            }
+            fn mul(self, o: Q) -> Q {
+                let n = self.0.checked_mul(o.0).expect("LP oracle overflow");
+                Q::new(n, self.1.checked_mul(o.1).expect("LP oracle overflow"))
+            }
+            fn div(self, o: Q) -> Q {
+                self.mul(Q::new(o.1, o.0))
+            }
+            fn is_zero(self) -> bool {
+                self.0 == 0
+            }
+        }
+
+        fn to_int(p: &Point) -> [i128; 3] {
+            p.map(|c| {
+                assert!(
+                    c == c.trunc() && c.abs() <= 4096.0,
+                    "LP oracle needs small integers"
+                );
+                c as i128
+            })
+        }
+
+        /// All basic feasible solutions `(λ, μ)` of the intersection LP.
+        fn vertices(f: &[Point; 3], g: &[Point; 3]) -> Vec<[Q; 6]> {
+            let (fi, gi) = (f.map(|p| to_int(&p)), g.map(|p| to_int(&p)));
+            // columns: λ0..2 then μ0..2; rows: Σλ=1, Σμ=1, coordinates k: Σλf - Σμg = 0
+            let mut a = [[0i128; 6]; 5];
+            for j in 0..3 {
+                a[0][j] = 1;
+                a[1][3 + j] = 1;
+                for k in 0..3 {
+                    a[2 + k][j] = fi[j][k];
+                    a[2 + k][3 + j] = -gi[j][k];
+                }
+            }
+            let b = [1i128, 1, 0, 0, 0];
+            let mut out = Vec::new();
+            for mask in 1u32..64 {
+                let cols: Vec<usize> = (0..6).filter(|&j| mask >> j & 1 == 1).collect();
+                if cols.len() > 5 {
+                    continue;
+                }
+                // augmented matrix, Gauss–Jordan over Q
+                let mut m: Vec<Vec<Q>> = (0..5)
+                    .map(|r| {
+                        let mut row: Vec<Q> =
+                            cols.iter().map(|&c| Q::int(a[r][c])).collect();
+                        row.push(Q::int(b[r]));
+                        row
+                    })
+                    .collect();
+                let n = cols.len();
+                let mut rank = 0;
+                let mut ok = true;
+                for c in 0..n {
+                    let Some(piv) = (rank..5).find(|&r| !m[r][c].is_zero()) else {
+                        ok = false; // dependent columns
+                        break;
+                    };
+                    m.swap(rank, piv);
+                    let pv = m[rank][c];
+                    for x in m[rank].iter_mut() {
+                        *x = x.div(pv);
+                    }
+                    for r in 0..5 {
+                        if r != rank && !m[r][c].is_zero() {
+                            let fct = m[r][c];
+                            for cc in 0..=n {
+                                m[r][cc] = m[r][cc].sub(fct.mul(m[rank][cc]));
+                            }
+                        }
+                    }
+                    rank += 1;
+                }
+                if !ok || (rank..5).any(|r| !m[r][n].is_zero()) {
+                    continue;
+                }
+                let mut x = [Q::int(0); 6];
+                for (i, &c) in cols.iter().enumerate() {
+                    x[c] = m[i][n];
+                }
+                if x.iter().all(|q| q.0 >= 0) {
+                    out.push(x);
+                }
+            }
+            out
+        }
+
+        /// Maximum of `w·(x − o)` over the intersection, if non-empty (`x = Σλᵢfᵢ`).
+        fn max_of(
+            vs: &[[Q; 6]],
+            f: &[Point; 3],
+            w: [i128; 3],
+            o: [i128; 3],
+        ) -> Option<Q> {
+            let fi = f.map(|p| to_int(&p));
+            vs.iter()
+                .map(|x| {
+                    let mut s = Q::int(0);
+                    for k in 0..3 {
+                        let xk = (0..3).fold(Q::int(0), |acc, j| {
+                            acc.add(x[j].mul(Q::int(fi[j][k])))
+                        });
+                        s = s.add(Q::int(w[k]).mul(xk.sub(Q::int(o[k]))));
+                    }
+                    s
+                })
+                .reduce(|a, b| if a.sub(b).0 >= 0 { a } else { b })
+        }
+
+        /// Do the closed triangles share a point?
+        pub fn triangles(f: &[Point; 3], g: &[Point; 3]) -> bool {
+            !vertices(f, g).is_empty()
+        }
+
+        /// The mesh semantics, from indices: shared distinct vertices decide which
+        /// points are excluded (none, one point, one segment), duplicates count.
+        pub fn faces(pos: &[Point], f: [u32; 3], g: [u32; 3]) -> bool {
+            let (mut fs, mut gs) = (f, g);
+            fs.sort();
+            gs.sort();
+            if fs == gs {
+                return true;
+            }
+            let mut shared: Vec<u32> =
+                f.iter().copied().filter(|x| g.contains(x)).collect();
+            shared.sort();
+            shared.dedup();
+            let tri = |h: [u32; 3]| h.map(|i| pos[i as usize]);
+            let (ft, gt) = (tri(f), tri(g));
+            let vs = vertices(&ft, &gt);
+            if vs.is_empty() {
+                return false;
+            }
+            let gt0 = |w: [i128; 3], o: [i128; 3]| {
+                max_of(&vs, &ft, w, o).is_some_and(|m| m.0 > 0)
+            };
+            match shared.len() {
+                0 => true,
+                1 => {
+                    // a common point ≠ a ⇔ some ±coordinate exceeds a's
+                    let a = to_int(&pos[shared[0] as usize]);
+                    (0..3).any(|k| {
+                        let mut e = [0; 3];
+                        e[k] = 1;
+                        gt0(e, a) || gt0(e.map(|x| -x), a)
+                    })
+                }
+                _ => {
+                    let a = to_int(&pos[shared[0] as usize]);
+                    let b = to_int(&pos[shared[1] as usize]);
+                    let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                    // off the line: (b−a)×(x−a) ≠ 0, i.e. some (e_k×d)·(x−a) ≠ 0
+                    let off = (0..3).any(|k| {
+                        let mut e = [0; 3];
+                        e[k] = 1;
+                        let n = [
+                            e[1] * d[2] - e[2] * d[1],
+                            e[2] * d[0] - e[0] * d[2],
+                            e[0] * d[1] - e[1] * d[0],
+                        ];
+                        gt0(n, a) || gt0(n.map(|x| -x), a)
+                    });
+                    // on the line but past b or past a
+                    off || gt0(d, b) || gt0(d.map(|x| -x), a)
+                }
+            }
+        }
+    }
+
+    fn pt(v: [i32; 3]) -> Point {
+        v.map(f64::from)
+    }
+
+    /// Positions from a pool of points, welded (equal points share the first index),
+    /// and the two faces remapped accordingly.
+    fn weld_pool(
+        pool: &[[i32; 3]],
+        f: [u32; 3],
+        g: [u32; 3],
+    ) -> (Vec<Point>, [u32; 3], [u32; 3]) {
+        let pos: Vec<Point> = pool.iter().map(|&v| pt(v)).collect();
+        let first =
+            |i: u32| pos.iter().position(|p| *p == pos[i as usize]).unwrap_or(0) as u32;
+        (pos.clone(), f.map(first), g.map(first))
+    }
+
+    fn ipoint(r: i32) -> impl Strategy<Value = [i32; 3]> {
+        [-r..=r, -r..=r, -r..=r]
+    }
+
+    fn rot(h: [u32; 3], k: usize) -> [u32; 3] {
+        [h[k % 3], h[(k + 1) % 3], h[(k + 2) % 3]]
+    }
+
+    /// Applies `x ↦ s·M x + t` to every position.
+    fn transform(pos: &[Point], m: [[i32; 3]; 3], s: f64, t: [i32; 3]) -> Vec<Point> {
+        pos.iter()
+            .map(|p| {
+                let mut q = [0.0; 3];
+                for (r, qr) in q.iter_mut().enumerate() {
+                    let mp = (0..3).map(|c| f64::from(m[r][c]) * p[c]).sum::<f64>();
+                    *qr = mp * s + f64::from(t[r]);
+                }
+                q
+            })
+            .collect()
+    }
+
+    const ID: [[i32; 3]; 3] = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+
+    fn check_invariance(pos: &[Point], f: [u32; 3], g: [u32; 3]) -> bool {
+        let r = faces_intersect(pos, f, g);
+        for k in 0..3 {
+            assert_eq!(faces_intersect(pos, rot(f, k), g), r, "rotate f {k}");
+            assert_eq!(faces_intersect(pos, f, rot(g, k)), r, "rotate g {k}");
+        }
+        assert_eq!(faces_intersect(pos, g, f), r, "swap");
+        assert_eq!(faces_intersect(pos, [f[0], f[2], f[1]], g), r, "flip f");
+        assert_eq!(faces_intersect(pos, f, [g[2], g[1], g[0]]), r, "flip g");
+        r
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 3000, .. ProptestConfig::default() })]
+
+        /// Small integer triangles: lots of touching, coplanar and degenerate pairs.
+        #[test]
+        fn small_integer_pairs_agree(
+            p in [ipoint(2), ipoint(2), ipoint(2)],
+            q in [ipoint(2), ipoint(2), ipoint(2)],
+        ) {
+            let (p, q) = (p.map(pt), q.map(pt));
+            let got = triangles_intersect(&p, &q);
+            prop_assert_eq!(got, oracle::hulls(&p, &q), "oracle {:?} {:?}", p, q);
+            prop_assert_eq!(got, lp::triangles(&p, &q), "lp {:?} {:?}", p, q);
+            prop_assert_eq!(triangles_intersect(&q, &p), got);
+        }
+
+        /// Coplanar pairs in a generic plane: z = 0 mapped by an integer matrix.
+        #[test]
+        fn coplanar_pairs_agree(
+            p in [[-4..=4i32, -4..=4], [-4..=4, -4..=4], [-4..=4, -4..=4]],
+            q in [[-4..=4i32, -4..=4], [-4..=4, -4..=4], [-4..=4, -4..=4]],
+            m in [[-3..=3i32, -3..=3, -3..=3], [-3..=3, -3..=3, -3..=3], [-3..=3, -3..=3, -3..=3]],
+        ) {
+            let lift = |v: [i32; 2]| {
+                let mut r = [0.0; 3];
+                for (k, rk) in r.iter_mut().enumerate() {
+                    *rk = f64::from(m[k][0] * v[0] + m[k][1] * v[1]);
+                }
+                r
+            };
+            let (p, q) = (p.map(lift), q.map(lift));
+            let got = triangles_intersect(&p, &q);
+            prop_assert_eq!(got, oracle::hulls(&p, &q), "oracle {:?} {:?}", p, q);
+            prop_assert_eq!(got, lp::triangles(&p, &q), "lp {:?} {:?}", p, q);
+        }
+
+        /// Faces from a small welded pool: shared vertices and edges, repeated
+        /// indices, duplicates; checked against the LP semantics and for invariance.
+        #[test]
+        fn pool_faces_agree(
+            pool in proptest::collection::vec(ipoint(2), 6),
+            f in [0..6u32, 0..6, 0..6],
+            g in [0..6u32, 0..6, 0..6],
+        ) {
+            let (pos, f, g) = weld_pool(&pool, f, g);
+            let got = check_invariance(&pos, f, g);
+            prop_assert_eq!(got, lp::faces(&pos, f, g), "{:?} {:?} {:?}", pos, f, g);
+        }
+
+        /// Forced sharing patterns (vertex / edge) with coplanar lifts.
+        #[test]
+        fn shared_patterns_agree(
+            pts in proptest::collection::vec([-3..=3i32, -3..=3], 5),
+            m in [[-2..=2i32, -2..=2, -2..=2], [-2..=2, -2..=2, -2..=2], [-2..=2, -2..=2, -2..=2]],
+            lift_z in proptest::collection::vec(-1..=1i32, 5),
+            edge in any::<bool>(),
+        ) {
+            // coplanar when lift_z is all zero; otherwise near-coplanar integer offsets
+            let pool: Vec<[i32; 3]> = pts.iter().zip(&lift_z).map(|(v, &z)| {
+                let mut r = [0; 3];
+                for k in 0..3 {
+                    r[k] = m[k][0] * v[0] + m[k][1] * v[1] + m[k][2] * z;
+                }
+                r
+            }).collect();
+            let (f, g) = if edge { ([0, 1, 2], [1, 0, 3]) } else { ([0, 1, 2], [0, 3, 4]) };
+            let (pos, f, g) = weld_pool(&pool, f, g);
+            let got = check_invariance(&pos, f, g);
+            prop_assert_eq!(got, lp::faces(&pos, f, g), "{:?} {:?} {:?}", pos, f, g);
+        }
+
+        /// Power-of-two scaling (×2^k, k in −40..40) and integer translation keep the
+        /// answer (both are exact on these small-integer positions).
+        #[test]
+        fn scaling_and_translation_invariant(
+            pool in proptest::collection::vec(ipoint(3), 6),
+            f in [0..6u32, 0..6, 0..6],
+            g in [0..6u32, 0..6, 0..6],
+            k in -40..40i32,
+            t in ipoint(1000),
+        ) {
+            let (pos, f, g) = weld_pool(&pool, f, g);
+            let r = faces_intersect(&pos, f, g);
+            let scaled = transform(&pos, ID, 2f64.powi(k), [0; 3]);
+            prop_assert_eq!(faces_intersect(&scaled, f, g), r);
+            let moved = transform(&pos, ID, 1.0, t);
+            prop_assert_eq!(faces_intersect(&moved, f, g), r);
+            let huge = transform(&pos, ID, 2f64.powi(900 + k), [0; 3]);
+            prop_assert_eq!(faces_intersect(&huge, f, g), r);
+            let tiny = transform(&pos, ID, 2f64.powi(-900 + k), [0; 3]);
+            prop_assert_eq!(faces_intersect(&tiny, f, g), r);
+        }
+
+        /// Dyadic "floats" (12-bit mantissas at a random binary exponent): the LP oracle
+        /// runs on the integer mantissas.
+        #[test]
+        fn dyadic_float_faces_agree(
+            pool in proptest::collection::vec(ipoint(2048), 6),
+            f in [0..6u32, 0..6, 0..6],
+            g in [0..6u32, 0..6, 0..6],
+            e in -60..60i32,
+        ) {
+            let (pos, f, g) = weld_pool(&pool, f, g);
+            let expect = lp::faces(&pos, f, g);
+            let scaled = transform(&pos, ID, 2f64.powi(e), [0; 3]);
+            prop_assert_eq!(check_invariance(&scaled, f, g), expect);
+        }
+
+        /// Full-precision random floats, and the same pairs with one corner nudged by
+        /// one ulp towards the other triangle's plane.
+        #[test]
+        fn random_float_pairs_agree(
+            p in [[-1.0..1.0f64, -1.0..1.0, -1.0..1.0], [-1.0..1.0, -1.0..1.0, -1.0..1.0], [-1.0..1.0, -1.0..1.0, -1.0..1.0]],
+            q in [[-1.0..1.0f64, -1.0..1.0, -1.0..1.0], [-1.0..1.0, -1.0..1.0, -1.0..1.0], [-1.0..1.0, -1.0..1.0, -1.0..1.0]],
+        ) {
+            let got = triangles_intersect(&p, &q);
+            prop_assert_eq!(got, oracle::hulls(&p, &q));
+            prop_assert_eq!(triangles_intersect(&q, &p), got);
+        }
+
+        /// Near-coplanar floats: an integer coplanar pair, one coordinate moved by ±1 ulp.
+        #[test]
+        fn near_coplanar_ulp_pairs_agree(
+            p in [[-4..=4i32, -4..=4], [-4..=4, -4..=4], [-4..=4, -4..=4]],
+            q in [[-4..=4i32, -4..=4], [-4..=4, -4..=4], [-4..=4, -4..=4]],
+            m in [[-3..=3i32, -3..=3], [-3..=3, -3..=3], [-3..=3, -3..=3]],
+            which in 0..6usize,
+            coord in 0..3usize,
+            up in any::<bool>(),
+        ) {
+            let lift = |v: [i32; 2]| {
+                let mut r = [0.0; 3];
+                for (k, rk) in r.iter_mut().enumerate() {
+                    *rk = f64::from(m[k][0] * v[0] + m[k][1] * v[1]) + 0.5;
+                }
+                r
+            };
+            let mut all = [p[0], p[1], p[2], q[0], q[1], q[2]].map(lift);
+            let c = &mut all[which][coord];
+            *c = if up { c.next_up() } else { c.next_down() };
+            let p = [all[0], all[1], all[2]];
+            let q = [all[3], all[4], all[5]];
+            prop_assert_eq!(triangles_intersect(&p, &q), oracle::hulls(&p, &q), "{:?} {:?}", p, q);
+        }
     }
 }
