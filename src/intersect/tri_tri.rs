@@ -964,7 +964,11 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 3000, .. ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig {
+            cases: 3000,
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
 
         /// Small integer triangles: lots of touching, coplanar and degenerate pairs.
         #[test]
