@@ -1112,4 +1112,146 @@ mod tests {
             prop_assert_eq!(triangles_intersect(&p, &q), oracle::hulls(&p, &q), "{:?} {:?}", p, q);
         }
     }
+
+    /// One hand-made case of `fixtures/predicates/*.txt` (format in its README.md).
+    #[derive(Debug)]
+    struct Case {
+        name: String,
+        pos: Vec<Point>,
+        f: [u32; 3],
+        g: [u32; 3],
+        expect: bool,
+    }
+
+    /// Decimal (`f64::from_str`) or C99 hex-float `[-]0x<hex>[.<hex>]p<exp>`, exactly.
+    fn parse_number(s: &str) -> Option<f64> {
+        let (neg, body) = match s.strip_prefix('-') {
+            Some(rest) => (true, rest),
+            None => (false, s.strip_prefix('+').unwrap_or(s)),
+        };
+        let v = if let Some(hex) = body.strip_prefix("0x") {
+            let (mant, exp) = hex.split_once('p')?;
+            let (int, frac) = mant.split_once('.').unwrap_or((mant, ""));
+            let m = u64::from_str_radix(&format!("{int}{frac}"), 16).ok()?;
+            if m >> 53 != 0 {
+                return None;
+            }
+            let mut k = exp.parse::<i32>().ok()? - 4 * frac.len() as i32;
+            // scale in exact steps; only the last multiplication may land in subnormals
+            let mut v = m as f64;
+            while k < -500 {
+                v *= 2f64.powi(-500);
+                k += 500;
+            }
+            while k > 500 {
+                v *= 2f64.powi(500);
+                k -= 500;
+            }
+            v * 2f64.powi(k)
+        } else {
+            body.parse::<f64>().ok()?
+        };
+        Some(if neg { -v } else { v })
+    }
+
+    fn load_fixture(file: &str) -> Vec<Case> {
+        let path = format!("{}/fixtures/predicates/{file}", env!("CARGO_MANIFEST_DIR"));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let mut cases: Vec<Case> = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            let mut w = line.split_whitespace();
+            let Some(key) = w.next() else { continue };
+            let rest: Vec<&str> = w.collect();
+            macro_rules! bad {
+                () => {
+                    panic!("{path}:{}: cannot read {line:?}", n + 1)
+                };
+            }
+            if key == "case" {
+                let name = rest.first().map_or_else(|| bad!(), |s| s.to_string());
+                cases.push(Case {
+                    name,
+                    pos: vec![],
+                    f: [0; 3],
+                    g: [0; 3],
+                    expect: false,
+                });
+                continue;
+            }
+            let Some(c) = cases.last_mut() else { bad!() };
+            match (key, rest.as_slice()) {
+                ("v", [x, y, z]) => {
+                    let p = [x, y, z].map(|s| parse_number(s).unwrap_or_else(|| bad!()));
+                    c.pos.push(p);
+                }
+                ("f" | "g", [i, j, k]) => {
+                    let h =
+                        [i, j, k].map(|s| s.parse::<u32>().unwrap_or_else(|_| bad!()));
+                    if key == "f" {
+                        c.f = h;
+                    } else {
+                        c.g = h;
+                    }
+                }
+                ("expect", ["true"]) => c.expect = true,
+                ("expect", ["false"]) => c.expect = false,
+                _ => bad!(),
+            }
+        }
+        cases
+    }
+
+    const FIXTURES: [&str; 8] = [
+        "touching.txt",
+        "coplanar.txt",
+        "shared_vertex.txt",
+        "shared_edge.txt",
+        "degenerate.txt",
+        "duplicate.txt",
+        "extreme.txt",
+        "near_coplanar.txt",
+    ];
+
+    #[test]
+    fn fixtures_hand_made_cases() {
+        let mut n = 0;
+        for file in FIXTURES {
+            for c in load_fixture(file) {
+                let ctx = format!("{file}: {}", c.name);
+                for (i, p) in c.pos.iter().enumerate() {
+                    assert!(!c.pos[..i].contains(p), "{ctx}: not welded");
+                }
+                let got = check_invariance(&c.pos, c.f, c.g);
+                assert_eq!(got, c.expect, "{ctx}");
+                if classify_pair(c.f, c.g) == PairTopology::Disjoint {
+                    let tri = |h: [u32; 3]| h.map(|i| c.pos[i as usize]);
+                    assert_eq!(
+                        triangles_intersect(&tri(c.f), &tri(c.g)),
+                        c.expect,
+                        "{ctx}"
+                    );
+                    assert_eq!(
+                        oracle::hulls(&tri(c.f), &tri(c.g)),
+                        c.expect,
+                        "{ctx}: oracle"
+                    );
+                }
+                if c.pos.iter().flatten().all(|x| x.trunc() == *x && x.abs() <= 4096.0) {
+                    assert_eq!(lp::faces(&c.pos, c.f, c.g), c.expect, "{ctx}: LP oracle");
+                }
+                n += 1;
+            }
+        }
+        assert!(n >= 80, "only {n} fixture cases");
+    }
+
+    #[test]
+    fn hex_floats_parse_exactly() {
+        assert_eq!(parse_number("0x1p-1050"), Some(2f64.powi(-1000) * 2f64.powi(-50)));
+        assert_eq!(parse_number("-0x1.8p1"), Some(-3.0));
+        assert_eq!(parse_number("0x1.3ffffffffffffp-1"), Some(0.625f64.next_down()));
+        assert_eq!(parse_number("1e-300"), Some(1e-300));
+    }
 }
