@@ -1254,4 +1254,200 @@ mod tests {
         assert_eq!(parse_number("0x1.3ffffffffffffp-1"), Some(0.625f64.next_down()));
         assert_eq!(parse_number("1e-300"), Some(1e-300));
     }
+
+    /// Test-only mesh input for the real-data counts: STL (ASCII or binary) and OFF,
+    /// welded exactly (bit-identical positions, `-0.0 == 0.0`).
+    mod real {
+        use super::*;
+        use std::collections::HashMap;
+
+        pub fn meshes_dir() -> Option<std::path::PathBuf> {
+            let d = std::path::PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../shared/meshes"
+            ));
+            d.is_dir().then_some(d)
+        }
+
+        /// Corner positions of every triangle, as stored: binary STL as its f32 values,
+        /// ASCII STL parsed as f64 (as SOURCES.md's counts were made). Parsing the ASCII
+        /// text as f32 instead changes `thingi10k_37863.stl` from 5 pairs (6 faces) to 9
+        /// (10): rounding flips the sliver face 10 = [17, 14, 18] (corner 14 is 3.4e-7 off
+        /// line 17–18 in f64) onto the same side as face 37's corner 35 in their common
+        /// plane y = −15.902, folding 10/37, 10/38, 9/37, 9/38 flat onto each other.
+        pub fn read_stl(bytes: &[u8]) -> Vec<[Point; 3]> {
+            let binary_len = bytes
+                .get(80..84)
+                .map(|b| 84 + 50 * u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+            if binary_len == Some(bytes.len()) {
+                let f32_at = |o: usize| {
+                    f64::from(f32::from_le_bytes([
+                        bytes[o],
+                        bytes[o + 1],
+                        bytes[o + 2],
+                        bytes[o + 3],
+                    ]))
+                };
+                return (84..bytes.len())
+                    .step_by(50)
+                    .map(|o| {
+                        let v = |k: usize| {
+                            let b = o + 12 + 12 * k;
+                            [f32_at(b), f32_at(b + 4), f32_at(b + 8)]
+                        };
+                        [v(0), v(1), v(2)]
+                    })
+                    .collect();
+            }
+            let text = String::from_utf8_lossy(bytes);
+            let mut corners = Vec::new();
+            let mut w = text.split_whitespace();
+            while let Some(t) = w.next() {
+                if t == "vertex" {
+                    let mut c = [0.0; 3];
+                    for x in &mut c {
+                        let s = w.next().unwrap_or("nan");
+                        *x = s.parse::<f64>().unwrap_or(f64::NAN);
+                    }
+                    corners.push(c);
+                }
+            }
+            corners.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+        }
+
+        /// `(positions, triangles)` of an OFF file, polygons fan-triangulated.
+        pub fn read_off(text: &str) -> (Vec<Point>, Vec<[u32; 3]>) {
+            let mut w = text
+                .lines()
+                .map(|l| l.split('#').next().unwrap_or(""))
+                .flat_map(str::split_whitespace)
+                .skip_while(|t| *t == "OFF");
+            let mut num =
+                || w.next().and_then(|t| t.parse::<f64>().ok()).unwrap_or(f64::NAN);
+            let (nv, nf) = (num() as usize, num() as usize);
+            num();
+            let pos = (0..nv).map(|_| [num(), num(), num()]).collect();
+            let mut faces = Vec::new();
+            for _ in 0..nf {
+                let k = num() as usize;
+                let idx: Vec<u32> = (0..k).map(|_| num() as u32).collect();
+                for i in 1..k.saturating_sub(1) {
+                    faces.push([idx[0], idx[i], idx[i + 1]]);
+                }
+            }
+            (pos, faces)
+        }
+
+        /// Merges bit-identical positions (`-0.0` as `0.0`).
+        pub fn weld(pos: &[Point], faces: &[[u32; 3]]) -> (Vec<Point>, Vec<[u32; 3]>) {
+            let mut map: HashMap<[u64; 3], u32> = HashMap::new();
+            let mut out = Vec::new();
+            let remap: Vec<u32> = pos
+                .iter()
+                .map(|p| {
+                    let key = p.map(|x| (x + 0.0).to_bits());
+                    *map.entry(key).or_insert_with(|| {
+                        out.push(p.map(|x| x + 0.0));
+                        out.len() as u32 - 1
+                    })
+                })
+                .collect();
+            (out, faces.iter().map(|f| f.map(|i| remap[i as usize])).collect())
+        }
+
+        pub fn soup(tris: &[[Point; 3]]) -> (Vec<Point>, Vec<[u32; 3]>) {
+            let pos: Vec<Point> = tris.iter().flatten().copied().collect();
+            let faces: Vec<[u32; 3]> =
+                (0..tris.len() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+            weld(&pos, &faces)
+        }
+
+        /// All intersecting pairs `(i, j)`, `i < j`, by brute force with a box sweep.
+        pub fn intersecting_pairs(
+            pos: &[Point],
+            faces: &[[u32; 3]],
+        ) -> Vec<(usize, usize)> {
+            let boxes: Vec<([f64; 3], [f64; 3])> = faces
+                .iter()
+                .map(|f| {
+                    let mut lo = [f64::INFINITY; 3];
+                    let mut hi = [f64::NEG_INFINITY; 3];
+                    for &i in f {
+                        for k in 0..3 {
+                            lo[k] = lo[k].min(pos[i as usize][k]);
+                            hi[k] = hi[k].max(pos[i as usize][k]);
+                        }
+                    }
+                    (lo, hi)
+                })
+                .collect();
+            let mut order: Vec<usize> = (0..faces.len()).collect();
+            order.sort_by(|&a, &b| boxes[a].0[0].total_cmp(&boxes[b].0[0]));
+            let mut pairs = Vec::new();
+            for (n, &i) in order.iter().enumerate() {
+                for &j in &order[n + 1..] {
+                    if boxes[j].0[0] > boxes[i].1[0] {
+                        break;
+                    }
+                    let overlap = (1..3).all(|k| {
+                        boxes[i].0[k] <= boxes[j].1[k] && boxes[j].0[k] <= boxes[i].1[k]
+                    });
+                    if overlap && faces_intersect(pos, faces[i], faces[j]) {
+                        pairs.push((i.min(j), i.max(j)));
+                    }
+                }
+            }
+            pairs.sort_unstable();
+            pairs
+        }
+
+        pub fn counts(pos: &[Point], faces: &[[u32; 3]]) -> (usize, usize) {
+            let pairs = intersecting_pairs(pos, faces);
+            let mut fs: Vec<usize> = pairs.iter().flat_map(|&(i, j)| [i, j]).collect();
+            fs.sort_unstable();
+            fs.dedup();
+            (pairs.len(), fs.len())
+        }
+    }
+
+    /// SOURCES.md: self-intersecting pairs (faces) of the small Thingi10K STL meshes.
+    #[test]
+    fn real_stl_meshes_match_sources() {
+        let Some(dir) = real::meshes_dir() else {
+            eprintln!("skipped: ../shared/meshes not found");
+            return;
+        };
+        let expected = [
+            ("thingi10k_37621.stl", 4, 5),
+            ("thingi10k_37863.stl", 5, 6),
+            ("thingi10k_679615.stl", 161, 41),
+            ("thingi10k_68246.stl", 7, 8),
+            ("thingi10k_93068.stl", 6, 8),
+        ];
+        for (name, pairs, faces) in expected {
+            let bytes =
+                std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let (pos, tris) = real::soup(&real::read_stl(&bytes));
+            assert_eq!(real::counts(&pos, &tris), (pairs, faces), "{name}");
+        }
+    }
+
+    /// SOURCES.md: `vhacd_drum.off` 160 pairs (88 faces), `igltut_cow.off` 83 (81).
+    #[test]
+    #[cfg_attr(debug_assertions, ignore = "slow in debug; run with --release")]
+    fn real_off_meshes_match_sources() {
+        let Some(dir) = real::meshes_dir() else {
+            eprintln!("skipped: ../shared/meshes not found");
+            return;
+        };
+        for (name, pairs, faces) in
+            [("vhacd_drum.off", 160, 88), ("igltut_cow.off", 83, 81)]
+        {
+            let text = std::fs::read_to_string(dir.join(name))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let (pos, tris) = real::read_off(&text);
+            let (pos, tris) = real::weld(&pos, &tris);
+            assert_eq!(real::counts(&pos, &tris), (pairs, faces), "{name}");
+        }
+    }
 }
