@@ -261,32 +261,53 @@ fn in_safe_range(m: f64) -> bool {
     (SAFE_MIN..=SAFE_MAX).contains(&m)
 }
 
-/// The largest `|coordinate|` of `points`.
+/// The largest `|coordinate|` of `points` (NaN propagates as a value above infinity).
 #[inline]
 pub fn max_abs(points: &[[f64; 3]]) -> f64 {
-    let mut m = 0.0f64;
+    f64::from_bits(max_abs_bits(points))
+}
+
+/// `max |coordinate|` as raw bits: for non-negative floats the bit patterns order like
+/// the values, and integer `max` is branch-free and vectorizes (unlike `f64::max`,
+/// which must handle NaN).
+#[inline]
+fn max_abs_bits(points: &[[f64; 3]]) -> u64 {
+    const ABS: u64 = !(1u64 << 63);
+    let mut m = 0u64;
     for p in points {
-        m = m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs());
+        m = m
+            .max(p[0].to_bits() & ABS)
+            .max(p[1].to_bits() & ABS)
+            .max(p[2].to_bits() & ABS);
     }
     m
 }
 
 /// Rescales `points` in place by one power of two so that their largest `|coordinate|`
 /// lies in the safe range (`[2^299, 2^300)` after rescaling), unless it already does or
-/// all coordinates are zero. Returns whether it rescaled. Orientation signs and
-/// intersection results are unchanged (scaling by `2^k` is exact under the module's
-/// range conditions).
+/// all coordinates are zero (or some is not finite). Returns whether it rescaled.
+/// Orientation signs and intersection results are unchanged (scaling by `2^k` is exact
+/// under the module's range conditions).
 #[inline]
 pub fn normalize_scale(points: &mut [[f64; 3]]) -> bool {
-    let m = max_abs(points);
-    if in_safe_range(m) || m == 0.0 || !m.is_finite() {
+    let m = max_abs_bits(points);
+    if (SAFE_MIN.to_bits()..=SAFE_MAX.to_bits()).contains(&m)
+        || m == 0
+        || m >= f64::INFINITY.to_bits()
+    {
         return false;
     }
+    rescale(points, f64::from_bits(m));
+    true
+}
+
+#[cold]
+#[inline(never)]
+fn rescale(points: &mut [[f64; 3]], m: f64) {
     let s = rescale_factor(m);
     for p in points.iter_mut() {
         *p = scale3(p, s);
     }
-    true
 }
 
 /// A power-of-two scale `(2^k1, 2^k2)` applied as two multiplications (so each factor

@@ -62,7 +62,47 @@ pub enum PairTopology {
 }
 
 /// Classifies the faces `f`, `g` by their shared indices (see [`PairTopology`]).
+#[inline]
 pub fn classify_pair(f: [u32; 3], g: [u32; 3]) -> PairTopology {
+    // bit 3i+j: f[i] == g[j]
+    let mut m = 0u32;
+    for i in 0..3 {
+        for j in 0..3 {
+            m |= u32::from(f[i] == g[j]) << (3 * i + j);
+        }
+    }
+    if m == 0 {
+        return PairTopology::Disjoint;
+    }
+    let proper = |h: [u32; 3]| h[0] != h[1] && h[1] != h[2] && h[0] != h[2];
+    if !(proper(f) && proper(g)) {
+        return classify_repeated(f, g);
+    }
+    // Both faces have three distinct indices: each bit is one shared vertex.
+    match m.count_ones() {
+        1 => {
+            let t = m.trailing_zeros() as usize;
+            let (i, j) = (t / 3, t % 3);
+            let rot = |h: [u32; 3], k: usize| [h[k], h[(k + 1) % 3], h[(k + 2) % 3]];
+            PairTopology::SharedVertex { f: rot(f, i), g: rot(g, j) }
+        }
+        2 => {
+            let t1 = m.trailing_zeros() as usize;
+            let t2 = (m & (m - 1)).trailing_zeros() as usize;
+            let (i1, j1, i2, j2) = (t1 / 3, t1 % 3, t2 / 3, t2 % 3);
+            PairTopology::SharedEdge {
+                f: [f[i1], f[i2], f[3 - i1 - i2]],
+                g: [g[j1], g[j2], g[3 - j1 - j2]],
+            }
+        }
+        _ => PairTopology::Duplicate,
+    }
+}
+
+/// [`classify_pair`] when a face repeats an index (`[a, a, b]`): counts distinct shared
+/// indices.
+#[cold]
+fn classify_repeated(f: [u32; 3], g: [u32; 3]) -> PairTopology {
     let in_g = |x: u32| x == g[0] || x == g[1] || x == g[2];
     // distinct shared indices, in f's corner order
     let mut shared = [0u32; 3];
@@ -1449,5 +1489,111 @@ mod tests {
             let (pos, tris) = real::weld(&pos, &tris);
             assert_eq!(real::counts(&pos, &tris), (pairs, faces), "{name}");
         }
+    }
+
+    /// Micro benchmark (no criterion): ns per candidate pair and class on `c3d_igea.ply`
+    /// (box-overlapping pairs from a sweep). Run:
+    /// `cargo test --release --lib bench_igea -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "benchmark"]
+    fn bench_igea_narrow_phase() {
+        let Some(dir) = real::meshes_dir() else {
+            return;
+        };
+        let bytes = std::fs::read(dir.join("c3d_igea.ply")).unwrap_or_default();
+        let Some(end) = bytes.windows(11).position(|w| w == b"end_header\n") else {
+            return;
+        };
+        let body = &bytes[end + 11..];
+        let rd = |o: usize| [body[o], body[o + 1], body[o + 2], body[o + 3]];
+        let nv = 134_345;
+        let pos: Vec<Point> = (0..nv)
+            .map(|i| [0, 1, 2].map(|k| f64::from(f32::from_le_bytes(rd(12 * i + 4 * k)))))
+            .collect();
+        let mut o = 12 * nv + 4; // one tristrip element: int count, then ints
+        let n = i32::from_le_bytes(rd(12 * nv)) as usize;
+        let strip: Vec<i32> = (0..n)
+            .map(|_| {
+                let v = i32::from_le_bytes(rd(o));
+                o += 4;
+                v
+            })
+            .collect();
+        let mut faces = Vec::new();
+        for s in strip.split(|&v| v < 0) {
+            for i in 2..s.len() {
+                let t = [s[i - 2] as u32, s[i - 1] as u32, s[i] as u32];
+                let t = if i % 2 == 1 { [t[0], t[2], t[1]] } else { t };
+                if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+                    faces.push(t);
+                }
+            }
+        }
+        // candidate pairs: boxes overlap (closed)
+        let bx: Vec<(Point, Point)> = faces
+            .iter()
+            .map(|f| {
+                let p = f.map(|i| pos[i as usize]);
+                let lo = [0, 1, 2].map(|k| p[0][k].min(p[1][k]).min(p[2][k]));
+                let hi = [0, 1, 2].map(|k| p[0][k].max(p[1][k]).max(p[2][k]));
+                (lo, hi)
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..faces.len()).collect();
+        order.sort_by(|&a, &b| bx[a].0[0].total_cmp(&bx[b].0[0]));
+        let mut classes: [Vec<(usize, usize)>; 3] = Default::default();
+        for (n, &i) in order.iter().enumerate() {
+            for &j in &order[n + 1..] {
+                if bx[j].0[0] > bx[i].1[0] {
+                    break;
+                }
+                if (1..3).all(|k| bx[i].0[k] <= bx[j].1[k] && bx[j].0[k] <= bx[i].1[k]) {
+                    let c = match classify_pair(faces[i], faces[j]) {
+                        PairTopology::Disjoint => 0,
+                        PairTopology::SharedVertex { .. } => 1,
+                        _ => 2,
+                    };
+                    classes[c].push((i, j));
+                }
+            }
+        }
+        println!("igea: {} faces", faces.len());
+        let mut total = 0.0;
+        for (name, pairs) in
+            ["no shared index", "shared vertex", "shared edge"].iter().zip(&classes)
+        {
+            let run = |pairs: &[(usize, usize)], reps: usize| {
+                let mut best = f64::INFINITY;
+                let mut hits = 0;
+                for _ in 0..reps {
+                    let t = std::time::Instant::now();
+                    hits = pairs
+                        .iter()
+                        .filter(|&&(i, j)| {
+                            faces_intersect(
+                                &pos,
+                                std::hint::black_box(faces[i]),
+                                faces[j],
+                            )
+                        })
+                        .count();
+                    best = best.min(t.elapsed().as_secs_f64());
+                }
+                (best, hits)
+            };
+            let (best, hits) = run(pairs, 5);
+            total += best;
+            // the first 20 000 pairs again and again: their data stays in cache
+            let sub = &pairs[..pairs.len().min(20_000)];
+            let (hot, _) = run(sub, 50);
+            println!(
+                "{name:>16}: {:>8} pairs, {hits} intersecting, {:.1} ns/pair ({:.1} ms), in cache {:.1} ns/pair",
+                pairs.len(),
+                best * 1e9 / pairs.len().max(1) as f64,
+                best * 1e3,
+                hot * 1e9 / sub.len().max(1) as f64,
+            );
+        }
+        println!("all classes: {:.1} ms single-threaded", total * 1e3);
     }
 }
