@@ -210,27 +210,27 @@ fn orient3d_exact(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], d: &[f64; 3]) -> Ori
 /// sign is returned only when `|det|` exceeds it, else the exact path decides.
 /// Valid for points in the safe range of the module docs.
 #[derive(Clone, Copy, Debug)]
-pub struct PlaneSide {
-    a: [f64; 3],
-    b: [f64; 3],
-    c: [f64; 3],
+pub struct PlaneSide<'p> {
+    a: &'p [f64; 3],
+    b: &'p [f64; 3],
+    c: &'p [f64; 3],
     n: [f64; 3],
     perm: [f64; 3],
 }
 
-impl PlaneSide {
+impl<'p> PlaneSide<'p> {
     /// Prepares plane `abc` (points in the safe range; see [`normalize_scale`]).
     #[inline]
-    pub fn new(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> PlaneSide {
+    pub fn new(a: &'p [f64; 3], b: &'p [f64; 3], c: &'p [f64; 3]) -> PlaneSide<'p> {
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
         let (p0, q0) = (u[1] * v[2], u[2] * v[1]);
         let (p1, q1) = (u[2] * v[0], u[0] * v[2]);
         let (p2, q2) = (u[0] * v[1], u[1] * v[0]);
         PlaneSide {
-            a: *a,
-            b: *b,
-            c: *c,
+            a,
+            b,
+            c,
             n: [p0 - q0, p1 - q1, p2 - q2],
             perm: [p0.abs() + q0.abs(), p1.abs() + q1.abs(), p2.abs() + q2.abs()],
         }
@@ -251,7 +251,7 @@ impl PlaneSide {
         } else if -det > bound {
             Orientation::Negative
         } else {
-            orient3d_exact(&self.a, &self.b, &self.c, d)
+            orient3d_exact(self.a, self.b, self.c, d)
         }
     }
 }
@@ -299,6 +299,32 @@ pub fn normalize_scale(points: &mut [[f64; 3]]) -> bool {
     }
     rescale(points, f64::from_bits(m));
     true
+}
+
+/// Whether the points need [`rescaled`] before exact predicates (their largest
+/// `|coordinate|` is outside `SAFE_MIN..=SAFE_MAX`, and they are finite and not all 0).
+#[inline]
+pub fn needs_rescale(points: &[&[f64; 3]]) -> bool {
+    const ABS: u64 = !(1u64 << 63);
+    let mut m = 0u64;
+    for p in points {
+        m = m
+            .max(p[0].to_bits() & ABS)
+            .max(p[1].to_bits() & ABS)
+            .max(p[2].to_bits() & ABS);
+    }
+    !((SAFE_MIN.to_bits()..=SAFE_MAX.to_bits()).contains(&m)
+        || m == 0
+        || m >= f64::INFINITY.to_bits())
+}
+
+/// Copies of `points`, rescaled as by [`normalize_scale`].
+#[cold]
+#[inline(never)]
+pub fn rescaled<const N: usize>(points: [&[f64; 3]; N]) -> [[f64; 3]; N] {
+    let mut q = points.map(|p| *p);
+    normalize_scale(&mut q);
+    q
 }
 
 #[cold]

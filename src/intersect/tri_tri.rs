@@ -24,8 +24,8 @@
 //! follow the same case split.
 
 use crate::predicates::{
-    normalize_scale, orient2d, orient2d_projected, orient3d_in_range, project, Axis,
-    Orientation, PlaneSide,
+    needs_rescale, orient2d, orient2d_projected, orient3d_in_range, project, rescaled,
+    Axis, Orientation, PlaneSide,
 };
 
 type Point = [f64; 3];
@@ -164,16 +164,23 @@ fn same_multiset(mut f: [u32; 3], mut g: [u32; 3]) -> bool {
 ///
 /// If an index is out of bounds for `positions` (mesh construction validates them).
 pub fn faces_intersect(positions: &[[f64; 3]], f: [u32; 3], g: [u32; 3]) -> bool {
-    let p = |i: u32| positions[i as usize];
+    let p = |i: u32| &positions[i as usize];
     match classify_pair(f, g) {
-        PairTopology::Disjoint => triangles_intersect(
-            &[p(f[0]), p(f[1]), p(f[2])],
-            &[p(g[0]), p(g[1]), p(g[2])],
-        ),
+        PairTopology::Disjoint => triangles_intersect_refs([
+            p(f[0]),
+            p(f[1]),
+            p(f[2]),
+            p(g[0]),
+            p(g[1]),
+            p(g[2]),
+        ]),
         PairTopology::SharedVertex { f, g } => {
-            let mut pts = [p(f[0]), p(f[1]), p(f[2]), p(g[1]), p(g[2])];
-            normalize_scale(&mut pts);
-            shared_vertex_intersect(&pts)
+            let pts = [p(f[0]), p(f[1]), p(f[2]), p(g[1]), p(g[2])];
+            if needs_rescale(&pts) {
+                shared_vertex_intersect(rescaled(pts).each_ref())
+            } else {
+                shared_vertex_intersect(pts)
+            }
         }
         PairTopology::SharedEdge { f, g } => {
             // Why: a face without a third distinct index is the shared edge itself, so
@@ -181,9 +188,12 @@ pub fn faces_intersect(positions: &[[f64; 3]], f: [u32; 3], g: [u32; 3]) -> bool
             if f[2] == f[0] || g[2] == g[0] {
                 return false;
             }
-            let mut pts = [p(f[0]), p(f[1]), p(f[2]), p(g[2])];
-            normalize_scale(&mut pts);
-            shared_edge_intersect(&pts)
+            let pts = [p(f[0]), p(f[1]), p(f[2]), p(g[2])];
+            if needs_rescale(&pts) {
+                shared_edge_intersect(rescaled(pts).each_ref())
+            } else {
+                shared_edge_intersect(pts)
+            }
         }
         // Why: two faces on the same corners overlap everywhere (DESIGN.md counts them).
         PairTopology::Duplicate => true,
@@ -199,7 +209,8 @@ pub fn faces_intersect(positions: &[[f64; 3]], f: [u32; 3], g: [u32; 3]) -> bool
 /// equivalent to "edge `bc` meets triangle `ade` or edge `de` meets triangle `abc`"
 /// (an endpoint `≠ a` of the convex set `f ∩ g` lies on an edge of one face not
 /// through `a` … or on a ray shared by both, whose far end is `b`, `c`, `d` or `e`).
-fn shared_vertex_intersect(pts: &[Point; 5]) -> bool {
+#[inline]
+fn shared_vertex_intersect(pts: [&Point; 5]) -> bool {
     let [a, b, c, d, e] = pts;
     // Fast rejection: d, e strictly on one side of plane abc leave only `a` of face
     // ade in that plane (and symmetrically). A degenerate face gives Zero signs here.
@@ -235,7 +246,8 @@ fn shared_vertex_intersect(pts: &[Point; 5]) -> bool {
 /// Faces `(a, b, c)` and `(a, b, d)` sharing exactly the edge `ab`, each with a third
 /// distinct corner: do they share a point off the segment `ab`? `pts = [a, b, c, d]`,
 /// range-normalized.
-fn shared_edge_intersect(pts: &[Point; 4]) -> bool {
+#[inline]
+fn shared_edge_intersect(pts: [&Point; 4]) -> bool {
     let [a, b, c, d] = pts;
     // Why: not coplanar means both faces are proper triangles in different planes,
     // which meet exactly in the line ab, and each meets that line in the edge ab.
@@ -277,25 +289,37 @@ fn shared_edge_intersect(pts: &[Point; 4]) -> bool {
 /// the planes' common line with two more orientations. Coplanar or degenerate pairs
 /// go to [`hulls_intersect`].
 pub fn triangles_intersect(p: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) -> bool {
-    let mut pts = [p[0], p[1], p[2], q[0], q[1], q[2]];
-    normalize_scale(&mut pts);
+    triangles_intersect_refs([&p[0], &p[1], &p[2], &q[0], &q[1], &q[2]])
+}
+
+/// [`triangles_intersect`] on the six corners `p1 q1 r1 p2 q2 r2`.
+#[inline]
+fn triangles_intersect_refs(pts: [&Point; 6]) -> bool {
+    if needs_rescale(&pts) {
+        let q = rescaled(pts);
+        return triangles_intersect_in_range(q.each_ref());
+    }
+    triangles_intersect_in_range(pts)
+}
+
+fn triangles_intersect_in_range(pts: [&Point; 6]) -> bool {
     let [p1, q1, r1, p2, q2, r2] = pts;
-    let plane1 = PlaneSide::new(&p1, &q1, &r1);
-    let d2 = [plane1.side(&p2), plane1.side(&q2), plane1.side(&r2)];
+    let plane1 = PlaneSide::new(p1, q1, r1);
+    let d2 = [plane1.side(p2), plane1.side(q2), plane1.side(r2)];
     if strictly_one_side(d2) {
         return false;
     }
-    let plane2 = PlaneSide::new(&p2, &q2, &r2);
-    let d1 = [plane2.side(&p1), plane2.side(&q1), plane2.side(&r1)];
+    let plane2 = PlaneSide::new(p2, q2, r2);
+    let d1 = [plane2.side(p1), plane2.side(q1), plane2.side(r1)];
     if strictly_one_side(d1) {
         return false;
     }
     // Why: all-zero signs mean the other triangle lies in this one's plane, or this one
     // is degenerate (no plane): Guigue–Devillers assumes neither.
     if d1 == [Zero; 3] || d2 == [Zero; 3] {
-        return hulls_intersect(&[p1, q1, r1], &[p2, q2, r2]);
+        return hulls_intersect(&[*p1, *q1, *r1], &[*p2, *q2, *r2]);
     }
-    guigue_devillers([&p1, &q1, &r1], [&p2, &q2, &r2], d1, d2)
+    guigue_devillers([p1, q1, r1], [p2, q2, r2], d1, d2)
 }
 
 fn strictly_one_side(d: [Orientation; 3]) -> bool {
