@@ -66,9 +66,9 @@ pub enum PairTopology {
 pub fn classify_pair(f: [u32; 3], g: [u32; 3]) -> PairTopology {
     // bit 3i+j: f[i] == g[j]
     let mut m = 0u32;
-    for i in 0..3 {
-        for j in 0..3 {
-            m |= u32::from(f[i] == g[j]) << (3 * i + j);
+    for (i, x) in f.iter().enumerate() {
+        for (j, y) in g.iter().enumerate() {
+            m |= u32::from(x == y) << (3 * i + j);
         }
     }
     if m == 0 {
@@ -868,11 +868,12 @@ mod tests {
                     for x in m[rank].iter_mut() {
                         *x = x.div(pv);
                     }
-                    for r in 0..5 {
-                        if r != rank && !m[r][c].is_zero() {
-                            let fct = m[r][c];
-                            for cc in 0..=n {
-                                m[r][cc] = m[r][cc].sub(fct.mul(m[rank][cc]));
+                    let pivot_row = m[rank].clone();
+                    for (r, row) in m.iter_mut().enumerate() {
+                        if r != rank && !row[c].is_zero() {
+                            let fct = row[c];
+                            for (x, p) in row.iter_mut().zip(&pivot_row) {
+                                *x = x.sub(fct.mul(*p));
                             }
                         }
                     }
