@@ -287,7 +287,7 @@ fn shared_edge_intersect(pts: [&Point; 4]) -> bool {
 /// strictly on one side of the other's plane, otherwise permute so that the lone
 /// vertex of each triangle is on the positive side and compare the two intervals on
 /// the planes' common line with two more orientations. Coplanar or degenerate pairs
-/// go to [`hulls_intersect`].
+/// go to a dispatch on what each triangle is (triangle, segment or point).
 pub fn triangles_intersect(p: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) -> bool {
     triangles_intersect_refs([&p[0], &p[1], &p[2], &q[0], &q[1], &q[2]])
 }
