@@ -226,6 +226,17 @@ fn shared_vertex_intersect(pts: [&Point; 5]) -> bool {
     if ob == oc && ob != Zero {
         return false;
     }
+    // Generic straddling case, decided by the four signs alone. Here od = −oe and
+    // ob = −oc, so the planes meet in a line L through a; f ∩ L = [a, x_f] with x_f
+    // inside bc and g ∩ L = [a, x_g] with x_g inside de. They overlap beyond a iff x_g
+    // lies in f's angle at a, i.e. on c's side of line ab and on b's side of line ac.
+    // Within plane f those sides are the sides of the planes abd and acd, and since
+    // x_g = d + t(e−d), t ∈ (0,1): side_abd(x_g) = sign orient3d(a,b,d,e) = ob,
+    // side_abd(c) = orient3d(a,b,d,c) = −od, side_acd(x_g) = oc, side_acd(b) = od.
+    // Both conditions (ob = −od, oc = od) are the same one because ob = −oc.
+    if od != Zero && oe != Zero && ob != Zero && oc != Zero {
+        return oc == od;
+    }
     let f_flat = od == Zero && oe == Zero && collinear(a, b, c);
     let g_flat = ob == Zero && oc == Zero && collinear(a, d, e);
     match (f_flat, g_flat) {
@@ -1030,7 +1041,8 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig {
-            cases: 3000,
+            // PROPTEST_CASES=… raises it for a long run
+            cases: std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(3000),
             failure_persistence: None,
             ..ProptestConfig::default()
         })]
