@@ -205,10 +205,13 @@ pub fn faces_intersect(positions: &[[f64; 3]], f: [u32; 3], g: [u32; 3]) -> bool
 ///
 /// Why this suffices: near `a` each closed triangle coincides with its tangent cone at
 /// `a`, so by convexity they meet elsewhere iff the cones `cone(b−a, c−a)` and
-/// `cone(d−a, e−a)` share a non-zero vector. For two proper triangles that is
-/// equivalent to "edge `bc` meets triangle `ade` or edge `de` meets triangle `abc`"
-/// (an endpoint `≠ a` of the convex set `f ∩ g` lies on an edge of one face not
-/// through `a` … or on a ray shared by both, whose far end is `b`, `c`, `d` or `e`).
+/// `cone(d−a, e−a)` share a non-zero vector. For two proper triangles this is
+/// equivalent to "edge `bc` meets triangle `ade` or edge `de` meets triangle `abc`":
+/// a far end `y ≠ a` of the convex set `f ∩ g` lies on the boundary of a face, so on
+/// `bc`, on `de`, or on an edge through `a`; in the last case the two faces run along
+/// that edge together and `y` is its far corner `b`, `c`, `d` or `e` — on `bc` or `de`
+/// again. The common straddling case needs no more than the four plane-side signs
+/// (see the comment in the body); zero-area faces are compared as cones of rays.
 #[inline]
 fn shared_vertex_intersect(pts: [&Point; 5]) -> bool {
     let [a, b, c, d, e] = pts;
