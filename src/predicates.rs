@@ -406,4 +406,46 @@ mod tests {
             assert_eq!(orient3d(&a, &b, &c, &d0), Orientation::Zero, "k = {k}");
         }
     }
+
+    fn robust_sign(
+        a: &[f64; 3],
+        b: &[f64; 3],
+        c: &[f64; 3],
+        d: &[f64; 3],
+    ) -> Orientation {
+        let c3 = |p: &[f64; 3]| Coord3D { x: p[0], y: p[1], z: p[2] };
+        Orientation::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).reversed()
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The cached-plane filter never disagrees with robust's exact sign, also for
+        /// points nudged by a few ulps off an exactly coplanar configuration.
+        #[test]
+        fn filter_agrees_with_exact(
+            a in [-1.0..1.0f64, -1.0..1.0, -1.0..1.0],
+            b in [-1.0..1.0f64, -1.0..1.0, -1.0..1.0],
+            c in [-1.0..1.0f64, -1.0..1.0, -1.0..1.0],
+            t in (-3i32..=3, -3i32..=3),
+            nudge in (0..3usize, -3i32..=3),
+        ) {
+            // d = a + s(b−a) + r(c−a) with dyadic s, r: close to the plane, often on it
+            let (s, r) = (f64::from(t.0) / 4.0, f64::from(t.1) / 4.0);
+            let mut d = [0.0; 3];
+            for k in 0..3 {
+                d[k] = a[k] + s * (b[k] - a[k]) + r * (c[k] - a[k]);
+            }
+            for _ in 0..nudge.1.unsigned_abs() {
+                let x = &mut d[nudge.0];
+                *x = if nudge.1 > 0 { x.next_up() } else { x.next_down() };
+            }
+            let got = PlaneSide::new(&a, &b, &c).side(&d);
+            prop_assert_eq!(got, robust_sign(&a, &b, &c, &d));
+            prop_assert_eq!(orient3d(&a, &b, &c, &d), got);
+            // orientation is antisymmetric in the plane's corners and cyclic
+            prop_assert_eq!(orient3d(&b, &a, &c, &d), got.reversed());
+            prop_assert_eq!(orient3d(&b, &c, &a, &d), got);
+        }
+    }
 }
