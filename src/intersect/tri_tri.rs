@@ -268,14 +268,19 @@ fn shared_edge_intersect(pts: [&Point; 4]) -> bool {
     if orient3d_in_range(a, b, c, d) != Zero {
         return false;
     }
-    let f_flat = collinear(a, b, c);
-    let g_flat = collinear(a, b, d);
+    // the sides of c and d from line ab in the three coordinate projections
+    let sc = Axis::ALL.map(|k| orient2d_projected(a, b, c, k));
+    let sd = Axis::ALL.map(|k| orient2d_projected(a, b, d, k));
+    let f_flat = sc == [Zero; 3];
+    let g_flat = sd == [Zero; 3];
     match (f_flat, g_flat) {
         (false, false) => {
             // Why: coplanar proper triangles on the same side of line ab overlap near
-            // the edge's interior; on opposite sides they meet only in ab.
-            let axis = nonzero_projection(a, b, c);
-            orient2d_projected(a, b, c, axis) == orient2d_projected(a, b, d, axis)
+            // the edge's interior; on opposite sides they meet only in ab. A projection
+            // where abc keeps its area is injective on the common plane, so there d is
+            // off line ab too and the two signs compare the sides.
+            let k = (0..3).find(|&k| sc[k] != Zero).unwrap_or(0);
+            sc[k] == sd[k]
         }
         // Why: a proper triangle meets the line ab only in its edge ab, so a segment
         // on that line shares nothing else with it.
