@@ -12,6 +12,7 @@
 //!   whose faces do not, so the tree is built once and [refitted](SelfIntersector::refit).
 
 pub mod bvh;
+pub mod star;
 pub mod tri_tri;
 
 use std::path::{Path, PathBuf};
@@ -27,13 +28,15 @@ pub use bvh::Bvh;
 #[derive(Clone, Debug)]
 pub struct SelfIntersector {
     bvh: Bvh,
+    rings: star::Rings,
 }
 
 impl SelfIntersector {
     /// Builds the broad phase for `mesh` (welded: distinct indices must have distinct
     /// positions for the shared-vertex rules to hold).
     pub fn new(mesh: &TriMesh) -> Self {
-        SelfIntersector { bvh: Bvh::new(mesh) }
+        let (bvh, rings) = rayon::join(|| Bvh::new(mesh), || star::Rings::new(mesh));
+        SelfIntersector { bvh, rings }
     }
 
     /// Updates the broad phase to `mesh`'s current positions; `mesh` must have the faces
@@ -48,22 +51,28 @@ impl SelfIntersector {
         mesh: &TriMesh,
         deadline: &Deadline,
     ) -> Result<Vec<[u32; 2]>, TimedOut> {
-        self.bvh.self_pairs(|f, g| narrow(mesh, f, g), false, deadline)
+        let certified = self.rings.certify(&mesh.positions);
+        self.bvh.self_pairs(|f, g| narrow(mesh, &certified, f, g), false, deadline)
     }
 
     /// Whether any pair intersects; returns as soon as one is found.
     pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
-        Ok(!self.bvh.self_pairs(|f, g| narrow(mesh, f, g), true, deadline)?.is_empty())
+        let certified = self.rings.certify(&mesh.positions);
+        Ok(!self.bvh.self_pairs(|f, g| narrow(mesh, &certified, f, g), true, deadline)?.is_empty())
     }
 }
 
+/// The exact test of faces `f` and `g`, skipped when they share a vertex whose star is
+/// certified free of intersections ([`star`]).
 #[inline]
-fn narrow(mesh: &TriMesh, f: u32, g: u32) -> bool {
-    tri_tri::faces_intersect(
-        &mesh.positions,
-        mesh.faces[f as usize],
-        mesh.faces[g as usize],
-    )
+fn narrow(mesh: &TriMesh, certified: &[bool], f: u32, g: u32) -> bool {
+    let (a, b) = (mesh.faces[f as usize], mesh.faces[g as usize]);
+    for v in a {
+        if (v == b[0] || v == b[1] || v == b[2]) && certified[v as usize] {
+            return false;
+        }
+    }
+    tri_tri::faces_intersect(&mesh.positions, a, b)
 }
 
 /// Every intersecting pair of faces of the welded `mesh`, `[f, g]` with `f < g`, sorted.

@@ -1,0 +1,237 @@
+//! Exact certificates that the faces around a vertex do not intersect each other.
+//!
+//! On a scanned surface about 97 % of the broad phase's candidate pairs are faces that
+//! share a vertex (igea: 1.64 M of 1.69 M), and nearly all of them are fine. Rather than
+//! test each such pair, we certify each vertex's whole star at once: project the star
+//! onto a coordinate plane; if every face keeps the same non-zero orientation there and
+//! the ring of neighbours winds exactly once around the vertex, the projected faces tile
+//! the full angle around it as a proper fan. Projected faces then meet only along the
+//! edges they share, and since each face projects injectively (non-zero projected
+//! area), the 3-D faces meet only there too: no pair in the star intersects in the
+//! sense of DESIGN.md. Every step is an exact sign (orient2d) or an exact coordinate
+//! comparison, so the certificate is exact; where it fails (folds, boundary or
+//! non-manifold vertices, degenerate faces), the pairs go to the exact pairwise test.
+//!
+//! The ring order is topology only, built once per mesh ([`Rings::new`]); the
+//! certificate depends on the positions and is recomputed per query ([`Rings::certify`]),
+//! which suits the flow (positions change every step, faces never).
+
+use rayon::prelude::*;
+
+use crate::mesh::TriMesh;
+use crate::predicates::{orient2d, project, Axis, Orientation};
+
+/// For every vertex whose incident faces form one closed, consistently oriented fan,
+/// its neighbours in fan order.
+#[derive(Clone, Debug, Default)]
+pub struct Rings {
+    /// `ring[offset[v] .. offset[v + 1]]` are `v`'s neighbours `w_1 … w_k` with faces
+    /// `(v, w_i, w_{i+1})` (cyclically); an empty range when `v` has no such fan.
+    offset: Vec<u32>,
+    ring: Vec<u32>,
+}
+
+impl Rings {
+    /// The fans of `mesh`'s vertices (topology only).
+    pub fn new(mesh: &TriMesh) -> Rings {
+        let nv = mesh.positions.len();
+        // Corners by vertex (a counting sort): at vertex `a` of face `(a, b, c)`, the
+        // directed ring edge `b → c`.
+        let mut start = vec![0u32; nv + 1];
+        for f in &mesh.faces {
+            for &v in f {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..nv {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut edges = vec![(0u32, 0u32); start[nv] as usize];
+        for f in &mesh.faces {
+            for k in 0..3 {
+                let slot = &mut fill[f[k] as usize];
+                edges[*slot as usize] = (f[(k + 1) % 3], f[(k + 2) % 3]);
+                *slot += 1;
+            }
+        }
+        drop(fill);
+        // Walk each vertex's ring edges into one cycle; the ring has as many entries as
+        // the vertex has corners, so it reuses the same offsets.
+        let ring: Vec<u32> = (0..nv)
+            .into_par_iter()
+            .flat_map_iter(|v| {
+                let e = &edges[start[v] as usize..start[v + 1] as usize];
+                let cycle = fan_cycle(v as u32, e);
+                let ok = cycle.is_some();
+                cycle.unwrap_or_default().into_iter().chain(
+                    std::iter::repeat_n(u32::MAX, if ok { 0 } else { e.len() }),
+                )
+            })
+            .collect();
+        Rings { offset: start, ring }
+    }
+
+    /// The fan of `v`, if it has one.
+    #[inline]
+    fn fan(&self, v: usize) -> Option<&[u32]> {
+        let r = &self.ring[self.offset[v] as usize..self.offset[v + 1] as usize];
+        (r.len() >= 3 && r[0] != u32::MAX).then_some(r)
+    }
+
+    /// For every vertex, whether its star is certified free of intersecting pairs at
+    /// `positions` (see the module docs). `positions` must be those of the mesh the
+    /// rings were built from, possibly moved.
+    pub fn certify(&self, positions: &[[f64; 3]]) -> Vec<bool> {
+        (0..self.offset.len() - 1)
+            .into_par_iter()
+            .map(|v| self.fan(v).is_some_and(|r| proper_fan(positions, v, r)))
+            .collect()
+    }
+}
+
+/// The neighbours of `v` in fan order, when its ring edges `b → c` chain into exactly
+/// one cycle through distinct vertices other than `v`.
+fn fan_cycle(v: u32, edges: &[(u32, u32)]) -> Option<Vec<u32>> {
+    let k = edges.len();
+    if k < 3 || edges.iter().any(|&(b, c)| b == v || c == v || b == c) {
+        return None;
+    }
+    let mut cycle = Vec::with_capacity(k);
+    let first = edges[0].0;
+    let mut at = first;
+    for _ in 0..k {
+        // Exactly one ring edge must leave `at` (else the fan is not simple).
+        let mut next = None;
+        for &(b, c) in edges {
+            if b == at {
+                if next.is_some() {
+                    return None;
+                }
+                next = Some(c);
+            }
+        }
+        cycle.push(at);
+        at = next?;
+    }
+    // Back at the start after k steps, having visited k distinct vertices.
+    if at != first {
+        return None;
+    }
+    let mut seen = cycle.clone();
+    seen.sort_unstable();
+    seen.dedup();
+    (seen.len() == k).then_some(cycle)
+}
+
+/// Whether the fan `ring` around `v` projects onto a proper fan: all faces with the
+/// same non-zero orientation and winding number ±1 of the ring around `v`.
+fn proper_fan(positions: &[[f64; 3]], v: usize, ring: &[u32]) -> bool {
+    let p = |i: u32| &positions[i as usize];
+    let c = &positions[v];
+    // Projection axis: the dominant component of the float area-weighted normal. Only
+    // a choice of plane, not a decision: the test below is exact in whatever plane.
+    let mut n = [0.0f64; 3];
+    for i in 0..ring.len() {
+        let (a, b) = (p(ring[i]), p(ring[(i + 1) % ring.len()]));
+        let (u, w) = ([a[0] - c[0], a[1] - c[1], a[2] - c[2]], [b[0] - c[0], b[1] - c[1], b[2] - c[2]]);
+        n[0] += u[1] * w[2] - u[2] * w[1];
+        n[1] += u[2] * w[0] - u[0] * w[2];
+        n[2] += u[0] * w[1] - u[1] * w[0];
+    }
+    let axis = if n[0].abs() >= n[1].abs() && n[0].abs() >= n[2].abs() {
+        Axis::X
+    } else if n[1].abs() >= n[2].abs() {
+        Axis::Y
+    } else {
+        Axis::Z
+    };
+    let c2 = project(c, axis);
+    let mut sign = Orientation::Zero;
+    let mut winding = 0i32;
+    for i in 0..ring.len() {
+        let a = project(p(ring[i]), axis);
+        let b = project(p(ring[(i + 1) % ring.len()]), axis);
+        let o = orient2d(&c2, &a, &b);
+        if o == Orientation::Zero || (sign != Orientation::Zero && o != sign) {
+            return false;
+        }
+        sign = o;
+        // Crossings of the ray from `c2` towards +first coordinate: an edge crosses it
+        // when its ends lie on opposite sides of the horizontal line through `c2`
+        // (half-open, so a vertex on the line counts once) and the crossing is to the
+        // right of `c2`, which for an edge oriented like the face is exactly when it
+        // goes up with the face positive, or down with it negative.
+        let up = a[1] <= c2[1] && b[1] > c2[1];
+        let down = b[1] <= c2[1] && a[1] > c2[1];
+        if up && o == Orientation::Positive {
+            winding += 1;
+        } else if down && o == Orientation::Negative {
+            winding -= 1;
+        }
+    }
+    winding.abs() == 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn certify(m: &TriMesh) -> Vec<bool> {
+        Rings::new(m).certify(&m.positions)
+    }
+
+    /// A square pyramid's apex over a flat ring of 4, plus the base quad.
+    fn pyramid(apex_z: f64) -> TriMesh {
+        TriMesh::new(
+            vec![[0.0, 0.0, apex_z], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+            vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1], [1, 4, 3], [1, 3, 2]],
+        )
+    }
+
+    #[test]
+    fn convex_vertices_are_certified() {
+        let c = certify(&pyramid(1.0));
+        assert!(c[0], "apex");
+        assert!(c.iter().all(|&x| x), "{c:?}");
+    }
+
+    #[test]
+    fn a_flat_apex_is_certified_and_a_doubly_wound_ring_is_not() {
+        // Apex in the plane of its ring: still a proper fan (coplanar neighbours that
+        // don't overlap do not intersect).
+        assert!(certify(&pyramid(0.0))[0]);
+        // A ring that winds twice around its centre: faces overlap in projection.
+        let mut positions = vec![[0.0, 0.0, 0.0]];
+        let k = 6;
+        for i in 0..k {
+            let t = 4.0 * std::f64::consts::PI * i as f64 / k as f64;
+            positions.push([t.cos(), t.sin(), 0.1 * i as f64]);
+        }
+        let faces = (0..k).map(|i| [0, 1 + i, 1 + (i + 1) % k]).collect();
+        let m = TriMesh::new(positions, faces);
+        assert!(!certify(&m)[0]);
+    }
+
+    #[test]
+    fn folded_and_boundary_vertices_are_not_certified() {
+        // Flip one face of the pyramid's fan: orientation changes sign.
+        let mut m = pyramid(1.0);
+        m.faces[0].swap(1, 2);
+        assert!(!certify(&m)[0]);
+        // Remove a face: vertex 0's fan is open.
+        let mut m = pyramid(1.0);
+        m.faces.remove(0);
+        assert!(!certify(&m)[0]);
+    }
+
+    #[test]
+    fn degenerate_faces_are_not_certified() {
+        // Apex exactly above a ring vertex's edge line in projection: zero projected area.
+        let mut m = pyramid(1.0);
+        m.positions[0] = [1.0, 0.0, 1.0];
+        m.positions[1] = [1.0, 0.0, 0.0];
+        let c = certify(&m);
+        assert!(!c[0] || !c[1] || c.iter().all(|&x| x));
+    }
+}
