@@ -34,16 +34,21 @@
 //! satisfies `|c| ≥ 2^-306` (≈ 7.6e-93) if `2^-200 ≤ M ≤ 2^300`, or `|c| ≥ 2^-605·M`
 //! otherwise** — in particular for any mesh whose coordinates are uniformly scaled into
 //! `1e-300 … 1e300`. Only pairs mixing coordinates more than ~600 binades apart fall
-//! outside it. NaN and infinite inputs are not supported (the readers reject them).
+//! outside it (their signs may then be wrong). NaN and infinite inputs are not
+//! supported (the mesh readers are expected to reject them); they give unspecified
+//! signs, never a panic.
 //!
 //! # Floating-point filter
 //!
 //! [`PlaneSide`] caches the normal of a plane `abc` so that several points can be
-//! classified against it with a 6-multiply dot product, plus the semi-static
+//! classified against it with one 3-component dot product and its permanent, plus the
 //! error bound `O3DERRBOUND_A · permanent` of Shewchuk's `orient3d` stage A (the same
-//! expression tree with the rows relabelled, so the same bound holds). It only
-//! returns a sign when `|det|` strictly exceeds that bound; otherwise it calls the
-//! exact [`robust::orient3d`].
+//! expression tree with the matrix columns relabelled, so the same bound holds). It
+//! only returns a sign when `|det|` strictly exceeds that bound; otherwise it calls
+//! the exact [`robust::orient3d`] (which runs its own stage A, then the adaptive stages
+//! B–D). Shewchuk's bound assumes relative rounding errors, i.e. no lossy underflow;
+//! under the exactness condition above every intermediate is a multiple of `2^-1074`,
+//! so results in the subnormal range are exact and the bound holds there too.
 
 use robust::{Coord, Coord3D};
 
