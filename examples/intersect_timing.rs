@@ -46,6 +46,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &none,
     )?;
     candidates += counter.into_inner();
+    let (rings_s, rings) = time(runs, || meshfix::intersect::star::Rings::new(&mesh));
+    let (certify_s, certified) = time(runs, || rings.certify(&mesh.positions));
+    let certified = certified.iter().filter(|&&c| c).count() as f64 / mesh.positions.len() as f64;
     let (refit_s, _) = time(runs, || {
         let mut b = bvh.clone();
         b.refit(&mesh);
@@ -66,11 +69,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "threads": rayon::current_num_threads(),
             "load_s": load_s,
             "candidate_pairs": candidates,
+            "certified_vertices": certified,
             "pairs": pairs.len(), "intersecting_faces": faces, "any": any?,
             "median_s": {
                 "bvh_build": build_s,
                 "broad_phase_traversal": broad_s,
                 "bvh_refit": (refit_s - clone_s).max(0.0),
+                "rings": rings_s,
+                "certify": certify_s,
                 "all_pairs": all_s,
                 "any": any_s,
                 "any_prebuilt_bvh": any_prebuilt_s,

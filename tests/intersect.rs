@@ -43,8 +43,47 @@ fn transformed(mesh: &TriMesh, map: impl Fn([f64; 3]) -> [f64; 3]) -> TriMesh {
     TriMesh::new(mesh.positions.iter().map(|&p| map(p)).collect(), mesh.faces.clone())
 }
 
+/// A closed torus grid (manifold: every vertex has a fan) on a 1/8 lattice, with some
+/// vertices pushed far off so that stars fold and faces cross: exercises the star
+/// certificates against the pairwise exact test.
+fn bumpy_torus() -> impl Strategy<Value = TriMesh> {
+    (6u32..12, 4u32..8, prop::collection::vec((0usize..96, prop::array::uniform3(-24i32..24)), 0..12))
+        .prop_map(|(n, k, pushes)| {
+            let mut positions = Vec::new();
+            for i in 0..n {
+                for j in 0..k {
+                    let (a, b) = (i as f64 / n as f64 * std::f64::consts::TAU, j as f64 / k as f64 * std::f64::consts::TAU);
+                    let r = 3.0 + b.cos();
+                    let q = |x: f64| (x * 8.0).round() / 8.0;
+                    positions.push([q(r * a.cos()), q(r * a.sin()), q(b.sin())]);
+                }
+            }
+            let nv = positions.len();
+            for (v, d) in pushes {
+                let p = &mut positions[v % nv];
+                for c in 0..3 {
+                    p[c] += d[c] as f64 / 8.0;
+                }
+            }
+            let id = |i: u32, j: u32| (i % n) * k + j % k;
+            let mut faces = Vec::new();
+            for i in 0..n {
+                for j in 0..k {
+                    faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                    faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+                }
+            }
+            weld(&TriMesh::new(positions, faces)).mesh
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn star_certificates_never_hide_an_intersection(mesh in bumpy_torus()) {
+        prop_assert_eq!(pairs(&mesh), brute_force(&mesh));
+    }
 
     #[test]
     fn bvh_finds_what_all_pairs_finds(mesh in small_mesh()) {

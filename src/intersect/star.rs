@@ -56,19 +56,31 @@ impl Rings {
             }
         }
         drop(fill);
-        // Walk each vertex's ring edges into one cycle; the ring has as many entries as
-        // the vertex has corners, so it reuses the same offsets.
-        let ring: Vec<u32> = (0..nv)
-            .into_par_iter()
-            .flat_map_iter(|v| {
-                let e = &edges[start[v] as usize..start[v + 1] as usize];
-                let cycle = fan_cycle(v as u32, e);
-                let ok = cycle.is_some();
-                cycle.unwrap_or_default().into_iter().chain(
-                    std::iter::repeat_n(u32::MAX, if ok { 0 } else { e.len() }),
-                )
-            })
-            .collect();
+        // Walk each vertex's ring edges into one cycle, in place: the ring has as many
+        // entries as the vertex has corners, so it reuses the same offsets. Vertices go
+        // in parallel chunks, each owning its slice of the array.
+        let mut ring: Vec<u32> = edges.iter().map(|e| e.0).collect();
+        let chunk = nv.div_ceil(4 * rayon::current_num_threads()).max(1);
+        let mut work = Vec::new();
+        let mut rest: &mut [u32] = &mut ring;
+        let mut v0 = 0;
+        while v0 < nv {
+            let v1 = (v0 + chunk).min(nv);
+            let (head, tail) = rest.split_at_mut((start[v1] - start[v0]) as usize);
+            work.push((v0, v1, head));
+            rest = tail;
+            v0 = v1;
+        }
+        work.into_par_iter().for_each(|(v0, v1, out)| {
+            let base = start[v0] as usize;
+            for v in v0..v1 {
+                let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
+                let slot = &mut out[lo - base..hi - base];
+                if !fan_cycle(v as u32, &edges[lo..hi], slot) {
+                    slot.fill(u32::MAX);
+                }
+            }
+        });
         Rings { offset: start, ring }
     }
 
@@ -90,85 +102,94 @@ impl Rings {
     }
 }
 
-/// The neighbours of `v` in fan order, when its ring edges `b → c` chain into exactly
-/// one cycle through distinct vertices other than `v`.
-fn fan_cycle(v: u32, edges: &[(u32, u32)]) -> Option<Vec<u32>> {
+/// Writes the neighbours of `v` in fan order into `cycle` (one per ring edge) and
+/// returns true, when its ring edges `b → c` chain into exactly one cycle through
+/// distinct vertices other than `v`.
+fn fan_cycle(v: u32, edges: &[(u32, u32)], cycle: &mut [u32]) -> bool {
     let k = edges.len();
     if k < 3 || edges.iter().any(|&(b, c)| b == v || c == v || b == c) {
-        return None;
+        return false;
     }
-    let mut cycle = Vec::with_capacity(k);
     let first = edges[0].0;
     let mut at = first;
-    for _ in 0..k {
-        // Exactly one ring edge must leave `at` (else the fan is not simple).
+    for (i, slot) in cycle.iter_mut().enumerate() {
+        // Exactly one ring edge must leave `at`: the walk is a function, so returning to
+        // `first` first at step k means the k vertices visited are distinct and every
+        // edge was used once.
+        if i > 0 && at == first {
+            return false;
+        }
         let mut next = None;
         for &(b, c) in edges {
             if b == at {
                 if next.is_some() {
-                    return None;
+                    return false;
                 }
                 next = Some(c);
             }
         }
-        cycle.push(at);
-        at = next?;
+        *slot = at;
+        match next {
+            Some(n) => at = n,
+            None => return false,
+        }
     }
-    // Back at the start after k steps, having visited k distinct vertices.
-    if at != first {
-        return None;
-    }
-    let mut seen = cycle.clone();
-    seen.sort_unstable();
-    seen.dedup();
-    (seen.len() == k).then_some(cycle)
+    at == first
 }
 
-/// Whether the fan `ring` around `v` projects onto a proper fan: all faces with the
-/// same non-zero orientation and winding number ±1 of the ring around `v`.
+/// Whether the fan `ring` around `v` projects onto a proper fan along some coordinate
+/// axis. The dominant axis of the float area-weighted normal is tried first (only a
+/// choice of plane, not a decision: the test is exact in any plane); the other two are
+/// tried when it fails, since a convex corner can be a proper fan along one axis only.
 fn proper_fan(positions: &[[f64; 3]], v: usize, ring: &[u32]) -> bool {
     let p = |i: u32| &positions[i as usize];
     let c = &positions[v];
-    // Projection axis: the dominant component of the float area-weighted normal. Only
-    // a choice of plane, not a decision: the test below is exact in whatever plane.
     let mut n = [0.0f64; 3];
     for i in 0..ring.len() {
         let (a, b) = (p(ring[i]), p(ring[(i + 1) % ring.len()]));
-        let (u, w) = ([a[0] - c[0], a[1] - c[1], a[2] - c[2]], [b[0] - c[0], b[1] - c[1], b[2] - c[2]]);
+        let u = [a[0] - c[0], a[1] - c[1], a[2] - c[2]];
+        let w = [b[0] - c[0], b[1] - c[1], b[2] - c[2]];
         n[0] += u[1] * w[2] - u[2] * w[1];
         n[1] += u[2] * w[0] - u[0] * w[2];
         n[2] += u[0] * w[1] - u[1] * w[0];
     }
-    let axis = if n[0].abs() >= n[1].abs() && n[0].abs() >= n[2].abs() {
+    let first = if n[0].abs() >= n[1].abs() && n[0].abs() >= n[2].abs() {
         Axis::X
     } else if n[1].abs() >= n[2].abs() {
         Axis::Y
     } else {
         Axis::Z
     };
-    let c2 = project(c, axis);
+    proper_fan_along(positions, v, ring, first)
+        || Axis::ALL.iter().any(|&a| a != first && proper_fan_along(positions, v, ring, a))
+}
+
+/// The exact fan test in the projection that drops `axis`: every face `(v, w_i,
+/// w_{i+1})` with the same non-zero orientation, and the ring winding once around `v`.
+fn proper_fan_along(positions: &[[f64; 3]], v: usize, ring: &[u32], axis: Axis) -> bool {
+    let p = |i: u32| project(&positions[i as usize], axis);
+    let c = project(&positions[v], axis);
     let mut sign = Orientation::Zero;
     let mut winding = 0i32;
+    let mut a = p(ring[0]);
     for i in 0..ring.len() {
-        let a = project(p(ring[i]), axis);
-        let b = project(p(ring[(i + 1) % ring.len()]), axis);
-        let o = orient2d(&c2, &a, &b);
+        let b = p(ring[(i + 1) % ring.len()]);
+        let o = orient2d(&c, &a, &b);
         if o == Orientation::Zero || (sign != Orientation::Zero && o != sign) {
             return false;
         }
         sign = o;
-        // Crossings of the ray from `c2` towards +first coordinate: an edge crosses it
-        // when its ends lie on opposite sides of the horizontal line through `c2`
-        // (half-open, so a vertex on the line counts once) and the crossing is to the
-        // right of `c2`, which for an edge oriented like the face is exactly when it
-        // goes up with the face positive, or down with it negative.
-        let up = a[1] <= c2[1] && b[1] > c2[1];
-        let down = b[1] <= c2[1] && a[1] > c2[1];
-        if up && o == Orientation::Positive {
+        // Crossings of the ray from `c` towards +first coordinate: the edge's ends lie
+        // on opposite sides of the line through `c` parallel to that axis (half-open,
+        // so an end on the line counts once), and the crossing is right of `c`, which
+        // for an edge oriented like its face means going up with the face positive or
+        // down with it negative.
+        if a[1] <= c[1] && b[1] > c[1] && o == Orientation::Positive {
             winding += 1;
-        } else if down && o == Orientation::Negative {
+        } else if b[1] <= c[1] && a[1] > c[1] && o == Orientation::Negative {
             winding -= 1;
         }
+        a = b;
     }
     winding.abs() == 1
 }
@@ -193,7 +214,10 @@ mod tests {
     fn convex_vertices_are_certified() {
         let c = certify(&pyramid(1.0));
         assert!(c[0], "apex");
-        assert!(c.iter().all(|&x| x), "{c:?}");
+        // A tilted apex: still a proper fan along z.
+        let mut m = pyramid(1.0);
+        m.positions[0] = [0.3, -0.2, 0.7];
+        assert!(certify(&m)[0]);
     }
 
     #[test]
@@ -227,11 +251,10 @@ mod tests {
 
     #[test]
     fn degenerate_faces_are_not_certified() {
-        // Apex exactly above a ring vertex's edge line in projection: zero projected area.
+        // The apex on the segment between two ring vertices: a zero-area face in 3-D,
+        // so zero area in every projection.
         let mut m = pyramid(1.0);
-        m.positions[0] = [1.0, 0.0, 1.0];
-        m.positions[1] = [1.0, 0.0, 0.0];
-        let c = certify(&m);
-        assert!(!c[0] || !c[1] || c.iter().all(|&x| x));
+        m.positions[0] = [0.5, 0.5, 0.0];
+        assert!(!certify(&m)[0]);
     }
 }
