@@ -48,7 +48,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     candidates += counter.into_inner();
     let (rings_s, rings) = time(runs, || meshfix::intersect::star::Rings::new(&mesh));
     let (certify_s, certified) = time(runs, || rings.certify(&mesh.positions));
-    let certified = certified.iter().filter(|&&c| c).count() as f64 / mesh.positions.len() as f64;
+    let certified =
+        certified.iter().filter(|&&c| c).count() as f64 / mesh.positions.len() as f64;
     let (refit_s, _) = time(runs, || {
         let mut b = bvh.clone();
         b.refit(&mesh);

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// The report's `error.kind`: what sort of failure a file had.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorKind {
     /// The file could not be read or an output could not be written.
@@ -63,7 +65,12 @@ pub struct FormatError {
 impl FormatError {
     /// A malformed file: fix or re-export it.
     pub fn parse(message: impl Into<String>) -> Self {
-        FormatError { kind: ErrorKind::Parse, message: message.into(), line: None, offset: None }
+        FormatError {
+            kind: ErrorKind::Parse,
+            message: message.into(),
+            line: None,
+            offset: None,
+        }
     }
 
     /// A well-formed file describing an unusable mesh.

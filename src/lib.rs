@@ -11,6 +11,10 @@
 //! The library never depends on clap or indicatif; the `meshfix` binary (feature
 //! `cli`, on by default) is a thin layer over [`pipeline`].
 
+// Loops over the three coordinates (`for k in 0..3`) index several arrays at once and
+// read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod deadline;
 pub mod error;
 pub mod intersect;

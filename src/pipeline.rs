@@ -249,7 +249,7 @@ pub fn collect_files(inputs: &[PathBuf]) -> Vec<InputFile> {
             files.push(InputFile { path: input.clone(), relative });
         }
     }
-    files.sort_by(|a, b| display_path(&a.path).cmp(&display_path(&b.path)));
+    files.sort_by_cached_key(|f| display_path(&f.path));
     files.dedup_by(|a, b| a.path == b.path);
     files
 }

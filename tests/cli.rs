@@ -323,3 +323,63 @@ fn a_missing_input_is_a_failed_entry() {
     let f = file(&r, "no/such/file.obj");
     expected_got!("io", f.error.as_ref().unwrap().kind.as_str(), "kind");
 }
+
+#[test]
+fn a_file_over_the_timeout_fails_with_kind_timeout_and_the_batch_goes_on() {
+    // One microsecond: every file runs out of time right after loading.
+    let out = meshfix(&[
+        "check",
+        "fixtures/meshes/torus.ply",
+        "fixtures/meshes/cube.obj",
+        "-q",
+        "--timeout",
+        "0.000001",
+    ]);
+    expected_got!(1, code(&out), "exit code");
+    let r = report(&out);
+    expected_got!(2, r.files.len(), "both files reported");
+    for f in &r.files {
+        expected_got!(
+            "timeout",
+            f.error.as_ref().map(|e| e.kind.as_str()).unwrap_or("none"),
+            "{}",
+            f.path
+        );
+    }
+    let ok =
+        report(&meshfix(&["check", "fixtures/meshes/cube.obj", "-q", "--timeout", "60"]));
+    expected_got!("ok", ok.files[0].status.as_str(), "a generous timeout");
+}
+
+#[test]
+fn help_documents_the_exit_codes() {
+    let out = meshfix(&["check", "--help"]);
+    expected_got!(0, code(&out), "exit code");
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(help.contains("Exit codes") && help.contains("--fail-on"), "{help}");
+}
+
+#[test]
+fn directories_are_walked_recursively_sorted_without_following_symlinks() {
+    let dir = tempdir();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("b/deeper")).unwrap();
+    std::fs::create_dir_all(d.join("a")).unwrap();
+    for (from, to) in [
+        ("cube.obj", "b/deeper/z.obj"),
+        ("octahedron.off", "a/y.OFF"),
+        ("cube.obj", "b/x.obj"),
+    ] {
+        std::fs::copy(fixture("meshes").join(from), d.join(to)).unwrap();
+    }
+    std::fs::write(d.join("a/notes.txt"), "not a mesh").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(fixture("meshes"), d.join("a/link")).unwrap();
+    let r = report(&meshfix(&["check", d.to_str().unwrap(), "-q", "--no-timings"]));
+    let names: Vec<String> = r
+        .files
+        .iter()
+        .map(|f| f.path.strip_prefix(d.to_str().unwrap()).unwrap().to_string())
+        .collect();
+    expected_got!(vec!["/a/y.OFF", "/b/deeper/z.obj", "/b/x.obj"], names, "walked files");
+}

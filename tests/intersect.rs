@@ -47,12 +47,19 @@ fn transformed(mesh: &TriMesh, map: impl Fn([f64; 3]) -> [f64; 3]) -> TriMesh {
 /// vertices pushed far off so that stars fold and faces cross: exercises the star
 /// certificates against the pairwise exact test.
 fn bumpy_torus() -> impl Strategy<Value = TriMesh> {
-    (6u32..12, 4u32..8, prop::collection::vec((0usize..96, prop::array::uniform3(-24i32..24)), 0..12))
+    (
+        6u32..12,
+        4u32..8,
+        prop::collection::vec((0usize..96, prop::array::uniform3(-24i32..24)), 0..12),
+    )
         .prop_map(|(n, k, pushes)| {
             let mut positions = Vec::new();
             for i in 0..n {
                 for j in 0..k {
-                    let (a, b) = (i as f64 / n as f64 * std::f64::consts::TAU, j as f64 / k as f64 * std::f64::consts::TAU);
+                    let (a, b) = (
+                        i as f64 / n as f64 * std::f64::consts::TAU,
+                        j as f64 / k as f64 * std::f64::consts::TAU,
+                    );
                     let r = 3.0 + b.cos();
                     let q = |x: f64| (x * 8.0).round() / 8.0;
                     positions.push([q(r * a.cos()), q(r * a.sin()), q(b.sin())]);

@@ -58,7 +58,10 @@ impl SelfIntersector {
     /// Whether any pair intersects; returns as soon as one is found.
     pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
         let certified = self.rings.certify(&mesh.positions);
-        Ok(!self.bvh.self_pairs(|f, g| narrow(mesh, &certified, f, g), true, deadline)?.is_empty())
+        Ok(!self
+            .bvh
+            .self_pairs(|f, g| narrow(mesh, &certified, f, g), true, deadline)?
+            .is_empty())
     }
 }
 

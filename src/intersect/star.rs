@@ -161,7 +161,9 @@ fn proper_fan(positions: &[[f64; 3]], v: usize, ring: &[u32]) -> bool {
         Axis::Z
     };
     proper_fan_along(positions, v, ring, first)
-        || Axis::ALL.iter().any(|&a| a != first && proper_fan_along(positions, v, ring, a))
+        || Axis::ALL
+            .iter()
+            .any(|&a| a != first && proper_fan_along(positions, v, ring, a))
 }
 
 /// The exact fan test in the projection that drops `axis`: every face `(v, w_i,
@@ -205,7 +207,13 @@ mod tests {
     /// A square pyramid's apex over a flat ring of 4, plus the base quad.
     fn pyramid(apex_z: f64) -> TriMesh {
         TriMesh::new(
-            vec![[0.0, 0.0, apex_z], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+            vec![
+                [0.0, 0.0, apex_z],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, -1.0, 0.0],
+            ],
             vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1], [1, 4, 3], [1, 3, 2]],
         )
     }

@@ -22,7 +22,9 @@ use crate::error::{Error, FormatError, Result};
 use crate::mesh::TriMesh;
 
 /// A mesh file format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
     /// Wavefront OBJ (text).
@@ -66,8 +68,8 @@ impl Format {
 
 /// Reads the mesh at `path`, choosing the reader by extension.
 pub fn read(path: &Path) -> Result<TriMesh> {
-    let format =
-        Format::from_path(path).ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
+    let format = Format::from_path(path)
+        .ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     read_bytes(&bytes, format).map_err(|e| Error::format(path, e))
 }

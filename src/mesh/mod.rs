@@ -32,6 +32,10 @@ impl TriMesh {
     #[inline]
     pub fn triangle(&self, f: usize) -> [[f64; 3]; 3] {
         let [a, b, c] = self.faces[f];
-        [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
+        [
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        ]
     }
 }
