@@ -100,7 +100,7 @@ def bench_intersect(runs, names, cgal_max_faces):
             use = ['igl', 'igl_first'] + (['cgal', 'cgal_does'] if faces <= cgal_max_faces else [])
             for p, v in peer_times(path, use).items():
                 peers.setdefault(p, []).append(v)
-        m = lambda k: med([o['median_s'][k] for o in ours])
+        m = (lambda runs: lambda k: med([o['median_s'][k] for o in runs]))(ours)
         ps = lambda p: med([v['seconds'] for v in peers[p]]) if p in peers and all('seconds' in v for v in peers[p]) else None
         fmt = lambda x: '—' if x is None else '%.4f' % x
         ratio = lambda a, b: '—' if a is None else '%.1f×' % (a / b)
@@ -111,12 +111,13 @@ def bench_intersect(runs, names, cgal_max_faces):
             ratio(ps('igl'), m('all_pairs')), ratio(ps('cgal'), m('all_pairs')), ratio(ps('igl_first'), m('any'))))
         details.append((name, m))
     print('\n### Where meshfix spends the time (medians, seconds)\n')
-    print('| mesh | BVH build | broad-phase traversal alone | narrow phase (all pairs − build − traversal) | refit | any, prebuilt BVH (a flow step) |')
-    print('|---|---|---|---|---|---|')
+    print('| mesh | all pairs | BVH build | star rings (topology) | certificates | broad-phase traversal alone | narrow phase (rest) | refit | any, prebuilt BVH (a flow step) |')
+    print('|---|---|---|---|---|---|---|---|---|')
     for name, m in details:
-        narrow = m('all_pairs') - m('bvh_build') - m('broad_phase_traversal')
-        print('| %s | %.4f | %.4f | %.4f | %.4f | %.4f |' % (
-            name, m('bvh_build'), m('broad_phase_traversal'), max(narrow, 0.0), m('bvh_refit'), m('any_prebuilt_bvh')))
+        narrow = m('all_pairs') - m('bvh_build') - m('rings') - m('certify') - m('broad_phase_traversal')
+        print('| %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f |' % (
+            name, m('all_pairs'), m('bvh_build'), m('rings'), m('certify'), m('broad_phase_traversal'),
+            max(narrow, 0.0), m('bvh_refit'), m('any_prebuilt_bvh')))
 
 
 def main():

@@ -267,7 +267,7 @@ fn split(keys: &[u64]) -> usize {
 }
 
 /// Levels of the recursion that fork rayon tasks.
-const PARALLEL_DEPTH: u32 = 10;
+const PARALLEL_DEPTH: u32 = 8;
 /// Leaf pairs visited between two deadline checks.
 const DEADLINE_EVERY: u32 = 1 << 14;
 
