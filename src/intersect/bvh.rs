@@ -149,7 +149,10 @@ impl Bvh {
             })
             .collect();
         keys.par_sort_unstable();
-        let mut nodes = vec![PLACEHOLDER; 2 * nf - 1];
+        // Filled in parallel: the first touch of 2F − 1 fresh nodes (page faults) is a
+        // large part of the build, and a sequential `vec!` would pay it on one core.
+        let mut nodes: Vec<Node> =
+            (0..2 * nf - 1).into_par_iter().map(|_| PLACEHOLDER).collect();
         build(mesh, &keys, &mut nodes, 0);
         Bvh { nodes }
     }
