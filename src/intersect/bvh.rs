@@ -317,7 +317,10 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
     /// Pairs between the subtrees of nodes `a` and `b`, forking while `depth` lasts.
     fn cross_par(&self, a: usize, b: usize, depth: u32) -> Vec<[u32; 2]> {
         let (na, nb) = (self.nodes[a], self.nodes[b]);
-        if depth == 0 || (na.leaf && nb.leaf) || !na.aabb.overlaps(&nb.aabb) {
+        if !na.aabb.overlaps(&nb.aabb) {
+            return Vec::new();
+        }
+        if depth == 0 || (na.leaf && nb.leaf) {
             let mut out = Vec::new();
             let mut budget = DEADLINE_EVERY;
             self.cross_seq(a, b, &mut out, &mut budget);
@@ -359,14 +362,15 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         let (l, r) = (id + 1, n.index as usize);
         self.self_seq(l, out, budget);
         self.self_seq(r, out, budget);
-        self.cross_seq(l, r, out, budget);
+        if self.nodes[l].aabb.overlaps(&self.nodes[r].aabb) {
+            self.cross_seq(l, r, out, budget);
+        }
     }
 
+    /// Pairs between the subtrees of `a` and `b`, whose boxes overlap. Children are
+    /// tested before descending, so a pair that does not overlap costs no call.
     fn cross_seq(&self, a: usize, b: usize, out: &mut Vec<[u32; 2]>, budget: &mut u32) {
-        let (na, nb) = (self.nodes[a], self.nodes[b]);
-        if !na.aabb.overlaps(&nb.aabb) {
-            return;
-        }
+        let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         if na.leaf && nb.leaf {
             let (f, g) = (na.index, nb.index);
             if (self.test)(f, g) {
@@ -387,12 +391,18 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         if self.stop() {
             return;
         }
-        if self.descend_a(&na, &nb) {
-            self.cross_seq(a + 1, b, out, budget);
-            self.cross_seq(na.index as usize, b, out, budget);
+        if self.descend_a(na, nb) {
+            for c in [a + 1, na.index as usize] {
+                if self.nodes[c].aabb.overlaps(&nb.aabb) {
+                    self.cross_seq(c, b, out, budget);
+                }
+            }
         } else {
-            self.cross_seq(a, b + 1, out, budget);
-            self.cross_seq(a, nb.index as usize, out, budget);
+            for c in [b + 1, nb.index as usize] {
+                if na.aabb.overlaps(&self.nodes[c].aabb) {
+                    self.cross_seq(a, c, out, budget);
+                }
+            }
         }
     }
 }
