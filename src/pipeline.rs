@@ -429,21 +429,29 @@ pub fn run_batch(config: &Config, progress: &dyn Progress) -> Result<Outcome> {
             .collect()
     });
     progress.end();
-    let mut report = Report {
+    let report = assemble(config, reports, (!config.no_timings).then(|| seconds(start)));
+    let exit_code = u8::from(report.files.iter().any(|f| config.fail_on.triggered_by(f)));
+    sink.finish(&report)?;
+    Ok(Outcome { report, exit_code })
+}
+
+/// The report of `files` (sorted here by path) under `config`.
+fn assemble(
+    config: &Config,
+    mut files: Vec<FileReport>,
+    elapsed_s: Option<f64>,
+) -> Report {
+    files.sort_by(|a, b| a.path.cmp(&b.path));
+    let mut summary = summarize(&files);
+    summary.elapsed_s = elapsed_s;
+    Report {
         schema_version: crate::report::SCHEMA_VERSION,
         tool: Tool::default(),
         command: config.command.clone(),
         settings: config.settings(),
-        summary: summarize(&reports),
-        files: reports,
-    };
-    report.files.sort_by(|a, b| a.path.cmp(&b.path));
-    if !config.no_timings {
-        report.summary.elapsed_s = Some(seconds(start));
+        summary,
+        files,
     }
-    let exit_code = u8::from(report.files.iter().any(|f| config.fail_on.triggered_by(f)));
-    sink.finish(&report)?;
-    Ok(Outcome { report, exit_code })
 }
 
 fn summarize(files: &[FileReport]) -> Summary {
@@ -464,25 +472,37 @@ fn summarize(files: &[FileReport]) -> Summary {
     s
 }
 
-/// Writes the report: the whole JSON at the end (atomically, for a file), or JSONL lines
-/// as files finish.
+/// Writes the report: JSONL lines as files finish, or the whole JSON at the end; a
+/// report file is created (valid, with no files yet) before any work and rewritten
+/// atomically at most every [`PARTIAL_EVERY`] as files finish, so a long batch can be
+/// watched and an interrupted one leaves a valid partial report (hyperfine's
+/// intermediate exports).
 struct ReportSink {
-    target: ReportTarget,
-    jsonl: bool,
+    config: Config,
     line_out: Option<Box<dyn Write + Send>>,
     failed: Option<Error>,
+    /// Reports finished so far, for the partial rewrites of a report file.
+    done: Vec<FileReport>,
+    last_write: Instant,
 }
+
+/// Interval between partial rewrites of a report file.
+const PARTIAL_EVERY: Duration = Duration::from_secs(2);
 
 impl ReportSink {
     /// Opens the target before any work, so an unwritable report fails at once (exit 2)
     /// instead of after an hour of processing.
     fn open(config: &Config) -> Result<Self> {
         let mut sink = ReportSink {
-            target: config.report.clone(),
-            jsonl: config.jsonl,
+            config: config.clone(),
             line_out: None,
             failed: None,
+            done: Vec::new(),
+            last_write: Instant::now(),
         };
+        if let ReportTarget::File(p) = &config.report {
+            refuse_input(p, &config.inputs)?;
+        }
         match (&config.report, config.jsonl) {
             (ReportTarget::Stdout, true) => {
                 sink.line_out = Some(Box::new(std::io::stdout()))
@@ -491,9 +511,8 @@ impl ReportSink {
                 let f = std::fs::File::create(p).map_err(|e| Error::io(p, e))?;
                 sink.line_out = Some(Box::new(std::io::BufWriter::new(f)));
             }
-            (ReportTarget::File(p), false) => {
-                // An empty placeholder report proves the location writable.
-                io::write_atomic(p, |w| w.write_all(b"{}\n"))?;
+            (ReportTarget::File(_), false) => {
+                sink.write_file(&assemble(config, Vec::new(), None))?
             }
             (ReportTarget::Stdout, false) => {}
         }
@@ -501,19 +520,45 @@ impl ReportSink {
     }
 
     fn file_done(&mut self, r: &FileReport) {
-        if let (true, Some(out)) = (self.jsonl, self.line_out.as_mut()) {
-            let res = serde_json::to_writer(&mut *out, r)
-                .map_err(std::io::Error::from)
-                .and_then(|_| out.write_all(b"\n"))
-                .and_then(|_| out.flush());
-            if let (Err(e), None) = (res, &self.failed) {
-                self.failed = Some(Error::io(&self.path(), e));
+        let res = match (&self.config.report, self.config.jsonl) {
+            (_, true) => match self.line_out.as_mut() {
+                Some(out) => serde_json::to_writer(&mut *out, r)
+                    .map_err(std::io::Error::from)
+                    .and_then(|_| out.write_all(b"\n"))
+                    .and_then(|_| out.flush())
+                    .map_err(|e| Error::io(&self.path(), e)),
+                None => Ok(()),
+            },
+            (ReportTarget::File(_), false) => {
+                self.done.push(r.clone());
+                if self.last_write.elapsed() >= PARTIAL_EVERY {
+                    self.last_write = Instant::now();
+                    let partial = assemble(&self.config, self.done.clone(), None);
+                    self.write_file(&partial)
+                } else {
+                    Ok(())
+                }
             }
+            (ReportTarget::Stdout, false) => Ok(()),
+        };
+        if let (Err(e), None) = (res, &self.failed) {
+            self.failed = Some(e);
+        }
+    }
+
+    /// Writes `report` to the report file, atomically.
+    fn write_file(&self, report: &Report) -> Result<()> {
+        match &self.config.report {
+            ReportTarget::File(p) => io::write_atomic(p, |w| {
+                serde_json::to_writer_pretty(&mut *w, report)?;
+                w.write_all(b"\n")
+            }),
+            ReportTarget::Stdout => Ok(()),
         }
     }
 
     fn path(&self) -> PathBuf {
-        match &self.target {
+        match &self.config.report {
             ReportTarget::Stdout => PathBuf::from("<stdout>"),
             ReportTarget::File(p) => p.clone(),
         }
@@ -523,22 +568,20 @@ impl ReportSink {
         if let Some(e) = self.failed.take() {
             return Err(e);
         }
-        if self.jsonl {
+        if self.config.jsonl {
             return Ok(());
         }
-        let write = |w: &mut dyn Write| -> std::io::Result<()> {
-            serde_json::to_writer_pretty(&mut *w, report)?;
-            w.write_all(b"\n")
-        };
-        match &self.target {
+        match &self.config.report {
             ReportTarget::Stdout => {
                 let stdout = std::io::stdout();
                 let mut lock = stdout.lock();
-                write(&mut lock)
+                serde_json::to_writer_pretty(&mut lock, report)
+                    .map_err(std::io::Error::from)
+                    .and_then(|_| lock.write_all(b"\n"))
                     .and_then(|_| lock.flush())
                     .map_err(|e| Error::io(Path::new("<stdout>"), e))
             }
-            ReportTarget::File(p) => io::write_atomic(p, write),
+            ReportTarget::File(_) => self.write_file(report),
         }
     }
 }

@@ -383,3 +383,21 @@ fn directories_are_walked_recursively_sorted_without_following_symlinks() {
         .collect();
     expected_got!(vec!["/a/y.OFF", "/b/deeper/z.obj", "/b/x.obj"], names, "walked files");
 }
+
+#[test]
+fn the_report_never_overwrites_an_input() {
+    let dir = tempdir();
+    let mesh = dir.path().join("cube.obj");
+    std::fs::copy(fixture("meshes/cube.obj"), &mesh).unwrap();
+    let before = std::fs::read(&mesh).unwrap();
+    let m = mesh.to_str().unwrap();
+    for args in [
+        vec!["check", m, "-q", "--report", m],
+        vec!["check", dir.path().to_str().unwrap(), "-q", "--jsonl", "--report", m],
+    ] {
+        let out = meshfix(&args);
+        expected_got!(2, code(&out), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("overwrite"), "says why");
+    }
+    assert_eq!(before, std::fs::read(&mesh).unwrap(), "input untouched");
+}

@@ -191,7 +191,19 @@ fn describe(e: &ParseError) -> String {
         Some(l) => s.strip_prefix(&format!("Line {l}: ")).unwrap_or(&s).to_owned(),
         None => s,
     };
-    s.replace("\n\t", "; ").replace('\n', " ")
+    let s = s.replace("\n\t", "; ").replace('\n', " ");
+    // ply-rs-bw's grammar errors embed a debug dump of the parser state after the
+    // offending text; the text itself is what a user can act on.
+    if let Some(start) = s.find("String: '") {
+        let rest = &s[start + 9..];
+        if let Some(end) = rest.find("'; Error") {
+            return format!(
+                "cannot parse '{}'",
+                super::text::show(rest[..end].trim().as_bytes())
+            );
+        }
+    }
+    s
 }
 
 /// Where the body reader is, to locate errors: a byte offset for binary files, a

@@ -35,13 +35,21 @@ pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
 
 /// `token` as text for an error message (lossy, shortened).
 pub(crate) fn show(token: &[u8]) -> String {
-    let s = String::from_utf8_lossy(token);
-    if s.chars().count() > 40 {
-        let short: String = s.chars().take(40).collect();
-        format!("{short}…")
-    } else {
-        s.into_owned()
+    // Printable ASCII as is; anything else escaped (`\x16`), so that binary garbage
+    // does not reach the user's terminal raw.
+    let mut out = String::new();
+    for (i, &b) in token.iter().enumerate() {
+        if i == 40 {
+            out.push('…');
+            break;
+        }
+        if (0x20..0x7f).contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("\\x{b:02x}"));
+        }
     }
+    out
 }
 
 /// Parses `token` as an f64 (any spelling Rust accepts, including `nan` and `inf`:
