@@ -133,6 +133,29 @@ pub(crate) mod test_util {
     use crate::error::FormatError;
     use crate::mesh::TriMesh;
 
+    /// Writes awkward values (−0.0, a subnormal, 1e300, non-terminating decimals) and
+    /// checks they read back bit for bit.
+    pub(crate) fn assert_bit_exact(
+        write: fn(&mut Vec<u8>, &TriMesh) -> std::io::Result<()>,
+        read: fn(&[u8]) -> Result<TriMesh, FormatError>,
+    ) {
+        let m = TriMesh::new(
+            vec![
+                [0.1, -2.0 / 3.0, 1e-310],
+                [1e300, 0.0, -0.0],
+                [std::f64::consts::PI, 1.0, 2.0],
+            ],
+            vec![[0, 1, 2], [2, 1, 0]],
+        );
+        let mut buf = Vec::new();
+        write(&mut buf, &m).expect("write");
+        let back = read(&buf).expect("read back");
+        assert_eq!(back.faces, m.faces);
+        for (a, b) in back.positions.iter().zip(&m.positions) {
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        }
+    }
+
     /// A reader under test.
     pub(crate) type Reader = fn(&[u8]) -> Result<TriMesh, FormatError>;
 

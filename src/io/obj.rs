@@ -432,20 +432,6 @@ mod tests {
 
     #[test]
     fn round_trip() {
-        let m = TriMesh::new(
-            vec![
-                [0.1, -2.0 / 3.0, 1e-310],
-                [1e300, 0.0, -0.0],
-                [std::f64::consts::PI, 1.0, 2.0],
-            ],
-            vec![[0, 1, 2], [2, 1, 0]],
-        );
-        let mut buf = Vec::new();
-        write(&mut buf, &m).expect("write");
-        let back = read(&buf).expect("read back");
-        assert_eq!(back.faces, m.faces);
-        for (a, b) in back.positions.iter().zip(&m.positions) {
-            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
-        }
+        crate::io::test_util::assert_bit_exact(write, read);
     }
 }

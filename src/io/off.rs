@@ -193,13 +193,7 @@ fn read_body<'a>(
 pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
     writeln!(w, "OFF")?;
     writeln!(w, "{} {} 0", mesh.positions.len(), mesh.faces.len())?;
-    for [x, y, z] in &mesh.positions {
-        writeln!(w, "{x} {y} {z}")?;
-    }
-    for [a, b, c] in &mesh.faces {
-        writeln!(w, "3 {a} {b} {c}")?;
-    }
-    Ok(())
+    super::text::write_vertices_and_faces(w, mesh)
 }
 
 #[cfg(test)]
@@ -340,20 +334,6 @@ mod tests {
 
     #[test]
     fn round_trip() {
-        let m = TriMesh::new(
-            vec![
-                [0.1, -2.0 / 3.0, 1e-310],
-                [1e300, 0.0, -0.0],
-                [std::f64::consts::PI, 1.0, 2.0],
-            ],
-            vec![[0, 1, 2], [2, 1, 0]],
-        );
-        let mut buf = Vec::new();
-        write(&mut buf, &m).expect("write");
-        let back = read(&buf).expect("read back");
-        assert_eq!(back.faces, m.faces);
-        for (a, b) in back.positions.iter().zip(&m.positions) {
-            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
-        }
+        crate::io::test_util::assert_bit_exact(write, read);
     }
 }

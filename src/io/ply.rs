@@ -561,13 +561,7 @@ pub fn write_with_face_colors<W: Write>(
 /// Writes `mesh` as ASCII PLY, coordinates with full f64 precision (`{}` round-trips).
 pub fn write_ascii<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
     write_header(w, mesh, "ascii", false)?;
-    for [x, y, z] in &mesh.positions {
-        writeln!(w, "{x} {y} {z}")?;
-    }
-    for [a, b, c] in &mesh.faces {
-        writeln!(w, "3 {a} {b} {c}")?;
-    }
-    Ok(())
+    super::text::write_vertices_and_faces(w, mesh)
 }
 
 #[cfg(test)]

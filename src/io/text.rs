@@ -80,3 +80,18 @@ pub(crate) fn non_finite(index: usize, p: [f64; 3]) -> FormatError {
     let bad = p.iter().find(|c| !c.is_finite()).copied().unwrap_or(f64::NAN);
     FormatError::invalid(format!("vertex {index} has a non-finite coordinate ({bad})"))
 }
+
+/// The body shared by ASCII OFF and ASCII PLY: `x y z` lines (full f64 precision:
+/// `{}` round-trips), then `3 a b c` lines.
+pub(crate) fn write_vertices_and_faces<W: std::io::Write>(
+    w: &mut W,
+    mesh: &crate::mesh::TriMesh,
+) -> std::io::Result<()> {
+    for [x, y, z] in &mesh.positions {
+        writeln!(w, "{x} {y} {z}")?;
+    }
+    for [a, b, c] in &mesh.faces {
+        writeln!(w, "3 {a} {b} {c}")?;
+    }
+    Ok(())
+}
