@@ -33,6 +33,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (load_s, raw) = time(1, || meshfix::io::read(path.as_ref()));
     let mesh = weld(&raw?).mesh;
     let none = Deadline::none();
+    // The first call in a fresh process, as a single `meshfix check` makes it (cold
+    // caches, first-touch page faults), before any repetition warms things up.
+    let (first_s, _) = time(1, || SelfIntersector::new(&mesh).all_pairs(&mesh, &none));
     let (build_s, bvh) = time(runs, || Bvh::new(&mesh));
     let (broad_s, _) = time(runs, || bvh.self_pairs(|_, _| false, false, &none));
     let mut candidates = 0u64;
@@ -79,6 +82,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "rings": rings_s,
                 "certify": certify_s,
                 "all_pairs": all_s,
+                "all_pairs_first_call": first_s,
                 "any": any_s,
                 "any_prebuilt_bvh": any_prebuilt_s,
             }

@@ -85,8 +85,8 @@ def peer_times(path, peers):
 
 def bench_intersect(runs, names, cgal_max_faces):
     print('\n### Exact self-intersection detection (detection only, seconds, medians of %d runs)\n' % runs)
-    print('| mesh | faces | candidate pairs | pairs | meshfix all pairs | meshfix any (early exit) | libigl all pairs | libigl first_only | CGAL all pairs | CGAL does_self_intersect | libigl / meshfix (all) | CGAL / meshfix (all) | libigl first / meshfix any |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+    print('| mesh | faces | candidate pairs | pairs | meshfix all pairs | meshfix all pairs, first call | meshfix any (early exit) | libigl all pairs | libigl first_only | CGAL all pairs | CGAL does_self_intersect | libigl / meshfix (all) | CGAL / meshfix (all) | libigl first / meshfix any |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     details = []
     for name in names:
         path = os.path.join(MESHES, name)
@@ -105,8 +105,9 @@ def bench_intersect(runs, names, cgal_max_faces):
         fmt = lambda x: '—' if x is None else '%.4f' % x
         ratio = lambda a, b: '—' if a is None else '%.1f×' % (a / b)
         igl_pairs = peers['igl'][0].get('pairs') if 'igl' in peers else None
-        print('| %s | %d | %d | %d (libigl %s) | %.4f | %.4f | %s | %s | %s | %s | %s | %s | %s |' % (
-            name, faces, ours[0]['candidate_pairs'], ours[0]['pairs'], igl_pairs, m('all_pairs'), m('any'),
+        print('| %s | %d | %d | %d (libigl %s) | %.4f | %.4f | %.4f | %s | %s | %s | %s | %s | %s | %s |' % (
+            name, faces, ours[0]['candidate_pairs'], ours[0]['pairs'], igl_pairs, m('all_pairs'),
+            m('all_pairs_first_call'), m('any'),
             fmt(ps('igl')), fmt(ps('igl_first')), fmt(ps('cgal')), fmt(ps('cgal_does')),
             ratio(ps('igl'), m('all_pairs')), ratio(ps('cgal'), m('all_pairs')), ratio(ps('igl_first'), m('any'))))
         details.append((name, m))
