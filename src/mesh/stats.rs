@@ -40,6 +40,9 @@ pub struct Topology {
     pub genus_sum: Option<i64>,
     /// Faces whose vertex set repeats an earlier face's.
     pub duplicate_faces: usize,
+    /// Every edge is traversed as often in one direction as in the other: the faces
+    /// form a 2-cycle, so the divergence-theorem volume does not depend on the origin.
+    pub balanced: bool,
 }
 
 /// Union–find with path halving and union by index (deterministic).
@@ -134,6 +137,7 @@ pub fn topology(mesh: &TriMesh) -> Topology {
             3 * f + (k + 1) % 3
         }
     };
+    let mut unbalanced = false;
     for u in 0..nv {
         let bucket = &mut sides[start[u] as usize..start[u + 1] as usize];
         bucket.sort_unstable_by_key(|s| (s.other, s.side));
@@ -147,6 +151,8 @@ pub fn topology(mesh: &TriMesh) -> Topology {
             }
             let edge = &bucket[i..j];
             topo.edges += 1;
+            let forward = edge.iter().filter(|s| s.forward).count();
+            unbalanced |= 2 * forward != edge.len();
             if edge.len() > 1 {
                 topo.duplicate_faces += duplicates_at_edge(faces, edge, u, v);
             }
@@ -246,6 +252,7 @@ pub fn topology(mesh: &TriMesh) -> Topology {
         }
     });
     topo.duplicate_faces += point_face_duplicates(faces);
+    topo.balanced = !unbalanced;
     topo
 }
 
@@ -294,6 +301,26 @@ fn point_face_duplicates(faces: &[[u32; 3]]) -> usize {
 pub fn mesh_stats(welded: &Welded) -> MeshStats {
     let mesh = &welded.mesh;
     let topo = topology(mesh);
+    let mut bbox = Bbox { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
+    for p in &mesh.positions {
+        for k in 0..3 {
+            bbox.min[k] = bbox.min[k].min(p[k]);
+            bbox.max[k] = bbox.max[k].max(p[k]);
+        }
+    }
+    let closed = topo.boundary_edges == 0;
+    // The divergence-theorem volume Σ a·(b×c)/6 does not depend on the origin when the
+    // faces form a 2-cycle (every edge traversed equally often both ways), but its
+    // rounding does: a scan in world coordinates 1e8 away from the origin has terms of
+    // ~1e24 that cancel to its volume, losing every digit. Then the sum is taken about
+    // the bounding box's centre (the same value in exact arithmetic); otherwise (open
+    // or inconsistently oriented meshes) the sum depends on the origin, so it stays
+    // about the origin, as defined.
+    let o = if topo.balanced {
+        std::array::from_fn(|k| 0.5 * bbox.min[k] + 0.5 * bbox.max[k])
+    } else {
+        [0.0; 3]
+    };
     // Per face: |(b−a)×(c−a)| (twice the area), a·(b×c) (six times the signed volume)
     // and whether the area is exactly zero. Fixed chunks merged in order keep the sums
     // identical for any thread count.
@@ -309,6 +336,7 @@ pub fn mesh_stats(welded: &Welded) -> MeshStats {
                     degenerate += 1;
                 }
                 area.add(norm(&cross(&sub(&b, &a), &sub(&c, &a))));
+                let (a, b, c) = (sub(&a, &o), sub(&b, &o), sub(&c, &o));
                 volume.add(dot(&a, &cross(&b, &c)));
             }
             (area, volume, degenerate)
@@ -320,14 +348,6 @@ pub fn mesh_stats(welded: &Welded) -> MeshStats {
             v.merge(cv);
             (a, v, d + cd)
         });
-    let mut bbox = Bbox { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
-    for p in &mesh.positions {
-        for k in 0..3 {
-            bbox.min[k] = bbox.min[k].min(p[k]);
-            bbox.max[k] = bbox.max[k].max(p[k]);
-        }
-    }
-    let closed = topo.boundary_edges == 0;
     let manifold = topo.non_manifold_edges == 0 && topo.non_manifold_vertices == 0;
     MeshStats {
         vertices: mesh.positions.len(),
@@ -415,6 +435,20 @@ mod tests {
         assert_eq!(s.signed_volume, Some(1.0));
         assert_eq!(s.bbox, Bbox { min: [0.0; 3], max: [1.0; 3] });
         assert_eq!((s.boundary_edges, s.boundary_loops, s.degenerate_faces), (0, 0, 0));
+    }
+
+    #[test]
+    fn volume_of_a_cube_far_from_the_origin_keeps_its_digits() {
+        // Integer coordinates near 1e8: origin-based terms are ~1e24 and their rounding
+        // errors (~1e8) would swamp the volume 1.
+        let m = cube();
+        let far = TriMesh::new(
+            m.positions.iter().map(|p| [p[0] + 1e8, p[1] - 3e8, p[2] + 7e7]).collect(),
+            m.faces.clone(),
+        );
+        let s = stats(&far);
+        assert_eq!(s.signed_volume, Some(1.0));
+        assert_eq!(s.area, Some(6.0));
     }
 
     #[test]
