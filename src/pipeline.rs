@@ -378,18 +378,24 @@ fn process_inner(
     let mut exports = Vec::new();
     if config.self_intersections {
         let t = Instant::now();
-        let pairs =
-            intersect::self_intersections(&welded.mesh, &deadline).map_err(timed_out)?;
+        let si = intersect::SelfIntersector::new(&welded.mesh);
+        let counts = si.count(&welded.mesh, &deadline).map_err(timed_out)?;
         stats.self_intersections = Some(SelfIntersections {
-            pairs: pairs.len(),
-            faces: intersect::intersecting_faces(&pairs).len(),
+            pairs: counts.pairs as usize,
+            faces: counts.faces(),
         });
         timings.self_intersections = Some(seconds(t));
-        if let (Some(dir), false) = (&config.export_intersections, pairs.is_empty()) {
+        if let (Some(dir), true) = (&config.export_intersections, counts.pairs > 0) {
             let t = Instant::now();
+            let pairs = if counts.pairs <= intersect::EXPORT_MAX_PAIRS {
+                Some(si.all_pairs(&welded.mesh, &deadline).map_err(timed_out)?)
+            } else {
+                None
+            };
             exports = intersect::export(
                 &welded.mesh,
-                &pairs,
+                &counts,
+                pairs.as_deref(),
                 dir,
                 &file.relative,
                 &config.inputs,

@@ -95,8 +95,14 @@ proptest! {
     #[test]
     fn bvh_finds_what_all_pairs_finds(mesh in small_mesh()) {
         prop_assert_eq!(pairs(&mesh), brute_force(&mesh));
-        let any = SelfIntersector::new(&mesh).any(&mesh, &Deadline::none()).unwrap();
+        let si = SelfIntersector::new(&mesh);
+        let any = si.any(&mesh, &Deadline::none()).unwrap();
         prop_assert_eq!(any, !brute_force(&mesh).is_empty());
+        // Counting without storing agrees with the list.
+        let counts = si.count(&mesh, &Deadline::none()).unwrap();
+        let want = brute_force(&mesh);
+        prop_assert_eq!(counts.pairs as usize, want.len());
+        prop_assert_eq!(counts.faces(), intersect::intersecting_faces(&want).len());
     }
 
     #[test]

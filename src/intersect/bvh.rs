@@ -185,11 +185,12 @@ impl Bvh {
             nodes: &self.nodes,
             test: &test,
             first_only,
+            marks: None,
             found: AtomicBool::new(false),
             deadline,
             timed_out: AtomicBool::new(false),
         };
-        let mut out = ctx.self_node(0, PARALLEL_DEPTH);
+        let mut out = ctx.self_node(0, PARALLEL_DEPTH).pairs;
         if ctx.timed_out.load(Ordering::Relaxed) {
             return Err(TimedOut);
         }
@@ -198,6 +199,51 @@ impl Bvh {
         }
         out.par_sort_unstable();
         Ok(out)
+    }
+
+    /// Like [`Bvh::self_pairs`] but stores no pair: counts the pairs for which `test`
+    /// returns true and sets `marks[f]` for every face `f` in one. Memory stays O(F)
+    /// however many pairs there are (a mesh of n coincident faces has n²/2).
+    pub fn count_pairs<T>(
+        &self,
+        test: T,
+        marks: &[AtomicBool],
+        deadline: &Deadline,
+    ) -> Result<u64, TimedOut>
+    where
+        T: Fn(u32, u32) -> bool + Sync,
+    {
+        if self.nodes.is_empty() {
+            return Ok(0);
+        }
+        let ctx = Traversal {
+            nodes: &self.nodes,
+            test: &test,
+            first_only: false,
+            marks: Some(marks),
+            found: AtomicBool::new(false),
+            deadline,
+            timed_out: AtomicBool::new(false),
+        };
+        let hits = ctx.self_node(0, PARALLEL_DEPTH).count;
+        if ctx.timed_out.load(Ordering::Relaxed) {
+            return Err(TimedOut);
+        }
+        Ok(hits)
+    }
+}
+
+/// What one traversal task found: the pairs (when collecting) and their number.
+#[derive(Default)]
+struct Hits {
+    pairs: Vec<[u32; 2]>,
+    count: u64,
+}
+
+impl Hits {
+    fn extend(&mut self, other: Hits) {
+        self.pairs.extend(other.pairs);
+        self.count += other.count;
     }
 }
 
@@ -278,6 +324,8 @@ struct Traversal<'a, T> {
     nodes: &'a [Node],
     test: &'a T,
     first_only: bool,
+    /// Counting mode: mark faces instead of storing pairs.
+    marks: Option<&'a [AtomicBool]>,
     found: AtomicBool,
     deadline: &'a Deadline,
     timed_out: AtomicBool,
@@ -291,10 +339,10 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
     }
 
     /// Pairs within node `id`'s subtree.
-    fn self_node(&self, id: usize, depth: u32) -> Vec<[u32; 2]> {
+    fn self_node(&self, id: usize, depth: u32) -> Hits {
         let n = self.nodes[id];
         if depth == 0 || n.leaf {
-            let mut out = Vec::new();
+            let mut out = Hits::default();
             let mut budget = DEADLINE_EVERY;
             self.self_seq(id, &mut out, &mut budget);
             return out;
@@ -315,13 +363,13 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
     }
 
     /// Pairs between the subtrees of nodes `a` and `b`, forking while `depth` lasts.
-    fn cross_par(&self, a: usize, b: usize, depth: u32) -> Vec<[u32; 2]> {
+    fn cross_par(&self, a: usize, b: usize, depth: u32) -> Hits {
         let (na, nb) = (self.nodes[a], self.nodes[b]);
         if !na.aabb.overlaps(&nb.aabb) {
-            return Vec::new();
+            return Hits::default();
         }
         if depth == 0 || (na.leaf && nb.leaf) {
-            let mut out = Vec::new();
+            let mut out = Hits::default();
             let mut budget = DEADLINE_EVERY;
             self.cross_seq(a, b, &mut out, &mut budget);
             return out;
@@ -354,7 +402,7 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         size(a) >= size(b)
     }
 
-    fn self_seq(&self, id: usize, out: &mut Vec<[u32; 2]>, budget: &mut u32) {
+    fn self_seq(&self, id: usize, out: &mut Hits, budget: &mut u32) {
         let n = self.nodes[id];
         if n.leaf || self.stop() {
             return;
@@ -369,12 +417,19 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
 
     /// Pairs between the subtrees of `a` and `b`, whose boxes overlap. Children are
     /// tested before descending, so a pair that does not overlap costs no call.
-    fn cross_seq(&self, a: usize, b: usize, out: &mut Vec<[u32; 2]>, budget: &mut u32) {
+    fn cross_seq(&self, a: usize, b: usize, out: &mut Hits, budget: &mut u32) {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         if na.leaf && nb.leaf {
             let (f, g) = (na.index, nb.index);
             if (self.test)(f, g) {
-                out.push([f.min(g), f.max(g)]);
+                match self.marks {
+                    Some(marks) => {
+                        marks[f as usize].store(true, Ordering::Relaxed);
+                        marks[g as usize].store(true, Ordering::Relaxed);
+                    }
+                    None => out.pairs.push([f.min(g), f.max(g)]),
+                }
+                out.count += 1;
                 if self.first_only {
                     self.found.store(true, Ordering::Relaxed);
                 }

@@ -16,6 +16,7 @@ pub mod star;
 pub mod tri_tri;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 use crate::deadline::{Deadline, TimedOut};
 use crate::error::{Error, Result};
@@ -55,6 +56,23 @@ impl SelfIntersector {
         self.bvh.self_pairs(|f, g| narrow(mesh, &certified, f, g), false, deadline)
     }
 
+    /// How many pairs intersect and which faces are in one, without storing the pairs
+    /// (memory O(F) even for a mesh of n coincident faces, which has n²/2 pairs).
+    pub fn count(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<Counts, TimedOut> {
+        let certified = self.rings.certify(&mesh.positions);
+        let marks: Vec<AtomicBool> =
+            (0..mesh.faces.len()).map(|_| AtomicBool::new(false)).collect();
+        let pairs = self.bvh.count_pairs(
+            |f, g| narrow(mesh, &certified, f, g),
+            &marks,
+            deadline,
+        )?;
+        Ok(Counts {
+            pairs,
+            intersecting: marks.into_iter().map(AtomicBool::into_inner).collect(),
+        })
+    }
+
     /// Whether any pair intersects; returns as soon as one is found.
     pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
         let certified = self.rings.certify(&mesh.positions);
@@ -76,6 +94,22 @@ fn narrow(mesh: &TriMesh, certified: &[bool], f: u32, g: u32) -> bool {
         }
     }
     tri_tri::faces_intersect(&mesh.positions, a, b)
+}
+
+/// What [`SelfIntersector::count`] found.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Counts {
+    /// Intersecting pairs.
+    pub pairs: u64,
+    /// For every face, whether it is in an intersecting pair.
+    pub intersecting: Vec<bool>,
+}
+
+impl Counts {
+    /// The number of faces in some intersecting pair.
+    pub fn faces(&self) -> usize {
+        self.intersecting.iter().filter(|&&x| x).count()
+    }
 }
 
 /// Every intersecting pair of faces of the welded `mesh`, `[f, g]` with `f < g`, sorted.
@@ -109,11 +143,13 @@ const GREY: [u8; 3] = [180, 180, 180];
 
 /// Writes, under `dir` at the input's `relative` path, `<stem>.intersections.ply` (the
 /// welded mesh with intersecting faces red, the rest grey: open it in MeshLab or
-/// Blender) and `<stem>.intersections.json` (the face pairs). Returns the paths
-/// written. Refuses to write over any of `inputs`.
+/// Blender) and `<stem>.intersections.json` (the face pairs, or only their number when
+/// `pairs` is `None` because there were too many to list). Returns the paths written.
+/// Refuses to write over any of `inputs`.
 pub fn export(
     mesh: &TriMesh,
-    pairs: &[[u32; 2]],
+    counts: &Counts,
+    pairs: Option<&[[u32; 2]]>,
     dir: &Path,
     relative: &Path,
     inputs: &[PathBuf],
@@ -128,21 +164,31 @@ pub fn export(
     for out in [&ply, &json] {
         crate::pipeline::refuse_input(out, inputs)?;
     }
-    let mut colors = vec![GREY; mesh.faces.len()];
-    for &f in &intersecting_faces(pairs) {
-        colors[f as usize] = RED;
-    }
+    let colors: Vec<[u8; 3]> =
+        counts.intersecting.iter().map(|&x| if x { RED } else { GREY }).collect();
     crate::io::write_atomic(&ply, |mut w| {
         crate::io::ply::write_with_face_colors(&mut w, mesh, &colors)
     })?;
-    let list = serde_json::json!({
+    let mut list = serde_json::json!({
         "faces": mesh.faces.len(),
-        "pairs": pairs,
+        "pair_count": counts.pairs,
         "note": "face indices are 0-based, into the welded mesh written beside this file",
     });
+    match pairs {
+        Some(p) => list["pairs"] = serde_json::json!(p),
+        None => {
+            list["pairs"] = serde_json::Value::Null;
+            list["pairs_omitted"] = serde_json::json!(format!(
+                "more than {EXPORT_MAX_PAIRS} pairs: only the coloured PLY marks them"
+            ));
+        }
+    }
     crate::io::write_atomic(&json, |w| {
         serde_json::to_writer_pretty(&mut *w, &list)?;
         w.write_all(b"\n")
     })?;
     Ok(vec![crate::pipeline::display_path(&ply), crate::pipeline::display_path(&json)])
 }
+
+/// The most pairs an export lists (16 bytes of JSON and of memory each, at least).
+pub const EXPORT_MAX_PAIRS: u64 = 10_000_000;
