@@ -44,6 +44,11 @@ fn fixtures_meshes_match_hand_derived_stats() {
                 expected_got!(want as usize, got, "{name}: {k}");
             }
         }
+        // Every file vertex is either a welded vertex, merged into one, or unreferenced.
+        if let Some(file_v) = e["file_vertices"].as_u64() {
+            let got = s.vertices + s.duplicate_vertices + s.unreferenced_vertices;
+            expected_got!(file_v as usize, got, "{name}: file vertices accounted for");
+        }
         expected_got!(
             e["euler_characteristic"].as_i64(),
             Some(s.euler_characteristic),
