@@ -277,14 +277,14 @@ fn in_safe_range(m: f64) -> bool {
 /// The largest `|coordinate|` of `points` (NaN propagates as a value above infinity).
 #[inline]
 pub fn max_abs(points: &[[f64; 3]]) -> f64 {
-    f64::from_bits(max_abs_bits(points))
+    f64::from_bits(max_abs_bits(points.iter()))
 }
 
 /// `max |coordinate|` as raw bits: for non-negative floats the bit patterns order like
 /// the values, and integer `max` is branch-free and vectorizes (unlike `f64::max`,
 /// which must handle NaN).
 #[inline]
-fn max_abs_bits(points: &[[f64; 3]]) -> u64 {
+fn max_abs_bits<'a>(points: impl IntoIterator<Item = &'a [f64; 3]>) -> u64 {
     const ABS: u64 = !(1u64 << 63);
     let mut m = 0u64;
     for p in points {
@@ -303,7 +303,7 @@ fn max_abs_bits(points: &[[f64; 3]]) -> u64 {
 /// under the module's range conditions).
 #[inline]
 pub fn normalize_scale(points: &mut [[f64; 3]]) -> bool {
-    let m = max_abs_bits(points);
+    let m = max_abs_bits(points.iter());
     if (SAFE_MIN.to_bits()..=SAFE_MAX.to_bits()).contains(&m)
         || m == 0
         || m >= f64::INFINITY.to_bits()
@@ -318,14 +318,7 @@ pub fn normalize_scale(points: &mut [[f64; 3]]) -> bool {
 /// `|coordinate|` is outside `SAFE_MIN..=SAFE_MAX`, and they are finite and not all 0).
 #[inline]
 pub fn needs_rescale(points: &[&[f64; 3]]) -> bool {
-    const ABS: u64 = !(1u64 << 63);
-    let mut m = 0u64;
-    for p in points {
-        m = m
-            .max(p[0].to_bits() & ABS)
-            .max(p[1].to_bits() & ABS)
-            .max(p[2].to_bits() & ABS);
-    }
+    let m = max_abs_bits(points.iter().copied());
     !((SAFE_MIN.to_bits()..=SAFE_MAX.to_bits()).contains(&m)
         || m == 0
         || m >= f64::INFINITY.to_bits())
