@@ -323,21 +323,25 @@ fn seconds(t: Instant) -> f64 {
     t.elapsed().as_secs_f64()
 }
 
+/// Runs `work`, turning a panic inside it into [`Error::Internal`] on `path`, so that a
+/// bug on one file cannot take the batch down.
+fn catch_internal<T>(path: &Path, work: impl FnOnce() -> Result<T>) -> Result<T> {
+    catch_unwind(AssertUnwindSafe(work)).unwrap_or_else(|panic| {
+        let message = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic".into());
+        Err(Error::Internal { path: path.to_path_buf(), message })
+    })
+}
+
 /// Processes one file: load, weld, stats, exact self-intersections, exports. Never
 /// panics: a panic inside becomes a `failed` entry of kind `internal`.
 pub fn process_file(file: &InputFile, config: &Config) -> FileReport {
     let start = Instant::now();
     let mut timings = Timings::default();
-    let result =
-        catch_unwind(AssertUnwindSafe(|| process_inner(file, config, &mut timings)))
-            .unwrap_or_else(|panic| {
-                let message = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "panic".into());
-                Err(Error::Internal { path: file.path.clone(), message })
-            });
+    let result = catch_internal(&file.path, || process_inner(file, config, &mut timings));
     let (status, error, input, exports) = match result {
         Ok((stats, exports)) => (Status::Ok, None, Some(stats), exports),
         Err(e) => (Status::Failed, Some(ErrorReport::from(&e)), None, Vec::new()),
@@ -589,5 +593,50 @@ impl ReportSink {
             }
             ReportTarget::File(_) => self.write_file(report),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_becomes_an_internal_error_naming_the_file() {
+        let path = Path::new("some/mesh.obj");
+        let r: Result<()> = catch_internal(path, || panic!("index out of bounds: boom"));
+        let e = r.expect_err("the panic is caught");
+        assert_eq!(e.kind(), crate::error::ErrorKind::Internal);
+        let msg = e.to_string();
+        assert!(msg.contains("some/mesh.obj") && msg.contains("boom"), "{msg}");
+        let fine: Result<u8> = catch_internal(path, || Ok(3));
+        assert_eq!(fine.ok(), Some(3));
+    }
+
+    #[test]
+    fn shards_are_round_robin_and_one_based() {
+        let files: Vec<InputFile> = (0..7)
+            .map(|i| InputFile {
+                path: PathBuf::from(format!("{i}.obj")),
+                relative: PathBuf::new(),
+            })
+            .collect();
+        let names = |k| {
+            shard(files.clone(), Some((k, 3)))
+                .iter()
+                .map(|f| display_path(&f.path))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(names(1), ["0.obj", "3.obj", "6.obj"]);
+        assert_eq!(names(2), ["1.obj", "4.obj"]);
+        assert_eq!(names(3), ["2.obj", "5.obj"]);
+    }
+
+    #[test]
+    fn fail_on_parses_and_names() {
+        let f = FailOn::parse("open, degenerate").unwrap();
+        assert_eq!(f.names(), ["open", "degenerate"]);
+        assert_eq!(FailOn::parse("none").unwrap().names(), Vec::<&str>::new());
+        assert!(FailOn::parse("bogus").is_err());
+        assert_eq!(FailOn::default().names(), ["error", "intersecting"]);
     }
 }
