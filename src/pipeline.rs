@@ -308,17 +308,6 @@ pub fn shard(files: Vec<InputFile>, shard: Option<(usize, usize)>) -> Vec<InputF
     }
 }
 
-/// What [`analyze`] found in one mesh.
-#[derive(Clone, Debug)]
-pub struct Analysis {
-    /// The welded mesh.
-    pub mesh: TriMesh,
-    /// Its statistics.
-    pub stats: MeshStats,
-    /// Intersecting face pairs (sorted), when the test ran.
-    pub pairs: Option<Vec<[u32; 2]>>,
-}
-
 fn seconds(t: Instant) -> f64 {
     t.elapsed().as_secs_f64()
 }
