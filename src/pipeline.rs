@@ -17,7 +17,7 @@ use crate::deadline::{Deadline, TimedOut};
 use crate::error::{Error, Result};
 use crate::intersect;
 use crate::io::{self, Format};
-use crate::mesh::{mesh_stats, weld, TriMesh};
+use crate::mesh::{mesh_stats, weld};
 use crate::report::{
     ErrorReport, FileReport, MeshStats, Report, SelfIntersections, Status, Summary,
     Timings, Tool,
