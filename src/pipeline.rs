@@ -16,7 +16,7 @@ use serde_json::json;
 use crate::deadline::{Deadline, TimedOut};
 use crate::error::{Error, Result};
 use crate::intersect;
-use crate::io::{self, Format};
+use crate::io::{self, display_path, refuse_input, Format};
 use crate::mesh::{mesh_stats, weld};
 use crate::report::{
     ErrorReport, FileReport, MeshStats, Report, SelfIntersections, Status, Summary,
@@ -224,16 +224,6 @@ pub struct InputFile {
     pub relative: PathBuf,
 }
 
-/// `p` with `/` separators, as the report shows paths.
-pub fn display_path(p: &Path) -> String {
-    let s = p.to_string_lossy();
-    if std::path::MAIN_SEPARATOR == '/' {
-        s.into_owned()
-    } else {
-        s.replace(std::path::MAIN_SEPARATOR, "/")
-    }
-}
-
 /// Expands `inputs` into the sorted, de-duplicated list of mesh files: directories are
 /// walked recursively with entries sorted and symbolic links not followed; files are
 /// picked by extension (.obj .ply .stl .off, any case). A file named explicitly is kept
@@ -273,21 +263,6 @@ fn walk(root: &Path, dir: &Path, out: &mut Vec<InputFile>) {
             out.push(InputFile { relative: relative_to(root, &path), path });
         }
     }
-}
-
-/// `Err(WouldOverwriteInput)` when writing `out` could replace an input: `out` exists
-/// and is one of the `inputs` named as files, or is a mesh file inside an input folder
-/// (compared after resolving links, erring on the side of refusing).
-pub fn refuse_input(out: &Path, inputs: &[PathBuf]) -> Result<()> {
-    let Ok(target) = out.canonicalize() else { return Ok(()) };
-    let is_mesh = Format::from_path(out).is_some();
-    for input in inputs {
-        let Ok(input) = input.canonicalize() else { continue };
-        if target == input || (is_mesh && input.is_dir() && target.starts_with(&input)) {
-            return Err(Error::WouldOverwriteInput { path: out.to_path_buf() });
-        }
-    }
-    Ok(())
 }
 
 fn relative_to(root: &Path, path: &Path) -> PathBuf {

@@ -162,7 +162,7 @@ pub fn export(
     let ply = folder.join(format!("{stem}.intersections.ply"));
     let json = folder.join(format!("{stem}.intersections.json"));
     for out in [&ply, &json] {
-        crate::pipeline::refuse_input(out, inputs)?;
+        crate::io::refuse_input(out, inputs)?;
     }
     let colors: Vec<[u8; 3]> =
         counts.intersecting.iter().map(|&x| if x { RED } else { GREY }).collect();
@@ -187,7 +187,7 @@ pub fn export(
         serde_json::to_writer_pretty(&mut *w, &list)?;
         w.write_all(b"\n")
     })?;
-    Ok(vec![crate::pipeline::display_path(&ply), crate::pipeline::display_path(&json)])
+    Ok(vec![crate::io::display_path(&ply), crate::io::display_path(&json)])
 }
 
 /// The most pairs an export lists (16 bytes of JSON and of memory each, at least).

@@ -16,7 +16,7 @@ mod text;
 
 pub use atomic::write_atomic;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, FormatError, Result};
 use crate::mesh::TriMesh;
@@ -64,6 +64,31 @@ impl Format {
             Format::Off => "off",
         }
     }
+}
+
+/// `p` with `/` separators, as the report shows paths.
+pub fn display_path(p: &Path) -> String {
+    let s = p.to_string_lossy();
+    if std::path::MAIN_SEPARATOR == '/' {
+        s.into_owned()
+    } else {
+        s.replace(std::path::MAIN_SEPARATOR, "/")
+    }
+}
+
+/// `Err(WouldOverwriteInput)` when writing `out` could replace an input: `out` exists
+/// and is one of the `inputs` named as files, or is a mesh file inside an input folder
+/// (compared after resolving links, erring on the side of refusing).
+pub fn refuse_input(out: &Path, inputs: &[PathBuf]) -> Result<()> {
+    let Ok(target) = out.canonicalize() else { return Ok(()) };
+    let is_mesh = Format::from_path(out).is_some();
+    for input in inputs {
+        let Ok(input) = input.canonicalize() else { continue };
+        if target == input || (is_mesh && input.is_dir() && target.starts_with(&input)) {
+            return Err(Error::WouldOverwriteInput { path: out.to_path_buf() });
+        }
+    }
+    Ok(())
 }
 
 /// Reads the mesh at `path`, choosing the reader by extension.
