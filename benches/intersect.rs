@@ -57,7 +57,7 @@ fn bench(c: &mut Criterion) {
         });
         let ours = Bvh::new(&mesh);
         g.bench_function("broad/lbvh_traverse", |b| {
-            b.iter(|| ours.self_pairs(|_, _| false, false, &none).map(|p| p.len()))
+            b.iter(|| ours.self_pairs(|_, _| false, &[], false, &none).map(|p| p.len()))
         });
         let parry = ParryBvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
         g.bench_function("broad/parry_traverse", |b| {

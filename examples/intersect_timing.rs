@@ -37,19 +37,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // caches, first-touch page faults), before any repetition warms things up.
     let (first_s, _) = time(1, || SelfIntersector::new(&mesh).all_pairs(&mesh, &none));
     let (build_s, bvh) = time(runs, || Bvh::new(&mesh));
-    let (broad_s, _) = time(runs, || bvh.self_pairs(|_, _| false, false, &none));
-    let mut candidates = 0u64;
-    let counter = std::sync::atomic::AtomicU64::new(0);
-    bvh.self_pairs(
-        |_, _| {
-            counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            false
-        },
-        false,
-        &none,
-    )?;
-    candidates += counter.into_inner();
+    let (broad_s, _) = time(runs, || bvh.self_pairs(|_, _| false, &[], false, &none));
+    let count = |skip: &[bool]| {
+        let counter = std::sync::atomic::AtomicU64::new(0);
+        bvh.self_pairs(
+            |_, _| {
+                counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                false
+            },
+            skip,
+            false,
+            &none,
+        )
+        .map(|_| counter.into_inner())
+    };
+    let candidates = count(&[])?;
     let (rings_s, rings) = time(runs, || meshfix::intersect::star::Rings::new(&mesh));
+    let (patches_s, patches) =
+        time(runs, || meshfix::intersect::patch::Patches::new(&mesh, &bvh, &rings));
+    let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh));
+    let (broad_skip_s, _) = time(runs, || bvh.self_pairs(|_, _| false, &skip, false, &none));
+    let candidates_outside_patches = count(&skip)?;
     let (certify_s, certified) = time(runs, || rings.certify(&mesh.positions));
     let certified =
         certified.iter().filter(|&&c| c).count() as f64 / mesh.positions.len() as f64;
@@ -73,6 +81,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "threads": rayon::current_num_threads(),
             "load_s": load_s,
             "candidate_pairs": candidates,
+            "candidate_pairs_outside_patches": candidates_outside_patches,
+            "certified_patches": skip.iter().filter(|&&s| s).count(),
             "certified_vertices": certified,
             "pairs": pairs.len(), "intersecting_faces": faces, "any": any?,
             "median_s": {
@@ -80,6 +90,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "broad_phase_traversal": broad_s,
                 "bvh_refit": (refit_s - clone_s).max(0.0),
                 "rings": rings_s,
+                "patches_adjacency": patches_s,
+                "patch_certify": patch_certify_s,
+                "broad_phase_traversal_outside_patches": broad_skip_s,
                 "certify": certify_s,
                 "all_pairs": all_s,
                 "all_pairs_first_call": first_s,

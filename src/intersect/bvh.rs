@@ -20,6 +20,7 @@
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use super::patch::orientation_mask;
 use crate::deadline::{Deadline, TimedOut};
 use crate::mesh::TriMesh;
 
@@ -81,15 +82,21 @@ struct Node {
     aabb: Aabb,
     index: u32,
     leaf: bool,
+    /// The [`orientation_mask`] bits shared by every face below (it fits in the
+    /// padding: the node stays 56 bytes).
+    mask: u8,
 }
 
-const PLACEHOLDER: Node = Node { aabb: Aabb::EMPTY, index: 0, leaf: true };
+const PLACEHOLDER: Node = Node { aabb: Aabb::EMPTY, index: 0, leaf: true, mask: 0 };
 
 /// The BVH of a mesh's faces.
 #[derive(Clone, Debug)]
 pub struct Bvh {
     /// `2F − 1` nodes in depth-first preorder; node 0 is the root.
     nodes: Vec<Node>,
+    /// The face of each leaf, in depth-first (Morton) order: the leaves below any node
+    /// are a contiguous run of it.
+    order: Vec<u32>,
 }
 
 /// Spreads the low 10 bits of `x` to every third bit (a 30-bit Morton code).
@@ -111,7 +118,7 @@ impl Bvh {
     pub fn new(mesh: &TriMesh) -> Bvh {
         let nf = mesh.faces.len();
         if nf == 0 {
-            return Bvh { nodes: Vec::new() };
+            return Bvh { nodes: Vec::new(), order: Vec::new() };
         }
         let bounds = mesh
             .positions
@@ -153,8 +160,73 @@ impl Bvh {
         // large part of the build, and a sequential `vec!` would pay it on one core.
         let mut nodes: Vec<Node> =
             (0..2 * nf - 1).into_par_iter().map(|_| PLACEHOLDER).collect();
-        build(mesh, &keys, &mut nodes, 0);
-        Bvh { nodes }
+        let (order, _) = rayon::join(
+            || keys.par_iter().map(|&k| k as u32).collect(),
+            || build(mesh, &keys, &mut nodes, 0),
+        );
+        Bvh { nodes, order }
+    }
+
+    /// The face of every leaf in depth-first order (the leaves of a subtree are a
+    /// contiguous run: see [`Bvh::mark_subtrees`]).
+    pub fn leaf_order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Number of nodes (`2F − 1`, or 0 for no faces): the length of the flags
+    /// [`Bvh::mark_subtrees`] returns.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Visits subtrees top-down and flags those that `accept(mask, lo, n)` accepts,
+    /// where the subtree's leaves are `leaf_order()[lo .. lo + n]` and `mask` is the
+    /// AND of their faces' [`orientation_mask`]s. Below an accepted node nothing is
+    /// visited; subtrees of fewer than `min_leaves` leaves are never offered. Returns one
+    /// flag per node, for the `skip` argument of the traversals.
+    pub fn mark_subtrees<A>(&self, min_leaves: usize, accept: A) -> Vec<bool>
+    where
+        A: Fn(u8, usize, usize) -> bool + Sync,
+    {
+        let mut flags = vec![false; self.nodes.len()];
+        if self.nodes.is_empty() {
+            return flags;
+        }
+        let ids = self.mark(0, 0, self.order.len(), min_leaves.max(1), &accept);
+        for id in ids {
+            flags[id as usize] = true;
+        }
+        flags
+    }
+
+    fn mark<A>(&self, id: usize, lo: usize, n: usize, min: usize, accept: &A) -> Vec<u32>
+    where
+        A: Fn(u8, usize, usize) -> bool + Sync,
+    {
+        if n < min {
+            return Vec::new();
+        }
+        let node = &self.nodes[id];
+        if accept(node.mask, lo, n) {
+            return vec![id as u32];
+        }
+        if node.leaf {
+            return Vec::new();
+        }
+        let right = node.index as usize;
+        let nl = (right - id) / 2;
+        if n > PARALLEL_BUILD {
+            let (mut a, b) = rayon::join(
+                || self.mark(id + 1, lo, nl, min, accept),
+                || self.mark(right, lo + nl, n - nl, min, accept),
+            );
+            a.extend(b);
+            a
+        } else {
+            let mut a = self.mark(id + 1, lo, nl, min, accept);
+            a.extend(self.mark(right, lo + nl, n - nl, min, accept));
+            a
+        }
     }
 
     /// Recomputes every box from `mesh`'s current positions, keeping the tree's shape.
@@ -169,9 +241,13 @@ impl Bvh {
     /// in parallel, and returns the pairs `[min, max]` for which it returned true,
     /// sorted. With `first_only`, stops as soon as one pair is found (and then returns
     /// just that one).
+    ///
+    /// Pairs within a subtree flagged in `skip` (one flag per node, or empty for none:
+    /// [`Bvh::mark_subtrees`]) are not visited.
     pub fn self_pairs<T>(
         &self,
         test: T,
+        skip: &[bool],
         first_only: bool,
         deadline: &Deadline,
     ) -> Result<Vec<[u32; 2]>, TimedOut>
@@ -183,6 +259,7 @@ impl Bvh {
         }
         let ctx = Traversal {
             nodes: &self.nodes,
+            skip,
             test: &test,
             first_only,
             marks: None,
@@ -207,6 +284,7 @@ impl Bvh {
     pub fn count_pairs<T>(
         &self,
         test: T,
+        skip: &[bool],
         marks: &[AtomicBool],
         deadline: &Deadline,
     ) -> Result<u64, TimedOut>
@@ -218,6 +296,7 @@ impl Bvh {
         }
         let ctx = Traversal {
             nodes: &self.nodes,
+            skip,
             test: &test,
             first_only: false,
             marks: Some(marks),
@@ -250,12 +329,13 @@ impl Hits {
 /// Builds the subtree over the sorted `keys` into `nodes` (exactly `2·keys.len() − 1`
 /// of them, the subtree's root first; child indices are absolute, `base` being the
 /// index of `nodes[0]`) and returns its box.
-fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> Aabb {
+fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> (Aabb, u8) {
     if keys.len() == 1 {
         let f = keys[0] as u32;
-        let aabb = Aabb::of_triangle(&mesh.triangle(f as usize));
-        nodes[0] = Node { aabb, index: f, leaf: true };
-        return aabb;
+        let t = mesh.triangle(f as usize);
+        let (aabb, mask) = (Aabb::of_triangle(&t), orientation_mask(&t));
+        nodes[0] = Node { aabb, index: f, leaf: true, mask };
+        return (aabb, mask);
     }
     let mid = split(keys);
     let (root, rest) = nodes.split_at_mut(1);
@@ -272,18 +352,20 @@ fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> Aabb {
             build(mesh, &keys[mid..], right, right_base),
         )
     };
-    let aabb = a.merge(&b);
-    root[0] = Node { aabb, index: right_base, leaf: false };
-    aabb
+    let (aabb, mask) = (a.0.merge(&b.0), a.1 & b.1);
+    root[0] = Node { aabb, index: right_base, leaf: false, mask };
+    (aabb, mask)
 }
 
 /// Recomputes the boxes of the subtree whose root is `nodes[0]` (`2n − 1` nodes).
-fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> Aabb {
+fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> (Aabb, u8) {
     let n = nodes[0];
     if n.leaf {
-        let aabb = Aabb::of_triangle(&mesh.triangle(n.index as usize));
+        let t = mesh.triangle(n.index as usize);
+        let (aabb, mask) = (Aabb::of_triangle(&t), orientation_mask(&t));
         nodes[0].aabb = aabb;
-        return aabb;
+        nodes[0].mask = mask;
+        return (aabb, mask);
     }
     let (root, rest) = nodes.split_at_mut(1);
     let (left, right) = rest.split_at_mut((n.index - base - 1) as usize);
@@ -292,8 +374,9 @@ fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> Aabb {
     } else {
         (refit(mesh, left, base + 1), refit(mesh, right, n.index))
     };
-    root[0].aabb = a.merge(&b);
-    root[0].aabb
+    root[0].aabb = a.0.merge(&b.0);
+    root[0].mask = a.1 & b.1;
+    (root[0].aabb, root[0].mask)
 }
 
 #[inline]
@@ -322,6 +405,8 @@ const DEADLINE_EVERY: u32 = 1 << 14;
 
 struct Traversal<'a, T> {
     nodes: &'a [Node],
+    /// Per node: its subtree's own pairs are known not to intersect (empty: none).
+    skip: &'a [bool],
     test: &'a T,
     first_only: bool,
     /// Counting mode: mark faces instead of storing pairs.
@@ -338,9 +423,17 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
             || self.timed_out.load(Ordering::Relaxed)
     }
 
+    #[inline]
+    fn skipped(&self, id: usize) -> bool {
+        self.skip.get(id).copied().unwrap_or(false)
+    }
+
     /// Pairs within node `id`'s subtree.
     fn self_node(&self, id: usize, depth: u32) -> Hits {
         let n = self.nodes[id];
+        if self.skipped(id) {
+            return Hits::default();
+        }
         if depth == 0 || n.leaf {
             let mut out = Hits::default();
             let mut budget = DEADLINE_EVERY;
@@ -404,7 +497,7 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
 
     fn self_seq(&self, id: usize, out: &mut Hits, budget: &mut u32) {
         let n = self.nodes[id];
-        if n.leaf || self.stop() {
+        if n.leaf || self.skipped(id) || self.stop() {
             return;
         }
         let (l, r) = (id + 1, n.index as usize);
@@ -508,7 +601,7 @@ mod tests {
         for (n, seed) in [(0, 1), (1, 1), (2, 3), (5, 4), (300, 7), (2000, 9)] {
             let mesh = soup(n, seed);
             let bvh = Bvh::new(&mesh);
-            let got = bvh.self_pairs(|_, _| true, false, &Deadline::none()).unwrap();
+            let got = bvh.self_pairs(|_, _| true, &[], false, &Deadline::none()).unwrap();
             assert_eq!(got, brute_force(&mesh), "n = {n}");
         }
     }
@@ -522,7 +615,7 @@ mod tests {
             p[2] += 0.1 * p[0];
         }
         bvh.refit(&mesh);
-        let got = bvh.self_pairs(|_, _| true, false, &Deadline::none()).unwrap();
+        let got = bvh.self_pairs(|_, _| true, &[], false, &Deadline::none()).unwrap();
         assert_eq!(got, brute_force(&mesh));
     }
 
@@ -530,7 +623,7 @@ mod tests {
     fn first_only_stops_with_one_pair() {
         let mesh = soup(2000, 5);
         let bvh = Bvh::new(&mesh);
-        let got = bvh.self_pairs(|_, _| true, true, &Deadline::none()).unwrap();
+        let got = bvh.self_pairs(|_, _| true, &[], true, &Deadline::none()).unwrap();
         assert_eq!(got.len(), 1);
     }
 
@@ -539,7 +632,7 @@ mod tests {
         // Every face in one point: all codes equal, the split falls back to the middle.
         let mesh = TriMesh::new(vec![[0.5; 3]; 3], vec![[0, 1, 2]; 50]);
         let got =
-            Bvh::new(&mesh).self_pairs(|_, _| true, false, &Deadline::none()).unwrap();
+            Bvh::new(&mesh).self_pairs(|_, _| true, &[], false, &Deadline::none()).unwrap();
         assert_eq!(got.len(), 50 * 49 / 2);
     }
 }

@@ -12,6 +12,7 @@
 //!   whose faces do not, so the tree is built once and [refitted](SelfIntersector::refit).
 
 pub mod bvh;
+pub mod patch;
 pub mod star;
 pub mod tri_tri;
 
@@ -30,6 +31,7 @@ pub use bvh::Bvh;
 pub struct SelfIntersector {
     bvh: Bvh,
     rings: star::Rings,
+    patches: patch::Patches,
 }
 
 impl SelfIntersector {
@@ -37,7 +39,8 @@ impl SelfIntersector {
     /// positions for the shared-vertex rules to hold).
     pub fn new(mesh: &TriMesh) -> Self {
         let (bvh, rings) = rayon::join(|| Bvh::new(mesh), || star::Rings::new(mesh));
-        SelfIntersector { bvh, rings }
+        let patches = patch::Patches::new(mesh, &bvh, &rings);
+        SelfIntersector { bvh, rings, patches }
     }
 
     /// Updates the broad phase to `mesh`'s current positions; `mesh` must have the faces
@@ -52,18 +55,21 @@ impl SelfIntersector {
         mesh: &TriMesh,
         deadline: &Deadline,
     ) -> Result<Vec<[u32; 2]>, TimedOut> {
-        let certified = self.rings.certify(&mesh.positions);
-        self.bvh.self_pairs(|f, g| narrow(mesh, &certified, f, g), false, deadline)
+        let skip = self.patches.certify(mesh, &self.bvh);
+        let stars = self.rings.lazy(&mesh.positions);
+        self.bvh.self_pairs(|f, g| narrow(mesh, &stars, f, g), &skip, false, deadline)
     }
 
     /// How many pairs intersect and which faces are in one, without storing the pairs
     /// (memory O(F) even for a mesh of n coincident faces, which has n²/2 pairs).
     pub fn count(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<Counts, TimedOut> {
-        let certified = self.rings.certify(&mesh.positions);
+        let skip = self.patches.certify(mesh, &self.bvh);
+        let stars = self.rings.lazy(&mesh.positions);
         let marks: Vec<AtomicBool> =
             (0..mesh.faces.len()).map(|_| AtomicBool::new(false)).collect();
         let pairs = self.bvh.count_pairs(
-            |f, g| narrow(mesh, &certified, f, g),
+            |f, g| narrow(mesh, &stars, f, g),
+            &skip,
             &marks,
             deadline,
         )?;
@@ -75,10 +81,11 @@ impl SelfIntersector {
 
     /// Whether any pair intersects; returns as soon as one is found.
     pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
-        let certified = self.rings.certify(&mesh.positions);
+        let skip = self.patches.certify(mesh, &self.bvh);
+        let stars = self.rings.lazy(&mesh.positions);
         Ok(!self
             .bvh
-            .self_pairs(|f, g| narrow(mesh, &certified, f, g), true, deadline)?
+            .self_pairs(|f, g| narrow(mesh, &stars, f, g), &skip, true, deadline)?
             .is_empty())
     }
 }
@@ -86,10 +93,10 @@ impl SelfIntersector {
 /// The exact test of faces `f` and `g`, skipped when they share a vertex whose star is
 /// certified free of intersections ([`star`]).
 #[inline]
-fn narrow(mesh: &TriMesh, certified: &[bool], f: u32, g: u32) -> bool {
+fn narrow(mesh: &TriMesh, stars: &star::LazyCertificates, f: u32, g: u32) -> bool {
     let (a, b) = (mesh.faces[f as usize], mesh.faces[g as usize]);
     for v in a {
-        if (v == b[0] || v == b[1] || v == b[2]) && certified[v as usize] {
+        if (v == b[0] || v == b[1] || v == b[2]) && stars.get(v) {
             return false;
         }
     }

@@ -17,6 +17,7 @@
 //! which suits the flow (positions change every step, faces never).
 
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::mesh::TriMesh;
 use crate::predicates::{orient2d, project, Axis, Orientation};
@@ -29,6 +30,8 @@ pub struct Rings {
     /// `(v, w_i, w_{i+1})` (cyclically); an empty range when `v` has no such fan.
     offset: Vec<u32>,
     ring: Vec<u32>,
+    /// `face[offset[v] + i]` is the face `(v, w_i, w_{i+1})`.
+    face: Vec<u32>,
 }
 
 impl Rings {
@@ -47,11 +50,11 @@ impl Rings {
             start[v + 1] += start[v];
         }
         let mut fill = start.clone();
-        let mut edges = vec![(0u32, 0u32); start[nv] as usize];
-        for f in &mesh.faces {
+        let mut edges = vec![(0u32, 0u32, 0u32); start[nv] as usize];
+        for (fi, f) in mesh.faces.iter().enumerate() {
             for k in 0..3 {
                 let slot = &mut fill[f[k] as usize];
-                edges[*slot as usize] = (f[(k + 1) % 3], f[(k + 2) % 3]);
+                edges[*slot as usize] = (f[(k + 1) % 3], f[(k + 2) % 3], fi as u32);
                 *slot += 1;
             }
         }
@@ -59,29 +62,51 @@ impl Rings {
         // Walk each vertex's ring edges into one cycle, in place: the ring has as many
         // entries as the vertex has corners, so it reuses the same offsets. Vertices go
         // in parallel chunks, each owning its slice of the array.
-        let mut ring: Vec<u32> = edges.iter().map(|e| e.0).collect();
+        let mut ring = vec![0u32; edges.len()];
+        let mut face = vec![0u32; edges.len()];
         let chunk = nv.div_ceil(4 * rayon::current_num_threads()).max(1);
         let mut work = Vec::new();
-        let mut rest: &mut [u32] = &mut ring;
+        let (mut rest, mut rest_face): (&mut [u32], &mut [u32]) = (&mut ring, &mut face);
         let mut v0 = 0;
         while v0 < nv {
             let v1 = (v0 + chunk).min(nv);
-            let (head, tail) = rest.split_at_mut((start[v1] - start[v0]) as usize);
-            work.push((v0, v1, head));
-            rest = tail;
+            let len = (start[v1] - start[v0]) as usize;
+            let (head, tail) = rest.split_at_mut(len);
+            let (head_face, tail_face) = rest_face.split_at_mut(len);
+            work.push((v0, v1, head, head_face));
+            (rest, rest_face) = (tail, tail_face);
             v0 = v1;
         }
-        work.into_par_iter().for_each(|(v0, v1, out)| {
+        work.into_par_iter().for_each(|(v0, v1, out, out_face)| {
             let base = start[v0] as usize;
             for v in v0..v1 {
                 let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
                 let slot = &mut out[lo - base..hi - base];
-                if !fan_cycle(v as u32, &edges[lo..hi], slot) {
+                let slot_face = &mut out_face[lo - base..hi - base];
+                if !fan_cycle(v as u32, &edges[lo..hi], slot, slot_face) {
                     slot.fill(u32::MAX);
                 }
             }
         });
-        Rings { offset: start, ring }
+        Rings { offset: start, ring, face }
+    }
+
+    /// The face across the edge `a → b` of a face that has it, when that edge lies on
+    /// exactly two faces, `a → b` on one and `b → a` on the other (known when `a` or
+    /// `b` has a fan); `None` otherwise.
+    #[inline]
+    pub fn across(&self, a: u32, b: u32) -> Option<u32> {
+        // In `a`'s fan, the faces at ring entry `w_i = b` are `(a, b, w_{i+1})` (with
+        // `a → b`) and the one before, `(a, w_{i−1}, b)` (with `b → a`).
+        if let Some(r) = self.fan(a as usize) {
+            let base = self.offset[a as usize] as usize;
+            let i = r.iter().position(|&w| w == b)?;
+            return Some(self.face[base + (i + r.len() - 1) % r.len()]);
+        }
+        // In `b`'s fan, at `w_j = a`: `(b, a, w_{j+1})` has `b → a`.
+        let r = self.fan(b as usize)?;
+        let j = r.iter().position(|&w| w == a)?;
+        Some(self.face[self.offset[b as usize] as usize + j])
     }
 
     /// The fan of `v`, if it has one.
@@ -100,19 +125,60 @@ impl Rings {
             .map(|v| self.fan(v).is_some_and(|r| proper_fan(positions, v, r)))
             .collect()
     }
+
+    /// The certificates of [`Rings::certify`], each computed on first use: a query
+    /// whose broad phase already skips most vertex stars (patch certificates) pays only
+    /// for the vertices it asks about.
+    pub fn lazy<'a>(&'a self, positions: &'a [[f64; 3]]) -> LazyCertificates<'a> {
+        LazyCertificates {
+            rings: self,
+            positions,
+            state: (0..self.offset.len() - 1).map(|_| AtomicU8::new(UNKNOWN)).collect(),
+        }
+    }
+}
+
+const UNKNOWN: u8 = 0;
+const CERTIFIED: u8 = 1;
+const NOT_CERTIFIED: u8 = 2;
+
+/// Per-vertex star certificates computed on demand ([`Rings::lazy`]). Threads that race
+/// on one vertex compute the same answer, so relaxed atomics suffice.
+pub struct LazyCertificates<'a> {
+    rings: &'a Rings,
+    positions: &'a [[f64; 3]],
+    state: Vec<AtomicU8>,
+}
+
+impl LazyCertificates<'_> {
+    /// Whether `v`'s star is certified free of intersecting pairs.
+    #[inline]
+    pub fn get(&self, v: u32) -> bool {
+        let s = &self.state[v as usize];
+        match s.load(Ordering::Relaxed) {
+            CERTIFIED => true,
+            NOT_CERTIFIED => false,
+            _ => {
+                let v = v as usize;
+                let c = self.rings.fan(v).is_some_and(|r| proper_fan(self.positions, v, r));
+                s.store(if c { CERTIFIED } else { NOT_CERTIFIED }, Ordering::Relaxed);
+                c
+            }
+        }
+    }
 }
 
 /// Writes the neighbours of `v` in fan order into `cycle` (one per ring edge) and
 /// returns true, when its ring edges `b → c` chain into exactly one cycle through
 /// distinct vertices other than `v`.
-fn fan_cycle(v: u32, edges: &[(u32, u32)], cycle: &mut [u32]) -> bool {
+fn fan_cycle(v: u32, edges: &[(u32, u32, u32)], cycle: &mut [u32], faces: &mut [u32]) -> bool {
     let k = edges.len();
-    if k < 3 || edges.iter().any(|&(b, c)| b == v || c == v || b == c) {
+    if k < 3 || edges.iter().any(|&(b, c, _)| b == v || c == v || b == c) {
         return false;
     }
     let first = edges[0].0;
     let mut at = first;
-    for (i, slot) in cycle.iter_mut().enumerate() {
+    for (i, (slot, slot_face)) in cycle.iter_mut().zip(faces.iter_mut()).enumerate() {
         // Exactly one ring edge must leave `at`: the walk is a function, so returning to
         // `first` first at step k means the k vertices visited are distinct and every
         // edge was used once.
@@ -120,12 +186,13 @@ fn fan_cycle(v: u32, edges: &[(u32, u32)], cycle: &mut [u32]) -> bool {
             return false;
         }
         let mut next = None;
-        for &(b, c) in edges {
+        for &(b, c, f) in edges {
             if b == at {
                 if next.is_some() {
                     return false;
                 }
                 next = Some(c);
+                *slot_face = f;
             }
         }
         *slot = at;

@@ -1,0 +1,304 @@
+//! Exact certificates that a whole BVH subtree (a *patch* of faces) has no intersecting
+//! pair, so that the broad phase need not enumerate its pairs at all.
+//!
+//! On a scanned surface nearly every candidate pair of the broad phase is two nearby
+//! faces of one smooth sheet ([`star`](super::star) certifies them vertex by vertex,
+//! but the traversal still has to find them: igea's 1.69 M candidate pairs). A subtree of
+//! the Morton BVH is a compact piece of the surface; we prove it embedded as a whole.
+//!
+//! # The certificate
+//!
+//! Let `S` be a set of faces and `π` the projection dropping one coordinate axis.
+//! Suppose (1) every face of `S` projects with the same strict orientation `s`, and
+//! (2) the boundary chain `∂S` — the directed edges of `S`'s faces, where an edge used
+//! as `a → b` by one face of `S` and as `b → a` by another cancels — projects onto one
+//! simple closed polygon. For a point `q` of the plane off all projected edges, let
+//! `N(q)` be the number of faces of `S` whose projection contains `q`. Since boundary
+//! is linear, the winding number of `π(∂S)` around `q` is the sum of the faces' own
+//! windings, `s·N(q)`; around a simple polygon it is 0 or ±1, so `N(q) ≤ 1`: the
+//! projected faces never overlap. Two faces of `S` that met at a point `p` not shared
+//! by index would then need `π(p)` on both projections' boundaries; case by case
+//! (a vertex or an edge of each; an edge between two faces of `S` has one on each
+//! side, so it is covered on both) such a contact forces either an overlap somewhere
+//! near `π(p)`, or two boundary-polygon edges meeting away from their common vertex,
+//! or two vertices above one point (`p` would be both, but distinct indices have
+//! distinct positions in a welded mesh) — all excluded. So no pair of `S` intersects in
+//! the sense of DESIGN.md. The certificate uses only orientation signs (orient2d) and
+//! exact coordinate comparisons; where it fails (folds, several boundary loops, a
+//! degenerate face) the subtree's children are tried, and pairs not covered by any
+//! certified subtree go through the usual star certificates and pairwise test.
+//!
+//! Condition (1) is a per-face bit mask kept in the BVH's nodes (AND-ed up the tree,
+//! recomputed by refit), so a subtree whose normals disagree is rejected for free;
+//! condition (2) needs the face adjacency, which is topology: it is built once per mesh
+//! ([`Patches::new`]) in the BVH's leaf order, so that "is the face across this edge
+//! in the subtree" is one comparison.
+
+use rayon::prelude::*;
+
+use super::bvh::Bvh;
+use super::star::Rings;
+use crate::mesh::TriMesh;
+use crate::predicates::{orient2d, orient2d_projected, project, Axis, Orientation};
+
+/// Subtrees of fewer faces are not tried: their pairs are few and the star
+/// certificates handle them.
+const MIN_PATCH: usize = 16;
+/// Subtrees of more faces are not tried (their boundary loops get long, and a
+/// failure would be paid again by each child).
+const MAX_PATCH: usize = 1 << 14;
+
+/// No face across this edge, or the edge is not shared by exactly two faces with
+/// opposite directions.
+const NONE: u32 = u32::MAX;
+
+/// Bit `a` (`a` = 0, 1, 2 for dropping x, y, z) when the triangle projects with strictly
+/// positive orientation along axis `a`; bit `3 + a` when strictly negative.
+#[inline]
+pub fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
+    let mut mask = 0;
+    for axis in Axis::ALL {
+        match orient2d_projected(&t[0], &t[1], &t[2], axis) {
+            Orientation::Positive => mask |= 1 << axis as u8,
+            Orientation::Negative => mask |= 8 << axis as u8,
+            Orientation::Zero => {}
+        }
+    }
+    mask
+}
+
+/// The face adjacency of a mesh in its BVH's leaf order (topology only).
+#[derive(Clone, Debug, Default)]
+pub struct Patches {
+    /// For leaf position `i` (face `order[i]` = `(a, b, c)`): the leaf position of the
+    /// face across edge `k` (`a → b`, `b → c`, `c → a`), or [`NONE`].
+    adj: Vec<[u32; 3]>,
+}
+
+impl Patches {
+    /// Adjacency of `mesh`'s faces in `bvh`'s leaf order, from the vertex fans of
+    /// `rings` (an edge at a vertex without a fan counts as unmatched: conservative).
+    pub fn new(mesh: &TriMesh, bvh: &Bvh, rings: &Rings) -> Patches {
+        let order = bvh.leaf_order();
+        let mut rank = vec![0u32; order.len()];
+        for (i, &f) in order.iter().enumerate() {
+            rank[f as usize] = i as u32;
+        }
+        let adj = order
+            .par_iter()
+            .map(|&f| {
+                let t = mesh.faces[f as usize];
+                std::array::from_fn(|k| {
+                    rings.across(t[k], t[(k + 1) % 3]).map_or(NONE, |g| rank[g as usize])
+                })
+            })
+            .collect();
+        Patches { adj }
+    }
+
+    /// One flag per BVH node: whether its subtree is certified free of intersecting
+    /// pairs at `mesh`'s positions (the module docs). `bvh` must be built or refitted
+    /// at these positions, from the mesh these patches were made for.
+    pub fn certify(&self, mesh: &TriMesh, bvh: &Bvh) -> Vec<bool> {
+        if self.adj.len() != bvh.leaf_order().len() {
+            return vec![false; bvh.node_count()];
+        }
+        bvh.mark_subtrees(MIN_PATCH, |mask, lo, n| {
+            mask != 0 && n <= MAX_PATCH && self.embedded(mesh, bvh.leaf_order(), mask, lo, n)
+        })
+    }
+
+    /// Whether the faces at leaf positions `lo .. lo + n`, which all have the
+    /// orientation bits `mask` (non-zero), satisfy the certificate.
+    fn embedded(&self, mesh: &TriMesh, order: &[u32], mask: u8, lo: usize, n: usize) -> bool {
+        let bit = mask.trailing_zeros() as usize;
+        let axis = Axis::ALL[bit % 3];
+        // The boundary chain: edges whose face across is not in the run. An edge of
+        // `S` used twice in one direction or cancelled without being matched shows up
+        // below as a vertex with two outgoing edges or as a non-simple polygon.
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for (i, adj) in self.adj[lo..lo + n].iter().enumerate() {
+            for (k, &j) in adj.iter().enumerate() {
+                if (j.wrapping_sub(lo as u32) as usize) >= n {
+                    let t = mesh.faces[order[lo + i] as usize];
+                    edges.push((t[k], t[(k + 1) % 3]));
+                }
+            }
+        }
+        let Some(lp) = single_loop(&mut edges) else {
+            return false;
+        };
+        let pts: Vec<[f64; 2]> =
+            lp.iter().map(|&v| project(&mesh.positions[v as usize], axis)).collect();
+        is_simple_polygon(&pts)
+    }
+}
+
+/// The vertices of the one cycle that the directed `edges` form, in order, when every
+/// vertex has exactly one outgoing and one incoming edge and they are all one cycle;
+/// `None` otherwise. Sorts `edges`.
+fn single_loop(edges: &mut [(u32, u32)]) -> Option<Vec<u32>> {
+    let l = edges.len();
+    if l < 3 {
+        return None;
+    }
+    edges.sort_unstable();
+    if edges.windows(2).any(|w| w[0].0 == w[1].0) {
+        return None;
+    }
+    // Out-degree ≤ 1 makes the walk a function; coming back to the start for the first
+    // time after exactly `l` steps means it used every edge once (so in-degrees are 1).
+    let start = edges[0];
+    let mut at = start;
+    let mut out = Vec::with_capacity(l);
+    for step in 0..l {
+        if step > 0 && at == start {
+            return None;
+        }
+        out.push(at.0);
+        let next = edges.binary_search_by_key(&at.1, |e| e.0).ok()?;
+        at = edges[next];
+    }
+    (at == start).then_some(out)
+}
+
+/// Whether the closed polygon `pts[0] → pts[1] → … → pts[0]` is simple: consecutive
+/// edges meet only at their common vertex, other edges not at all (closed segments).
+/// Exact: orientation signs and coordinate comparisons only. A sweep over the edges'
+/// x-extents keeps it near-linear on the short, well-spread loops of real patches.
+pub fn is_simple_polygon(pts: &[[f64; 2]]) -> bool {
+    let l = pts.len();
+    if l < 3 {
+        return false;
+    }
+    let seg = |i: usize| (&pts[i], &pts[(i + 1) % l]);
+    let mut by_min_x: Vec<(f64, u32)> = (0..l)
+        .map(|i| {
+            let (a, b) = seg(i);
+            (a[0].min(b[0]), i as u32)
+        })
+        .collect();
+    by_min_x.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    for (ii, &(_, i)) in by_min_x.iter().enumerate() {
+        let i = i as usize;
+        let (a, b) = seg(i);
+        let max_x = a[0].max(b[0]);
+        let (lo_y, hi_y) = (a[1].min(b[1]), a[1].max(b[1]));
+        for &(min_x, j) in &by_min_x[ii + 1..] {
+            if min_x > max_x {
+                break;
+            }
+            let j = j as usize;
+            let (c, d) = seg(j);
+            if c[1].max(d[1]) < lo_y || hi_y < c[1].min(d[1]) {
+                continue;
+            }
+            let meet = if j == (i + 1) % l {
+                folds_back(a, b, d)
+            } else if i == (j + 1) % l {
+                folds_back(b, a, c)
+            } else {
+                segments_meet(a, b, c, d)
+            };
+            if meet {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// For consecutive edges `p → q → r`: whether they share more than `q`, i.e. `r` lies
+/// on the line `pq` on the same side of `q` as `p` (or coincides with `q`).
+fn folds_back(p: &[f64; 2], q: &[f64; 2], r: &[f64; 2]) -> bool {
+    if r == q || p == q {
+        return true;
+    }
+    if orient2d(p, q, r) != Orientation::Zero {
+        return false;
+    }
+    // Collinear and distinct from `q`: compare along x unless the line is vertical.
+    if p[0] != q[0] {
+        (p[0] > q[0]) == (r[0] > q[0])
+    } else {
+        (p[1] > q[1]) == (r[1] > q[1])
+    }
+}
+
+/// Whether the closed segments `ab` and `cd` share a point.
+fn segments_meet(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2], d: &[f64; 2]) -> bool {
+    let (o1, o2) = (orient2d(a, b, c), orient2d(a, b, d));
+    if o1 != Orientation::Zero && o1 == o2 {
+        return false;
+    }
+    let (o3, o4) = (orient2d(c, d, a), orient2d(c, d, b));
+    if o3 != Orientation::Zero && o3 == o4 {
+        return false;
+    }
+    if o1 == Orientation::Zero && o2 == Orientation::Zero {
+        // All four collinear: they meet iff their extents overlap on both axes.
+        return (0..2).all(|k| {
+            a[k].min(b[k]) <= c[k].max(d[k]) && c[k].min(d[k]) <= a[k].max(b[k])
+        });
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn simple_and_non_simple_polygons() {
+        let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        assert!(is_simple_polygon(&square));
+        // A bow tie crosses itself.
+        assert!(!is_simple_polygon(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]));
+        // A vertex touching a non-adjacent edge.
+        assert!(!is_simple_polygon(&[
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 2.0],
+            [1.0, 0.0],
+            [0.0, 2.0]
+        ]));
+        // Two distinct vertices at one point.
+        assert!(!is_simple_polygon(&[
+            [0.0, 0.0],
+            [1.0, 1.0],
+            [2.0, 0.0],
+            [2.0, 2.0],
+            [1.0, 1.0],
+            [0.0, 2.0]
+        ]));
+        // A spike folding back along its own edge.
+        assert!(!is_simple_polygon(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.0, 1.0]]));
+        // Collinear consecutive edges going on are fine.
+        assert!(is_simple_polygon(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 1.0]]));
+        // A vertical spike folding back.
+        assert!(!is_simple_polygon(&[[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [1.0, 1.0]]));
+        // A polygon winding twice is not simple.
+        let twice: Vec<[f64; 2]> = (0..10)
+            .map(|i| {
+                let t = 4.0 * std::f64::consts::PI * i as f64 / 10.0;
+                [t.cos(), t.sin()]
+            })
+            .collect();
+        assert!(!is_simple_polygon(&twice));
+    }
+
+    #[test]
+    fn loops_from_edges() {
+        let mut e = vec![(2, 0), (0, 1), (1, 2)];
+        assert_eq!(single_loop(&mut e), Some(vec![0, 1, 2]));
+        // Two triangles: two loops.
+        let mut e = vec![(0, 1), (1, 2), (2, 0), (3, 4), (4, 5), (5, 3)];
+        assert_eq!(single_loop(&mut e), None);
+        // A vertex with two outgoing edges (a figure eight through 0).
+        let mut e = vec![(0, 1), (1, 2), (2, 0), (0, 3), (3, 4), (4, 0)];
+        assert_eq!(single_loop(&mut e), None);
+        // An open path.
+        let mut e = vec![(0, 1), (1, 2), (2, 3)];
+        assert_eq!(single_loop(&mut e), None);
+    }
+}
