@@ -84,8 +84,79 @@ fn bumpy_torus() -> impl Strategy<Value = TriMesh> {
         })
 }
 
+/// A grid of `n × m` vertices, two faces per cell, with positions from `at(i, j)`
+/// rounded to a 1/8 lattice (so that coplanar, touching and collinear cases are common),
+/// then `pushes` added to some vertices (in 1/8 units).
+fn grid(
+    n: u32,
+    m: u32,
+    at: impl Fn(u32, u32) -> [f64; 3],
+    pushes: &[(usize, [i32; 3])],
+) -> TriMesh {
+    let q = |x: f64| (x * 8.0).round() / 8.0;
+    let mut positions = Vec::new();
+    for i in 0..n {
+        for j in 0..m {
+            let p = at(i, j);
+            positions.push([q(p[0]), q(p[1]), q(p[2])]);
+        }
+    }
+    let nv = positions.len();
+    for &(v, d) in pushes {
+        let p = &mut positions[v % nv];
+        for c in 0..3 {
+            p[c] += d[c] as f64 / 8.0;
+        }
+    }
+    let id = |i: u32, j: u32| i * m + j;
+    let mut faces = Vec::new();
+    for i in 0..n - 1 {
+        for j in 0..m - 1 {
+            faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    weld(&TriMesh::new(positions, faces)).mesh
+}
+
+/// Open sheets that patch certificates accept or nearly accept: bumpy height fields
+/// (every face same-oriented along z) with vertices pushed through their neighbours,
+/// and helical ramps (same-oriented along z, but overlapping themselves in projection
+/// after a full turn) whose turns are close, equal (pitch 0) or pushed into each other.
+fn sheet() -> impl Strategy<Value = TriMesh> {
+    let pushes = prop::collection::vec((0usize..400, prop::array::uniform3(-20i32..20)), 0..6);
+    let height_field = (6u32..20, 6u32..20, prop::collection::vec(-8i32..8, 16), pushes.clone())
+        .prop_map(|(n, m, bumps, pushes)| {
+            let h = move |i: u32, j: u32| bumps[((i * 7 + j * 3) % 16) as usize] as f64 / 16.0;
+            grid(n, m, |i, j| [i as f64 * 0.5, j as f64 * 0.5, h(i, j)], &pushes)
+        });
+    // Ramps get vertical pushes only (which keep every face's orientation along z, so
+    // that whole turns stay candidates) of up to three turns' separation.
+    let lifts = prop::collection::vec((0usize..400, -24i32..24), 0..6);
+    let ramp = (6u32..40, 2u32..5, 0i32..6, lifts).prop_map(|(nu, nv, pitch, lifts)| {
+        let pushes: Vec<(usize, [i32; 3])> =
+            lifts.iter().map(|&(v, dz)| (v, [0, 0, dz * pitch.max(1) / 2])).collect();
+        // `nu` steps of a quarter-ish turn: 10 steps per turn.
+        let at = move |i: u32, j: u32| {
+            let u = i as f64 * std::f64::consts::TAU / 10.0;
+            let r = 2.0 + j as f64;
+            [r * u.cos(), r * u.sin(), pitch as f64 / 8.0 * i as f64]
+        };
+        grid(nu, nv, at, &pushes)
+    });
+    prop_oneof![height_field, ramp]
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn patch_certificates_never_hide_an_intersection(mesh in sheet()) {
+        let want = brute_force(&mesh);
+        prop_assert_eq!(pairs(&mesh), want.clone());
+        let si = SelfIntersector::new(&mesh);
+        prop_assert_eq!(si.any(&mesh, &Deadline::none()).unwrap(), !want.is_empty());
+    }
 
     #[test]
     fn star_certificates_never_hide_an_intersection(mesh in bumpy_torus()) {
@@ -143,6 +214,47 @@ proptest! {
 }
 
 #[test]
+fn patches_are_certified_on_embedded_sheets_only() {
+    use meshfix::intersect::{patch::Patches, star::Rings, Bvh};
+    let certified = |mesh: &TriMesh| {
+        let (bvh, rings) = (Bvh::new(mesh), Rings::new(mesh));
+        let flags = Patches::new(mesh, &bvh, &rings).certify(mesh, &bvh);
+        flags.iter().filter(|&&f| f).count()
+    };
+    // A flat 40 × 40 grid is one embedded patch (the whole tree, 3042 faces).
+    let flat = grid(40, 40, |i, j| [i as f64, j as f64, 0.0], &[]);
+    let root = {
+        let (bvh, rings) = (Bvh::new(&flat), Rings::new(&flat));
+        Patches::new(&flat, &bvh, &rings).certify(&flat, &bvh)[0]
+    };
+    assert!(root, "the flat grid's root");
+    assert!(pairs(&flat).is_empty());
+    // Two full turns of a ramp whose turns are 1 apart: no intersection, but it overlaps
+    // itself in projection, so no subtree spanning a turn may be certified — and the
+    // answer is still right.
+    let ramp = |pitch: f64| {
+        grid(
+            25,
+            3,
+            |i, j| {
+                let u = i as f64 * std::f64::consts::TAU / 10.0;
+                let r = 2.0 + j as f64;
+                [r * u.cos(), r * u.sin(), pitch * i as f64]
+            },
+            &[],
+        )
+    };
+    let embedded = ramp(0.125);
+    assert!(certified(&embedded) > 0, "pieces of the ramp are certified");
+    assert!(pairs(&embedded).is_empty());
+    // Pitch 0: the turns lie on each other (coplanar overlaps) and must all be found.
+    let flat_ramp = ramp(0.0);
+    let want = brute_force(&flat_ramp);
+    assert!(!want.is_empty());
+    assert_eq!(pairs(&flat_ramp), want);
+}
+
+#[test]
 fn thread_count_does_not_matter() {
     // A bigger soup so the traversal really forks.
     let mut s = 0x9e3779b97f4a7c15u64;
@@ -178,3 +290,4 @@ fn thread_count_does_not_matter() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
 }
+

@@ -77,7 +77,7 @@ pub struct Patches {
 
 impl Patches {
     /// Adjacency of `mesh`'s faces in `bvh`'s leaf order, from the vertex fans of
-    /// `rings` (an edge at a vertex without a fan counts as unmatched: conservative).
+    /// `rings` (both built from `mesh`).
     pub fn new(mesh: &TriMesh, bvh: &Bvh, rings: &Rings) -> Patches {
         let order = bvh.leaf_order();
         let mut rank = vec![0u32; order.len()];
@@ -89,7 +89,7 @@ impl Patches {
             .map(|&f| {
                 let t = mesh.faces[f as usize];
                 std::array::from_fn(|k| {
-                    rings.across(t[k], t[(k + 1) % 3]).map_or(NONE, |g| rank[g as usize])
+                    rings.across(&mesh.faces, t[k], t[(k + 1) % 3]).map_or(NONE, |g| rank[g as usize])
                 })
             })
             .collect();

@@ -32,6 +32,9 @@ pub struct Rings {
     ring: Vec<u32>,
     /// `face[offset[v] + i]` is the face `(v, w_i, w_{i+1})`.
     face: Vec<u32>,
+    /// Whether `v` has such a fan. Without one, `ring` and `face` hold `v`'s corners
+    /// unordered: for face `(v, b, c)`, `b` and the face.
+    closed: Vec<bool>,
 }
 
 impl Rings {
@@ -64,38 +67,45 @@ impl Rings {
         // in parallel chunks, each owning its slice of the array.
         let mut ring = vec![0u32; edges.len()];
         let mut face = vec![0u32; edges.len()];
+        let mut closed = vec![false; nv];
         let chunk = nv.div_ceil(4 * rayon::current_num_threads()).max(1);
         let mut work = Vec::new();
         let (mut rest, mut rest_face): (&mut [u32], &mut [u32]) = (&mut ring, &mut face);
+        let mut rest_closed: &mut [bool] = &mut closed;
         let mut v0 = 0;
         while v0 < nv {
             let v1 = (v0 + chunk).min(nv);
             let len = (start[v1] - start[v0]) as usize;
             let (head, tail) = rest.split_at_mut(len);
             let (head_face, tail_face) = rest_face.split_at_mut(len);
-            work.push((v0, v1, head, head_face));
-            (rest, rest_face) = (tail, tail_face);
+            let (head_closed, tail_closed) = rest_closed.split_at_mut(v1 - v0);
+            work.push((v0, v1, head, head_face, head_closed));
+            (rest, rest_face, rest_closed) = (tail, tail_face, tail_closed);
             v0 = v1;
         }
-        work.into_par_iter().for_each(|(v0, v1, out, out_face)| {
+        work.into_par_iter().for_each(|(v0, v1, out, out_face, out_closed)| {
             let base = start[v0] as usize;
             for v in v0..v1 {
                 let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
                 let slot = &mut out[lo - base..hi - base];
                 let slot_face = &mut out_face[lo - base..hi - base];
-                if !fan_cycle(v as u32, &edges[lo..hi], slot, slot_face) {
-                    slot.fill(u32::MAX);
+                let corners = &edges[lo..hi];
+                out_closed[v - v0] = fan_cycle(v as u32, corners, slot, slot_face);
+                if !out_closed[v - v0] {
+                    for (i, &(b, _, f)) in corners.iter().enumerate() {
+                        (slot[i], slot_face[i]) = (b, f);
+                    }
                 }
             }
         });
-        Rings { offset: start, ring, face }
+        Rings { offset: start, ring, face, closed }
     }
 
-    /// The face across the edge `a → b` of a face that has it, when that edge lies on
-    /// exactly two faces, `a → b` on one and `b → a` on the other (known when `a` or
-    /// `b` has a fan); `None` otherwise.
+    /// The face across the edge `a → b` of a face of `faces` (the faces these rings
+    /// were built from) that has it, when that edge lies on exactly two faces, `a → b`
+    /// on one and `b → a` on the other; `None` otherwise.
     #[inline]
-    pub fn across(&self, a: u32, b: u32) -> Option<u32> {
+    pub fn across(&self, faces: &[[u32; 3]], a: u32, b: u32) -> Option<u32> {
         // In `a`'s fan, the faces at ring entry `w_i = b` are `(a, b, w_{i+1})` (with
         // `a → b`) and the one before, `(a, w_{i−1}, b)` (with `b → a`).
         if let Some(r) = self.fan(a as usize) {
@@ -104,16 +114,37 @@ impl Rings {
             return Some(self.face[base + (i + r.len() - 1) % r.len()]);
         }
         // In `b`'s fan, at `w_j = a`: `(b, a, w_{j+1})` has `b → a`.
-        let r = self.fan(b as usize)?;
-        let j = r.iter().position(|&w| w == a)?;
-        Some(self.face[self.offset[b as usize] as usize + j])
+        if let Some(r) = self.fan(b as usize) {
+            let j = r.iter().position(|&w| w == a)?;
+            return Some(self.face[self.offset[b as usize] as usize + j]);
+        }
+        // Neither has a fan (both on a boundary, say): count `a`'s corners.
+        let (lo, hi) = (self.offset[a as usize] as usize, self.offset[a as usize + 1] as usize);
+        let (mut same, mut opposite, mut found) = (0, 0, None);
+        for s in lo..hi {
+            let g = self.face[s];
+            let t = faces[g as usize];
+            let k = t.iter().position(|&x| x == a)?;
+            if self.ring[s] == b {
+                same += 1;
+            }
+            if t[(k + 2) % 3] == b {
+                opposite += 1;
+                found = Some(g);
+            }
+        }
+        if same == 1 && opposite == 1 {
+            found
+        } else {
+            None
+        }
     }
 
     /// The fan of `v`, if it has one.
     #[inline]
     fn fan(&self, v: usize) -> Option<&[u32]> {
         let r = &self.ring[self.offset[v] as usize..self.offset[v + 1] as usize];
-        (r.len() >= 3 && r[0] != u32::MAX).then_some(r)
+        self.closed[v].then_some(r)
     }
 
     /// For every vertex, whether its star is certified free of intersecting pairs at
