@@ -165,6 +165,22 @@ pub fn orient2d_projected(
     orient2d(&project(a, drop), &project(b, drop), &project(c, drop))
 }
 
+/// The exact signs of the three components of `(b−a)×(c−a)` — the orientations of the
+/// triangle's projections along [`Axis::X`], [`Axis::Y`], [`Axis::Z`] — with one range
+/// check for all three (`M` over the nine coordinates, as for [`orient3d`]).
+#[inline]
+pub fn projected_orientations(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> [Orientation; 3] {
+    let raw = |a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]| {
+        Axis::ALL.map(|axis| orient2d_raw(&project(a, axis), &project(b, axis), &project(c, axis)))
+    };
+    if needs_rescale(&[a, b, c]) {
+        let [a, b, c] = rescaled([a, b, c]);
+        raw(&a, &b, &c)
+    } else {
+        raw(a, b, c)
+    }
+}
+
 /// Whether the triangle `a b c` has exactly zero area (its corners are collinear or
 /// coincide), decided exactly: a 3-D triangle has zero area iff its projections onto
 /// the three coordinate planes all do (each projection's orientation is one component

@@ -34,12 +34,10 @@
 //! ([`Patches::new`]) in the BVH's leaf order, so that "is the face across this edge
 //! in the subtree" is one comparison.
 
-use rayon::prelude::*;
-
 use super::bvh::Bvh;
 use super::star::Rings;
 use crate::mesh::TriMesh;
-use crate::predicates::{orient2d, orient2d_projected, project, Axis, Orientation};
+use crate::predicates::{orient2d, project, projected_orientations, Axis, Orientation};
 
 /// Subtrees of fewer faces are not tried: their pairs are few and the star
 /// certificates handle them.
@@ -48,19 +46,15 @@ const MIN_PATCH: usize = 16;
 /// failure would be paid again by each child).
 const MAX_PATCH: usize = 1 << 14;
 
-/// No face across this edge, or the edge is not shared by exactly two faces with
-/// opposite directions.
-const NONE: u32 = u32::MAX;
-
 /// Bit `a` (`a` = 0, 1, 2 for dropping x, y, z) when the triangle projects with strictly
 /// positive orientation along axis `a`; bit `3 + a` when strictly negative.
 #[inline]
 pub fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
     let mut mask = 0;
-    for axis in Axis::ALL {
-        match orient2d_projected(&t[0], &t[1], &t[2], axis) {
-            Orientation::Positive => mask |= 1 << axis as u8,
-            Orientation::Negative => mask |= 8 << axis as u8,
+    for (axis, o) in projected_orientations(&t[0], &t[1], &t[2]).into_iter().enumerate() {
+        match o {
+            Orientation::Positive => mask |= 1 << axis,
+            Orientation::Negative => mask |= 8 << axis,
             Orientation::Zero => {}
         }
     }
@@ -70,9 +64,10 @@ pub fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
 /// The face adjacency of a mesh in its BVH's leaf order (topology only).
 #[derive(Clone, Debug, Default)]
 pub struct Patches {
-    /// For leaf position `i` (face `order[i]` = `(a, b, c)`): the leaf position of the
-    /// face across edge `k` (`a → b`, `b → c`, `c → a`), or [`NONE`].
-    adj: Vec<[u32; 3]>,
+    /// Entry `3i + k`, for leaf position `i` (face `order[i]` = `(a, b, c)`): the leaf
+    /// position of the face across edge `k` (`a → b`, `b → c`, `c → a`), or `u32::MAX` when the edge is
+    /// not on exactly two faces with opposite directions ([`Rings::adjacency`]).
+    adj: Vec<u32>,
 }
 
 impl Patches {
@@ -84,23 +79,14 @@ impl Patches {
         for (i, &f) in order.iter().enumerate() {
             rank[f as usize] = i as u32;
         }
-        let adj = order
-            .par_iter()
-            .map(|&f| {
-                let t = mesh.faces[f as usize];
-                std::array::from_fn(|k| {
-                    rings.across(&mesh.faces, t[k], t[(k + 1) % 3]).map_or(NONE, |g| rank[g as usize])
-                })
-            })
-            .collect();
-        Patches { adj }
+        Patches { adj: rings.adjacency(&mesh.faces, &rank) }
     }
 
     /// One flag per BVH node: whether its subtree is certified free of intersecting
     /// pairs at `mesh`'s positions (the module docs). `bvh` must be built or refitted
     /// at these positions, from the mesh these patches were made for.
     pub fn certify(&self, mesh: &TriMesh, bvh: &Bvh) -> Vec<bool> {
-        if self.adj.len() != bvh.leaf_order().len() {
+        if self.adj.len() != 3 * bvh.leaf_order().len() {
             return vec![false; bvh.node_count()];
         }
         bvh.mark_subtrees(MIN_PATCH, |mask, lo, n| {
@@ -117,7 +103,7 @@ impl Patches {
         // `S` used twice in one direction or cancelled without being matched shows up
         // below as a vertex with two outgoing edges or as a non-simple polygon.
         let mut edges: Vec<(u32, u32)> = Vec::new();
-        for (i, adj) in self.adj[lo..lo + n].iter().enumerate() {
+        for (i, adj) in self.adj[3 * lo..3 * (lo + n)].chunks_exact(3).enumerate() {
             for (k, &j) in adj.iter().enumerate() {
                 if (j.wrapping_sub(lo as u32) as usize) >= n {
                     let t = mesh.faces[order[lo + i] as usize];

@@ -17,7 +17,7 @@
 //! which suits the flow (positions change every step, faces never).
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU8, Ordering};
 
 use crate::mesh::TriMesh;
 use crate::predicates::{orient2d, project, Axis, Orientation};
@@ -30,8 +30,10 @@ pub struct Rings {
     /// `(v, w_i, w_{i+1})` (cyclically); an empty range when `v` has no such fan.
     offset: Vec<u32>,
     ring: Vec<u32>,
-    /// `face[offset[v] + i]` is the face `(v, w_i, w_{i+1})`.
+    /// `face[offset[v] + i]` is the face `(v, w_i, w_{i+1})`, and `corner[offset[v] + i]`
+    /// the index of `v` in it.
     face: Vec<u32>,
+    corner: Vec<u8>,
     /// Whether `v` has such a fan. Without one, `ring` and `face` hold `v`'s corners
     /// unordered: for face `(v, b, c)`, `b` and the face.
     closed: Vec<bool>,
@@ -53,11 +55,11 @@ impl Rings {
             start[v + 1] += start[v];
         }
         let mut fill = start.clone();
-        let mut edges = vec![(0u32, 0u32, 0u32); start[nv] as usize];
+        let mut edges = vec![(0u32, 0u32, 0u32, 0u8); start[nv] as usize];
         for (fi, f) in mesh.faces.iter().enumerate() {
             for k in 0..3 {
                 let slot = &mut fill[f[k] as usize];
-                edges[*slot as usize] = (f[(k + 1) % 3], f[(k + 2) % 3], fi as u32);
+                edges[*slot as usize] = (f[(k + 1) % 3], f[(k + 2) % 3], fi as u32, k as u8);
                 *slot += 1;
             }
         }
@@ -67,10 +69,12 @@ impl Rings {
         // in parallel chunks, each owning its slice of the array.
         let mut ring = vec![0u32; edges.len()];
         let mut face = vec![0u32; edges.len()];
+        let mut corner = vec![0u8; edges.len()];
         let mut closed = vec![false; nv];
         let chunk = nv.div_ceil(4 * rayon::current_num_threads()).max(1);
         let mut work = Vec::new();
         let (mut rest, mut rest_face): (&mut [u32], &mut [u32]) = (&mut ring, &mut face);
+        let mut rest_corner: &mut [u8] = &mut corner;
         let mut rest_closed: &mut [bool] = &mut closed;
         let mut v0 = 0;
         while v0 < nv {
@@ -78,66 +82,86 @@ impl Rings {
             let len = (start[v1] - start[v0]) as usize;
             let (head, tail) = rest.split_at_mut(len);
             let (head_face, tail_face) = rest_face.split_at_mut(len);
+            let (head_corner, tail_corner) = rest_corner.split_at_mut(len);
             let (head_closed, tail_closed) = rest_closed.split_at_mut(v1 - v0);
-            work.push((v0, v1, head, head_face, head_closed));
-            (rest, rest_face, rest_closed) = (tail, tail_face, tail_closed);
+            work.push((v0, v1, head, (head_face, head_corner), head_closed));
+            (rest, rest_face, rest_corner, rest_closed) =
+                (tail, tail_face, tail_corner, tail_closed);
             v0 = v1;
         }
-        work.into_par_iter().for_each(|(v0, v1, out, out_face, out_closed)| {
+        work.into_par_iter().for_each(|(v0, v1, out, (out_face, out_corner), out_closed)| {
             let base = start[v0] as usize;
             for v in v0..v1 {
                 let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
                 let slot = &mut out[lo - base..hi - base];
                 let slot_face = &mut out_face[lo - base..hi - base];
+                let slot_corner = &mut out_corner[lo - base..hi - base];
                 let corners = &edges[lo..hi];
-                out_closed[v - v0] = fan_cycle(v as u32, corners, slot, slot_face);
+                out_closed[v - v0] = fan_cycle(v as u32, corners, slot, slot_face, slot_corner);
                 if !out_closed[v - v0] {
-                    for (i, &(b, _, f)) in corners.iter().enumerate() {
-                        (slot[i], slot_face[i]) = (b, f);
+                    for (i, &(b, _, f, k)) in corners.iter().enumerate() {
+                        (slot[i], slot_face[i], slot_corner[i]) = (b, f, k);
                     }
                 }
             }
         });
-        Rings { offset: start, ring, face, closed }
+        Rings { offset: start, ring, face, corner, closed }
     }
 
-    /// The face across the edge `a → b` of a face of `faces` (the faces these rings
-    /// were built from) that has it, when that edge lies on exactly two faces, `a → b`
-    /// on one and `b → a` on the other; `None` otherwise.
-    #[inline]
-    pub fn across(&self, faces: &[[u32; 3]], a: u32, b: u32) -> Option<u32> {
-        // In `a`'s fan, the faces at ring entry `w_i = b` are `(a, b, w_{i+1})` (with
-        // `a → b`) and the one before, `(a, w_{i−1}, b)` (with `b → a`).
-        if let Some(r) = self.fan(a as usize) {
-            let base = self.offset[a as usize] as usize;
-            let i = r.iter().position(|&w| w == b)?;
-            return Some(self.face[base + (i + r.len() - 1) % r.len()]);
-        }
-        // In `b`'s fan, at `w_j = a`: `(b, a, w_{j+1})` has `b → a`.
-        if let Some(r) = self.fan(b as usize) {
-            let j = r.iter().position(|&w| w == a)?;
-            return Some(self.face[self.offset[b as usize] as usize + j]);
-        }
-        // Neither has a fan (both on a boundary, say): count `a`'s corners.
-        let (lo, hi) = (self.offset[a as usize] as usize, self.offset[a as usize + 1] as usize);
-        let (mut same, mut opposite, mut found) = (0, 0, None);
-        for s in lo..hi {
-            let g = self.face[s];
-            let t = faces[g as usize];
-            let k = t.iter().position(|&x| x == a)?;
-            if self.ring[s] == b {
-                same += 1;
+    /// The face adjacency of `faces` (the faces these rings were built from) with faces
+    /// renumbered by `rank` (a permutation): entry `3·rank[f] + k` is the rank of the
+    /// face across edge `k` of face `f` (`f[k] → f[k+1]`), when that edge lies on
+    /// exactly two faces, `f[k] → f[k+1]` on one and the reverse on the other;
+    /// `u32::MAX` otherwise.
+    pub fn adjacency(&self, faces: &[[u32; 3]], rank: &[u32]) -> Vec<u32> {
+        let nv = self.closed.len();
+        let adj: Vec<AtomicU32> = (0..3 * faces.len()).map(|_| AtomicU32::new(u32::MAX)).collect();
+        let set = |f: u32, k: u8, g: u32| adj[3 * f as usize + k as usize].store(g, Ordering::Relaxed);
+        // Every entry has one writer: the fan of its edge's tail, else the fan of its
+        // head, else (neither has a fan: a boundary, say) the tail's corner count.
+        (0..nv).into_par_iter().with_min_len(1024).for_each(|v| {
+            let (lo, hi) = (self.offset[v] as usize, self.offset[v + 1] as usize);
+            if lo == hi {
+                return;
             }
-            if t[(k + 2) % 3] == b {
-                opposite += 1;
-                found = Some(g);
+            if self.closed[v] {
+                // Around `v`: face `F_i = (v, w_i, w_{i+1})` has `v → w_i`, and the face
+                // before it, `F_{i−1} = (v, w_{i−1}, w_i)`, has `w_i → v`.
+                let mut prev = hi - 1;
+                let mut prev_rank = rank[self.face[prev] as usize];
+                for s in lo..hi {
+                    let r = rank[self.face[s] as usize];
+                    set(r, self.corner[s], prev_rank);
+                    if !self.closed[self.ring[s] as usize] {
+                        set(prev_rank, (self.corner[prev] + 2) % 3, r);
+                    }
+                    (prev, prev_rank) = (s, r);
+                }
+                return;
             }
-        }
-        if same == 1 && opposite == 1 {
-            found
-        } else {
-            None
-        }
+            for s in lo..hi {
+                let b = self.ring[s];
+                if self.closed[b as usize] {
+                    continue;
+                }
+                // Faces at `v` with `v → b` (`same`) and with `b → v` (`opposite`).
+                let (mut same, mut opposite, mut found) = (0, 0, 0);
+                for t in lo..hi {
+                    if self.ring[t] == b {
+                        same += 1;
+                    }
+                    let g = self.face[t];
+                    if faces[g as usize][(self.corner[t] as usize + 2) % 3] == b {
+                        opposite += 1;
+                        found = g;
+                    }
+                }
+                if same == 1 && opposite == 1 {
+                    set(rank[self.face[s] as usize], self.corner[s], rank[found as usize]);
+                }
+            }
+        });
+        adj.into_iter().map(AtomicU32::into_inner).collect()
     }
 
     /// The fan of `v`, if it has one.
@@ -202,14 +226,20 @@ impl LazyCertificates<'_> {
 /// Writes the neighbours of `v` in fan order into `cycle` (one per ring edge) and
 /// returns true, when its ring edges `b → c` chain into exactly one cycle through
 /// distinct vertices other than `v`.
-fn fan_cycle(v: u32, edges: &[(u32, u32, u32)], cycle: &mut [u32], faces: &mut [u32]) -> bool {
+fn fan_cycle(
+    v: u32,
+    edges: &[(u32, u32, u32, u8)],
+    cycle: &mut [u32],
+    faces: &mut [u32],
+    corners: &mut [u8],
+) -> bool {
     let k = edges.len();
-    if k < 3 || edges.iter().any(|&(b, c, _)| b == v || c == v || b == c) {
+    if k < 3 || edges.iter().any(|&(b, c, _, _)| b == v || c == v || b == c) {
         return false;
     }
     let first = edges[0].0;
     let mut at = first;
-    for (i, (slot, slot_face)) in cycle.iter_mut().zip(faces.iter_mut()).enumerate() {
+    for (i, slot) in cycle.iter_mut().enumerate() {
         // Exactly one ring edge must leave `at`: the walk is a function, so returning to
         // `first` first at step k means the k vertices visited are distinct and every
         // edge was used once.
@@ -217,13 +247,13 @@ fn fan_cycle(v: u32, edges: &[(u32, u32, u32)], cycle: &mut [u32], faces: &mut [
             return false;
         }
         let mut next = None;
-        for &(b, c, f) in edges {
+        for &(b, c, f, corner) in edges {
             if b == at {
                 if next.is_some() {
                     return false;
                 }
                 next = Some(c);
-                *slot_face = f;
+                (faces[i], corners[i]) = (f, corner);
             }
         }
         *slot = at;
