@@ -170,15 +170,49 @@ pub fn orient2d_projected(
 /// check for all three (`M` over the nine coordinates, as for [`orient3d`]).
 #[inline]
 pub fn projected_orientations(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> [Orientation; 3] {
-    let raw = |a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]| {
-        Axis::ALL.map(|axis| orient2d_raw(&project(a, axis), &project(b, axis), &project(c, axis)))
-    };
     if needs_rescale(&[a, b, c]) {
         let [a, b, c] = rescaled([a, b, c]);
-        raw(&a, &b, &c)
-    } else {
-        raw(a, b, c)
+        return projected_orientations_in_range(&a, &b, &c);
     }
+    projected_orientations_in_range(a, b, c)
+}
+
+/// [`projected_orientations`] for points that need no rescaling: `robust::orient2d`'s
+/// own first stage (the differences taken about `c`, Ozaki et al.'s bound
+/// `θ·|detleft + detright|`) on the three projections at once, the two products of each
+/// shared between axes; only a projection that this filter cannot decide goes to the
+/// exact [`robust::orient2d`].
+#[inline]
+fn projected_orientations_in_range(
+    a: &[f64; 3],
+    b: &[f64; 3],
+    c: &[f64; 3],
+) -> [Orientation; 3] {
+    // θ of `robust` 1.2's `orient2d` (Ozaki, Bünger, Ogita, Oishi, Rump, "Simple floating-
+    // point filters for the two-dimensional orientation problem", BIT 56, 2016).
+    const THETA: f64 = 3.3306690621773722e-16;
+    let u = [a[0] - c[0], a[1] - c[1], a[2] - c[2]];
+    let w = [b[0] - c[0], b[1] - c[1], b[2] - c[2]];
+    // The projection along `axis` keeps coordinates `(i, j)`, cyclic after `axis`.
+    #[inline(always)]
+    fn one(u: &[f64; 3], w: &[f64; 3], i: usize, j: usize) -> Option<Orientation> {
+        let (left, right) = (u[i] * w[j], u[j] * w[i]);
+        let det = left - right;
+        let bound = THETA * (left + right).abs();
+        if det > bound {
+            Some(Orientation::Positive)
+        } else if -det > bound {
+            Some(Orientation::Negative)
+        } else {
+            None
+        }
+    }
+    let exact = |axis| orient2d_raw(&project(a, axis), &project(b, axis), &project(c, axis));
+    [
+        one(&u, &w, 1, 2).unwrap_or_else(|| exact(Axis::X)),
+        one(&u, &w, 2, 0).unwrap_or_else(|| exact(Axis::Y)),
+        one(&u, &w, 0, 1).unwrap_or_else(|| exact(Axis::Z)),
+    ]
 }
 
 /// Whether the triangle `a b c` has exactly zero area (its corners are collinear or
@@ -384,6 +418,35 @@ fn scale2(p: &[f64; 2], s: (f64, f64)) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn projected_orientations_agree_with_orient2d_per_axis() {
+        let mut s = 0x2545f4914f6cdd1du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for i in 0..20000 {
+            // Small integers (many exact zeros), near-collinear floats, huge and tiny.
+            let scale = [1.0, 1e-3, 1e300, 1e-300, 3.0f64.powi(40)][i % 5];
+            let mut p = [[0.0; 3]; 3];
+            for q in p.iter_mut() {
+                for x in q.iter_mut() {
+                    *x = ((next() % 9) as f64 - 4.0) * scale;
+                }
+            }
+            if i % 3 == 0 {
+                // `c` on the segment `ab` up to rounding.
+                let t = (next() % 1000) as f64 / 997.0;
+                p[2] = std::array::from_fn(|k| p[0][k] + t * (p[1][k] - p[0][k]));
+            }
+            let got = projected_orientations(&p[0], &p[1], &p[2]);
+            let want = Axis::ALL.map(|a| orient2d_projected(&p[0], &p[1], &p[2], a));
+            assert_eq!(got, want, "{p:?}");
+        }
+    }
 
     #[test]
     fn sign_conventions() {

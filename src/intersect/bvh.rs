@@ -155,7 +155,7 @@ impl Bvh {
                 (code as u64) << 32 | f as u64
             })
             .collect();
-        keys.par_sort_unstable();
+        radix_sort_codes(&mut keys);
         // Filled in parallel: the first touch of 2F − 1 fresh nodes (page faults) is a
         // large part of the build, and a sequential `vec!` would pay it on one core.
         let mut nodes: Vec<Node> =
@@ -323,6 +323,36 @@ impl Hits {
     fn extend(&mut self, other: Hits) {
         self.pairs.extend(other.pairs);
         self.count += other.count;
+    }
+}
+
+/// Sorts `keys` (`code << 32 | face`, 30-bit codes) by code, stably: three LSD passes
+/// of 10 bits. The keys arrive in face order, so ties stay in face order and the result
+/// equals a plain sort of the keys (deterministic). Cheaper than a parallel comparison
+/// sort here and single-threaded, which leaves the other core to the vertex rings
+/// built alongside ([`SelfIntersector::new`](super::SelfIntersector::new)).
+fn radix_sort_codes(keys: &mut Vec<u64>) {
+    const BITS: u32 = 10;
+    const BUCKETS: usize = 1 << BITS;
+    let mut counts = [[0u32; BUCKETS]; 3];
+    for &k in keys.iter() {
+        for (pass, c) in counts.iter_mut().enumerate() {
+            c[((k >> (32 + BITS * pass as u32)) as usize) & (BUCKETS - 1)] += 1;
+        }
+    }
+    let mut other = vec![0u64; keys.len()];
+    for (pass, c) in counts.iter_mut().enumerate() {
+        let mut sum = 0;
+        for x in c.iter_mut() {
+            (*x, sum) = (sum, sum + *x);
+        }
+        let shift = 32 + BITS * pass as u32;
+        for &k in keys.iter() {
+            let b = ((k >> shift) as usize) & (BUCKETS - 1);
+            other[c[b] as usize] = k;
+            c[b] += 1;
+        }
+        std::mem::swap(keys, &mut other);
     }
 }
 
@@ -625,6 +655,22 @@ mod tests {
         let bvh = Bvh::new(&mesh);
         let got = bvh.self_pairs(|_, _| true, &[], true, &Deadline::none()).unwrap();
         assert_eq!(got.len(), 1);
+    }
+
+    #[test]
+    fn radix_sort_equals_sort() {
+        let mut s = 7u64;
+        let mut keys: Vec<u64> = (0..50_000u64)
+            .map(|f| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                // Few distinct codes, so ties are common.
+                ((s >> 40) % 5000 * 214_013 % (1 << 30)) << 32 | f
+            })
+            .collect();
+        let mut want = keys.clone();
+        want.sort_unstable();
+        radix_sort_codes(&mut keys);
+        assert_eq!(keys, want);
     }
 
     #[test]
