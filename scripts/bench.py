@@ -85,18 +85,20 @@ def peer_times(path, peers):
 
 def bench_intersect(runs, names, cgal_max_faces):
     print('\n### Exact self-intersection detection (detection only, seconds, medians of %d runs)\n' % runs)
-    print('| mesh | faces | candidate pairs | pairs | meshfix all pairs | meshfix all pairs, first call | meshfix any (early exit) | libigl all pairs | libigl first_only | CGAL all pairs | CGAL does_self_intersect | libigl / meshfix (all) | CGAL / meshfix (all) | libigl first / meshfix any |')
+    print('| mesh | faces | pairs | meshfix all pairs | meshfix `check` (fresh process) | meshfix any (early exit) | libigl all pairs | libigl first_only | CGAL all pairs | CGAL does_self_intersect | libigl / meshfix (all) | libigl / meshfix `check` | CGAL / meshfix (all) | libigl first / meshfix any |')
     print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     details = []
     for name in names:
         path = os.path.join(MESHES, name)
         faces = None
         ours = []
+        checks = []
         peers = {}
         for _ in range(runs):
             o = run_json([TIMING, path, '5'])
             faces = o['faces']
             ours.append(o)
+            checks.append(meshfix_check(path, True)[1]['self_intersections'])
             use = ['igl', 'igl_first'] + (['cgal', 'cgal_does'] if faces <= cgal_max_faces else [])
             for p, v in peer_times(path, use).items():
                 peers.setdefault(p, []).append(v)
@@ -105,20 +107,22 @@ def bench_intersect(runs, names, cgal_max_faces):
         fmt = lambda x: '—' if x is None else '%.4f' % x
         ratio = lambda a, b: '—' if a is None else '%.1f×' % (a / b)
         igl_pairs = peers['igl'][0].get('pairs') if 'igl' in peers else None
-        print('| %s | %d | %d | %d (libigl %s) | %.4f | %.4f | %.4f | %s | %s | %s | %s | %s | %s | %s |' % (
-            name, faces, ours[0]['candidate_pairs'], ours[0]['pairs'], igl_pairs, m('all_pairs'),
-            m('all_pairs_first_call'), m('any'),
+        check = med(checks)
+        print('| %s | %d | %d (libigl %s) | %.4f | %.4f | %.4f | %s | %s | %s | %s | %s | %s | %s | %s |' % (
+            name, faces, ours[0]['pairs'], igl_pairs, m('all_pairs'), check, m('any'),
             fmt(ps('igl')), fmt(ps('igl_first')), fmt(ps('cgal')), fmt(ps('cgal_does')),
-            ratio(ps('igl'), m('all_pairs')), ratio(ps('cgal'), m('all_pairs')), ratio(ps('igl_first'), m('any'))))
-        details.append((name, m))
+            ratio(ps('igl'), m('all_pairs')), ratio(ps('igl'), check), ratio(ps('cgal'), m('all_pairs')),
+            ratio(ps('igl_first'), m('any'))))
+        details.append((name, m, ours[0]))
     print('\n### Where meshfix spends the time (medians, seconds)\n')
-    print('| mesh | all pairs | BVH build | star rings (topology) | certificates | broad-phase traversal alone | narrow phase (rest) | refit | any, prebuilt BVH (a flow step) |')
-    print('|---|---|---|---|---|---|---|---|---|')
-    for name, m in details:
-        narrow = m('all_pairs') - m('bvh_build') - m('rings') - m('certify') - m('broad_phase_traversal')
-        print('| %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f |' % (
-            name, m('all_pairs'), m('bvh_build'), m('rings'), m('certify'), m('broad_phase_traversal'),
-            max(narrow, 0.0), m('bvh_refit'), m('any_prebuilt_bvh')))
+    print('| mesh | all pairs | BVH build | vertex rings | face adjacency | patch certificates | traversal, all pairs | traversal outside patches | candidate pairs: all / outside patches | certified patches | refit | any, prebuilt BVH (a flow step) |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|')
+    for name, m, o in details:
+        print('| %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %d / %d | %d | %.4f | %.4f |' % (
+            name, m('all_pairs'), m('bvh_build'), m('rings'), m('patches_adjacency'), m('patch_certify'),
+            m('broad_phase_traversal'), m('broad_phase_traversal_outside_patches'),
+            o['candidate_pairs'], o['candidate_pairs_outside_patches'], o['certified_patches'],
+            m('bvh_refit'), m('any_prebuilt_bvh')))
 
 
 def main():
