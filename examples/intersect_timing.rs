@@ -56,7 +56,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (patches_s, patches) =
         time(runs, || meshfix::intersect::patch::Patches::new(&mesh, &bvh, &rings));
     let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh));
-    let (broad_skip_s, _) = time(runs, || bvh.self_pairs(|_, _| false, &skip, false, &none));
+    let (broad_skip_s, _) =
+        time(runs, || bvh.self_pairs(|_, _| false, &skip, false, &none));
     let candidates_outside_patches = count(&skip)?;
     let (certify_s, certified) = time(runs, || rings.certify(&mesh.positions));
     let certified =

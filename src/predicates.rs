@@ -169,7 +169,11 @@ pub fn orient2d_projected(
 /// triangle's projections along [`Axis::X`], [`Axis::Y`], [`Axis::Z`] — with one range
 /// check for all three (`M` over the nine coordinates, as for [`orient3d`]).
 #[inline]
-pub fn projected_orientations(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> [Orientation; 3] {
+pub fn projected_orientations(
+    a: &[f64; 3],
+    b: &[f64; 3],
+    c: &[f64; 3],
+) -> [Orientation; 3] {
     if needs_rescale(&[a, b, c]) {
         let [a, b, c] = rescaled([a, b, c]);
         return projected_orientations_in_range(&a, &b, &c);
@@ -207,7 +211,8 @@ fn projected_orientations_in_range(
             None
         }
     }
-    let exact = |axis| orient2d_raw(&project(a, axis), &project(b, axis), &project(c, axis));
+    let exact =
+        |axis| orient2d_raw(&project(a, axis), &project(b, axis), &project(c, axis));
     [
         one(&u, &w, 1, 2).unwrap_or_else(|| exact(Axis::X)),
         one(&u, &w, 2, 0).unwrap_or_else(|| exact(Axis::Y)),

@@ -124,12 +124,16 @@ fn grid(
 /// and helical ramps (same-oriented along z, but overlapping themselves in projection
 /// after a full turn) whose turns are close, equal (pitch 0) or pushed into each other.
 fn sheet() -> impl Strategy<Value = TriMesh> {
-    let pushes = prop::collection::vec((0usize..400, prop::array::uniform3(-20i32..20)), 0..6);
-    let height_field = (6u32..20, 6u32..20, prop::collection::vec(-8i32..8, 16), pushes.clone())
-        .prop_map(|(n, m, bumps, pushes)| {
-            let h = move |i: u32, j: u32| bumps[((i * 7 + j * 3) % 16) as usize] as f64 / 16.0;
-            grid(n, m, |i, j| [i as f64 * 0.5, j as f64 * 0.5, h(i, j)], &pushes)
-        });
+    let pushes =
+        prop::collection::vec((0usize..400, prop::array::uniform3(-20i32..20)), 0..6);
+    let height_field =
+        (6u32..20, 6u32..20, prop::collection::vec(-8i32..8, 16), pushes.clone())
+            .prop_map(|(n, m, bumps, pushes)| {
+                let h = move |i: u32, j: u32| {
+                    bumps[((i * 7 + j * 3) % 16) as usize] as f64 / 16.0
+                };
+                grid(n, m, |i, j| [i as f64 * 0.5, j as f64 * 0.5, h(i, j)], &pushes)
+            });
     // Ramps get vertical pushes only (which keep every face's orientation along z, so
     // that whole turns stay candidates) of up to three turns' separation.
     let lifts = prop::collection::vec((0usize..400, -24i32..24), 0..6);
@@ -290,4 +294,3 @@ fn thread_count_does_not_matter() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
 }
-

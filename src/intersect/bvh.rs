@@ -677,8 +677,9 @@ mod tests {
     fn identical_boxes_do_not_degrade() {
         // Every face in one point: all codes equal, the split falls back to the middle.
         let mesh = TriMesh::new(vec![[0.5; 3]; 3], vec![[0, 1, 2]; 50]);
-        let got =
-            Bvh::new(&mesh).self_pairs(|_, _| true, &[], false, &Deadline::none()).unwrap();
+        let got = Bvh::new(&mesh)
+            .self_pairs(|_, _| true, &[], false, &Deadline::none())
+            .unwrap();
         assert_eq!(got.len(), 50 * 49 / 2);
     }
 }

@@ -3,7 +3,10 @@
 //! A broad phase on a BVH of face boxes ([`bvh`]) feeds every overlapping pair of faces
 //! to the exact narrow phase [`tri_tri::faces_intersect`], which knows which vertices
 //! the two faces share by index and decides only by the signs of exact orientation
-//! predicates. Two entry points serve the two uses:
+//! predicates. Two exact certificates keep most pairs away from it: BVH subtrees proven
+//! free of intersecting pairs ([`patch`]) are not traversed at all, and a pair that
+//! shares a vertex whose star is proven embedded ([`star`]) is not tested. Two entry
+//! points serve the two uses:
 //!
 //! * [`self_intersections`]: every intersecting pair, sorted — the report, the exports
 //!   and, later, the solid volume (which splits faces along each pair's segment);

@@ -90,13 +90,22 @@ impl Patches {
             return vec![false; bvh.node_count()];
         }
         bvh.mark_subtrees(MIN_PATCH, |mask, lo, n| {
-            mask != 0 && n <= MAX_PATCH && self.embedded(mesh, bvh.leaf_order(), mask, lo, n)
+            mask != 0
+                && n <= MAX_PATCH
+                && self.embedded(mesh, bvh.leaf_order(), mask, lo, n)
         })
     }
 
     /// Whether the faces at leaf positions `lo .. lo + n`, which all have the
     /// orientation bits `mask` (non-zero), satisfy the certificate.
-    fn embedded(&self, mesh: &TriMesh, order: &[u32], mask: u8, lo: usize, n: usize) -> bool {
+    fn embedded(
+        &self,
+        mesh: &TriMesh,
+        order: &[u32],
+        mask: u8,
+        lo: usize,
+        n: usize,
+    ) -> bool {
         let bit = mask.trailing_zeros() as usize;
         let axis = Axis::ALL[bit % 3];
         // The boundary chain: edges whose face across is not in the run. An edge of
@@ -151,32 +160,51 @@ fn single_loop(edges: &mut [(u32, u32)]) -> Option<Vec<u32>> {
 /// Whether the closed polygon `pts[0] → pts[1] → … → pts[0]` is simple: consecutive
 /// edges meet only at their common vertex, other edges not at all (closed segments).
 /// Exact: orientation signs and coordinate comparisons only. A sweep over the edges'
-/// x-extents keeps it near-linear on the short, well-spread loops of real patches.
+/// extents keeps it near-linear on the short, well-spread loops of real patches; it
+/// answers false (not proven simple) rather than spend more than `O(l)` edge pairs.
 pub fn is_simple_polygon(pts: &[[f64; 2]]) -> bool {
     let l = pts.len();
     if l < 3 {
         return false;
     }
     let seg = |i: usize| (&pts[i], &pts[(i + 1) % l]);
-    let mut by_min_x: Vec<(f64, u32)> = (0..l)
+    // Sweep along the longer side of the bounding box (a long strip across the sweep
+    // direction would have all its edges overlap).
+    let extent = |k: usize| {
+        let (lo, hi) =
+            pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[k]), hi.max(p[k]))
+            });
+        hi - lo
+    };
+    let (s, t) = if extent(1) > extent(0) { (1, 0) } else { (0, 1) };
+    let mut by_min: Vec<(f64, u32)> = (0..l)
         .map(|i| {
             let (a, b) = seg(i);
-            (a[0].min(b[0]), i as u32)
+            (a[s].min(b[s]), i as u32)
         })
         .collect();
-    by_min_x.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-    for (ii, &(_, i)) in by_min_x.iter().enumerate() {
+    by_min.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    // Edge pairs examined before giving up: a loop whose edges mostly overlap along the
+    // sweep (a comb of slivers, say) would make it quadratic; such a patch is simply
+    // not certified (its pairs are then tested the usual way).
+    let mut budget = 32 * l + 1024;
+    for (ii, &(_, i)) in by_min.iter().enumerate() {
         let i = i as usize;
         let (a, b) = seg(i);
-        let max_x = a[0].max(b[0]);
-        let (lo_y, hi_y) = (a[1].min(b[1]), a[1].max(b[1]));
-        for &(min_x, j) in &by_min_x[ii + 1..] {
-            if min_x > max_x {
+        let max_s = a[s].max(b[s]);
+        let (lo_t, hi_t) = (a[t].min(b[t]), a[t].max(b[t]));
+        for &(min_s, j) in &by_min[ii + 1..] {
+            if min_s > max_s {
                 break;
+            }
+            budget -= 1;
+            if budget == 0 {
+                return false;
             }
             let j = j as usize;
             let (c, d) = seg(j);
-            if c[1].max(d[1]) < lo_y || hi_y < c[1].min(d[1]) {
+            if c[t].max(d[t]) < lo_t || hi_t < c[t].min(d[t]) {
                 continue;
             }
             let meet = if j == (i + 1) % l {
@@ -271,6 +299,18 @@ mod tests {
             })
             .collect();
         assert!(!is_simple_polygon(&twice));
+        // A simple comb whose teeth all overlap in x: over budget, so not proven simple
+        // (never a wrong "simple").
+        let mut comb = Vec::new();
+        for i in 0..400 {
+            let y = i as f64;
+            comb.push([0.0, 2.0 * y]);
+            comb.push([5000.0 + y, 2.0 * y + 0.5]);
+        }
+        comb.push([0.0, 2000.0]);
+        comb.push([-1.0, 2000.0]);
+        comb.push([-1.0, -1.0]);
+        assert!(!is_simple_polygon(&comb));
     }
 
     #[test]

@@ -59,7 +59,8 @@ impl Rings {
         for (fi, f) in mesh.faces.iter().enumerate() {
             for k in 0..3 {
                 let slot = &mut fill[f[k] as usize];
-                edges[*slot as usize] = (f[(k + 1) % 3], f[(k + 2) % 3], fi as u32, k as u8);
+                edges[*slot as usize] =
+                    (f[(k + 1) % 3], f[(k + 2) % 3], fi as u32, k as u8);
                 *slot += 1;
             }
         }
@@ -89,22 +90,25 @@ impl Rings {
                 (tail, tail_face, tail_corner, tail_closed);
             v0 = v1;
         }
-        work.into_par_iter().for_each(|(v0, v1, out, (out_face, out_corner), out_closed)| {
-            let base = start[v0] as usize;
-            for v in v0..v1 {
-                let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
-                let slot = &mut out[lo - base..hi - base];
-                let slot_face = &mut out_face[lo - base..hi - base];
-                let slot_corner = &mut out_corner[lo - base..hi - base];
-                let corners = &edges[lo..hi];
-                out_closed[v - v0] = fan_cycle(v as u32, corners, slot, slot_face, slot_corner);
-                if !out_closed[v - v0] {
-                    for (i, &(b, _, f, k)) in corners.iter().enumerate() {
-                        (slot[i], slot_face[i], slot_corner[i]) = (b, f, k);
+        work.into_par_iter().for_each(
+            |(v0, v1, out, (out_face, out_corner), out_closed)| {
+                let base = start[v0] as usize;
+                for v in v0..v1 {
+                    let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
+                    let slot = &mut out[lo - base..hi - base];
+                    let slot_face = &mut out_face[lo - base..hi - base];
+                    let slot_corner = &mut out_corner[lo - base..hi - base];
+                    let corners = &edges[lo..hi];
+                    out_closed[v - v0] =
+                        fan_cycle(v as u32, corners, slot, slot_face, slot_corner);
+                    if !out_closed[v - v0] {
+                        for (i, &(b, _, f, k)) in corners.iter().enumerate() {
+                            (slot[i], slot_face[i], slot_corner[i]) = (b, f, k);
+                        }
                     }
                 }
-            }
-        });
+            },
+        );
         Rings { offset: start, ring, face, corner, closed }
     }
 
@@ -115,8 +119,11 @@ impl Rings {
     /// `u32::MAX` otherwise.
     pub fn adjacency(&self, faces: &[[u32; 3]], rank: &[u32]) -> Vec<u32> {
         let nv = self.closed.len();
-        let adj: Vec<AtomicU32> = (0..3 * faces.len()).map(|_| AtomicU32::new(u32::MAX)).collect();
-        let set = |f: u32, k: u8, g: u32| adj[3 * f as usize + k as usize].store(g, Ordering::Relaxed);
+        let adj: Vec<AtomicU32> =
+            (0..3 * faces.len()).map(|_| AtomicU32::new(u32::MAX)).collect();
+        let set = |f: u32, k: u8, g: u32| {
+            adj[3 * f as usize + k as usize].store(g, Ordering::Relaxed)
+        };
         // Every entry has one writer: the fan of its edge's tail, else the fan of its
         // head, else (neither has a fan: a boundary, say) the tail's corner count.
         (0..nv).into_par_iter().with_min_len(1024).for_each(|v| {
@@ -157,7 +164,11 @@ impl Rings {
                     }
                 }
                 if same == 1 && opposite == 1 {
-                    set(rank[self.face[s] as usize], self.corner[s], rank[found as usize]);
+                    set(
+                        rank[self.face[s] as usize],
+                        self.corner[s],
+                        rank[found as usize],
+                    );
                 }
             }
         });
@@ -215,7 +226,8 @@ impl LazyCertificates<'_> {
             NOT_CERTIFIED => false,
             _ => {
                 let v = v as usize;
-                let c = self.rings.fan(v).is_some_and(|r| proper_fan(self.positions, v, r));
+                let c =
+                    self.rings.fan(v).is_some_and(|r| proper_fan(self.positions, v, r));
                 s.store(if c { CERTIFIED } else { NOT_CERTIFIED }, Ordering::Relaxed);
                 c
             }
