@@ -65,8 +65,9 @@ pub fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
 #[derive(Clone, Debug, Default)]
 pub struct Patches {
     /// Entry `3i + k`, for leaf position `i` (face `order[i]` = `(a, b, c)`): the leaf
-    /// position of the face across edge `k` (`a → b`, `b → c`, `c → a`), or `u32::MAX` when the edge is
-    /// not on exactly two faces with opposite directions ([`Rings::adjacency`]).
+    /// position of the face across edge `k` (`a → b`, `b → c`, `c → a`), or `u32::MAX`
+    /// when the edge is not on exactly two faces with opposite directions
+    /// ([`Rings::adjacency`]).
     adj: Vec<u32>,
 }
 

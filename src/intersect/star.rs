@@ -23,11 +23,12 @@ use crate::mesh::TriMesh;
 use crate::predicates::{orient2d, project, Axis, Orientation};
 
 /// For every vertex whose incident faces form one closed, consistently oriented fan,
-/// its neighbours in fan order.
+/// its neighbours in fan order; for the others, their corners. Also gives the face
+/// adjacency ([`Rings::adjacency`]) that patch certificates need.
 #[derive(Clone, Debug, Default)]
 pub struct Rings {
     /// `ring[offset[v] .. offset[v + 1]]` are `v`'s neighbours `w_1 … w_k` with faces
-    /// `(v, w_i, w_{i+1})` (cyclically); an empty range when `v` has no such fan.
+    /// `(v, w_i, w_{i+1})` (cyclically) when `closed[v]`.
     offset: Vec<u32>,
     ring: Vec<u32>,
     /// `face[offset[v] + i]` is the face `(v, w_i, w_{i+1})`, and `corner[offset[v] + i]`
