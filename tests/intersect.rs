@@ -259,6 +259,29 @@ fn patches_are_certified_on_embedded_sheets_only() {
 }
 
 #[test]
+fn a_refitted_intersector_sees_what_a_new_one_sees() {
+    // The flow's use: one SelfIntersector, positions moved, refit, test again. The
+    // orientation bits behind the patch certificates must follow the positions.
+    let mut mesh = grid(30, 30, |i, j| [i as f64, j as f64, 0.0], &[]);
+    let mut si = SelfIntersector::new(&mesh);
+    assert!(!si.any(&mesh, &Deadline::none()).unwrap());
+    // Pull one interior vertex across its neighbours, within the plane: a fold that
+    // keeps every face non-degenerate but overlaps faces in the plane.
+    let v = 15 * 30 + 15;
+    mesh.positions[v][0] += 2.5;
+    mesh.positions[v][1] += 0.25;
+    si.refit(&mesh);
+    let want = brute_force(&mesh);
+    assert!(!want.is_empty());
+    assert!(si.any(&mesh, &Deadline::none()).unwrap());
+    assert_eq!(si.all_pairs(&mesh, &Deadline::none()).unwrap(), want);
+    // Back to flat: embedded again.
+    mesh.positions[v] = [15.0, 15.0, 0.0];
+    si.refit(&mesh);
+    assert!(!si.any(&mesh, &Deadline::none()).unwrap());
+}
+
+#[test]
 fn thread_count_does_not_matter() {
     // A bigger soup so the traversal really forks.
     let mut s = 0x9e3779b97f4a7c15u64;
