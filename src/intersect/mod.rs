@@ -52,22 +52,29 @@ impl SelfIntersector {
         self.bvh.refit(mesh);
     }
 
+    /// The per-query certificates at `mesh`'s positions: BVH subtrees to skip, and the
+    /// star certificates, computed as the traversal asks for them.
+    fn certificates<'a>(
+        &'a self,
+        mesh: &'a TriMesh,
+    ) -> (Vec<bool>, star::LazyCertificates<'a>) {
+        (self.patches.certify(mesh, &self.bvh), self.rings.lazy(&mesh.positions))
+    }
+
     /// Every intersecting pair `[f, g]` with `f < g`, sorted.
     pub fn all_pairs(
         &self,
         mesh: &TriMesh,
         deadline: &Deadline,
     ) -> Result<Vec<[u32; 2]>, TimedOut> {
-        let skip = self.patches.certify(mesh, &self.bvh);
-        let stars = self.rings.lazy(&mesh.positions);
+        let (skip, stars) = self.certificates(mesh);
         self.bvh.self_pairs(|f, g| narrow(mesh, &stars, f, g), &skip, false, deadline)
     }
 
     /// How many pairs intersect and which faces are in one, without storing the pairs
     /// (memory O(F) even for a mesh of n coincident faces, which has n²/2 pairs).
     pub fn count(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<Counts, TimedOut> {
-        let skip = self.patches.certify(mesh, &self.bvh);
-        let stars = self.rings.lazy(&mesh.positions);
+        let (skip, stars) = self.certificates(mesh);
         let marks: Vec<AtomicBool> =
             (0..mesh.faces.len()).map(|_| AtomicBool::new(false)).collect();
         let pairs = self.bvh.count_pairs(
@@ -84,8 +91,7 @@ impl SelfIntersector {
 
     /// Whether any pair intersects; returns as soon as one is found.
     pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
-        let skip = self.patches.certify(mesh, &self.bvh);
-        let stars = self.rings.lazy(&mesh.positions);
+        let (skip, stars) = self.certificates(mesh);
         Ok(!self
             .bvh
             .self_pairs(|f, g| narrow(mesh, &stars, f, g), &skip, true, deadline)?

@@ -189,8 +189,14 @@ impl Rings {
     pub fn certify(&self, positions: &[[f64; 3]]) -> Vec<bool> {
         (0..self.offset.len() - 1)
             .into_par_iter()
-            .map(|v| self.fan(v).is_some_and(|r| proper_fan(positions, v, r)))
+            .map(|v| self.certificate(positions, v))
             .collect()
+    }
+
+    /// Whether `v` has a fan that is a proper fan at `positions`.
+    #[inline]
+    fn certificate(&self, positions: &[[f64; 3]], v: usize) -> bool {
+        self.fan(v).is_some_and(|r| proper_fan(positions, v, r))
     }
 
     /// The certificates of [`Rings::certify`], each computed on first use: a query
@@ -226,9 +232,7 @@ impl LazyCertificates<'_> {
             CERTIFIED => true,
             NOT_CERTIFIED => false,
             _ => {
-                let v = v as usize;
-                let c =
-                    self.rings.fan(v).is_some_and(|r| proper_fan(self.positions, v, r));
+                let c = self.rings.certificate(self.positions, v as usize);
                 s.store(if c { CERTIFIED } else { NOT_CERTIFIED }, Ordering::Relaxed);
                 c
             }
