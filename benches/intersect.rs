@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use meshfix::deadline::Deadline;
-use meshfix::intersect::{Bvh, SelfIntersector};
+use meshfix::intersect::{patch::Patches, star::Rings, Bvh, SelfIntersector};
 use meshfix::mesh::{weld, TriMesh};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Vector;
@@ -78,5 +78,51 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// Flat soups of separate pieces, all facing +z: every BVH subtree passes the patch
+/// certificate's orientation test and fails on topology, at every level — the worst
+/// case for the patch certificates' cost. `hexagons`: fans of 6 faces (as many boundary
+/// edges as faces, like a disk); `triangles`: separate faces (3 boundary edges each).
+fn flat_soup(hexagons: bool, side: u32) -> TriMesh {
+    let mut positions = Vec::new();
+    let mut faces = Vec::new();
+    for a in 0..side {
+        for b in 0..side {
+            let (x, y) = (a as f64 * 3.0, b as f64 * 3.0 + (a % 2) as f64);
+            let base = positions.len() as u32;
+            if hexagons {
+                positions.push([x, y, 0.0]);
+                for k in 0..6 {
+                    let t = k as f64 * std::f64::consts::TAU / 6.0;
+                    positions.push([x + t.cos(), y + t.sin(), 0.0]);
+                }
+                faces
+                    .extend((0..6).map(|k| [base, base + 1 + k, base + 1 + (k + 1) % 6]));
+            } else {
+                positions.extend([[x, y, 0.0], [x + 1.0, y, 0.0], [x, y + 1.0, 0.0]]);
+                faces.push([base, base + 1, base + 2]);
+            }
+        }
+    }
+    TriMesh::new(positions, faces)
+}
+
+fn bench_soups(c: &mut Criterion) {
+    let none = Deadline::none();
+    for (name, mesh) in [
+        ("soup_hexagons", flat_soup(true, 220)),
+        ("soup_triangles", flat_soup(false, 520)),
+    ] {
+        let mut g = c.benchmark_group(name);
+        g.sample_size(10);
+        let bvh = Bvh::new(&mesh);
+        let rings = Rings::new(&mesh);
+        let patches = Patches::new(&mesh, &bvh, &rings);
+        g.bench_function("patch_certify", |b| b.iter(|| patches.certify(&mesh, &bvh)));
+        let si = SelfIntersector::new(&mesh);
+        g.bench_function("any_prebuilt", |b| b.iter(|| si.any(&mesh, &none)));
+        g.finish();
+    }
+}
+
+criterion_group!(benches, bench, bench_soups);
 criterion_main!(benches);

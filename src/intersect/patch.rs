@@ -109,53 +109,64 @@ impl Patches {
     ) -> bool {
         let bit = mask.trailing_zeros() as usize;
         let axis = Axis::ALL[bit % 3];
-        // The boundary chain: edges whose face across is not in the run. An edge of
-        // `S` used twice in one direction or cancelled without being matched shows up
-        // below as a vertex with two outgoing edges or as a non-simple polygon.
-        let mut edges: Vec<(u32, u32)> = Vec::new();
+        let inside = |j: u32| (j.wrapping_sub(lo as u32) as usize) < n;
+        let face = |i: usize| mesh.faces[order[i] as usize];
+        // The boundary chain: the face edges `(i, k)` whose face across is not in the
+        // run. The run must be a disk (projected injectively onto the polygon's
+        // interior), and a triangulated disk of `n` faces has at most `n + 2` boundary
+        // edges: a run over that (a soup of separate faces, say) is rejected before any
+        // walk.
+        let mut count = 0;
+        let mut first = None;
         for (i, adj) in self.adj[3 * lo..3 * (lo + n)].chunks_exact(3).enumerate() {
             for (k, &j) in adj.iter().enumerate() {
-                if (j.wrapping_sub(lo as u32) as usize) >= n {
-                    let t = mesh.faces[order[lo + i] as usize];
-                    edges.push((t[k], t[(k + 1) % 3]));
+                if !inside(j) {
+                    count += 1;
+                    if count > n + 2 {
+                        return false;
+                    }
+                    first.get_or_insert((lo + i, k));
                 }
             }
         }
-        let Some(lp) = single_loop(&mut edges) else {
+        let Some(start) = first else {
             return false;
         };
-        let pts: Vec<[f64; 2]> =
-            lp.iter().map(|&v| project(&mesh.positions[v as usize], axis)).collect();
-        is_simple_polygon(&pts)
-    }
-}
-
-/// The vertices of the one cycle that the directed `edges` form, in order, when every
-/// vertex has exactly one outgoing and one incoming edge and they are all one cycle;
-/// `None` otherwise. Sorts `edges`.
-fn single_loop(edges: &mut [(u32, u32)]) -> Option<Vec<u32>> {
-    let l = edges.len();
-    if l < 3 {
-        return None;
-    }
-    edges.sort_unstable();
-    if edges.windows(2).any(|w| w[0].0 == w[1].0) {
-        return None;
-    }
-    // Out-degree ≤ 1 makes the walk a function; coming back to the start for the first
-    // time after exactly `l` steps means it used every edge once (so in-degrees are 1).
-    let start = edges[0];
-    let mut at = start;
-    let mut out = Vec::with_capacity(l);
-    for step in 0..l {
-        if step > 0 && at == start {
-            return None;
+        // Walk the chain from `start`: after the boundary edge `a → b`, the next one
+        // leaves `b`; find it by turning around `b` through faces of the run (each
+        // matched edge `b → c` leads to the face with `c → b`, whose edge after it
+        // leaves `b` again). The walk must come back to `start` after exactly `count`
+        // edges: then the chain is one closed polygon through all its edges. (Several
+        // loops stop it short; a vertex the chain passes twice shows up below as a
+        // non-simple polygon.)
+        let mut pts = Vec::with_capacity(count);
+        let (mut i, mut k) = start;
+        loop {
+            let t = face(i);
+            pts.push(project(&mesh.positions[t[k] as usize], axis));
+            if pts.len() > count {
+                return false;
+            }
+            let b = t[(k + 1) % 3];
+            k = (k + 1) % 3;
+            let mut turns = 0;
+            while inside(self.adj[3 * i + k]) {
+                i = self.adj[3 * i + k] as usize;
+                let Some(m) = face(i).iter().position(|&v| v == b) else {
+                    return false;
+                };
+                k = m;
+                turns += 1;
+                if turns > n {
+                    return false;
+                }
+            }
+            if (i, k) == start {
+                break;
+            }
         }
-        out.push(at.0);
-        let next = edges.binary_search_by_key(&at.1, |e| e.0).ok()?;
-        at = edges[next];
+        pts.len() == count && is_simple_polygon(&pts)
     }
-    (at == start).then_some(out)
 }
 
 /// Whether the closed polygon `pts[0] → pts[1] → … → pts[0]` is simple: consecutive
@@ -263,6 +274,62 @@ fn segments_meet(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2], d: &[f64; 2]) -> bool
 mod tests {
     use super::*;
 
+    /// Flat `n × n` vertex grids (two faces per cell) at the given offsets, as one mesh;
+    /// `share` glues each grid's first vertex to the previous grid's last one.
+    fn grids(n: u32, offsets: &[[f64; 2]], share: bool) -> TriMesh {
+        let mut positions = Vec::new();
+        let mut faces = Vec::new();
+        for (g, o) in offsets.iter().enumerate() {
+            let base = positions.len() as u32;
+            for i in 0..n {
+                for j in 0..n {
+                    positions.push([o[0] + i as f64, o[1] + j as f64, 0.0]);
+                }
+            }
+            let id = |i: u32, j: u32| {
+                if share && g > 0 && i == 0 && j == 0 {
+                    base - 1
+                } else {
+                    base + i * n + j
+                }
+            };
+            for i in 0..n - 1 {
+                for j in 0..n - 1 {
+                    faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                    faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+                }
+            }
+        }
+        crate::mesh::weld(&TriMesh::new(positions, faces)).mesh
+    }
+
+    fn root_certified(mesh: &TriMesh) -> bool {
+        let (bvh, rings) = (Bvh::new(mesh), Rings::new(mesh));
+        Patches::new(mesh, &bvh, &rings).certify(mesh, &bvh)[0]
+    }
+
+    #[test]
+    fn only_one_boundary_loop_is_certified() {
+        // One disk.
+        assert!(root_certified(&grids(6, &[[0.0, 0.0]], false)));
+        // Two separate disks: two loops.
+        assert!(!root_certified(&grids(4, &[[0.0, 0.0], [10.0, 0.0]], false)));
+        // Two disks touching at one vertex (their boundary passes it twice).
+        assert!(!root_certified(&grids(4, &[[0.0, 0.0], [3.0, 3.0]], true)));
+        // A soup of separate triangles: more boundary edges than a disk can have.
+        let positions = (0..60)
+            .map(|i| {
+                [
+                    (i / 3) as f64 * 2.0 + (i % 3 == 1) as u8 as f64,
+                    (i % 3 == 2) as u8 as f64,
+                    0.0,
+                ]
+            })
+            .collect();
+        let faces = (0..20).map(|f| [3 * f, 3 * f + 1, 3 * f + 2]).collect();
+        assert!(!root_certified(&TriMesh::new(positions, faces)));
+    }
+
     #[test]
     fn simple_and_non_simple_polygons() {
         let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
@@ -312,20 +379,5 @@ mod tests {
         comb.push([-1.0, 2000.0]);
         comb.push([-1.0, -1.0]);
         assert!(!is_simple_polygon(&comb));
-    }
-
-    #[test]
-    fn loops_from_edges() {
-        let mut e = vec![(2, 0), (0, 1), (1, 2)];
-        assert_eq!(single_loop(&mut e), Some(vec![0, 1, 2]));
-        // Two triangles: two loops.
-        let mut e = vec![(0, 1), (1, 2), (2, 0), (3, 4), (4, 5), (5, 3)];
-        assert_eq!(single_loop(&mut e), None);
-        // A vertex with two outgoing edges (a figure eight through 0).
-        let mut e = vec![(0, 1), (1, 2), (2, 0), (0, 3), (3, 4), (4, 0)];
-        assert_eq!(single_loop(&mut e), None);
-        // An open path.
-        let mut e = vec![(0, 1), (1, 2), (2, 3)];
-        assert_eq!(single_loop(&mut e), None);
     }
 }
