@@ -147,29 +147,48 @@ impl Rings {
                 }
                 return;
             }
+            // The vertex before `v` in each of its faces (`b` in a face with `b → v`).
+            let before =
+                |t: usize| faces[self.face[t] as usize][(self.corner[t] as usize + 2) % 3];
+            // For a vertex of high valence, sorted copies replace the scans below.
+            let sorted = (hi - lo > SCAN_MAX).then(|| {
+                let mut after: Vec<u32> = self.ring[lo..hi].to_vec();
+                after.sort_unstable();
+                let mut prior: Vec<(u32, u32)> =
+                    (lo..hi).map(|t| (before(t), self.face[t])).collect();
+                prior.sort_unstable();
+                (after, prior)
+            });
             for s in lo..hi {
                 let b = self.ring[s];
                 if self.closed[b as usize] {
                     continue;
                 }
                 // Faces at `v` with `v → b` (`same`) and with `b → v` (`opposite`).
-                let (mut same, mut opposite, mut found) = (0, 0, 0);
-                for t in lo..hi {
-                    if self.ring[t] == b {
-                        same += 1;
+                let (same, opposite, found) = match &sorted {
+                    Some((after, prior)) => {
+                        let same = after.partition_point(|&x| x <= b)
+                            - after.partition_point(|&x| x < b);
+                        let at = prior.partition_point(|&(x, _)| x < b);
+                        let opposite = prior.partition_point(|&(x, _)| x <= b) - at;
+                        (same, opposite, prior.get(at).map_or(0, |p| p.1))
                     }
-                    let g = self.face[t];
-                    if faces[g as usize][(self.corner[t] as usize + 2) % 3] == b {
-                        opposite += 1;
-                        found = g;
+                    None => {
+                        let (mut same, mut opposite, mut found) = (0, 0, 0);
+                        for t in lo..hi {
+                            if self.ring[t] == b {
+                                same += 1;
+                            }
+                            if before(t) == b {
+                                opposite += 1;
+                                found = self.face[t];
+                            }
+                        }
+                        (same, opposite, found)
                     }
-                }
+                };
                 if same == 1 && opposite == 1 {
-                    set(
-                        rank[self.face[s] as usize],
-                        self.corner[s],
-                        rank[found as usize],
-                    );
+                    set(rank[self.face[s] as usize], self.corner[s], rank[found as usize]);
                 }
             }
         });
@@ -254,6 +273,34 @@ fn fan_cycle(
     if k < 3 || edges.iter().any(|&(b, c, _, _)| b == v || c == v || b == c) {
         return false;
     }
+    // The ring edge leaving each vertex: a scan for ordinary valences, a sorted copy
+    // for a vertex of high valence (a fan of thousands of slivers would make the scan
+    // quadratic).
+    let sorted = (k > SCAN_MAX).then(|| {
+        let mut e = edges.to_vec();
+        e.sort_unstable_by_key(|x| x.0);
+        e
+    });
+    if let Some(e) = &sorted {
+        if e.windows(2).any(|w| w[0].0 == w[1].0) {
+            return false;
+        }
+    }
+    let leaving = |at: u32| -> Result<Option<(u32, u32, u32, u8)>, ()> {
+        if let Some(e) = &sorted {
+            return Ok(e.binary_search_by_key(&at, |x| x.0).ok().map(|i| e[i]));
+        }
+        let mut next = None;
+        for &x in edges {
+            if x.0 == at {
+                if next.is_some() {
+                    return Err(());
+                }
+                next = Some(x);
+            }
+        }
+        Ok(next)
+    };
     let first = edges[0].0;
     let mut at = first;
     for (i, slot) in cycle.iter_mut().enumerate() {
@@ -263,24 +310,18 @@ fn fan_cycle(
         if i > 0 && at == first {
             return false;
         }
-        let mut next = None;
-        for &(b, c, f, corner) in edges {
-            if b == at {
-                if next.is_some() {
-                    return false;
-                }
-                next = Some(c);
-                (faces[i], corners[i]) = (f, corner);
-            }
-        }
+        let Ok(Some((_, c, f, corner))) = leaving(at) else {
+            return false;
+        };
+        (faces[i], corners[i]) = (f, corner);
         *slot = at;
-        match next {
-            Some(n) => at = n,
-            None => return false,
-        }
+        at = c;
     }
     at == first
 }
+
+/// Corner lists up to this long are searched by a linear scan; longer ones are sorted.
+const SCAN_MAX: usize = 16;
 
 /// Whether the fan `ring` around `v` projects onto a proper fan along some coordinate
 /// axis. The dominant axis of the float area-weighted normal is tried first (only a
