@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use meshfix::deadline::Deadline;
-use meshfix::intersect::{patch::Patches, star::Rings, Bvh, SelfIntersector};
+use meshfix::intersect::{patch::Patches, star::Rings, Bvh, SelfIntersector, Skip};
 use meshfix::mesh::{weld, TriMesh};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Vector;
@@ -57,7 +57,10 @@ fn bench(c: &mut Criterion) {
         });
         let ours = Bvh::new(&mesh);
         g.bench_function("broad/lbvh_traverse", |b| {
-            b.iter(|| ours.self_pairs(|_, _| false, &[], false, &none).map(|p| p.len()))
+            b.iter(|| {
+                ours.self_pairs(|_, _| false, Skip::default(), false, &none)
+                    .map(|p| p.len())
+            })
         });
         let parry = ParryBvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
         g.bench_function("broad/parry_traverse", |b| {
@@ -124,5 +127,36 @@ fn bench_soups(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench, bench_soups);
+/// A closed cylinder of `k` segments whose caps are fans around a centre vertex
+/// (valence `k`): every cap face's box contains the cap's centre, so the broad phase
+/// alone would enumerate `k²/2` pairs per cap.
+fn fan_capped_cylinder(k: u32) -> TriMesh {
+    let mut positions = vec![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    for z in [0.0, 1.0] {
+        for i in 0..k {
+            let t = i as f64 / k as f64 * std::f64::consts::TAU;
+            positions.push([t.cos(), t.sin(), z]);
+        }
+    }
+    let mut faces = Vec::new();
+    for i in 0..k {
+        let (a, b) = (2 + i, 2 + (i + 1) % k);
+        let (c, d) = (a + k, b + k);
+        faces.extend([[0, b, a], [1, c, d], [a, b, d], [a, d, c]]);
+    }
+    TriMesh::new(positions, faces)
+}
+
+fn bench_fans(c: &mut Criterion) {
+    let none = Deadline::none();
+    let mut g = c.benchmark_group("cylinder_fan_caps_16384");
+    g.sample_size(10);
+    let mesh = fan_capped_cylinder(16384);
+    g.bench_function("count", |b| {
+        b.iter(|| SelfIntersector::new(&mesh).count(&mesh, &none).map(|c| c.pairs))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_soups, bench_fans);
 criterion_main!(benches);

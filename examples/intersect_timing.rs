@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use meshfix::deadline::Deadline;
-use meshfix::intersect::{Bvh, SelfIntersector};
+use meshfix::intersect::{Bvh, SelfIntersector, Skip};
 use meshfix::mesh::weld;
 
 fn median(mut xs: Vec<f64>) -> f64 {
@@ -37,15 +37,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // caches, first-touch page faults), before any repetition warms things up.
     let (first_s, _) = time(1, || SelfIntersector::new(&mesh).all_pairs(&mesh, &none));
     let (build_s, bvh) = time(runs, || Bvh::new(&mesh));
-    let (broad_s, _) = time(runs, || bvh.self_pairs(|_, _| false, &[], false, &none));
-    let count = |skip: &[bool]| {
+    let (broad_s, _) =
+        time(runs, || bvh.self_pairs(|_, _| false, Skip::default(), false, &none));
+    let count = |subtrees: &[bool]| {
         let counter = std::sync::atomic::AtomicU64::new(0);
         bvh.self_pairs(
             |_, _| {
                 counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 false
             },
-            skip,
+            Skip { subtrees, vertex: None },
             false,
             &none,
         )
@@ -56,8 +57,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (patches_s, patches) =
         time(runs, || meshfix::intersect::patch::Patches::new(&mesh, &bvh, &rings));
     let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh));
-    let (broad_skip_s, _) =
-        time(runs, || bvh.self_pairs(|_, _| false, &skip, false, &none));
+    let (broad_skip_s, _) = time(runs, || {
+        bvh.self_pairs(|_, _| false, Skip { subtrees: &skip, vertex: None }, false, &none)
+    });
     let candidates_outside_patches = count(&skip)?;
     let (certify_s, certified) = time(runs, || rings.certify(&mesh.positions));
     let certified =

@@ -151,8 +151,53 @@ fn sheet() -> impl Strategy<Value = TriMesh> {
     prop_oneof![height_field, ramp]
 }
 
+/// A double cone: two apexes over one ring of `k` vertices (valence `k` at each apex,
+/// above the threshold at which the BVH prunes subtrees around a certified vertex), on
+/// the 1/8 lattice, with vertices pushed so that stars fold, apexes pass through the
+/// ring or each other, and faces cross.
+fn double_cone() -> impl Strategy<Value = TriMesh> {
+    (
+        33u32..90,
+        prop::collection::vec(-4i32..4, 8),
+        prop::collection::vec((0usize..100, prop::array::uniform3(-24i32..24)), 0..5),
+    )
+        .prop_map(|(k, wobble, pushes)| {
+            let q = |x: f64| (x * 8.0).round() / 8.0;
+            let mut positions = vec![[0.0, 0.0, 2.0], [0.0, 0.0, -1.5]];
+            for i in 0..k {
+                let t = i as f64 / k as f64 * std::f64::consts::TAU;
+                let z = wobble[i as usize % 8] as f64 / 16.0;
+                positions.push([q(3.0 * t.cos()), q(3.0 * t.sin()), q(z)]);
+            }
+            let nv = positions.len();
+            for (v, d) in pushes {
+                let p = &mut positions[v % nv];
+                for c in 0..3 {
+                    p[c] += d[c] as f64 / 8.0;
+                }
+            }
+            let mut faces = Vec::new();
+            for i in 0..k {
+                let (a, b) = (2 + i, 2 + (i + 1) % k);
+                faces.push([0, a, b]);
+                faces.push([1, b, a]);
+            }
+            weld(&TriMesh::new(positions, faces)).mesh
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn pruning_around_high_valence_vertices_never_hides_an_intersection(mesh in double_cone()) {
+        let want = brute_force(&mesh);
+        prop_assert_eq!(pairs(&mesh), want.clone());
+        let si = SelfIntersector::new(&mesh);
+        prop_assert_eq!(si.any(&mesh, &Deadline::none()).unwrap(), !want.is_empty());
+        let counts = si.count(&mesh, &Deadline::none()).unwrap();
+        prop_assert_eq!(counts.pairs as usize, want.len());
+    }
 
     #[test]
     fn patch_certificates_never_hide_an_intersection(mesh in sheet()) {

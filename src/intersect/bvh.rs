@@ -97,6 +97,21 @@ pub struct Bvh {
     /// The face of each leaf, in depth-first (Morton) order: the leaves below any node
     /// are a contiguous run of it.
     order: Vec<u32>,
+    /// Per node, when recorded ([`Bvh::record_shared_vertices`]; else empty): up to two
+    /// vertices that every face below has (`u32::MAX` for none; none for leaves).
+    shared: Vec<[u32; 2]>,
+}
+
+/// What the traversals may leave out without calling the pair test.
+#[derive(Clone, Copy, Default)]
+pub struct Skip<'a> {
+    /// One flag per node, or empty: the subtree's own pairs are known not to intersect
+    /// ([`Bvh::mark_subtrees`]).
+    pub subtrees: &'a [bool],
+    /// Whether no two faces around a vertex intersect (a star certificate). Subtrees
+    /// whose faces all have such a vertex are neither searched nor crossed with each
+    /// other: a fan of thousands of slivers, whose boxes all overlap, costs no pairs.
+    pub vertex: Option<&'a (dyn Fn(u32) -> bool + Sync)>,
 }
 
 /// Spreads the low 10 bits of `x` to every third bit (a 30-bit Morton code).
@@ -118,7 +133,7 @@ impl Bvh {
     pub fn new(mesh: &TriMesh) -> Bvh {
         let nf = mesh.faces.len();
         if nf == 0 {
-            return Bvh { nodes: Vec::new(), order: Vec::new() };
+            return Bvh { nodes: Vec::new(), order: Vec::new(), shared: Vec::new() };
         }
         let bounds = mesh
             .positions
@@ -164,7 +179,21 @@ impl Bvh {
             || keys.par_iter().map(|&k| k as u32).collect(),
             || build(mesh, &keys, &mut nodes, 0),
         );
-        Bvh { nodes, order }
+        Bvh { nodes, order, shared: Vec::new() }
+    }
+
+    /// Records, for every internal node, the vertices that all faces below have, so
+    /// that traversals given [`Skip::vertex`] can leave out subtrees around a certified
+    /// vertex. Topology only (kept by [`Bvh::refit`]); worth it for meshes with vertices
+    /// of high valence, whose faces' boxes all overlap (a fan of slivers): elsewhere
+    /// the pair test's own shared-vertex check is as good.
+    pub fn record_shared_vertices(&mut self, mesh: &TriMesh) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut shared = vec![[NO_VERTEX; 2]; self.nodes.len()];
+        shared_vertices(mesh, &self.nodes, &mut shared, 0);
+        self.shared = shared;
     }
 
     /// The face of every leaf in depth-first order (the leaves of a subtree are a
@@ -242,12 +271,11 @@ impl Bvh {
     /// sorted. With `first_only`, stops as soon as one pair is found (and then returns
     /// just that one).
     ///
-    /// Pairs within a subtree flagged in `skip` (one flag per node, or empty for none:
-    /// [`Bvh::mark_subtrees`]) are not visited.
+    /// Pairs that `skip` rules out are not visited.
     pub fn self_pairs<T>(
         &self,
         test: T,
-        skip: &[bool],
+        skip: Skip<'_>,
         first_only: bool,
         deadline: &Deadline,
     ) -> Result<Vec<[u32; 2]>, TimedOut>
@@ -259,6 +287,7 @@ impl Bvh {
         }
         let ctx = Traversal {
             nodes: &self.nodes,
+            shared: &self.shared,
             skip,
             test: &test,
             first_only,
@@ -284,7 +313,7 @@ impl Bvh {
     pub fn count_pairs<T>(
         &self,
         test: T,
-        skip: &[bool],
+        skip: Skip<'_>,
         marks: &[AtomicBool],
         deadline: &Deadline,
     ) -> Result<u64, TimedOut>
@@ -296,6 +325,7 @@ impl Bvh {
         }
         let ctx = Traversal {
             nodes: &self.nodes,
+            shared: &self.shared,
             skip,
             test: &test,
             first_only: false,
@@ -387,6 +417,50 @@ fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> (Aabb, 
     (aabb, mask)
 }
 
+/// Fills `shared` (parallel to `nodes`, the subtree at `nodes[0]`) with up to two
+/// vertices common to all faces below each internal node, and returns the subtree's
+/// common vertices (at most three: duplicate faces).
+fn shared_vertices(
+    mesh: &TriMesh,
+    nodes: &[Node],
+    shared: &mut [[u32; 2]],
+    base: u32,
+) -> [u32; 3] {
+    let n = nodes[0];
+    if n.leaf {
+        shared[0] = [NO_VERTEX; 2];
+        return mesh.faces[n.index as usize];
+    }
+    let split = (n.index - base) as usize;
+    let (shared_root, rest) = shared.split_at_mut(1);
+    let (left, right) = rest.split_at_mut(split - 1);
+    let (nodes_left, nodes_right) = (&nodes[1..split], &nodes[split..]);
+    let (a, b) = if nodes.len() > 2 * PARALLEL_BUILD {
+        rayon::join(
+            || shared_vertices(mesh, nodes_left, left, base + 1),
+            || shared_vertices(mesh, nodes_right, right, n.index),
+        )
+    } else {
+        (
+            shared_vertices(mesh, nodes_left, left, base + 1),
+            shared_vertices(mesh, nodes_right, right, n.index),
+        )
+    };
+    let mut common = [NO_VERTEX; 3];
+    let mut k = 0;
+    for v in a {
+        if v != NO_VERTEX && b.contains(&v) && !common[..k].contains(&v) {
+            common[k] = v;
+            k += 1;
+        }
+    }
+    shared_root[0] = [common[0], common[1]];
+    common
+}
+
+/// "No vertex" in [`Bvh`]'s shared-vertex lists.
+const NO_VERTEX: u32 = u32::MAX;
+
 /// Recomputes the boxes of the subtree whose root is `nodes[0]` (`2n − 1` nodes).
 fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> (Aabb, u8) {
     let n = nodes[0];
@@ -435,8 +509,8 @@ const DEADLINE_EVERY: u32 = 1 << 14;
 
 struct Traversal<'a, T> {
     nodes: &'a [Node],
-    /// Per node: its subtree's own pairs are known not to intersect (empty: none).
-    skip: &'a [bool],
+    shared: &'a [[u32; 2]],
+    skip: Skip<'a>,
     test: &'a T,
     first_only: bool,
     /// Counting mode: mark faces instead of storing pairs.
@@ -453,9 +527,23 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
             || self.timed_out.load(Ordering::Relaxed)
     }
 
+    /// Whether node `id`'s own pairs are known not to intersect.
     #[inline]
     fn skipped(&self, id: usize) -> bool {
-        self.skip.get(id).copied().unwrap_or(false)
+        self.skip.subtrees.get(id).copied().unwrap_or(false) || self.apart(id, id)
+    }
+
+    /// Whether every face below `a` and every face below `b` have a vertex in common
+    /// whose star is certified: then no pair between them intersects.
+    #[inline]
+    fn apart(&self, a: usize, b: usize) -> bool {
+        let Some(certified) = self.skip.vertex else {
+            return false;
+        };
+        let (Some(x), Some(y)) = (self.shared.get(a), self.shared.get(b)) else {
+            return false;
+        };
+        x.iter().any(|&v| v != NO_VERTEX && (v == y[0] || v == y[1]) && certified(v))
     }
 
     /// Pairs within node `id`'s subtree.
@@ -488,7 +576,7 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
     /// Pairs between the subtrees of nodes `a` and `b`, forking while `depth` lasts.
     fn cross_par(&self, a: usize, b: usize, depth: u32) -> Hits {
         let (na, nb) = (self.nodes[a], self.nodes[b]);
-        if !na.aabb.overlaps(&nb.aabb) {
+        if !na.aabb.overlaps(&nb.aabb) || self.apart(a, b) {
             return Hits::default();
         }
         if depth == 0 || (na.leaf && nb.leaf) {
@@ -566,7 +654,7 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
             }
             return;
         }
-        if self.stop() {
+        if self.stop() || self.apart(a, b) {
             return;
         }
         if self.descend_a(na, nb) {
@@ -631,7 +719,9 @@ mod tests {
         for (n, seed) in [(0, 1), (1, 1), (2, 3), (5, 4), (300, 7), (2000, 9)] {
             let mesh = soup(n, seed);
             let bvh = Bvh::new(&mesh);
-            let got = bvh.self_pairs(|_, _| true, &[], false, &Deadline::none()).unwrap();
+            let got = bvh
+                .self_pairs(|_, _| true, Skip::default(), false, &Deadline::none())
+                .unwrap();
             assert_eq!(got, brute_force(&mesh), "n = {n}");
         }
     }
@@ -645,7 +735,9 @@ mod tests {
             p[2] += 0.1 * p[0];
         }
         bvh.refit(&mesh);
-        let got = bvh.self_pairs(|_, _| true, &[], false, &Deadline::none()).unwrap();
+        let got = bvh
+            .self_pairs(|_, _| true, Skip::default(), false, &Deadline::none())
+            .unwrap();
         assert_eq!(got, brute_force(&mesh));
     }
 
@@ -653,7 +745,9 @@ mod tests {
     fn first_only_stops_with_one_pair() {
         let mesh = soup(2000, 5);
         let bvh = Bvh::new(&mesh);
-        let got = bvh.self_pairs(|_, _| true, &[], true, &Deadline::none()).unwrap();
+        let got = bvh
+            .self_pairs(|_, _| true, Skip::default(), true, &Deadline::none())
+            .unwrap();
         assert_eq!(got.len(), 1);
     }
 
@@ -678,7 +772,7 @@ mod tests {
         // Every face in one point: all codes equal, the split falls back to the middle.
         let mesh = TriMesh::new(vec![[0.5; 3]; 3], vec![[0, 1, 2]; 50]);
         let got = Bvh::new(&mesh)
-            .self_pairs(|_, _| true, &[], false, &Deadline::none())
+            .self_pairs(|_, _| true, Skip::default(), false, &Deadline::none())
             .unwrap();
         assert_eq!(got.len(), 50 * 49 / 2);
     }

@@ -26,7 +26,7 @@ use crate::deadline::{Deadline, TimedOut};
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
 
-pub use bvh::Bvh;
+pub use bvh::{Bvh, Skip};
 
 /// The exact self-intersection test of one mesh's faces, reusable while only the
 /// positions change.
@@ -41,7 +41,10 @@ impl SelfIntersector {
     /// Builds the broad phase for `mesh` (welded: distinct indices must have distinct
     /// positions for the shared-vertex rules to hold).
     pub fn new(mesh: &TriMesh) -> Self {
-        let (bvh, rings) = rayon::join(|| Bvh::new(mesh), || star::Rings::new(mesh));
+        let (mut bvh, rings) = rayon::join(|| Bvh::new(mesh), || star::Rings::new(mesh));
+        if rings.max_valence() > HIGH_VALENCE {
+            bvh.record_shared_vertices(mesh);
+        }
         let patches = patch::Patches::new(mesh, &bvh, &rings);
         SelfIntersector { bvh, rings, patches }
     }
@@ -52,13 +55,20 @@ impl SelfIntersector {
         self.bvh.refit(mesh);
     }
 
-    /// The per-query certificates at `mesh`'s positions: BVH subtrees to skip, and the
-    /// star certificates, computed as the traversal asks for them.
-    fn certificates<'a>(
-        &'a self,
-        mesh: &'a TriMesh,
-    ) -> (Vec<bool>, star::LazyCertificates<'a>) {
-        (self.patches.certify(mesh, &self.bvh), self.rings.lazy(&mesh.positions))
+    /// Runs `query` with the per-query certificates at `mesh`'s positions: what the
+    /// traversal may skip (certified BVH subtrees, subtrees sharing a certified vertex)
+    /// and the pair test, which skips pairs sharing a certified vertex. Star
+    /// certificates are computed as the traversal asks for them.
+    fn with_certificates<R>(
+        &self,
+        mesh: &TriMesh,
+        query: impl FnOnce(Skip<'_>, &(dyn Fn(u32, u32) -> bool + Sync)) -> R,
+    ) -> R {
+        let subtrees = self.patches.certify(mesh, &self.bvh);
+        let stars = self.rings.lazy(&mesh.positions);
+        let vertex = |v: u32| stars.get(v);
+        let skip = Skip { subtrees: &subtrees, vertex: Some(&vertex) };
+        query(skip, &|f, g| narrow(mesh, &stars, f, g))
     }
 
     /// Every intersecting pair `[f, g]` with `f < g`, sorted.
@@ -67,22 +77,19 @@ impl SelfIntersector {
         mesh: &TriMesh,
         deadline: &Deadline,
     ) -> Result<Vec<[u32; 2]>, TimedOut> {
-        let (skip, stars) = self.certificates(mesh);
-        self.bvh.self_pairs(|f, g| narrow(mesh, &stars, f, g), &skip, false, deadline)
+        self.with_certificates(mesh, |skip, test| {
+            self.bvh.self_pairs(test, skip, false, deadline)
+        })
     }
 
     /// How many pairs intersect and which faces are in one, without storing the pairs
     /// (memory O(F) even for a mesh of n coincident faces, which has n²/2 pairs).
     pub fn count(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<Counts, TimedOut> {
-        let (skip, stars) = self.certificates(mesh);
         let marks: Vec<AtomicBool> =
             (0..mesh.faces.len()).map(|_| AtomicBool::new(false)).collect();
-        let pairs = self.bvh.count_pairs(
-            |f, g| narrow(mesh, &stars, f, g),
-            &skip,
-            &marks,
-            deadline,
-        )?;
+        let pairs = self.with_certificates(mesh, |skip, test| {
+            self.bvh.count_pairs(test, skip, &marks, deadline)
+        })?;
         Ok(Counts {
             pairs,
             intersecting: marks.into_iter().map(AtomicBool::into_inner).collect(),
@@ -91,13 +98,17 @@ impl SelfIntersector {
 
     /// Whether any pair intersects; returns as soon as one is found.
     pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
-        let (skip, stars) = self.certificates(mesh);
-        Ok(!self
-            .bvh
-            .self_pairs(|f, g| narrow(mesh, &stars, f, g), &skip, true, deadline)?
-            .is_empty())
+        let pairs = self.with_certificates(mesh, |skip, test| {
+            self.bvh.self_pairs(test, skip, true, deadline)
+        })?;
+        Ok(!pairs.is_empty())
     }
 }
+
+/// Above this many faces at some vertex, the BVH records its subtrees' shared vertices
+/// ([`Bvh::record_shared_vertices`]): below it, a vertex's star has at most
+/// `HIGH_VALENCE²/2` pairs, which the pair test's own shared-vertex check skips cheaply.
+const HIGH_VALENCE: usize = 32;
 
 /// The exact test of faces `f` and `g`, skipped when they share a vertex whose star is
 /// certified free of intersections ([`star`]).

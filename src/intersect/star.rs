@@ -113,6 +113,11 @@ impl Rings {
         Rings { offset: start, ring, face, corner, closed }
     }
 
+    /// The most faces at one vertex.
+    pub fn max_valence(&self) -> usize {
+        self.offset.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0)
+    }
+
     /// The face adjacency of `faces` (the faces these rings were built from) with faces
     /// renumbered by `rank` (a permutation): entry `3·rank[f] + k` is the rank of the
     /// face across edge `k` of face `f` (`f[k] → f[k+1]`), when that edge lies on
@@ -148,8 +153,9 @@ impl Rings {
                 return;
             }
             // The vertex before `v` in each of its faces (`b` in a face with `b → v`).
-            let before =
-                |t: usize| faces[self.face[t] as usize][(self.corner[t] as usize + 2) % 3];
+            let before = |t: usize| {
+                faces[self.face[t] as usize][(self.corner[t] as usize + 2) % 3]
+            };
             // For a vertex of high valence, sorted copies replace the scans below.
             let sorted = (hi - lo > SCAN_MAX).then(|| {
                 let mut after: Vec<u32> = self.ring[lo..hi].to_vec();
@@ -188,7 +194,11 @@ impl Rings {
                     }
                 };
                 if same == 1 && opposite == 1 {
-                    set(rank[self.face[s] as usize], self.corner[s], rank[found as usize]);
+                    set(
+                        rank[self.face[s] as usize],
+                        self.corner[s],
+                        rank[found as usize],
+                    );
                 }
             }
         });
