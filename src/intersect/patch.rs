@@ -21,9 +21,11 @@
 //! (a vertex or an edge of each; an edge between two faces of `S` has one on each
 //! side, so it is covered on both) such a contact forces either an overlap somewhere
 //! near `π(p)`, or two boundary-polygon edges meeting away from their common vertex,
-//! or two vertices above one point (`p` would be both, but distinct indices have
-//! distinct positions in a welded mesh) — all excluded. So no pair of `S` intersects in
-//! the sense of DESIGN.md. The certificate uses only orientation signs (orient2d) and
+//! or two distinct vertices at `p` (each face projects injectively, so its point above
+//! `π(p)` is its vertex); then a vertex off the boundary polygon has its faces all
+//! around it, overlapping the other's, and two on it make the polygon non-simple — all
+//! excluded. So no pair of `S` intersects in the sense of DESIGN.md (this holds even if
+//! moved positions make two vertices coincide). The certificate uses only orientation signs (orient2d) and
 //! exact coordinate comparisons; where it fails (folds, several boundary loops, a
 //! degenerate face) the subtree's children are tried, and pairs not covered by any
 //! certified subtree go through the usual star certificates and pairwise test.
