@@ -5,30 +5,32 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::time::Duration;
 
-use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use meshfix::pipeline::{Progress, ReportTarget};
+use meshfix::config::{parse_shard, CheckConfig, CommandConfig, ReportTarget};
+use meshfix::pipeline::Progress;
 use meshfix::report::{FileReport, Status};
 use meshfix::{Config, FailOn};
 
 const EXIT_CODES: &str = "\
 Exit codes:
   0  nothing listed in --fail-on was found
-  1  something listed in --fail-on was found (by default: a file failed to load, or
-     a mesh self-intersects)
+  1  something listed in --fail-on was found (by default: a file failed to load or
+     an export could not be written, or a mesh self-intersects)
   2  usage or fatal error (bad flags, unwritable report)";
 
-/// Diagnose and repair triangle meshes (OBJ, PLY, STL, OFF) in batch.
+/// Diagnose triangle meshes (OBJ, PLY, STL, OFF) in batch: topology, exact
+/// self-intersections, area and volume, as one JSON report.
 #[derive(Parser, Debug)]
-#[command(name = "meshfix", version, about, after_help = EXIT_CODES)]
+#[command(name = "meshfix", version, after_help = EXIT_CODES)]
 pub struct Args {
     #[command(subcommand)]
     pub command: Command,
 }
 
+/// One variant per command; each has its own args struct that flattens
+/// [`CommonArgs`].
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Diagnose meshes: topology, exact self-intersections, area, volume. Writes a JSON
@@ -37,8 +39,25 @@ pub enum Command {
     Check(CheckArgs),
 }
 
+impl Command {
+    /// Resolves the flags into a [`Config`] (validated) and `--quiet`.
+    pub fn into_config(self) -> anyhow::Result<(Config, bool)> {
+        let (common, command) = match self {
+            Command::Check(a) => (
+                a.common,
+                CommandConfig::Check(CheckConfig {
+                    self_intersections: !a.no_self_intersections,
+                    export_intersections: a.export_intersections,
+                }),
+            ),
+        };
+        common.into_config(command)
+    }
+}
+
+/// The options every command takes.
 #[derive(clap::Args, Debug)]
-pub struct CheckArgs {
+pub struct CommonArgs {
     /// Mesh files or directories (walked recursively; .obj .ply .stl .off).
     #[arg(required = true, value_name = "PATH")]
     pub paths: Vec<PathBuf>,
@@ -67,23 +86,14 @@ pub struct CheckArgs {
     /// Leave every timing field out of the report (byte-identical reports run to run).
     #[arg(long)]
     pub no_timings: bool,
-    /// Skip the exact self-intersection test (self_intersections is then null).
-    #[arg(long)]
-    pub no_self_intersections: bool,
-    /// For every self-intersecting mesh, write a PLY with intersecting faces red and a
-    /// JSON list of the intersecting face pairs into this folder.
-    #[arg(long, value_name = "DIR")]
-    pub export_intersections: Option<PathBuf>,
 }
 
-impl CheckArgs {
-    /// Resolves the flags into a [`Config`].
-    pub fn into_config(self) -> anyhow::Result<(Config, bool)> {
-        let mut config = Config::check(self.paths);
+impl CommonArgs {
+    /// Resolves the flags into a [`Config`] for `command`, validated by the library
+    /// ([`Config::validate`]), and `--quiet` (which only the binary knows).
+    pub fn into_config(self, command: CommandConfig) -> anyhow::Result<(Config, bool)> {
+        let mut config = Config::new(self.paths, command);
         if let Some(j) = self.jobs {
-            if j == 0 {
-                bail!("--jobs must be at least 1");
-            }
             config.jobs = j;
         }
         config.report = match self.report.as_str() {
@@ -91,34 +101,27 @@ impl CheckArgs {
             p => ReportTarget::File(PathBuf::from(p)),
         };
         config.jsonl = self.jsonl;
-        config.fail_on = FailOn::parse(&self.fail_on).map_err(anyhow::Error::msg)?;
-        if let Some(t) = self.timeout {
-            if !(t.is_finite() && t > 0.0) {
-                bail!("--timeout must be a positive number of seconds, got {t}");
-            }
-            config.timeout = Some(Duration::from_secs_f64(t));
-        }
-        if let Some(s) = &self.shard {
-            config.shard = Some(parse_shard(s).with_context(|| format!("--shard {s}"))?);
-        }
+        config.fail_on = FailOn::parse(&self.fail_on)?;
+        config.timeout_s = self.timeout;
+        config.shard = self.shard.as_deref().map(parse_shard).transpose()?;
         config.no_timings = self.no_timings;
-        config.self_intersections = !self.no_self_intersections;
-        if self.no_self_intersections && self.export_intersections.is_some() {
-            bail!("--export-intersections needs the self-intersection test (drop --no-self-intersections)");
-        }
-        config.export_intersections = self.export_intersections;
+        config.validate()?;
         Ok((config, self.quiet))
     }
 }
 
-fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
-    let (k, n) = s.split_once('/').context("expected K/N, e.g. 1/4")?;
-    let k: usize = k.trim().parse().context("K is not a whole number")?;
-    let n: usize = n.trim().parse().context("N is not a whole number")?;
-    if n == 0 || k == 0 || k > n {
-        bail!("expected 1 <= K <= N");
-    }
-    Ok((k, n))
+/// `meshfix check`.
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Skip the exact self-intersection test (self_intersections is then null).
+    #[arg(long)]
+    pub no_self_intersections: bool,
+    /// For every self-intersecting mesh, write a PLY with intersecting faces red and a
+    /// JSON list of the intersecting face pairs into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub export_intersections: Option<PathBuf>,
 }
 
 /// The progress bar and the summary on standard error (hyperfine's one place for bars).

@@ -7,6 +7,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+pub use crate::config::ConfigError;
+
 /// `Result` with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -29,6 +31,9 @@ pub enum ErrorKind {
     Timeout,
     /// A bug in meshfix (a caught panic). Please report it with the file.
     Internal,
+    /// A usage error ([`Error::InvalidConfig`]): fatal for the whole run (exit code
+    /// 2), so it never appears as a file's `error.kind`.
+    Usage,
 }
 
 impl ErrorKind {
@@ -41,6 +46,7 @@ impl ErrorKind {
             ErrorKind::Numerical => "numerical",
             ErrorKind::Timeout => "timeout",
             ErrorKind::Internal => "internal",
+            ErrorKind::Usage => "usage",
         }
     }
 }
@@ -108,12 +114,19 @@ impl fmt::Display for FormatError {
 
 impl std::error::Error for FormatError {}
 
-/// The library's error: always names the file it is about.
+/// The library's error: always names the file it is about (except
+/// [`Error::InvalidConfig`], which is about the whole run).
+///
+/// An error with a cause (an I/O error, a reader's [`FormatError`]) returns the cause
+/// from [`std::error::Error::source`] and does not repeat it in its own `Display`
+/// (Rust API guidelines C-GOOD-ERR), so that printing the chain (`anyhow`'s `{:#}`)
+/// shows the cause once; [`Error::message`] is the whole chain in one line, as the
+/// report's `error.message` shows it.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
     /// Reading an input or writing an output failed. Check the path and permissions.
-    #[error("{}: {source}", path.display())]
+    #[error("{}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -123,7 +136,7 @@ pub enum Error {
     },
     /// The file is not a mesh meshfix can read (see the message and location), or the
     /// mesh in it is unusable. Re-export it from the program that made it.
-    #[error("{}: {source}", path.display())]
+    #[error("{}", path.display())]
     Format {
         /// The file.
         path: PathBuf,
@@ -167,6 +180,10 @@ pub enum Error {
         /// The panic message.
         message: String,
     },
+    /// The configuration was rejected before any work (a usage error: exit code 2).
+    /// The message names the option; fix it as the [`ConfigError`] variant says.
+    #[error(transparent)]
+    InvalidConfig(#[from] ConfigError),
 }
 
 impl Error {
@@ -189,7 +206,26 @@ impl Error {
             Error::Timeout { .. } => ErrorKind::Timeout,
             Error::Numerical { .. } => ErrorKind::Numerical,
             Error::Internal { .. } => ErrorKind::Internal,
+            Error::InvalidConfig(_) => ErrorKind::Usage,
         }
+    }
+
+    /// The whole message on one line: this error and its causes joined by `": "`
+    /// (`"mesh.obj: line 3: …"`, `"r.json: No such file or directory (os error 2)"`).
+    pub fn message(&self) -> String {
+        let mut message = self.to_string();
+        let mut cause = std::error::Error::source(self);
+        while let Some(c) = cause {
+            message.push_str(": ");
+            message.push_str(&c.to_string());
+            cause = c.source();
+        }
+        message
+    }
+
+    /// Whether this is a write to a closed pipe (`meshfix … | head`).
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe)
     }
 
     /// The 1-based line the error is at, where known.

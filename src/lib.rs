@@ -5,16 +5,19 @@
 //! ```text
 //! io (read) → mesh (weld, topology, stats) → intersect (BVH + exact tri-tri)
 //!           → flow → volume → io (write)
-//! pipeline: files → rayon → process_file → FileReport → report (serde)
+//! config (validated) → pipeline: files → rayon → commands (check | …) → FileReport
+//!                    → report (serde) → report::export (JSON, JSONL, …)
 //! ```
 //!
 //! The library never depends on clap or indicatif; the `meshfix` binary (feature
-//! `cli`, on by default) is a thin layer over [`pipeline`].
+//! `cli`, on by default) is a thin layer over [`config`] and [`pipeline`].
 
 // Loops over the three coordinates (`for k in 0..3`) index several arrays at once and
 // read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod commands;
+pub mod config;
 pub mod deadline;
 pub mod error;
 pub mod intersect;
@@ -24,7 +27,7 @@ pub mod pipeline;
 pub mod predicates;
 pub mod report;
 pub mod sum;
-pub use pipeline::{Config, FailOn};
+pub use config::{Config, FailOn};
 
 pub use error::{Error, ErrorKind, Result};
 pub use mesh::TriMesh;

@@ -10,7 +10,8 @@ fn main() -> ExitCode {
     match run() {
         Ok(code) => ExitCode::from(code),
         Err(err) => {
-            // A closed pipe (`meshfix check . | head`) is not an error (ripgrep).
+            // A closed pipe (`meshfix check . | head`) is not an error (ripgrep): the
+            // batch has stopped starting files, and we leave quietly.
             if err.chain().any(|e| {
                 e.downcast_ref::<std::io::Error>()
                     .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
@@ -24,8 +25,7 @@ fn main() -> ExitCode {
 }
 
 fn run() -> anyhow::Result<u8> {
-    let cli::Command::Check(args) = cli::Args::parse().command;
-    let (config, quiet) = args.into_config()?;
+    let (config, quiet) = cli::Args::parse().command.into_config()?;
     let progress = cli::StderrProgress::new(quiet);
     let outcome = meshfix::pipeline::run_batch(&config, &progress)?;
     progress.summary(&outcome.report);

@@ -19,11 +19,10 @@ pub mod patch;
 pub mod star;
 pub mod tri_tri;
 
-use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use crate::deadline::{Deadline, TimedOut};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::mesh::TriMesh;
 
 pub use bvh::{Bvh, Skip};
@@ -162,60 +161,3 @@ pub fn intersecting_faces(pairs: &[[u32; 2]]) -> Vec<u32> {
     faces.dedup();
     faces
 }
-
-/// Colour of intersecting faces in exports.
-const RED: [u8; 3] = [220, 30, 30];
-/// Colour of the other faces.
-const GREY: [u8; 3] = [180, 180, 180];
-
-/// Writes, under `dir` at the input's `relative` path, `<stem>.intersections.ply` (the
-/// welded mesh with intersecting faces red, the rest grey: open it in MeshLab or
-/// Blender) and `<stem>.intersections.json` (the face pairs, or only their number when
-/// `pairs` is `None` because there were too many to list). Returns the paths written.
-/// Refuses to write over any of `inputs`.
-pub fn export(
-    mesh: &TriMesh,
-    counts: &Counts,
-    pairs: Option<&[[u32; 2]]>,
-    dir: &Path,
-    relative: &Path,
-    inputs: &[PathBuf],
-) -> Result<Vec<String>> {
-    let base = dir.join(relative);
-    let stem =
-        base.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let folder = base.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
-    std::fs::create_dir_all(&folder).map_err(|e| Error::io(&folder, e))?;
-    let ply = folder.join(format!("{stem}.intersections.ply"));
-    let json = folder.join(format!("{stem}.intersections.json"));
-    for out in [&ply, &json] {
-        crate::io::refuse_input(out, inputs)?;
-    }
-    let colors: Vec<[u8; 3]> =
-        counts.intersecting.iter().map(|&x| if x { RED } else { GREY }).collect();
-    crate::io::write_atomic(&ply, |mut w| {
-        crate::io::ply::write_with_face_colors(&mut w, mesh, &colors)
-    })?;
-    let mut list = serde_json::json!({
-        "faces": mesh.faces.len(),
-        "pair_count": counts.pairs,
-        "note": "face indices are 0-based, into the welded mesh written beside this file",
-    });
-    match pairs {
-        Some(p) => list["pairs"] = serde_json::json!(p),
-        None => {
-            list["pairs"] = serde_json::Value::Null;
-            list["pairs_omitted"] = serde_json::json!(format!(
-                "more than {EXPORT_MAX_PAIRS} pairs: only the coloured PLY marks them"
-            ));
-        }
-    }
-    crate::io::write_atomic(&json, |w| {
-        serde_json::to_writer_pretty(&mut *w, &list)?;
-        w.write_all(b"\n")
-    })?;
-    Ok(vec![crate::io::display_path(&ply), crate::io::display_path(&json)])
-}
-
-/// The most pairs an export lists (16 bytes of JSON and of memory each, at least).
-pub const EXPORT_MAX_PAIRS: u64 = 10_000_000;

@@ -100,7 +100,7 @@ mod tests {
         })
         .expect_err("must fail");
         assert!(matches!(err, Error::Io { .. }));
-        assert!(err.to_string().contains("disk on fire"));
+        assert!(err.message().contains("disk on fire"), "{}", err.message());
         assert_eq!(fs::read(&path).expect("read"), b"old");
         assert!(leftovers(dir.path()).is_empty());
     }

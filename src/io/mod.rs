@@ -8,6 +8,7 @@
 //! renames it into place, so an interrupted run never leaves a half-written mesh.
 
 mod atomic;
+pub mod export;
 pub mod obj;
 pub mod off;
 pub mod ply;
@@ -78,10 +79,12 @@ pub fn display_path(p: &Path) -> String {
 
 /// `Err(WouldOverwriteInput)` when writing `out` could replace an input: `out` exists
 /// and is one of the `inputs` named as files, or is a mesh file inside an input folder
-/// (compared after resolving links, erring on the side of refusing).
+/// (compared after resolving links, erring on the side of refusing). meshfix's own
+/// outputs ([`export::is_own_output`]) inside an input folder may be replaced: the
+/// directory walk never reads them.
 pub fn refuse_input(out: &Path, inputs: &[PathBuf]) -> Result<()> {
     let Ok(target) = out.canonicalize() else { return Ok(()) };
-    let is_mesh = Format::from_path(out).is_some();
+    let is_mesh = Format::from_path(out).is_some() && !export::is_own_output(out);
     for input in inputs {
         let Ok(input) = input.canonicalize() else { continue };
         if target == input || (is_mesh && input.is_dir() && target.starts_with(&input)) {
@@ -92,7 +95,20 @@ pub fn refuse_input(out: &Path, inputs: &[PathBuf]) -> Result<()> {
 }
 
 /// Reads the mesh at `path`, choosing the reader by extension.
+///
+/// A path that does not exist or cannot be read, and a folder (a folder the walk
+/// could not list), are [`Error::Io`] with the operating system's reason; only an
+/// existing file with an extension meshfix does not read is
+/// [`Error::UnsupportedFormat`].
 pub fn read(path: &Path) -> Result<TriMesh> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        let reason = match std::fs::read_dir(path) {
+            Err(e) => e,
+            Ok(_) => std::io::Error::other("is a folder, not a mesh file"),
+        };
+        return Err(Error::io(path, reason));
+    }
     let format = Format::from_path(path)
         .ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
@@ -294,8 +310,18 @@ mod tests {
         assert!(e.to_string().contains("bad.off"), "{e}");
         let e = read(&dir.path().join("empty.stl")).expect_err("missing");
         assert_eq!(e.kind(), crate::ErrorKind::Io);
+        // Only an existing file with an unknown extension is `parse`; a missing path,
+        // whatever its extension, and a folder are `io` with the OS reason.
+        std::fs::write(dir.path().join("x.txt"), b"not a mesh").expect("write");
         let e = read(&dir.path().join("x.txt")).expect_err("extension");
         assert_eq!(e.kind(), crate::ErrorKind::Parse);
+        for missing in ["y.txt", "no/such/folder"] {
+            let e = read(&dir.path().join(missing)).expect_err("missing");
+            assert_eq!(e.kind(), crate::ErrorKind::Io, "{missing}");
+            assert!(e.message().contains("os error"), "{}", e.message());
+        }
+        let e = read(dir.path()).expect_err("a folder");
+        assert_eq!(e.kind(), crate::ErrorKind::Io);
         assert!(read_bytes(b"", Format::Ply).is_err());
     }
 

@@ -6,6 +6,10 @@
 //! Timing fields are `None` under `--no-timings` and then left out, which makes reports
 //! byte-identical from run to run and for any `--jobs`.
 
+pub mod export;
+
+use std::collections::BTreeMap;
+
 use serde::Serialize;
 
 use crate::error::{Error, ErrorKind};
@@ -27,8 +31,8 @@ pub struct Report {
     pub tool: Tool,
     /// `"check"` or `"flow"`.
     pub command: String,
-    /// Every effective option (see `pipeline::Config::settings`).
-    pub settings: serde_json::Value,
+    /// Every effective option, keys sorted (see [`crate::config::Config::settings`]).
+    pub settings: BTreeMap<String, serde_json::Value>,
     /// One entry per input file, sorted by path.
     pub files: Vec<FileReport>,
     /// Totals over `files`.
@@ -59,10 +63,12 @@ pub struct Summary {
     pub ok: usize,
     /// Files with `status: "failed"`.
     pub failed: usize,
-    /// Ok files whose input self-intersects (counted only where the test ran).
+    /// Ok files whose result self-intersects (counted only where the test ran). The
+    /// result is the `output` mesh when the file has one (`flow`), else the `input`
+    /// (`check`): see [`FileReport::result_stats`].
     pub intersecting: usize,
-    /// Ok files found free of self-intersections (for `check`: the input; for `flow`:
-    /// the output).
+    /// Ok files whose result was found free of self-intersections (the output when
+    /// there is one, else the input).
     pub embedded: usize,
     /// Wall-clock seconds of the whole run; left out under `--no-timings`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -92,15 +98,44 @@ pub struct FileReport {
     /// Statistics of the input mesh (after welding); absent when loading failed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub input: Option<MeshStats>,
+    /// The mesh as written (`flow`); absent for `check`, which writes no meshes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub output: Option<OutputStats>,
     /// Files written besides the report (`--export-intersections`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub exports: Vec<String>,
+    /// Why an export (`--export-intersections`) could not be written. The file keeps
+    /// `status: "ok"` and its statistics; under `--fail-on error` this counts as an
+    /// error for the exit code.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub export_error: Option<ErrorReport>,
     /// Wall-clock seconds for this file; left out under `--no-timings`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub elapsed_s: Option<f64>,
     /// Seconds per phase; left out under `--no-timings`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timings_s: Option<Timings>,
+}
+
+impl FileReport {
+    /// The statistics of the mesh the command leaves behind: the `output` when there is
+    /// one, else the `input`. The summary's `intersecting`/`embedded` and `--fail-on`
+    /// read these.
+    pub fn result_stats(&self) -> Option<&MeshStats> {
+        self.output.as_ref().map(|o| &o.stats).or(self.input.as_ref())
+    }
+}
+
+/// DESIGN.md `OutputStats`: a mesh meshfix wrote, re-checked exactly as written.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OutputStats {
+    /// The path written, with `/` separators.
+    pub path: String,
+    /// The format written (`"obj"`, `"ply"`, `"stl"`, `"off"`).
+    pub format: String,
+    /// Statistics of the mesh as read back from `path`.
+    #[serde(flatten)]
+    pub stats: MeshStats,
 }
 
 /// A failed file's error.
@@ -122,7 +157,7 @@ impl From<&Error> for ErrorReport {
     fn from(e: &Error) -> Self {
         ErrorReport {
             kind: e.kind(),
-            message: e.to_string(),
+            message: e.message(),
             line: e.line(),
             offset: e.offset(),
         }

@@ -1,0 +1,74 @@
+//! The per-command work on one file: one [`Step`] per command.
+//!
+//! The batch runner ([`crate::pipeline`]) knows nothing of geometry: it hands every
+//! file to the command's step and turns what comes back ([`FileOutcome`], or an
+//! [`Error`]) into a [`crate::report::FileReport`]. Adding a command is adding one
+//! variant to [`CommandConfig`], one step file here and one arm in [`step_for`].
+
+pub mod check;
+
+use crate::config::{CommandConfig, Config};
+use crate::deadline::{Deadline, TimedOut};
+use crate::error::{Error, Result};
+use crate::pipeline::InputFile;
+use crate::report::{ErrorReport, MeshStats, OutputStats, Timings};
+
+/// One file's context: the file and its time limit.
+#[derive(Clone, Debug)]
+pub struct FileContext<'a> {
+    /// The file to process.
+    pub file: &'a InputFile,
+    /// When work on it must stop (`--timeout`), started when the file was picked up.
+    pub deadline: Deadline,
+    /// The limit in seconds, for the error message.
+    pub timeout_s: Option<f64>,
+}
+
+impl FileContext<'_> {
+    /// The [`Error::Timeout`] of this file (map a [`TimedOut`] with it).
+    pub fn timed_out(&self, _: TimedOut) -> Error {
+        Error::Timeout {
+            path: self.file.path.clone(),
+            secs: self.timeout_s.unwrap_or(0.0),
+        }
+    }
+
+    /// `Err(Error::Timeout)` when the deadline has passed.
+    pub fn check(&self) -> Result<()> {
+        self.deadline.check().map_err(|t| self.timed_out(t))
+    }
+}
+
+/// What a step found on one file that it could process.
+#[derive(Clone, Debug, Default)]
+pub struct FileOutcome {
+    /// Statistics of the input mesh (after welding).
+    pub input: Option<MeshStats>,
+    /// The mesh as written, re-checked (`flow`).
+    pub output: Option<OutputStats>,
+    /// Files written besides the report.
+    pub exports: Vec<String>,
+    /// An export that could not be written; the file's results are kept.
+    pub export_error: Option<ErrorReport>,
+}
+
+/// The work of one command on one file.
+pub trait Step: Sync {
+    /// Processes `ctx.file`, filling `timings` as phases finish (they are reported
+    /// even when a later phase fails). `Err` makes the file a `failed` entry; a panic
+    /// is caught by the runner and becomes kind `internal`.
+    fn process(
+        &self,
+        ctx: &FileContext<'_>,
+        timings: &mut Timings,
+    ) -> Result<FileOutcome>;
+}
+
+/// The step of `config`'s command.
+pub fn step_for(config: &Config) -> Box<dyn Step> {
+    match &config.command {
+        CommandConfig::Check(c) => {
+            Box::new(check::Check { config: c.clone(), inputs: config.inputs.clone() })
+        }
+    }
+}

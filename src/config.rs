@@ -1,0 +1,458 @@
+//! What a run does, checked in one place (ripgrep's low args → high args).
+//!
+//! The binary turns its flags into a [`Config`]; a library user builds one with
+//! [`Config::new`] (or [`Config::check`]) and sets the public fields. Either way
+//! [`Config::validate`] is the one place where a configuration is accepted or
+//! rejected with a [`ConfigError`], and [`crate::pipeline::run_batch`] calls it before
+//! doing anything, so no configuration can make the batch panic.
+//!
+//! A configuration has a common part (inputs, threads, report, exit-code policy,
+//! limits) and a per-command part, [`CommandConfig`]: adding a command is adding one
+//! variant here, one step in [`crate::commands`] and one set of flags in the binary.
+//! The report's `settings` are serialized from [`Settings`], built from the config.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use serde::Serialize;
+
+use crate::io::display_path;
+use crate::report::{FileReport, Status};
+
+/// Findings that can make the exit code 1 (`--fail-on`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FailOn {
+    /// A file failed, or one of its exports could not be written (`error`).
+    pub error: bool,
+    /// A mesh self-intersects (`intersecting`).
+    pub intersecting: bool,
+    /// A mesh has boundary edges (`open`).
+    pub open: bool,
+    /// A mesh is not manifold (`non-manifold`).
+    pub non_manifold: bool,
+    /// A mesh has zero-area faces (`degenerate`).
+    pub degenerate: bool,
+}
+
+impl Default for FailOn {
+    /// `error,intersecting`.
+    fn default() -> Self {
+        FailOn { error: true, intersecting: true, ..FailOn::none() }
+    }
+}
+
+impl FailOn {
+    /// Nothing selected (`--fail-on none`).
+    pub fn none() -> Self {
+        FailOn {
+            error: false,
+            intersecting: false,
+            open: false,
+            non_manifold: false,
+            degenerate: false,
+        }
+    }
+
+    /// Parses a comma-separated list (`"error,open"`); `"none"` or an empty list selects
+    /// nothing.
+    pub fn parse(list: &str) -> Result<FailOn, ConfigError> {
+        let mut f = FailOn::none();
+        for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match item {
+                "error" => f.error = true,
+                "intersecting" => f.intersecting = true,
+                "open" => f.open = true,
+                "non-manifold" => f.non_manifold = true,
+                "degenerate" => f.degenerate = true,
+                "none" => {}
+                other => return Err(ConfigError::UnknownFailOn(other.to_string())),
+            }
+        }
+        Ok(f)
+    }
+
+    /// The selected items, in a fixed order.
+    pub fn names(&self) -> Vec<&'static str> {
+        let all = [
+            (self.error, "error"),
+            (self.intersecting, "intersecting"),
+            (self.open, "open"),
+            (self.non_manifold, "non-manifold"),
+            (self.degenerate, "degenerate"),
+        ];
+        all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()
+    }
+
+    /// Whether `file` shows something selected. A failed file and a file with an
+    /// `export_error` count as `error`. The mesh findings are read from the mesh the
+    /// command leaves behind ([`FileReport::result_stats`]: the output when there is
+    /// one, else the input).
+    pub fn triggered_by(&self, file: &FileReport) -> bool {
+        if file.status == Status::Failed {
+            return self.error;
+        }
+        if self.error && file.export_error.is_some() {
+            return true;
+        }
+        let Some(s) = file.result_stats() else { return false };
+        (self.intersecting && s.self_intersections.is_some_and(|x| x.pairs > 0))
+            || (self.open && !s.closed)
+            || (self.non_manifold && !s.manifold)
+            || (self.degenerate && s.degenerate_faces > 0)
+    }
+}
+
+/// Where the report goes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ReportTarget {
+    /// Standard output.
+    Stdout,
+    /// A file, written atomically (JSON) or line by line (`--jsonl`).
+    File(PathBuf),
+}
+
+/// The per-command part of a [`Config`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum CommandConfig {
+    /// `meshfix check`: diagnose only.
+    Check(CheckConfig),
+}
+
+impl CommandConfig {
+    /// The command's name, as the report's `command` shows it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CommandConfig::Check(_) => "check",
+        }
+    }
+}
+
+/// Options of `meshfix check`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckConfig {
+    /// Run the exact self-intersection test {true}.
+    pub self_intersections: bool,
+    /// Write the intersecting faces of every self-intersecting mesh under this folder
+    /// (needs `self_intersections`) {none}.
+    pub export_intersections: Option<PathBuf>,
+}
+
+impl Default for CheckConfig {
+    fn default() -> Self {
+        CheckConfig { self_intersections: true, export_intersections: None }
+    }
+}
+
+/// Everything a run needs (ripgrep's `HiArgs`). Build it with [`Config::new`], set the
+/// fields, and let [`Config::validate`] (which `run_batch` calls) accept it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Files and directories as given (at least one).
+    pub inputs: Vec<PathBuf>,
+    /// Worker threads (≥ 1) {all cores}.
+    pub jobs: usize,
+    /// Where the report goes {standard output}.
+    pub report: ReportTarget,
+    /// One JSON object per file, written as each finishes, instead of one report.
+    pub jsonl: bool,
+    /// What makes the exit code 1 {`error,intersecting`}.
+    pub fail_on: FailOn,
+    /// Per-file time limit in seconds (finite and > 0) {none}.
+    pub timeout_s: Option<f64>,
+    /// Process only slice `k` (1-based) of `n` (`1 ≤ k ≤ n`) {none}.
+    pub shard: Option<(usize, usize)>,
+    /// Leave every timing field out of the report.
+    pub no_timings: bool,
+    /// The command and its own options.
+    pub command: CommandConfig,
+}
+
+impl Config {
+    /// The defaults for `command` on `inputs`.
+    pub fn new(inputs: Vec<PathBuf>, command: CommandConfig) -> Self {
+        Config {
+            inputs,
+            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            report: ReportTarget::Stdout,
+            jsonl: false,
+            fail_on: FailOn::default(),
+            timeout_s: None,
+            shard: None,
+            no_timings: false,
+            command,
+        }
+    }
+
+    /// The defaults for `meshfix check` on `inputs`.
+    pub fn check(inputs: Vec<PathBuf>) -> Self {
+        Config::new(inputs, CommandConfig::Check(CheckConfig::default()))
+    }
+
+    /// Accepts the configuration or says what is wrong with it.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.inputs.is_empty() {
+            return Err(ConfigError::NoInputs);
+        }
+        if self.jobs == 0 {
+            return Err(ConfigError::ZeroJobs);
+        }
+        if let Some(t) = self.timeout_s {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(ConfigError::BadTimeout(t));
+            }
+        }
+        if let Some((k, n)) = self.shard {
+            if n == 0 || k == 0 || k > n {
+                return Err(ConfigError::BadShard { k, n });
+            }
+        }
+        match &self.command {
+            CommandConfig::Check(c) => {
+                if c.export_intersections.is_some() && !c.self_intersections {
+                    return Err(ConfigError::ExportWithoutSelfIntersections);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The per-file time limit (a limit too long for a [`Duration`] is no limit).
+    pub fn timeout(&self) -> Option<Duration> {
+        self.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok())
+    }
+
+    /// Folders meshfix writes into besides the report (`--export-intersections`); the
+    /// directory walk does not enter them, so outputs never become inputs.
+    pub fn output_dirs(&self) -> Vec<&Path> {
+        match &self.command {
+            CommandConfig::Check(c) => {
+                c.export_intersections.iter().map(|p| p.as_path()).collect()
+            }
+        }
+    }
+
+    /// The report's `settings`: every effective option. `jobs` changes only speed, so
+    /// it is left out under `--no-timings`, which promises identical bytes for any
+    /// `--jobs`.
+    pub fn settings(&self) -> Settings {
+        let command = match &self.command {
+            CommandConfig::Check(c) => CommandSettings::Check(CheckSettings {
+                self_intersections: c.self_intersections,
+                export_intersections: c.export_intersections.as_deref().map(display_path),
+            }),
+        };
+        Settings {
+            inputs: self.inputs.iter().map(|p| display_path(p)).collect(),
+            jobs: (!self.no_timings).then_some(self.jobs),
+            report: match &self.report {
+                ReportTarget::Stdout => "-".to_string(),
+                ReportTarget::File(p) => display_path(p),
+            },
+            jsonl: self.jsonl,
+            fail_on: self.fail_on.names(),
+            timeout_s: self.timeout_s,
+            shard: self.shard.map(|(k, n)| format!("{k}/{n}")),
+            no_timings: self.no_timings,
+            command,
+        }
+    }
+}
+
+/// The report's `settings` object. Serialized through [`Settings::to_sorted`], so its
+/// keys are in alphabetical order whatever the command (as in every report so far).
+#[derive(Clone, Debug, Serialize)]
+pub struct Settings {
+    /// Inputs as given, with `/` separators.
+    pub inputs: Vec<String>,
+    /// Worker threads; left out under `--no-timings`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jobs: Option<usize>,
+    /// The report file, or `-` for standard output.
+    pub report: String,
+    /// `--jsonl`.
+    pub jsonl: bool,
+    /// `--fail-on`, as a list.
+    pub fail_on: Vec<&'static str>,
+    /// `--timeout`, in seconds.
+    pub timeout_s: Option<f64>,
+    /// `--shard`, as `"K/N"`.
+    pub shard: Option<String>,
+    /// `--no-timings`.
+    pub no_timings: bool,
+    /// The command's own options.
+    #[serde(flatten)]
+    pub command: CommandSettings,
+}
+
+impl Settings {
+    /// The settings as a map with sorted keys (the report's `settings`).
+    pub fn to_sorted(&self) -> BTreeMap<String, serde_json::Value> {
+        match serde_json::to_value(self) {
+            Ok(serde_json::Value::Object(map)) => map.into_iter().collect(),
+            // A struct of strings, numbers and lists always serializes to an object.
+            _ => BTreeMap::new(),
+        }
+    }
+}
+
+/// The per-command part of [`Settings`].
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+#[non_exhaustive]
+pub enum CommandSettings {
+    /// `check`.
+    Check(CheckSettings),
+}
+
+/// Settings of `check`.
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckSettings {
+    /// Whether the exact self-intersection test ran.
+    pub self_intersections: bool,
+    /// `--export-intersections`.
+    pub export_intersections: Option<String>,
+}
+
+/// A configuration that [`Config::validate`] rejects (a usage error: exit code 2).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// No input path. Name at least one file or folder.
+    #[error("no input paths: name at least one mesh file or folder")]
+    NoInputs,
+    /// `jobs` is 0. Pass a number of worker threads of at least 1 (or leave `-j` out
+    /// to use all cores).
+    #[error("the number of worker threads (-j/--jobs) must be at least 1")]
+    ZeroJobs,
+    /// The per-file time limit is zero, negative or not a number. Pass a positive
+    /// number of seconds, or leave `--timeout` out for no limit.
+    #[error("the time limit (--timeout) must be a positive number of seconds, got {0}")]
+    BadTimeout(f64),
+    /// The shard is not `K/N` with `1 ≤ K ≤ N`. Shards are 1-based: `--shard 1/4` to
+    /// `--shard 4/4`.
+    #[error("the shard (--shard) must be K/N with 1 <= K <= N, got {k}/{n}")]
+    BadShard {
+        /// The 1-based slice asked for.
+        k: usize,
+        /// The number of slices.
+        n: usize,
+    },
+    /// `--shard` is not of the form `K/N`. Write it as two whole numbers, e.g. `1/4`.
+    #[error(
+        "the shard (--shard) must be K/N with two whole numbers, e.g. 1/4, got '{0}'"
+    )]
+    ShardSyntax(String),
+    /// An unknown `--fail-on` item. Use a comma-separated list of the items named.
+    #[error(
+        "unknown --fail-on item '{0}' (expected error, intersecting, open, \
+         non-manifold, degenerate or none)"
+    )]
+    UnknownFailOn(String),
+    /// Intersections cannot be exported without the self-intersection test. Drop
+    /// `--no-self-intersections`, or `--export-intersections`.
+    #[error(
+        "--export-intersections needs the self-intersection test (drop \
+         --no-self-intersections)"
+    )]
+    ExportWithoutSelfIntersections,
+}
+
+/// Parses `--shard K/N` (the numbers are checked by [`Config::validate`]).
+pub fn parse_shard(s: &str) -> Result<(usize, usize), ConfigError> {
+    let bad = || ConfigError::ShardSyntax(s.to_string());
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let k = k.trim().parse().map_err(|_| bad())?;
+    let n = n.trim().parse().map_err(|_| bad())?;
+    Ok((k, n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fail_on_parses_and_names() {
+        let f = FailOn::parse("open, degenerate").unwrap();
+        assert_eq!(f.names(), ["open", "degenerate"]);
+        assert_eq!(FailOn::parse("none").unwrap().names(), Vec::<&str>::new());
+        assert!(matches!(FailOn::parse("bogus"), Err(ConfigError::UnknownFailOn(_))));
+        assert_eq!(FailOn::default().names(), ["error", "intersecting"]);
+    }
+
+    #[test]
+    fn validation_rejects_every_bad_value() {
+        let ok = Config::check(vec![PathBuf::from("fixtures")]);
+        assert_eq!(ok.validate(), Ok(()));
+        let with = |f: &dyn Fn(&mut Config)| {
+            let mut c = ok.clone();
+            f(&mut c);
+            c.validate()
+        };
+        assert_eq!(with(&|c| c.inputs.clear()), Err(ConfigError::NoInputs));
+        assert_eq!(with(&|c| c.jobs = 0), Err(ConfigError::ZeroJobs));
+        for t in [0.0, -1.0, -0.0, f64::INFINITY] {
+            assert_eq!(with(&|c| c.timeout_s = Some(t)), Err(ConfigError::BadTimeout(t)));
+        }
+        assert!(matches!(
+            with(&|c| c.timeout_s = Some(f64::NAN)),
+            Err(ConfigError::BadTimeout(t)) if t.is_nan()
+        ));
+        for (k, n) in [(1, 0), (0, 0), (0, 2), (3, 2)] {
+            assert_eq!(
+                with(&|c| c.shard = Some((k, n))),
+                Err(ConfigError::BadShard { k, n })
+            );
+        }
+        assert_eq!(
+            with(&|c| {
+                c.command = CommandConfig::Check(CheckConfig {
+                    self_intersections: false,
+                    export_intersections: Some(PathBuf::from("out")),
+                })
+            }),
+            Err(ConfigError::ExportWithoutSelfIntersections)
+        );
+        assert_eq!(with(&|c| c.shard = Some((2, 2))), Ok(()));
+        assert_eq!(with(&|c| c.timeout_s = Some(1e-9)), Ok(()));
+        // A limit longer than a Duration holds is no limit, not a panic.
+        let mut long = ok.clone();
+        long.timeout_s = Some(1e300);
+        assert_eq!(long.validate(), Ok(()));
+        assert_eq!(long.timeout(), None);
+    }
+
+    #[test]
+    fn shard_syntax() {
+        assert_eq!(parse_shard("2/5"), Ok((2, 5)));
+        assert_eq!(parse_shard(" 2 / 5 "), Ok((2, 5)));
+        for s in ["2", "a/5", "2/", "-1/3", "1/2/3"] {
+            assert!(matches!(parse_shard(s), Err(ConfigError::ShardSyntax(_))), "{s}");
+        }
+    }
+
+    #[test]
+    fn settings_keys_are_sorted_and_jobs_only_with_timings() {
+        let mut c = Config::check(vec![PathBuf::from("a")]);
+        c.no_timings = true;
+        let keys: Vec<String> = c.settings().to_sorted().into_keys().collect();
+        assert_eq!(
+            keys,
+            [
+                "export_intersections",
+                "fail_on",
+                "inputs",
+                "jsonl",
+                "no_timings",
+                "report",
+                "self_intersections",
+                "shard",
+                "timeout_s"
+            ]
+        );
+        c.no_timings = false;
+        c.jobs = 3;
+        assert_eq!(c.settings().to_sorted()["jobs"], 3);
+    }
+}
