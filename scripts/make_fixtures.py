@@ -630,7 +630,7 @@ def build_bad():
     full = stl_binary("binary STL cut short", CUBE_V, CUBE_T)
     data = full[:84 + 3 * 50 + 20]
     assert (len(data) - 84) % 50 != 0
-    add_bad("truncated_binary.stl", data, "parse", "truncated",
+    add_bad("truncated_binary.stl", data, "parse", "claims 12 triangles",
             "binary STL whose header claims 12 triangles; the file stops inside the 4th")
     data = (stl_header("binary STL claiming 4000000000 triangles") + struct.pack("<I", 4000000000)
             + stl_facet(CUBE_V, CUBE_T[0]))
@@ -693,7 +693,7 @@ def build_bad():
     add_bad("nan_coordinate.ply", ascii_ply(nan_tet, TET_T), "invalid_mesh", "nan",
             "ASCII PLY tetrahedron with a 'nan' coordinate")
     add_bad("index_out_of_range.ply", ascii_ply(TET_V, TET_T[:3] + [(1, 2, 4)]),
-            "invalid_mesh", "index", "ASCII PLY tetrahedron with face index 4 of 4 vertices")
+            "invalid_mesh", "refers to vertex", "ASCII PLY tetrahedron with face index 4 of 4 vertices")
     data = ply_header("ascii", [("vertex", 4, ["float x", "float y", "float z"])])
     data += ("\n".join(vline(p) for p in TET_V) + "\n").encode("ascii")
     add_bad("no_faces.ply", data, "invalid_mesh", "face",
@@ -705,12 +705,12 @@ def build_bad():
     add_bad("nan_coordinate.obj", nan_obj, "invalid_mesh", "nan",
             "OBJ tetrahedron with a 'nan' coordinate")
     add_bad("index_out_of_range.obj", obj_text(TET_V, TET_T[:3] + [(1, 2, 4)]),
-            "invalid_mesh", "index", "OBJ tetrahedron with face index 5 of 4 vertices (1-based)")
+            "invalid_mesh", "refers to vertex", "OBJ tetrahedron with face index 5 of 4 vertices (1-based)")
     data = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n"
-    add_bad("negative_index_too_far.obj", data, "invalid_mesh", "index",
+    add_bad("negative_index_too_far.obj", data, "invalid_mesh", "refers to vertex",
             "OBJ face with relative index -4 when only 3 vertices precede it")
     data = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n"
-    add_bad("zero_index.obj", data, "invalid_mesh", "index",
+    add_bad("zero_index.obj", data, "invalid_mesh", "refers to vertex",
             "OBJ face with index 0 (OBJ indices are 1-based; 0 is never valid)")
     data = b"# vertices only\n" + b"".join(b"v " + vline(p).encode() + b"\n" for p in TET_V)
     add_bad("no_faces.obj", data, "invalid_mesh", "face",
@@ -722,7 +722,7 @@ def build_bad():
     add_bad("inf_coordinate.off", inf_off, "invalid_mesh", None,
             "OFF tetrahedron with an 'inf' coordinate")
     add_bad("index_out_of_range.off", off_text(TET_V, TET_T[:3] + [(1, 2, 7)]),
-            "invalid_mesh", "index", "OFF tetrahedron with face index 7 of 4 vertices")
+            "invalid_mesh", "refers to vertex", "OFF tetrahedron with face index 7 of 4 vertices")
     data = b"OFF\n4 10 0\n" + b"".join(vline(p).encode() + b"\n" for p in TET_V)
     data += b"3 0 2 1\n3 0 1 3\n"
     add_bad("off_bad_counts.off", data, "parse", None,
@@ -1011,9 +1011,9 @@ Regenerate (from the repository root):
   binary floating point except the octahedron's area (4*sqrt(3)) and volume (4/3) and the
   open box's signed volume (2/3). Compare floats with a relative tolerance of about 1e-12
   anyway (summation order).
-- `bad.<file>`: `kind` (`parse` | `invalid_mesh`) and `message_contains`, one lowercase
-  word the error message should contain (compare case-insensitively), or `null` where
-  only the failure itself is pinned down.
+- `bad.<file>`: `kind` (`parse` | `invalid_mesh`) and `message_contains`, a lowercase
+  word or phrase the error message should contain after its leading `<path>: `
+  (compare case-insensitively), or `null` where only the failure itself is pinned down.
 - `--check` re-reads the written files with a small independent reader in the script and
   recomputes the topology, area and volume; it is a cross-check of the hand values, not
   their source (self-intersection and solid volume are not recomputed).
@@ -1043,8 +1043,9 @@ def write_all():
             "a key left out (solid_volume, self_intersecting) or boundary_loops null: not "
             "pinned down by this fixture; solid_volume null: undefined (open mesh)",
             "floats: compare with relative tolerance ~1e-12",
-            "bad: kind is parse|invalid_mesh; message_contains is one word matched "
-            "case-insensitively, null = only the failure and its kind are pinned down",
+            "bad: kind is parse|invalid_mesh; message_contains is a word or phrase matched "
+            "case-insensitively in the message after its leading '<path>: ', "
+            "null = only the failure and its kind are pinned down",
         ],
         "meshes": {k: EXPECTED_MESHES[k] for k in sorted(EXPECTED_MESHES)},
         "bad": {k: EXPECTED_BAD[k] for k in sorted(EXPECTED_BAD)},

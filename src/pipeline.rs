@@ -345,4 +345,142 @@ mod tests {
         assert_eq!(names(2), ["1.obj", "4.obj"]);
         assert_eq!(names(3), ["2.obj", "5.obj"]);
     }
+
+    /// A writer whose `n`-th write (0-based) and every later one fails.
+    struct FailingWriter {
+        writes: usize,
+        fail_at: usize,
+    }
+
+    impl std::io::Write for FailingWriter {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.writes += 1;
+            if self.writes > self.fail_at {
+                Err(std::io::Error::other("disk full"))
+            } else {
+                Ok(buf.len())
+            }
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// Counts what it is told, to see that the batch ran to the end.
+    struct Counting(std::sync::Arc<Mutex<(usize, usize)>>);
+
+    impl crate::report::export::Exporter for Counting {
+        fn file_done(&mut self, _: &FileReport, _: &dyn Fn() -> Report) -> Result<()> {
+            self.0.lock().unwrap().0 += 1;
+            Ok(())
+        }
+        fn finish(&mut self, _: &Report) -> Result<()> {
+            self.0.lock().unwrap().1 += 1;
+            Ok(())
+        }
+    }
+
+    fn fixtures(rel: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(rel)
+    }
+
+    /// A report that stops being writable mid-run is a fatal error (exit code 2), but
+    /// only after the batch has finished, and the other exporters still finish.
+    #[test]
+    fn a_report_write_failing_mid_run_is_fatal_after_the_batch() {
+        use crate::report::export::jsonl::JsonlExporter;
+        let config = Config::check(vec![fixtures("meshes")]);
+        let n = collect_files(&config.inputs, &[]).len();
+        assert!(n > 3);
+        let seen = std::sync::Arc::new(Mutex::new((0, 0)));
+        let mut exporters = ExportManager::new();
+        let failing = FailingWriter { writes: 0, fail_at: 3 };
+        exporters
+            .add(Box::new(JsonlExporter::new(Box::new(failing), Path::new("<test>"))));
+        exporters.add(Box::new(Counting(seen.clone())));
+        let err = run_batch_with(&config, &NoProgress, exporters).expect_err("fatal");
+        assert!(matches!(&err, Error::Io { path, .. } if path == Path::new("<test>")));
+        assert!(err.message().contains("disk full"), "{}", err.message());
+        assert!(!err.is_broken_pipe());
+        assert_eq!(
+            *seen.lock().unwrap(),
+            (n, 1),
+            "every file ran, and finish was called"
+        );
+    }
+
+    /// A closed pipe stops the batch: files not started are not processed.
+    #[test]
+    fn a_broken_pipe_stops_scheduling_files() {
+        use crate::report::export::jsonl::JsonlExporter;
+        struct Closed;
+        impl std::io::Write for Closed {
+            fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+                Err(std::io::ErrorKind::BrokenPipe.into())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let mut config = Config::check(vec![fixtures("meshes")]);
+        config.jobs = 1;
+        let seen = std::sync::Arc::new(Mutex::new((0, 0)));
+        let mut exporters = ExportManager::new();
+        exporters
+            .add(Box::new(JsonlExporter::new(Box::new(Closed), Path::new("<stdout>"))));
+        exporters.add(Box::new(Counting(seen.clone())));
+        let err = run_batch_with(&config, &NoProgress, exporters).expect_err("closed");
+        assert!(err.is_broken_pipe(), "{err:?}");
+        assert_eq!(seen.lock().unwrap().0, 1, "no file after the first");
+    }
+
+    /// `run_batch` rejects an invalid configuration before touching anything (the
+    /// report file is not created), instead of panicking in `shard`.
+    #[test]
+    fn run_batch_validates_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let report = dir.path().join("r.json");
+        let mut config = Config::check(vec![fixtures("meshes")]);
+        config.report = ReportTarget::File(report.clone());
+        for bad in [
+            |c: &mut Config| c.shard = Some((1, 0)),
+            |c: &mut Config| c.shard = Some((0, 3)),
+            |c: &mut Config| c.jobs = 0,
+            |c: &mut Config| c.timeout_s = Some(f64::NAN),
+            |c: &mut Config| c.inputs.clear(),
+        ] {
+            let mut c = config.clone();
+            bad(&mut c);
+            let err = run_batch(&c, &NoProgress).expect_err("rejected");
+            assert!(matches!(err, Error::InvalidConfig(_)), "{err:?}");
+            assert_eq!(err.kind(), crate::error::ErrorKind::Usage);
+            assert!(!report.exists());
+        }
+        let one =
+            InputFile { path: PathBuf::from("a.obj"), relative: PathBuf::from("a.obj") };
+        assert!(shard(vec![one.clone()], Some((1, 0))).is_empty());
+        assert!(shard(vec![one], Some((0, 1))).is_empty());
+    }
+
+    /// Summary and `--fail-on` read the output mesh where there is one.
+    #[test]
+    fn summary_and_fail_on_read_the_output_when_there_is_one() {
+        let config = Config::check(vec![fixtures("meshes/interpenetrating_cubes.obj")]);
+        let r = process_file(&collect_files(&config.inputs, &[])[0], &config);
+        let input = r.input.clone().expect("stats");
+        assert!(input.self_intersections.unwrap().pairs > 0);
+        assert!(config.fail_on.triggered_by(&r));
+        let mut repaired = r.clone();
+        let mut out = input.clone();
+        out.self_intersections =
+            Some(crate::report::SelfIntersections { pairs: 0, faces: 0 });
+        repaired.output = Some(crate::report::OutputStats {
+            path: "out.ply".into(),
+            format: "ply".into(),
+            stats: out,
+        });
+        assert!(!config.fail_on.triggered_by(&repaired));
+        let s = summarize(&[r, repaired]);
+        assert_eq!((s.intersecting, s.embedded), (1, 1));
+    }
 }

@@ -3,6 +3,8 @@
 use crate::expected_got;
 use crate::util::*;
 
+use std::path::Path;
+
 use serde_json::Value;
 
 fn expected() -> Value {
@@ -114,14 +116,17 @@ fn every_bad_file_fails_cleanly_and_the_batch_goes_on() {
         }
         assert_ne!(err.kind, "internal", "{name}: a panic was caught: {}", err.message);
         assert!(
-            err.message.contains(name.as_str()),
-            "{name}: message names the file: {}",
-            err.message
+            f.path.ends_with(name.as_str()),
+            "{name}: the entry is the file's: {}",
+            f.path
         );
+        // The reason, after the path: the file's name alone (`empty.obj`,
+        // `index_out_of_range.off`, …) must not satisfy the check.
+        let why = reason(&f.path, &err.message);
         if let Some(word) = e["message_contains"].as_str() {
             assert!(
-                err.message.to_lowercase().contains(word),
-                "{name}: message should mention '{word}': {}",
+                why.to_lowercase().contains(word),
+                "{name}: the reason should mention '{word}': {}",
                 err.message
             );
         }
@@ -136,10 +141,28 @@ fn every_bad_file_fails_cleanly_and_the_batch_goes_on() {
 
 #[test]
 fn reports_are_byte_identical_across_job_counts() {
-    let a = meshfix(&["check", "fixtures", "--no-timings", "-q", "-j", "1"]);
-    let b = meshfix(&["check", "fixtures", "--no-timings", "-q", "-j", "2"]);
+    // Two interpenetrating spheres of 50 688 faces each: above the parallel
+    // thresholds of the statistics (chunks of 4096 faces) and of the BVH traversal,
+    // so that -j 2 really forks where -j 1 does not.
+    let dir = tempdir();
+    let big = dir.path().join("two_spheres.obj");
+    write_obj(
+        &big,
+        &[
+            uv_sphere([0.0; 3], 1.0, 256, 100),
+            uv_sphere([0.5, 0.25, 0.125], 1.0, 256, 100),
+        ],
+    );
+    let big = big.to_str().unwrap();
+    let a = meshfix(&["check", "fixtures", big, "--no-timings", "-q", "-j", "1"]);
+    let b = meshfix(&["check", "fixtures", big, "--no-timings", "-q", "-j", "2"]);
     assert!(!a.stdout.is_empty());
     assert!(a.stdout == b.stdout, "-j 1 and -j 2 reports differ");
+    let r = report(&a);
+    let s = file(&r, "/two_spheres.obj").input.as_ref().expect("stats");
+    expected_got!(101_376, s.faces, "faces of the generated mesh");
+    let pairs = s.self_intersections.expect("tested").pairs;
+    assert!(pairs > 1000, "the spheres intersect along a curve: {pairs} pairs");
     let r = report(&a);
     assert!(r.files.windows(2).all(|w| w[0].path < w[1].path), "files sorted by path");
     assert!(r.files.iter().all(|f| f.elapsed_s.is_none() && f.timings_s.is_none()));
@@ -205,6 +228,18 @@ fn usage_errors_exit_2() {
         vec!["check", "fixtures", "--fail-on", "bogus"],
         vec!["check", "fixtures", "--jobs", "0"],
         vec!["check", "fixtures", "--timeout", "-1"],
+        vec!["check", "fixtures", "--timeout", "0"],
+        vec!["check", "fixtures", "--timeout", "nan"],
+        vec!["check", "fixtures", "--timeout", "inf"],
+        vec!["check", "fixtures", "--shard", "1/0"],
+        vec!["check", "fixtures", "--shard", "x/2"],
+        vec![
+            "check",
+            "fixtures",
+            "--no-self-intersections",
+            "--export-intersections",
+            "d",
+        ],
         vec!["check", "fixtures", "--report", "/nonexistent-dir/x/report.json"],
         vec!["frobnicate"],
     ] {
@@ -327,6 +362,255 @@ fn a_missing_input_is_a_failed_entry() {
     let r = report(&out);
     let f = file(&r, "no/such/file.obj");
     expected_got!("io", f.error.as_ref().unwrap().kind.as_str(), "kind");
+}
+
+/// A path that does not exist is kind `io` with the OS reason whatever its extension
+/// (it used to be `parse`, "unsupported file extension", for `.txt` or a folder
+/// name); only an existing file with an unknown extension is `parse`.
+#[test]
+fn a_missing_path_is_io_and_only_an_existing_unknown_file_is_parse() {
+    let out = meshfix(&[
+        "check",
+        "no/such/file.txt",
+        "no/such/folder",
+        "fixtures/README.md",
+        "-q",
+        "--no-timings",
+    ]);
+    let r = report(&out);
+    for missing in ["no/such/file.txt", "no/such/folder"] {
+        let f = file(&r, missing);
+        let e = f.error.as_ref().expect("failed");
+        expected_got!("io", e.kind.as_str(), "{missing}: {}", e.message);
+        let why = reason(&f.path, &e.message);
+        assert!(why.contains("No such file or directory"), "{missing}: {why}");
+    }
+    let f = file(&r, "fixtures/README.md");
+    let e = f.error.as_ref().expect("failed");
+    expected_got!("parse", e.kind.as_str(), "README.md");
+    assert!(reason(&f.path, &e.message).starts_with("unsupported file extension"));
+}
+
+/// A folder the walk cannot list is kind `io` with the OS reason (not `parse`).
+/// Skipped where permissions do not stop the reader (running as root).
+#[cfg(unix)]
+#[test]
+fn an_unreadable_folder_is_io() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempdir();
+    let locked = dir.path().join("locked");
+    std::fs::create_dir(&locked).unwrap();
+    std::fs::copy(fixture("meshes/cube.obj"), locked.join("cube.obj")).unwrap();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o000)).unwrap();
+    let readable = std::fs::read_dir(&locked).is_ok();
+    let out = meshfix(&["check", dir.path().to_str().unwrap(), "-q", "--no-timings"]);
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
+    if readable {
+        eprintln!("note: permissions do not apply here (root?); skipping");
+        return;
+    }
+    let r = report(&out);
+    let f = file(&r, "/locked");
+    let e = f.error.as_ref().expect("failed");
+    expected_got!("io", e.kind.as_str(), "{}", e.message);
+    assert!(reason(&f.path, &e.message).contains("ermission denied"), "{}", e.message);
+}
+
+/// A fatal error names its OS reason once (it used to print
+/// `…: No such file or directory (os error 2): No such file or directory (os error 2)`).
+#[test]
+fn a_fatal_error_prints_its_reason_once() {
+    let out = meshfix(&[
+        "check",
+        "fixtures/meshes/cube.obj",
+        "--report",
+        "/nonexistent/r.json",
+    ]);
+    expected_got!(2, code(&out), "exit code");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    expected_got!(
+        "meshfix: /nonexistent/r.json: No such file or directory (os error 2)",
+        stderr.trim_end(),
+        "stderr"
+    );
+}
+
+/// `--help` describes what exists: no repair, no cMCF, no `flow` yet.
+#[test]
+fn help_promises_only_what_exists() {
+    for args in [vec!["--help"], vec!["check", "--help"]] {
+        let out = meshfix(&args);
+        expected_got!(0, code(&out), "{args:?}");
+        let help = String::from_utf8_lossy(&out.stdout).to_lowercase();
+        for word in ["repair", "cmcf", "flow"] {
+            assert!(!help.contains(word), "{args:?} mentions '{word}':\n{help}");
+        }
+    }
+}
+
+/// `--export-intersections` into a folder inside the input tree: the next run must
+/// not read the exports as inputs, and must refresh them (it used to read
+/// `*.intersections.ply` and fail the original mesh as "refusing to overwrite an
+/// input file", losing its statistics).
+#[test]
+fn exports_inside_the_input_tree_are_not_inputs_and_are_refreshed() {
+    let dir = tempdir();
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    std::fs::copy(
+        fixture("meshes/interpenetrating_cubes.obj"),
+        data.join("interpenetrating_cubes.obj"),
+    )
+    .unwrap();
+    // The exports go to `data/out` (skipped as the export folder) and a copy to
+    // `data/copy` (skipped by name).
+    let out_dir = data.join("out");
+    let args = |export: &Path| {
+        meshfix(&[
+            "check",
+            data.to_str().unwrap(),
+            "-q",
+            "--no-timings",
+            "--export-intersections",
+            export.to_str().unwrap(),
+        ])
+    };
+    for run in 1..=2 {
+        let out = args(&out_dir);
+        let r = report(&out);
+        let paths: Vec<&str> = r.files.iter().map(|f| f.path.as_str()).collect();
+        expected_got!(
+            1,
+            r.files.len(),
+            "run {run}: only the mesh is an input: {paths:?}"
+        );
+        let f = &r.files[0];
+        expected_got!("ok", f.status.as_str(), "run {run}: {:?}", f.error);
+        assert!(f.export_error.is_none(), "run {run}: {:?}", f.export_error);
+        expected_got!(2, f.exports.len(), "run {run}: exports written");
+    }
+    let copy = data.join("copy");
+    std::fs::create_dir(&copy).unwrap();
+    for name in ["interpenetrating_cubes.intersections.ply", "X.Intersections.PLY"] {
+        std::fs::copy(
+            out_dir.join("interpenetrating_cubes.intersections.ply"),
+            copy.join(name),
+        )
+        .unwrap();
+    }
+    let other = dir.path().join("elsewhere");
+    let r = report(&args(&other));
+    expected_got!(1, r.files.len(), "own outputs are skipped by name");
+    // A file named explicitly is still read.
+    let named = copy.join("X.Intersections.PLY");
+    let r = report(&meshfix(&["check", named.to_str().unwrap(), "-q"]));
+    expected_got!("ok", r.files[0].status.as_str(), "named explicitly");
+}
+
+/// An export that would overwrite an input is refused, but the mesh keeps its
+/// results: `status: ok`, its statistics, and the reason in `export_error`, which
+/// counts as an error for the exit code.
+#[test]
+fn a_refused_export_keeps_the_statistics() {
+    let dir = tempdir();
+    let cubes = dir.path().join("interpenetrating_cubes.obj");
+    std::fs::copy(fixture("meshes/interpenetrating_cubes.obj"), &cubes).unwrap();
+    let exports = dir.path().join("exports");
+    std::fs::create_dir(&exports).unwrap();
+    // An input where the export would go.
+    let victim = exports.join("interpenetrating_cubes.intersections.json");
+    std::fs::write(&victim, "precious").unwrap();
+    let run = |fail_on: &str| {
+        meshfix(&[
+            "check",
+            cubes.to_str().unwrap(),
+            victim.to_str().unwrap(),
+            "-q",
+            "--no-timings",
+            "--fail-on",
+            fail_on,
+            "--export-intersections",
+            exports.to_str().unwrap(),
+        ])
+    };
+    let out = run("error");
+    let r = report(&out);
+    let f = file(&r, "/interpenetrating_cubes.obj");
+    expected_got!("ok", f.status.as_str(), "{:?}", f.error);
+    let s = f.input.as_ref().expect("statistics kept");
+    assert!(s.self_intersections.expect("tested").pairs > 0);
+    let e = f.export_error.as_ref().expect("export_error");
+    expected_got!("io", e.kind.as_str(), "{}", e.message);
+    assert!(e.message.contains("refusing to overwrite an input"), "{}", e.message);
+    assert!(f.exports.is_empty(), "{:?}", f.exports);
+    expected_got!("precious", std::fs::read_to_string(&victim).unwrap(), "input kept");
+    expected_got!(1, code(&out), "--fail-on error counts the export error");
+    // The named .json input fails as unsupported: --fail-on none ignores both.
+    expected_got!(0, code(&run("none")), "--fail-on none");
+}
+
+#[test]
+fn jsonl_to_a_file_has_one_line_per_file() {
+    let dir = tempdir();
+    let path = dir.path().join("files.jsonl");
+    let out = meshfix(&[
+        "check",
+        "fixtures",
+        "-q",
+        "--no-timings",
+        "--jsonl",
+        "--report",
+        path.to_str().unwrap(),
+    ]);
+    expected_got!(1, code(&out), "exit code (fixtures/bad fails)");
+    assert!(out.stdout.is_empty(), "nothing on stdout");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut paths: Vec<String> = text
+        .lines()
+        .map(|l| serde_json::from_str::<FileReport>(l).expect("a FileReport").path)
+        .collect();
+    // Lines are in completion order; sorted, they are the report's files.
+    paths.sort();
+    let all = report(&meshfix(&["check", "fixtures", "-q", "--no-timings"]));
+    let want: Vec<String> = all.files.iter().map(|f| f.path.clone()).collect();
+    expected_got!(want, paths, "one line per file");
+}
+
+/// A closed standard output stops the batch (`meshfix check big/ --jsonl | head -1`):
+/// no new file is started, and meshfix exits 0 without an error message (it used to
+/// process every file).
+#[test]
+fn a_closed_stdout_stops_the_batch_quietly() {
+    use std::io::BufRead;
+    // 400 files that each fail at once (empty), under a long folder name: every
+    // JSONL line is over 500 bytes, so the pipe (64 KiB) holds at most ~130 of them
+    // before the reader goes away; each failure also prints one stderr line.
+    let dir = tempdir();
+    let many = dir.path().join("x".repeat(200));
+    std::fs::create_dir(&many).unwrap();
+    for i in 0..400 {
+        std::fs::write(many.join(format!("f{i:03}.obj")), b"").unwrap();
+    }
+    let mut child = meshfix_command()
+        .args(["check", many.to_str().unwrap(), "--jsonl", "-j", "1"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let stdout = child.stdout.take().unwrap();
+    let mut first = String::new();
+    std::io::BufReader::new(stdout).read_line(&mut first).unwrap();
+    assert!(first.contains("f000.obj"), "{first}");
+    // The reader (and the pipe) is gone now.
+    let out = child.wait_with_output().expect("meshfix exits");
+    expected_got!(0, code(&out), "exit code");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let processed = stderr.lines().filter(|l| l.starts_with("meshfix: error:")).count();
+    assert!(processed < 400, "stopped early: {processed} of 400 files processed");
+    assert!(
+        stderr.lines().all(|l| l.starts_with("meshfix: error:")),
+        "no other message:\n{stderr}"
+    );
 }
 
 #[test]

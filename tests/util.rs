@@ -26,6 +26,13 @@ pub fn shared_meshes() -> Option<PathBuf> {
     p.is_dir().then_some(p)
 }
 
+/// The `meshfix` binary.
+pub fn meshfix_command() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_meshfix"));
+    c.current_dir(root());
+    c
+}
+
 /// Runs `meshfix ARGS` in the repository root.
 pub fn meshfix(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_meshfix"))
@@ -98,6 +105,8 @@ pub struct FileReport {
     pub timings_s: Option<serde_json::Value>,
     #[serde(default)]
     pub exports: Vec<String>,
+    pub export_error: Option<ErrorReport>,
+    pub output: Option<serde_json::Value>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -163,4 +172,71 @@ pub fn tempdir() -> tempfile::TempDir {
 /// Reads a file as JSON.
 pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(path).expect("readable")).expect("valid JSON")
+}
+
+/// `message` without the leading `"<path>: "` that every file error starts with
+/// (panics when it does not start so), so that a test of the reason cannot pass on
+/// the file's name alone.
+pub fn reason<'a>(path: &str, message: &'a str) -> &'a str {
+    message
+        .strip_prefix(path)
+        .and_then(|m| m.strip_prefix(": "))
+        .unwrap_or_else(|| panic!("message does not start with '{path}: ': {message}"))
+}
+
+/// A closed UV sphere: `nu` segments around, `nv` rings from pole to pole,
+/// counter-clockwise seen from outside; `(positions, faces)`, 2·nu·(nv−1) faces.
+pub fn uv_sphere(
+    center: [f64; 3],
+    r: f64,
+    nu: u32,
+    nv: u32,
+) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    use std::f64::consts::PI;
+    let mut p = vec![[center[0], center[1], center[2] + r]];
+    for i in 1..nv {
+        let theta = PI * f64::from(i) / f64::from(nv);
+        for j in 0..nu {
+            let phi = 2.0 * PI * f64::from(j) / f64::from(nu);
+            p.push([
+                center[0] + r * theta.sin() * phi.cos(),
+                center[1] + r * theta.sin() * phi.sin(),
+                center[2] + r * theta.cos(),
+            ]);
+        }
+    }
+    p.push([center[0], center[1], center[2] - r]);
+    let south = p.len() as u32 - 1;
+    let ring = |i: u32, j: u32| 1 + (i - 1) * nu + j % nu;
+    let mut f = Vec::new();
+    for j in 0..nu {
+        f.push([0, ring(1, j), ring(1, j + 1)]);
+        f.push([south, ring(nv - 1, j + 1), ring(nv - 1, j)]);
+    }
+    for i in 1..nv - 1 {
+        for j in 0..nu {
+            let (a, b, c, d) =
+                (ring(i, j), ring(i, j + 1), ring(i + 1, j), ring(i + 1, j + 1));
+            f.push([a, c, d]);
+            f.push([a, d, b]);
+        }
+    }
+    (p, f)
+}
+
+/// Writes meshes (concatenated) as one OBJ at `path`.
+pub fn write_obj(path: &Path, parts: &[(Vec<[f64; 3]>, Vec<[u32; 3]>)]) {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let mut base = 1;
+    for (p, f) in parts {
+        for v in p {
+            writeln!(s, "v {} {} {}", v[0], v[1], v[2]).unwrap();
+        }
+        for t in f {
+            writeln!(s, "f {} {} {}", t[0] + base, t[1] + base, t[2] + base).unwrap();
+        }
+        base += p.len() as u32;
+    }
+    std::fs::write(path, s).expect("write the OBJ");
 }
