@@ -1,5 +1,5 @@
 //! The batch runner: inputs → files → shard → rayon → the command's
-//! [`Step`](crate::commands::Step) → [`FileReport`] → exporters, summary, exit code.
+//! [`Step`] → [`FileReport`] → exporters, summary, exit code.
 //!
 //! It knows nothing of geometry. It validates the [`Config`] before anything else,
 //! collects the files, opens the exporters (so an unwritable report fails at once),

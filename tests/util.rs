@@ -184,6 +184,9 @@ pub fn reason<'a>(path: &str, message: &'a str) -> &'a str {
         .unwrap_or_else(|| panic!("message does not start with '{path}: ': {message}"))
 }
 
+/// A triangle soup: positions and faces.
+pub type Soup = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
 /// A closed UV sphere: `nu` segments around, `nv` rings from pole to pole,
 /// counter-clockwise seen from outside; `(positions, faces)`, 2·nu·(nv−1) faces.
 pub fn uv_sphere(
@@ -191,7 +194,7 @@ pub fn uv_sphere(
     r: f64,
     nu: u32,
     nv: u32,
-) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+) -> Soup {
     use std::f64::consts::PI;
     let mut p = vec![[center[0], center[1], center[2] + r]];
     for i in 1..nv {
@@ -225,7 +228,7 @@ pub fn uv_sphere(
 }
 
 /// Writes meshes (concatenated) as one OBJ at `path`.
-pub fn write_obj(path: &Path, parts: &[(Vec<[f64; 3]>, Vec<[u32; 3]>)]) {
+pub fn write_obj(path: &Path, parts: &[Soup]) {
     use std::fmt::Write as _;
     let mut s = String::new();
     let mut base = 1;
