@@ -189,12 +189,7 @@ pub type Soup = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
 /// A closed UV sphere: `nu` segments around, `nv` rings from pole to pole,
 /// counter-clockwise seen from outside; `(positions, faces)`, 2·nu·(nv−1) faces.
-pub fn uv_sphere(
-    center: [f64; 3],
-    r: f64,
-    nu: u32,
-    nv: u32,
-) -> Soup {
+pub fn uv_sphere(center: [f64; 3], r: f64, nu: u32, nv: u32) -> Soup {
     use std::f64::consts::PI;
     let mut p = vec![[center[0], center[1], center[2] + r]];
     for i in 1..nv {
