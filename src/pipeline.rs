@@ -272,8 +272,9 @@ fn run_files(
     Ok(Outcome { report, exit_code })
 }
 
-/// The report of `files` (sorted here by path) under `config`.
-pub(crate) fn assemble(
+/// The report of `files` (sorted here by path) under `config`; with no files, the
+/// empty report a JSON report file starts as ([`ExportManager::for_config`]).
+pub fn assemble(
     config: &Config,
     mut files: Vec<FileReport>,
     elapsed_s: Option<f64>,

@@ -1,9 +1,8 @@
 //! `meshfix check`: load, weld, statistics, exact self-intersections and, with
 //! `--export-intersections`, the coloured exports. Writes no meshes.
 
-use std::time::Instant;
-
 use std::path::PathBuf;
+use std::time::Instant;
 
 use super::{FileContext, FileOutcome, Step};
 use crate::config::CheckConfig;
