@@ -3,10 +3,14 @@
 //! The data flows one way (see `DESIGN.md`):
 //!
 //! ```text
-//! io (read) → mesh (weld, topology, stats) → intersect (BVH + exact tri-tri)
-//!           → flow → volume → io (write)
+//! io (read) → mesh (weld, connectivity, stats) → intersect (BVH + exact tri-tri)
+//!           → volume (winding numbers) → flow (cMCF) → io (write)
 //! pipeline: files → rayon → process_file → FileReport → report (serde)
 //! ```
+//!
+//! [`geometry`] and [`predicates`] are the primitives every stage shares: float
+//! vector arithmetic and boxes, and the exact orientation signs with the queries built
+//! on them.
 //!
 //! The library never depends on clap or indicatif; the `meshfix` binary (feature
 //! `cli`, on by default) is a thin layer over [`pipeline`].
@@ -17,6 +21,7 @@
 
 pub mod deadline;
 pub mod error;
+pub mod geometry;
 pub mod intersect;
 pub mod io;
 pub mod mesh;

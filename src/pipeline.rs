@@ -17,7 +17,7 @@ use crate::deadline::{Deadline, TimedOut};
 use crate::error::{Error, Result};
 use crate::intersect;
 use crate::io::{self, display_path, refuse_input, Format};
-use crate::mesh::{mesh_stats, weld};
+use crate::mesh::{mesh_stats, weld, Connectivity};
 use crate::report::{
     ErrorReport, FileReport, MeshStats, Report, SelfIntersections, Status, Summary,
     Timings, Tool,
@@ -339,18 +339,21 @@ fn process_inner(
     let t = Instant::now();
     let welded = weld(&raw);
     drop(raw);
-    let mut stats = mesh_stats(&welded);
+    let connectivity = Connectivity::new(&welded.mesh);
+    let mut stats = MeshStats::from(mesh_stats(&welded, &connectivity));
     timings.stats = Some(seconds(t));
     deadline.check().map_err(timed_out)?;
 
     let mut exports = Vec::new();
     if config.self_intersections {
         let t = Instant::now();
-        let si = intersect::SelfIntersector::new(&welded.mesh);
+        let si =
+            intersect::SelfIntersector::with_connectivity(&welded.mesh, &connectivity);
         let counts = si.count(&welded.mesh, &deadline).map_err(timed_out)?;
         stats.self_intersections = Some(SelfIntersections {
             pairs: counts.pairs as usize,
             faces: counts.faces(),
+            between_components: counts.between_components as usize,
         });
         timings.self_intersections = Some(seconds(t));
         if let (Some(dir), true) = (&config.export_intersections, counts.pairs > 0) {

@@ -264,17 +264,18 @@ proptest! {
 
 #[test]
 fn patches_are_certified_on_embedded_sheets_only() {
-    use meshfix::intersect::{patch::Patches, star::Rings, Bvh};
+    use meshfix::intersect::{patch::Patches, Bvh};
+    use meshfix::mesh::Connectivity;
     let certified = |mesh: &TriMesh| {
-        let (bvh, rings) = (Bvh::new(mesh), Rings::new(mesh));
-        let flags = Patches::new(mesh, &bvh, &rings).certify(mesh, &bvh);
+        let bvh = Bvh::new(mesh);
+        let flags = Patches::new(&bvh, &Connectivity::new(mesh)).certify(mesh, &bvh);
         flags.iter().filter(|&&f| f).count()
     };
     // A flat 40 × 40 grid is one embedded patch (the whole tree, 3042 faces).
     let flat = grid(40, 40, |i, j| [i as f64, j as f64, 0.0], &[]);
     let root = {
-        let (bvh, rings) = (Bvh::new(&flat), Rings::new(&flat));
-        Patches::new(&flat, &bvh, &rings).certify(&flat, &bvh)[0]
+        let bvh = Bvh::new(&flat);
+        Patches::new(&bvh, &Connectivity::new(&flat)).certify(&flat, &bvh)[0]
     };
     assert!(root, "the flat grid's root");
     assert!(pairs(&flat).is_empty());
@@ -361,4 +362,89 @@ fn thread_count_does_not_matter() {
     assert!(!one.is_empty(), "the soup has intersections");
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
+}
+
+/// The invariants over every generated family (`meshfix::mesh::families`): the BVH
+/// finds what the all-pairs loop finds, `count` agrees with `all_pairs` (pairs, faces,
+/// pairs between components), and the answer ignores face order and vertex rotation.
+#[test]
+fn every_family_matches_brute_force_and_counts_agree() {
+    use meshfix::mesh::{families, Connectivity};
+    for (name, mesh) in families::all() {
+        let want = brute_force(&mesh);
+        assert_eq!(pairs(&mesh), want, "{name}");
+        let connectivity = Connectivity::new(&mesh);
+        let si = SelfIntersector::with_connectivity(&mesh, &connectivity);
+        assert_eq!(si.all_pairs(&mesh, &Deadline::none()).unwrap(), want, "{name}");
+        let counts = si.count(&mesh, &Deadline::none()).unwrap();
+        let c = &connectivity.face_components;
+        let between =
+            want.iter().filter(|p| c[p[0] as usize] != c[p[1] as usize]).count() as u64;
+        assert_eq!(counts.pairs, want.len() as u64, "{name}");
+        assert_eq!(counts.between_components, between, "{name}");
+        assert_eq!(counts.faces(), intersect::intersecting_faces(&want).len(), "{name}");
+        // Reversed face order and rotated corners: the same pairs, renumbered.
+        let nf = mesh.faces.len() as u32;
+        let mut moved = mesh.clone();
+        moved.faces.reverse();
+        for f in &mut moved.faces {
+            f.rotate_left(1);
+        }
+        let mut back: Vec<[u32; 2]> = pairs(&moved)
+            .iter()
+            .map(|p| {
+                let (a, b) = (nf - 1 - p[0], nf - 1 - p[1]);
+                [a.min(b), a.max(b)]
+            })
+            .collect();
+        back.sort_unstable();
+        assert_eq!(back, want, "{name}: face order and rotation");
+        let flagged = families::self_intersecting().iter().any(|(n, _)| *n == name);
+        assert_eq!(!want.is_empty(), flagged, "{name}: intersecting iff in that family");
+    }
+}
+
+#[test]
+fn between_components_counts_interpenetrating_parts_only() {
+    use meshfix::mesh::families;
+    let count = |m: &TriMesh| SelfIntersector::new(m).count(m, &Deadline::none()).unwrap();
+    // Two interpenetrating cubes: every pair is between the two components.
+    let c = count(&families::interpenetrating_cubes());
+    assert!(c.pairs > 0);
+    assert_eq!(c.between_components, c.pairs);
+    // One component folded onto itself: none is.
+    let c = count(&families::folded_fan());
+    assert!(c.pairs > 0);
+    assert_eq!(c.between_components, 0);
+    // The fixture file, through the binary's report.
+    let out = crate::util::meshfix(&[
+        "check",
+        "fixtures/meshes/interpenetrating_cubes.obj",
+        "--no-timings",
+        "-q",
+    ]);
+    let r = crate::util::report(&out);
+    let si = r.files[0].input.as_ref().unwrap().self_intersections.unwrap();
+    assert!(si.pairs > 0);
+    assert_eq!(si.between_components, si.pairs);
+}
+
+#[test]
+fn a_deadline_that_expires_inside_the_traversal_stops_it() {
+    use std::time::{Duration, Instant};
+    // 2 000 copies of one triangle: 2 M candidate pairs, none certified (the deadline
+    // is polled every 16 384 leaf pairs), all intersecting.
+    let mesh = TriMesh::new(
+        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        vec![[0, 1, 2]; 2000],
+    );
+    let si = SelfIntersector::new(&mesh);
+    let expired = Deadline::after(Some(Duration::ZERO));
+    let t = Instant::now();
+    assert_eq!(si.count(&mesh, &expired), Err(meshfix::deadline::TimedOut));
+    assert_eq!(si.all_pairs(&mesh, &expired), Err(meshfix::deadline::TimedOut));
+    assert!(t.elapsed() < Duration::from_secs(5), "stopped promptly: {:?}", t.elapsed());
+    // Without a deadline everything is found.
+    let all = si.count(&mesh, &Deadline::none()).unwrap();
+    assert_eq!(all.pairs, 2000 * 1999 / 2);
 }

@@ -1,6 +1,7 @@
 //! The real meshes of `../shared/meshes/` against the reference facts in its SOURCES.md
 //! (statistics, exact self-intersection counts) and VOLUMES.md (signed volumes).
-//! Skipped, with a note, when that folder is absent (a clone without `shared/`).
+//! Skipped with a loud note when that folder is absent (a clone without `shared/`),
+//! and failing then when `CI=true` ([`shared_meshes`]).
 
 use std::collections::BTreeMap;
 
@@ -43,8 +44,7 @@ fn pairs_and_faces(s: &str) -> (usize, Option<usize>) {
 
 #[test]
 fn shared_meshes_match_sources_and_volumes() {
-    let Some(dir) = shared_meshes() else {
-        eprintln!("note: ../shared/meshes is absent; skipping the real-mesh checks");
+    let Some(dir) = shared_meshes("shared_meshes_match_sources_and_volumes") else {
         return;
     };
     let sources = std::fs::read_to_string(dir.join("SOURCES.md")).expect("SOURCES.md");

@@ -20,10 +20,18 @@ pub fn fixture(rel: &str) -> PathBuf {
     root().join("fixtures").join(rel)
 }
 
-/// `../shared/meshes`, when it exists.
-pub fn shared_meshes() -> Option<PathBuf> {
+/// `../shared/meshes`, when it exists. When it does not, prints a loud note naming
+/// the folder and `test`, and panics if the environment variable `CI` is `true` (CI
+/// has the folder: a test that passes by skipping must fail there).
+pub fn shared_meshes(test: &str) -> Option<PathBuf> {
     let p = root().join("../shared/meshes");
-    p.is_dir().then_some(p)
+    if p.is_dir() {
+        return Some(p);
+    }
+    let note = format!("{test}: SKIPPED, the folder {} is missing", p.display());
+    assert!(std::env::var("CI").as_deref() != Ok("true"), "{note} (CI=true)");
+    eprintln!("note: {note}");
+    None
 }
 
 /// Runs `meshfix ARGS` in the repository root.
@@ -118,6 +126,7 @@ pub struct Bbox {
 pub struct SelfIntersections {
     pub pairs: usize,
     pub faces: usize,
+    pub between_components: usize,
 }
 
 #[derive(Debug, Deserialize)]

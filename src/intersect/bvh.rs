@@ -7,73 +7,28 @@
 //! in the construction of BVHs, octrees, and k-d trees", HPG 2012). Every leaf holds one
 //! face, so a subtree over `n` faces has exactly `2n − 1` nodes: the depth-first layout
 //! of both halves is known before they are built, and they are built in parallel
-//! straight into their final place. Why not parry3d-f64's `Bvh` (DESIGN.md's first
-//! choice): its binned SAH build alone costs more than this whole build plus traversal on
-//! the shared meshes; BENCHMARKS.md has the side-by-side numbers
-//! (`cargo bench --bench intersect`).
+//! straight into their final place. DESIGN.md names this Morton BVH as meshfix's broad
+//! phase: parry3d-f64's `Bvh` (a dev-dependency, kept for the comparison) spends more on
+//! its binned SAH build alone than this whole build plus traversal on the shared meshes;
+//! BENCHMARKS.md has the side-by-side numbers (`cargo bench --bench intersect`).
 //!
 //! Boxes are f64, so the broad phase is conservative at every scale (f32 boxes of a
 //! mesh near 1e-300 would all collapse into one: quadratic work). The tree's shape is
 //! fixed at build time; [`Bvh::refit`] recomputes the boxes for new positions of the
 //! same faces, which is what the flow needs after each step.
+//!
+//! The tree knows boxes and faces only. What a caller wants per node (the patch
+//! certificates' orientation masks, say) it computes with [`Bvh::fold_nodes`] into an
+//! array indexed by node id, and offers back through [`Bvh::mark_subtrees`] and
+//! [`Skip`]: the BVH serves any query over the faces of a mesh, certificates or not.
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::patch::orientation_mask;
 use crate::deadline::{Deadline, TimedOut};
 use crate::mesh::TriMesh;
 
-/// An axis-aligned box `[min, max]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Aabb {
-    /// Smallest corner.
-    pub min: [f64; 3],
-    /// Largest corner.
-    pub max: [f64; 3],
-}
-
-impl Aabb {
-    const EMPTY: Aabb = Aabb { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
-
-    /// The box of a triangle.
-    #[inline]
-    pub fn of_triangle(t: &[[f64; 3]; 3]) -> Aabb {
-        let mut b = Aabb { min: t[0], max: t[0] };
-        b.grow(&t[1]);
-        b.grow(&t[2]);
-        b
-    }
-
-    #[inline]
-    fn grow(&mut self, p: &[f64; 3]) {
-        for k in 0..3 {
-            self.min[k] = self.min[k].min(p[k]);
-            self.max[k] = self.max[k].max(p[k]);
-        }
-    }
-
-    #[inline]
-    fn merge(&self, o: &Aabb) -> Aabb {
-        let mut b = *self;
-        for k in 0..3 {
-            b.min[k] = b.min[k].min(o.min[k]);
-            b.max[k] = b.max[k].max(o.max[k]);
-        }
-        b
-    }
-
-    /// Whether the closed boxes share a point (touching counts: the narrow phase decides).
-    #[inline]
-    pub fn overlaps(&self, o: &Aabb) -> bool {
-        self.min[0] <= o.max[0]
-            && o.min[0] <= self.max[0]
-            && self.min[1] <= o.max[1]
-            && o.min[1] <= self.max[1]
-            && self.min[2] <= o.max[2]
-            && o.min[2] <= self.max[2]
-    }
-}
+pub use crate::geometry::Aabb;
 
 /// A node: a leaf holding face `index` (`leaf`), or internal with children `self + 1`
 /// and `index`.
@@ -82,12 +37,9 @@ struct Node {
     aabb: Aabb,
     index: u32,
     leaf: bool,
-    /// The [`orientation_mask`] bits shared by every face below (it fits in the
-    /// padding: the node stays 56 bytes).
-    mask: u8,
 }
 
-const PLACEHOLDER: Node = Node { aabb: Aabb::EMPTY, index: 0, leaf: true, mask: 0 };
+const PLACEHOLDER: Node = Node { aabb: Aabb::EMPTY, index: 0, leaf: true };
 
 /// The BVH of a mesh's faces.
 #[derive(Clone, Debug)]
@@ -108,10 +60,11 @@ pub struct Skip<'a> {
     /// One flag per node, or empty: the subtree's own pairs are known not to intersect
     /// ([`Bvh::mark_subtrees`]).
     pub subtrees: &'a [bool],
-    /// Whether no two faces around a vertex intersect (a star certificate). Subtrees
-    /// whose faces all have such a vertex are neither searched nor crossed with each
-    /// other: a fan of thousands of slivers, whose boxes all overlap, costs no pairs.
-    pub vertex: Option<&'a (dyn Fn(u32) -> bool + Sync)>,
+    /// Whether vertex `v` is certified: no two faces around it intersect (a star
+    /// certificate). Subtrees whose faces all have such a vertex are neither searched
+    /// nor crossed with each other: a fan of thousands of slivers, whose boxes all
+    /// overlap, costs no pairs. Used only with [`Bvh::record_shared_vertices`].
+    pub certified_vertex: Option<&'a (dyn Fn(u32) -> bool + Sync)>,
 }
 
 /// Spreads the low 10 bits of `x` to every third bit (a 30-bit Morton code).
@@ -183,7 +136,7 @@ impl Bvh {
     }
 
     /// Records, for every internal node, the vertices that all faces below have, so
-    /// that traversals given [`Skip::vertex`] can leave out subtrees around a certified
+    /// that traversals given [`Skip::certified_vertex`] can leave out subtrees around a certified
     /// vertex. Topology only (kept by [`Bvh::refit`]); worth it for meshes with vertices
     /// of high valence, whose faces' boxes all overlap (a fan of slivers): elsewhere
     /// the pair test's own shared-vertex check is as good.
@@ -208,14 +161,31 @@ impl Bvh {
         self.nodes.len()
     }
 
-    /// Visits subtrees top-down and flags those that `accept(mask, lo, n)` accepts,
-    /// where the subtree's leaves are `leaf_order()[lo .. lo + n]` and `mask` is the
-    /// AND of their faces' [`orientation_mask`]s. Below an accepted node nothing is
+    /// One value per node, bottom-up: `leaf(f)` at the leaf of face `f`, and
+    /// `merge(left, right)` at an internal node (in parallel over big subtrees). Node
+    /// ids are those of [`Bvh::mark_subtrees`]; recompute after a [`Bvh::refit`] when
+    /// the values depend on positions.
+    pub fn fold_nodes<V, L, M>(&self, leaf: L, merge: M) -> Vec<V>
+    where
+        V: Copy + Default + Send + Sync,
+        L: Fn(u32) -> V + Sync,
+        M: Fn(V, V) -> V + Sync,
+    {
+        let mut out = vec![V::default(); self.nodes.len()];
+        if !self.nodes.is_empty() {
+            fold(&self.nodes, &mut out, 0, &leaf, &merge);
+        }
+        out
+    }
+
+    /// Visits subtrees top-down and flags those that `accept(id, lo, n)` accepts,
+    /// where `id` is the subtree's root node and its leaves are
+    /// `leaf_order()[lo .. lo + n]`. Below an accepted node nothing is
     /// visited; subtrees of fewer than `min_leaves` leaves are never offered. Returns one
     /// flag per node, for the `skip` argument of the traversals.
     pub fn mark_subtrees<A>(&self, min_leaves: usize, accept: A) -> Vec<bool>
     where
-        A: Fn(u8, usize, usize) -> bool + Sync,
+        A: Fn(usize, usize, usize) -> bool + Sync,
     {
         let mut flags = vec![false; self.nodes.len()];
         if self.nodes.is_empty() {
@@ -230,13 +200,13 @@ impl Bvh {
 
     fn mark<A>(&self, id: usize, lo: usize, n: usize, min: usize, accept: &A) -> Vec<u32>
     where
-        A: Fn(u8, usize, usize) -> bool + Sync,
+        A: Fn(usize, usize, usize) -> bool + Sync,
     {
         if n < min {
             return Vec::new();
         }
         let node = &self.nodes[id];
-        if accept(node.mask, lo, n) {
+        if accept(id, lo, n) {
             return vec![id as u32];
         }
         if node.leaf {
@@ -292,6 +262,7 @@ impl Bvh {
             test: &test,
             first_only,
             marks: None,
+            groups: None,
             found: AtomicBool::new(false),
             deadline,
             timed_out: AtomicBool::new(false),
@@ -308,20 +279,23 @@ impl Bvh {
     }
 
     /// Like [`Bvh::self_pairs`] but stores no pair: counts the pairs for which `test`
-    /// returns true and sets `marks[f]` for every face `f` in one. Memory stays O(F)
-    /// however many pairs there are (a mesh of n coincident faces has n²/2).
+    /// returns true, and among them those whose faces have different `groups` (one
+    /// label per face: components, say; none counted without), and sets `marks[f]` for
+    /// every face `f` in one. Memory stays O(F) however many pairs there are (a mesh of
+    /// n coincident faces has n²/2).
     pub fn count_pairs<T>(
         &self,
         test: T,
         skip: Skip<'_>,
         marks: &[AtomicBool],
+        groups: Option<&[u32]>,
         deadline: &Deadline,
-    ) -> Result<u64, TimedOut>
+    ) -> Result<PairCount, TimedOut>
     where
         T: Fn(u32, u32) -> bool + Sync,
     {
         if self.nodes.is_empty() {
-            return Ok(0);
+            return Ok(PairCount::default());
         }
         let ctx = Traversal {
             nodes: &self.nodes,
@@ -330,16 +304,26 @@ impl Bvh {
             test: &test,
             first_only: false,
             marks: Some(marks),
+            groups,
             found: AtomicBool::new(false),
             deadline,
             timed_out: AtomicBool::new(false),
         };
-        let hits = ctx.self_node(0, PARALLEL_DEPTH).count;
+        let hits = ctx.self_node(0, PARALLEL_DEPTH);
         if ctx.timed_out.load(Ordering::Relaxed) {
             return Err(TimedOut);
         }
-        Ok(hits)
+        Ok(PairCount { pairs: hits.count, across_groups: hits.across_groups })
     }
+}
+
+/// What [`Bvh::count_pairs`] counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PairCount {
+    /// Pairs for which the test returned true.
+    pub pairs: u64,
+    /// Those of them whose faces have different group labels.
+    pub across_groups: u64,
 }
 
 /// What one traversal task found: the pairs (when collecting) and their number.
@@ -347,12 +331,14 @@ impl Bvh {
 struct Hits {
     pairs: Vec<[u32; 2]>,
     count: u64,
+    across_groups: u64,
 }
 
 impl Hits {
     fn extend(&mut self, other: Hits) {
         self.pairs.extend(other.pairs);
         self.count += other.count;
+        self.across_groups += other.across_groups;
     }
 }
 
@@ -389,13 +375,12 @@ fn radix_sort_codes(keys: &mut Vec<u64>) {
 /// Builds the subtree over the sorted `keys` into `nodes` (exactly `2·keys.len() − 1`
 /// of them, the subtree's root first; child indices are absolute, `base` being the
 /// index of `nodes[0]`) and returns its box.
-fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> (Aabb, u8) {
+fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> Aabb {
     if keys.len() == 1 {
         let f = keys[0] as u32;
-        let t = mesh.triangle(f as usize);
-        let (aabb, mask) = (Aabb::of_triangle(&t), orientation_mask(&t));
-        nodes[0] = Node { aabb, index: f, leaf: true, mask };
-        return (aabb, mask);
+        let aabb = Aabb::of_triangle(&mesh.triangle(f as usize));
+        nodes[0] = Node { aabb, index: f, leaf: true };
+        return aabb;
     }
     let mid = split(keys);
     let (root, rest) = nodes.split_at_mut(1);
@@ -412,9 +397,9 @@ fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> (Aabb, 
             build(mesh, &keys[mid..], right, right_base),
         )
     };
-    let (aabb, mask) = (a.0.merge(&b.0), a.1 & b.1);
-    root[0] = Node { aabb, index: right_base, leaf: false, mask };
-    (aabb, mask)
+    let aabb = a.merge(&b);
+    root[0] = Node { aabb, index: right_base, leaf: false };
+    aabb
 }
 
 /// Fills `shared` (parallel to `nodes`, the subtree at `nodes[0]`) with up to two
@@ -462,14 +447,12 @@ fn shared_vertices(
 const NO_VERTEX: u32 = u32::MAX;
 
 /// Recomputes the boxes of the subtree whose root is `nodes[0]` (`2n − 1` nodes).
-fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> (Aabb, u8) {
+fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> Aabb {
     let n = nodes[0];
     if n.leaf {
-        let t = mesh.triangle(n.index as usize);
-        let (aabb, mask) = (Aabb::of_triangle(&t), orientation_mask(&t));
+        let aabb = Aabb::of_triangle(&mesh.triangle(n.index as usize));
         nodes[0].aabb = aabb;
-        nodes[0].mask = mask;
-        return (aabb, mask);
+        return aabb;
     }
     let (root, rest) = nodes.split_at_mut(1);
     let (left, right) = rest.split_at_mut((n.index - base - 1) as usize);
@@ -478,9 +461,40 @@ fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> (Aabb, u8) {
     } else {
         (refit(mesh, left, base + 1), refit(mesh, right, n.index))
     };
-    root[0].aabb = a.0.merge(&b.0);
-    root[0].mask = a.1 & b.1;
-    (root[0].aabb, root[0].mask)
+    root[0].aabb = a.merge(&b);
+    root[0].aabb
+}
+
+/// [`Bvh::fold_nodes`] over the subtree whose root is `nodes[0]`, writing `out`
+/// (parallel to `nodes`; `base` is the id of `nodes[0]`).
+fn fold<V, L, M>(nodes: &[Node], out: &mut [V], base: u32, leaf: &L, merge: &M) -> V
+where
+    V: Copy + Send + Sync,
+    L: Fn(u32) -> V + Sync,
+    M: Fn(V, V) -> V + Sync,
+{
+    let n = nodes[0];
+    if n.leaf {
+        out[0] = leaf(n.index);
+        return out[0];
+    }
+    let split = (n.index - base) as usize;
+    let (root, rest) = out.split_at_mut(1);
+    let (left, right) = rest.split_at_mut(split - 1);
+    let (nodes_left, nodes_right) = (&nodes[1..split], &nodes[split..]);
+    let (a, b) = if nodes.len() > 2 * PARALLEL_BUILD {
+        rayon::join(
+            || fold(nodes_left, left, base + 1, leaf, merge),
+            || fold(nodes_right, right, n.index, leaf, merge),
+        )
+    } else {
+        (
+            fold(nodes_left, left, base + 1, leaf, merge),
+            fold(nodes_right, right, n.index, leaf, merge),
+        )
+    };
+    root[0] = merge(a, b);
+    root[0]
 }
 
 #[inline]
@@ -515,6 +529,8 @@ struct Traversal<'a, T> {
     first_only: bool,
     /// Counting mode: mark faces instead of storing pairs.
     marks: Option<&'a [AtomicBool]>,
+    /// Counting mode: a label per face; pairs across labels are counted apart.
+    groups: Option<&'a [u32]>,
     found: AtomicBool,
     deadline: &'a Deadline,
     timed_out: AtomicBool,
@@ -530,14 +546,14 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
     /// Whether node `id`'s own pairs are known not to intersect.
     #[inline]
     fn skipped(&self, id: usize) -> bool {
-        self.skip.subtrees.get(id).copied().unwrap_or(false) || self.apart(id, id)
+        self.skip.subtrees.get(id).copied().unwrap_or(false) || self.share_certified_vertex(id, id)
     }
 
     /// Whether every face below `a` and every face below `b` have a vertex in common
     /// whose star is certified: then no pair between them intersects.
     #[inline]
-    fn apart(&self, a: usize, b: usize) -> bool {
-        let Some(certified) = self.skip.vertex else {
+    fn share_certified_vertex(&self, a: usize, b: usize) -> bool {
+        let Some(certified) = self.skip.certified_vertex else {
             return false;
         };
         let (Some(x), Some(y)) = (self.shared.get(a), self.shared.get(b)) else {
@@ -576,7 +592,7 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
     /// Pairs between the subtrees of nodes `a` and `b`, forking while `depth` lasts.
     fn cross_par(&self, a: usize, b: usize, depth: u32) -> Hits {
         let (na, nb) = (self.nodes[a], self.nodes[b]);
-        if !na.aabb.overlaps(&nb.aabb) || self.apart(a, b) {
+        if !na.aabb.overlaps(&nb.aabb) || self.share_certified_vertex(a, b) {
             return Hits::default();
         }
         if depth == 0 || (na.leaf && nb.leaf) {
@@ -640,6 +656,9 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
                     }
                     None => out.pairs.push([f.min(g), f.max(g)]),
                 }
+                if let Some(groups) = self.groups {
+                    out.across_groups += (groups[f as usize] != groups[g as usize]) as u64;
+                }
                 out.count += 1;
                 if self.first_only {
                     self.found.store(true, Ordering::Relaxed);
@@ -654,7 +673,7 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
             }
             return;
         }
-        if self.stop() || self.apart(a, b) {
+        if self.stop() || self.share_certified_vertex(a, b) {
             return;
         }
         if self.descend_a(na, nb) {

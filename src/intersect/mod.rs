@@ -5,11 +5,17 @@
 //! the two faces share by index and decides only by the signs of exact orientation
 //! predicates. Two exact certificates keep most pairs away from it: BVH subtrees proven
 //! free of intersecting pairs ([`patch`]) are not traversed at all, and a pair that
-//! shares a vertex whose star is proven embedded ([`star`]) is not tested. Two entry
-//! points serve the two uses:
+//! shares a vertex whose star is proven embedded ([`star`]) is not tested. The topology
+//! both certificates need (vertex fans, face adjacency) comes from the mesh's
+//! [`Connectivity`], which `check` builds once for the statistics and hands on
+//! ([`SelfIntersector::with_connectivity`]). Three entry points serve the uses:
 //!
-//! * [`self_intersections`]: every intersecting pair, sorted — the report, the exports
-//!   and, later, the solid volume (which splits faces along each pair's segment);
+//! * [`SelfIntersector::count`]: the number of intersecting pairs, of faces in one and
+//!   of pairs between components, without storing the pairs — what the report shows
+//!   (`check`, and `flow` for its input and output);
+//! * [`SelfIntersector::all_pairs`] (or [`self_intersections`]): every intersecting
+//!   pair, sorted — the exports and, later, the solid volume (which splits faces along
+//!   each pair's segment);
 //! * [`SelfIntersector::any`]: stops at the first intersecting pair — the flow's
 //!   "is it embedded yet?" test after every step, on a mesh whose positions change and
 //!   whose faces do not, so the tree is built once and [refitted](SelfIntersector::refit).
@@ -24,9 +30,9 @@ use std::sync::atomic::AtomicBool;
 
 use crate::deadline::{Deadline, TimedOut};
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
+use crate::mesh::{Connectivity, TriMesh};
 
-pub use bvh::{Bvh, Skip};
+pub use bvh::{Bvh, PairCount, Skip};
 
 /// The exact self-intersection test of one mesh's faces, reusable while only the
 /// positions change.
@@ -35,18 +41,49 @@ pub struct SelfIntersector {
     bvh: Bvh,
     rings: star::Rings,
     patches: patch::Patches,
+    /// `#F`: the connected component of every face (to count pairs between them).
+    components: Vec<u32>,
 }
 
 impl SelfIntersector {
     /// Builds the broad phase for `mesh` (welded: distinct indices must have distinct
-    /// positions for the shared-vertex rules to hold).
+    /// positions for the shared-vertex rules to hold), and the mesh's connectivity
+    /// with it. Use [`SelfIntersector::with_connectivity`] when that exists already.
     pub fn new(mesh: &TriMesh) -> Self {
-        let (mut bvh, rings) = rayon::join(|| Bvh::new(mesh), || star::Rings::new(mesh));
+        let (bvh, (connectivity, rings)) = rayon::join(
+            || Bvh::new(mesh),
+            || {
+                let c = Connectivity::new(mesh);
+                let rings = star::Rings::new(mesh, &c);
+                (c, rings)
+            },
+        );
+        Self::with_rings(mesh, bvh, rings, &connectivity)
+    }
+
+    /// [`SelfIntersector::new`] with the `connectivity` of `mesh` already built
+    /// ([`Connectivity::new`]): `check` builds it once for the statistics and the
+    /// intersection test.
+    pub fn with_connectivity(mesh: &TriMesh, connectivity: &Connectivity) -> Self {
+        let (bvh, rings) = rayon::join(
+            || Bvh::new(mesh),
+            || star::Rings::new(mesh, connectivity),
+        );
+        Self::with_rings(mesh, bvh, rings, connectivity)
+    }
+
+    fn with_rings(
+        mesh: &TriMesh,
+        mut bvh: Bvh,
+        rings: star::Rings,
+        connectivity: &Connectivity,
+    ) -> Self {
         if rings.max_valence() > HIGH_VALENCE {
             bvh.record_shared_vertices(mesh);
         }
-        let patches = patch::Patches::new(mesh, &bvh, &rings);
-        SelfIntersector { bvh, rings, patches }
+        let patches = patch::Patches::new(&bvh, connectivity);
+        let components = connectivity.face_components.clone();
+        SelfIntersector { bvh, rings, patches, components }
     }
 
     /// Updates the broad phase to `mesh`'s current positions; `mesh` must have the faces
@@ -66,8 +103,8 @@ impl SelfIntersector {
     ) -> R {
         let subtrees = self.patches.certify(mesh, &self.bvh);
         let stars = self.rings.lazy(&mesh.positions);
-        let vertex = |v: u32| stars.get(v);
-        let skip = Skip { subtrees: &subtrees, vertex: Some(&vertex) };
+        let certified_vertex = |v: u32| stars.get(v);
+        let skip = Skip { subtrees: &subtrees, certified_vertex: Some(&certified_vertex) };
         query(skip, &|f, g| narrow(mesh, &stars, f, g))
     }
 
@@ -82,16 +119,23 @@ impl SelfIntersector {
         })
     }
 
-    /// How many pairs intersect and which faces are in one, without storing the pairs
-    /// (memory O(F) even for a mesh of n coincident faces, which has n²/2 pairs).
-    pub fn count(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<Counts, TimedOut> {
+    /// How many pairs intersect, how many of them lie in different components, and
+    /// which faces are in one, without storing the pairs (memory O(F) even for a mesh
+    /// of n coincident faces, which has n²/2 pairs). One traversal.
+    pub fn count(
+        &self,
+        mesh: &TriMesh,
+        deadline: &Deadline,
+    ) -> Result<SelfIntersectionCounts, TimedOut> {
         let marks: Vec<AtomicBool> =
             (0..mesh.faces.len()).map(|_| AtomicBool::new(false)).collect();
-        let pairs = self.with_certificates(mesh, |skip, test| {
-            self.bvh.count_pairs(test, skip, &marks, deadline)
+        let groups = (self.components.len() == mesh.faces.len()).then_some(&self.components);
+        let counted = self.with_certificates(mesh, |skip, test| {
+            self.bvh.count_pairs(test, skip, &marks, groups.map(|g| &g[..]), deadline)
         })?;
-        Ok(Counts {
-            pairs,
+        Ok(SelfIntersectionCounts {
+            pairs: counted.pairs,
+            between_components: counted.across_groups,
             intersecting: marks.into_iter().map(AtomicBool::into_inner).collect(),
         })
     }
@@ -125,14 +169,22 @@ fn narrow(mesh: &TriMesh, stars: &star::LazyCertificates, f: u32, g: u32) -> boo
 
 /// What [`SelfIntersector::count`] found.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Counts {
+pub struct SelfIntersectionCounts {
     /// Intersecting pairs.
     pub pairs: u64,
+    /// Intersecting pairs whose faces lie in different connected components
+    /// ([`Connectivity::face_components`]).
+    pub between_components: u64,
     /// For every face, whether it is in an intersecting pair.
     pub intersecting: Vec<bool>,
 }
 
-impl Counts {
+/// The former name of [`SelfIntersectionCounts`], kept while the exports move out of
+/// this module (issue #7); new code uses the new name.
+#[doc(hidden)]
+pub type Counts = SelfIntersectionCounts;
+
+impl SelfIntersectionCounts {
     /// The number of faces in some intersecting pair.
     pub fn faces(&self) -> usize {
         self.intersecting.iter().filter(|&&x| x).count()
@@ -175,7 +227,7 @@ const GREY: [u8; 3] = [180, 180, 180];
 /// Refuses to write over any of `inputs`.
 pub fn export(
     mesh: &TriMesh,
-    counts: &Counts,
+    counts: &SelfIntersectionCounts,
     pairs: Option<&[[u32; 2]]>,
     dir: &Path,
     relative: &Path,

@@ -6,39 +6,61 @@
 //! but the traversal still has to find them: igea's 1.69 M candidate pairs). A subtree of
 //! the Morton BVH is a compact piece of the surface; we prove it embedded as a whole.
 //!
+//! # Prior work
+//!
+//! This is the *normal cone and contour test* of Volino and Magnenat-Thalmann
+//! ("Efficient self-collision detection on smoothly discretized surface animations
+//! using geometrical shape regularity", Computer Graphics Forum 13(3), Eurographics
+//! 1994): a surface region whose normals all lie in one half-space (here: one
+//! coordinate direction, decided by exact signs instead of a cone of float normals)
+//! and whose contour does not self-intersect in the projection along it cannot
+//! self-intersect. Schvartzman, Pérez and Otaduy ("Star-contours for efficient
+//! hierarchical self-collision detection", ACM SIGGRAPH 2010) make the contour test
+//! cheap and exact in a hierarchy; our contour test is the projected boundary polygon's
+//! simplicity, checked with orientation signs.
+//!
 //! # The certificate
 //!
 //! Let `S` be a set of faces and `π` the projection dropping one coordinate axis.
 //! Suppose (1) every face of `S` projects with the same strict orientation `s`, and
 //! (2) the boundary chain `∂S` — the directed edges of `S`'s faces, where an edge used
 //! as `a → b` by one face of `S` and as `b → a` by another cancels — projects onto one
-//! simple closed polygon. For a point `q` of the plane off all projected edges, let
-//! `N(q)` be the number of faces of `S` whose projection contains `q`. Since boundary
-//! is linear, the winding number of `π(∂S)` around `q` is the sum of the faces' own
-//! windings, `s·N(q)`; around a simple polygon it is 0 or ±1, so `N(q) ≤ 1`: the
-//! projected faces never overlap. Two faces of `S` that met at a point `p` not shared
-//! by index would then need `π(p)` on both projections' boundaries; case by case
-//! (a vertex or an edge of each; an edge between two faces of `S` has one on each
-//! side, so it is covered on both) such a contact forces either an overlap somewhere
-//! near `π(p)`, or two boundary-polygon edges meeting away from their common vertex,
-//! or two distinct vertices at `p` (each face projects injectively, so its point above
-//! `π(p)` is its vertex); then a vertex off the boundary polygon has its faces all
-//! around it, overlapping the other's, and two on it make the polygon non-simple — all
-//! excluded. So no pair of `S` intersects in the sense of DESIGN.md (this holds even if
-//! moved positions make two vertices coincide). The certificate uses only orientation signs (orient2d) and
-//! exact coordinate comparisons; where it fails (folds, several boundary loops, a
-//! degenerate face) the subtree's children are tried, and pairs not covered by any
-//! certified subtree go through the usual star certificates and pairwise test.
+//! simple closed polygon `P`. Then no pair of `S` intersects in the sense of DESIGN.md:
 //!
-//! Condition (1) is a per-face bit mask kept in the BVH's nodes (AND-ed up the tree,
-//! recomputed by refit), so a subtree whose normals disagree is rejected for free;
-//! condition (2) needs the face adjacency, which is topology: it is built once per mesh
-//! ([`Patches::new`]) in the BVH's leaf order, so that "is the face across this edge
+//! 1. *Each face projects injectively*: by (1) its projection has non-zero area.
+//! 2. *The projections do not overlap.* For a point `q` of the plane off all projected
+//!    edges let `N(q)` be the number of faces of `S` whose projection contains `q`.
+//!    Boundary is linear, so the winding number of `π(∂S)` around `q` is the sum of the
+//!    faces' own windings, `s·N(q)`; around the simple polygon `P` it is 0 or ±1, so
+//!    `N(q) ≤ 1`.
+//! 3. *A contact projects to a contact.* If faces `f, g` of `S` met at a point `p` not
+//!    shared by index, `π(p)` would lie in both projections; by step 2 their interiors
+//!    do not overlap, so `π(p)` is on the boundary of both.
+//! 4. *Case by case, such a contact is excluded.* `π(p)` lies on a vertex or an edge of
+//!    each projected face. An edge between two faces of `S` has one on each side (both
+//!    orient like `s`), so a contact there would overlap the face across it — step 2.
+//!    What is left is contact of boundary edges of `P` away from their common vertex
+//!    (`P` would not be simple), or two distinct vertices above `π(p)` (by step 1 each
+//!    face's point above `π(p)` is its vertex): a vertex off `P` has its faces all
+//!    around it, overlapping the other's (step 2), and two on `P` make `P` non-simple.
+//! 5. Hence `f` and `g` meet only in what they share by index. This holds even if moved
+//!    positions make two vertices coincide (they would then both lie on `P`).
+//!
+//! The certificate uses only orientation signs (orient2d) and exact coordinate
+//! comparisons; where it fails (folds, several boundary loops, a degenerate face) the
+//! subtree's children are tried, and pairs not covered by any certified subtree go
+//! through the usual star certificates and pairwise test.
+//!
+//! Condition (1) is a per-face bit mask, AND-ed up the tree into an array indexed by
+//! BVH node ([`Bvh::fold_nodes`], recomputed at every query's positions), so a subtree
+//! whose normals disagree is rejected for free; condition (2) needs the face adjacency,
+//! which is topology: it is taken once per mesh from the [`Connectivity`] and renumbered
+//! into the BVH's leaf order ([`Patches::new`]), so that "is the face across this edge
 //! in the subtree" is one comparison.
 
 use super::bvh::Bvh;
-use super::star::Rings;
-use crate::mesh::TriMesh;
+use crate::geometry::intersection_test_segment_segment_2d;
+use crate::mesh::{Connectivity, TriMesh, NONE};
 use crate::predicates::{orient2d, project, projected_orientations, Axis, Orientation};
 
 /// Subtrees of fewer faces are not tried: their pairs are few and the star
@@ -69,30 +91,45 @@ pub struct Patches {
     /// Entry `3i + k`, for leaf position `i` (face `order[i]` = `(a, b, c)`): the leaf
     /// position of the face across edge `k` (`a → b`, `b → c`, `c → a`), or `u32::MAX`
     /// when the edge is not on exactly two faces with opposite directions
-    /// ([`Rings::adjacency`]).
+    /// ([`Connectivity::face_adjacency`]).
     adj: Vec<u32>,
 }
 
 impl Patches {
-    /// Adjacency of `mesh`'s faces in `bvh`'s leaf order, from the vertex fans of
-    /// `rings` (both built from `mesh`).
-    pub fn new(mesh: &TriMesh, bvh: &Bvh, rings: &Rings) -> Patches {
+    /// The face adjacency of `connectivity` renumbered into `bvh`'s leaf order (both
+    /// built from the same mesh).
+    pub fn new(bvh: &Bvh, connectivity: &Connectivity) -> Patches {
         let order = bvh.leaf_order();
+        let adjacency = &connectivity.face_adjacency;
+        if adjacency.len() != order.len() {
+            return Patches::default();
+        }
         let mut rank = vec![0u32; order.len()];
         for (i, &f) in order.iter().enumerate() {
             rank[f as usize] = i as u32;
         }
-        Patches { adj: rings.adjacency(&mesh.faces, &rank) }
+        let adj = order
+            .iter()
+            .flat_map(|&f| {
+                adjacency[f as usize].map(|g| if g == NONE { NONE } else { rank[g as usize] })
+            })
+            .collect();
+        Patches { adj }
     }
 
     /// One flag per BVH node: whether its subtree is certified free of intersecting
     /// pairs at `mesh`'s positions (the module docs). `bvh` must be built or refitted
     /// at these positions, from the mesh these patches were made for.
     pub fn certify(&self, mesh: &TriMesh, bvh: &Bvh) -> Vec<bool> {
-        if self.adj.len() != 3 * bvh.leaf_order().len() {
+        if self.adj.len() != 3 * bvh.leaf_order().len() || self.adj.is_empty() {
             return vec![false; bvh.node_count()];
         }
-        bvh.mark_subtrees(MIN_PATCH, |mask, lo, n| {
+        let masks = bvh.fold_nodes(
+            |f| orientation_mask(&mesh.triangle(f as usize)),
+            |a: u8, b: u8| a & b,
+        );
+        bvh.mark_subtrees(MIN_PATCH, |id, lo, n| {
+            let mask = masks[id];
             mask != 0
                 && n <= MAX_PATCH
                 && self.embedded(mesh, bvh.leaf_order(), mask, lo, n)
@@ -226,7 +263,7 @@ pub fn is_simple_polygon(pts: &[[f64; 2]]) -> bool {
             } else if i == (j + 1) % l {
                 folds_back(b, a, c)
             } else {
-                segments_meet(a, b, c, d)
+                intersection_test_segment_segment_2d(a, b, c, d)
             };
             if meet {
                 return false;
@@ -251,25 +288,6 @@ fn folds_back(p: &[f64; 2], q: &[f64; 2], r: &[f64; 2]) -> bool {
     } else {
         (p[1] > q[1]) == (r[1] > q[1])
     }
-}
-
-/// Whether the closed segments `ab` and `cd` share a point.
-fn segments_meet(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2], d: &[f64; 2]) -> bool {
-    let (o1, o2) = (orient2d(a, b, c), orient2d(a, b, d));
-    if o1 != Orientation::Zero && o1 == o2 {
-        return false;
-    }
-    let (o3, o4) = (orient2d(c, d, a), orient2d(c, d, b));
-    if o3 != Orientation::Zero && o3 == o4 {
-        return false;
-    }
-    if o1 == Orientation::Zero && o2 == Orientation::Zero {
-        // All four collinear: they meet iff their extents overlap on both axes.
-        return (0..2).all(|k| {
-            a[k].min(b[k]) <= c[k].max(d[k]) && c[k].min(d[k]) <= a[k].max(b[k])
-        });
-    }
-    true
 }
 
 #[cfg(test)]
@@ -306,8 +324,8 @@ mod tests {
     }
 
     fn root_certified(mesh: &TriMesh) -> bool {
-        let (bvh, rings) = (Bvh::new(mesh), Rings::new(mesh));
-        Patches::new(mesh, &bvh, &rings).certify(mesh, &bvh)[0]
+        let bvh = Bvh::new(mesh);
+        Patches::new(&bvh, &Connectivity::new(mesh)).certify(mesh, &bvh)[0]
     }
 
     #[test]

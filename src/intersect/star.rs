@@ -12,197 +12,93 @@
 //! comparison, so the certificate is exact; where it fails (folds, boundary or
 //! non-manifold vertices, degenerate faces), the pairs go to the exact pairwise test.
 //!
-//! The ring order is topology only, built once per mesh ([`Rings::new`]); the
+//! Prior work: this is Volino and Magnenat-Thalmann's normal cone and contour test
+//! ("Efficient self-collision detection on smoothly discretized surface animations
+//! using geometrical shape regularity", Eurographics 1994) applied to one vertex star,
+//! with the contour test made exact: a star whose faces all orient alike in one
+//! projection and whose ring (its contour) winds once is embedded. Schvartzman, Pérez
+//! and Otaduy ("Star-contours for efficient hierarchical self-collision detection",
+//! SIGGRAPH 2010) test a contour by its star-shapedness about a point; a vertex star's
+//! ring winding once around its centre with every face positive is exactly that
+//! (star-shaped about the vertex). [`patch`](super::patch) applies the same test to
+//! whole BVH subtrees.
+//!
+//! The ring order is topology only, built once per mesh from its [`Connectivity`] ([`Rings::new`]); the
 //! certificate depends on the positions and is recomputed per query ([`Rings::certify`]),
 //! which suits the flow (positions change every step, faces never).
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU8, Ordering};
 
-use crate::mesh::TriMesh;
+use crate::mesh::{Connectivity, TriMesh};
 use crate::predicates::{orient2d, project, Axis, Orientation};
 
 /// For every vertex whose incident faces form one closed, consistently oriented fan,
-/// its neighbours in fan order; for the others, their corners. Also gives the face
-/// adjacency ([`Rings::adjacency`]) that patch certificates need.
+/// its neighbours in fan order; for the others, their corners.
 #[derive(Clone, Debug, Default)]
 pub struct Rings {
     /// `ring[offset[v] .. offset[v + 1]]` are `v`'s neighbours `w_1 … w_k` with faces
     /// `(v, w_i, w_{i+1})` (cyclically) when `closed[v]`.
     offset: Vec<u32>,
     ring: Vec<u32>,
-    /// `face[offset[v] + i]` is the face `(v, w_i, w_{i+1})`, and `corner[offset[v] + i]`
-    /// the index of `v` in it.
-    face: Vec<u32>,
-    corner: Vec<u8>,
-    /// Whether `v` has such a fan. Without one, `ring` and `face` hold `v`'s corners
-    /// unordered: for face `(v, b, c)`, `b` and the face.
+    /// Whether `v` has such a fan. Without one, `ring` holds, for each of `v`'s faces
+    /// `(v, b, c)`, unordered, the vertex `b`.
     closed: Vec<bool>,
 }
 
 impl Rings {
-    /// The fans of `mesh`'s vertices (topology only).
-    pub fn new(mesh: &TriMesh) -> Rings {
+    /// The fans of `mesh`'s vertices (topology only), from the corners at each vertex
+    /// in `connectivity` (built from `mesh`).
+    pub fn new(mesh: &TriMesh, connectivity: &Connectivity) -> Rings {
         let nv = mesh.positions.len();
-        // Corners by vertex (a counting sort): at vertex `a` of face `(a, b, c)`, the
-        // directed ring edge `b → c`.
-        let mut start = vec![0u32; nv + 1];
-        for f in &mesh.faces {
-            for &v in f {
-                start[v as usize + 1] += 1;
-            }
-        }
-        for v in 0..nv {
-            start[v + 1] += start[v];
-        }
-        let mut fill = start.clone();
-        let mut edges = vec![(0u32, 0u32, 0u32, 0u8); start[nv] as usize];
-        for (fi, f) in mesh.faces.iter().enumerate() {
-            for k in 0..3 {
-                let slot = &mut fill[f[k] as usize];
-                edges[*slot as usize] =
-                    (f[(k + 1) % 3], f[(k + 2) % 3], fi as u32, k as u8);
-                *slot += 1;
-            }
-        }
-        drop(fill);
+        let start = &connectivity.vertex_corners_start;
+        let corners = &connectivity.vertex_corners;
         // Walk each vertex's ring edges into one cycle, in place: the ring has as many
         // entries as the vertex has corners, so it reuses the same offsets. Vertices go
         // in parallel chunks, each owning its slice of the array.
-        let mut ring = vec![0u32; edges.len()];
-        let mut face = vec![0u32; edges.len()];
-        let mut corner = vec![0u8; edges.len()];
+        let mut ring = vec![0u32; corners.len()];
         let mut closed = vec![false; nv];
         let chunk = nv.div_ceil(4 * rayon::current_num_threads()).max(1);
         let mut work = Vec::new();
-        let (mut rest, mut rest_face): (&mut [u32], &mut [u32]) = (&mut ring, &mut face);
-        let mut rest_corner: &mut [u8] = &mut corner;
+        let mut rest: &mut [u32] = &mut ring;
         let mut rest_closed: &mut [bool] = &mut closed;
         let mut v0 = 0;
         while v0 < nv {
             let v1 = (v0 + chunk).min(nv);
             let len = (start[v1] - start[v0]) as usize;
             let (head, tail) = rest.split_at_mut(len);
-            let (head_face, tail_face) = rest_face.split_at_mut(len);
-            let (head_corner, tail_corner) = rest_corner.split_at_mut(len);
             let (head_closed, tail_closed) = rest_closed.split_at_mut(v1 - v0);
-            work.push((v0, v1, head, (head_face, head_corner), head_closed));
-            (rest, rest_face, rest_corner, rest_closed) =
-                (tail, tail_face, tail_corner, tail_closed);
+            work.push((v0, v1, head, head_closed));
+            (rest, rest_closed) = (tail, tail_closed);
             v0 = v1;
         }
-        work.into_par_iter().for_each(
-            |(v0, v1, out, (out_face, out_corner), out_closed)| {
-                let base = start[v0] as usize;
-                for v in v0..v1 {
-                    let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
-                    let slot = &mut out[lo - base..hi - base];
-                    let slot_face = &mut out_face[lo - base..hi - base];
-                    let slot_corner = &mut out_corner[lo - base..hi - base];
-                    let corners = &edges[lo..hi];
-                    out_closed[v - v0] =
-                        fan_cycle(v as u32, corners, slot, slot_face, slot_corner);
-                    if !out_closed[v - v0] {
-                        for (i, &(b, _, f, k)) in corners.iter().enumerate() {
-                            (slot[i], slot_face[i], slot_corner[i]) = (b, f, k);
-                        }
+        work.into_par_iter().for_each(|(v0, v1, out, out_closed)| {
+            let base = start[v0] as usize;
+            // At vertex `a` of face `(a, b, c)`, the directed ring edge `b → c`.
+            let mut edges = Vec::new();
+            for v in v0..v1 {
+                let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
+                edges.clear();
+                edges.extend(corners[lo..hi].iter().map(|&h| {
+                    let (f, k) = ((h / 3) as usize, (h % 3) as usize);
+                    let t = mesh.faces[f];
+                    (t[(k + 1) % 3], t[(k + 2) % 3])
+                }));
+                let slot = &mut out[lo - base..hi - base];
+                out_closed[v - v0] = fan_cycle(v as u32, &edges, slot);
+                if !out_closed[v - v0] {
+                    for (s, &(b, _)) in slot.iter_mut().zip(&edges) {
+                        *s = b;
                     }
                 }
-            },
-        );
-        Rings { offset: start, ring, face, corner, closed }
+            }
+        });
+        Rings { offset: start.clone(), ring, closed }
     }
 
     /// The most faces at one vertex.
     pub fn max_valence(&self) -> usize {
         self.offset.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0)
-    }
-
-    /// The face adjacency of `faces` (the faces these rings were built from) with faces
-    /// renumbered by `rank` (a permutation): entry `3·rank[f] + k` is the rank of the
-    /// face across edge `k` of face `f` (`f[k] → f[k+1]`), when that edge lies on
-    /// exactly two faces, `f[k] → f[k+1]` on one and the reverse on the other;
-    /// `u32::MAX` otherwise.
-    pub fn adjacency(&self, faces: &[[u32; 3]], rank: &[u32]) -> Vec<u32> {
-        let nv = self.closed.len();
-        let adj: Vec<AtomicU32> =
-            (0..3 * faces.len()).map(|_| AtomicU32::new(u32::MAX)).collect();
-        let set = |f: u32, k: u8, g: u32| {
-            adj[3 * f as usize + k as usize].store(g, Ordering::Relaxed)
-        };
-        // Every entry has one writer: the fan of its edge's tail, else the fan of its
-        // head, else (neither has a fan: a boundary, say) the tail's corner count.
-        (0..nv).into_par_iter().with_min_len(1024).for_each(|v| {
-            let (lo, hi) = (self.offset[v] as usize, self.offset[v + 1] as usize);
-            if lo == hi {
-                return;
-            }
-            if self.closed[v] {
-                // Around `v`: face `F_i = (v, w_i, w_{i+1})` has `v → w_i`, and the face
-                // before it, `F_{i−1} = (v, w_{i−1}, w_i)`, has `w_i → v`.
-                let mut prev = hi - 1;
-                let mut prev_rank = rank[self.face[prev] as usize];
-                for s in lo..hi {
-                    let r = rank[self.face[s] as usize];
-                    set(r, self.corner[s], prev_rank);
-                    if !self.closed[self.ring[s] as usize] {
-                        set(prev_rank, (self.corner[prev] + 2) % 3, r);
-                    }
-                    (prev, prev_rank) = (s, r);
-                }
-                return;
-            }
-            // The vertex before `v` in each of its faces (`b` in a face with `b → v`).
-            let before = |t: usize| {
-                faces[self.face[t] as usize][(self.corner[t] as usize + 2) % 3]
-            };
-            // For a vertex of high valence, sorted copies replace the scans below.
-            let sorted = (hi - lo > SCAN_MAX).then(|| {
-                let mut after: Vec<u32> = self.ring[lo..hi].to_vec();
-                after.sort_unstable();
-                let mut prior: Vec<(u32, u32)> =
-                    (lo..hi).map(|t| (before(t), self.face[t])).collect();
-                prior.sort_unstable();
-                (after, prior)
-            });
-            for s in lo..hi {
-                let b = self.ring[s];
-                if self.closed[b as usize] {
-                    continue;
-                }
-                // Faces at `v` with `v → b` (`same`) and with `b → v` (`opposite`).
-                let (same, opposite, found) = match &sorted {
-                    Some((after, prior)) => {
-                        let same = after.partition_point(|&x| x <= b)
-                            - after.partition_point(|&x| x < b);
-                        let at = prior.partition_point(|&(x, _)| x < b);
-                        let opposite = prior.partition_point(|&(x, _)| x <= b) - at;
-                        (same, opposite, prior.get(at).map_or(0, |p| p.1))
-                    }
-                    None => {
-                        let (mut same, mut opposite, mut found) = (0, 0, 0);
-                        for t in lo..hi {
-                            if self.ring[t] == b {
-                                same += 1;
-                            }
-                            if before(t) == b {
-                                opposite += 1;
-                                found = self.face[t];
-                            }
-                        }
-                        (same, opposite, found)
-                    }
-                };
-                if same == 1 && opposite == 1 {
-                    set(
-                        rank[self.face[s] as usize],
-                        self.corner[s],
-                        rank[found as usize],
-                    );
-                }
-            }
-        });
-        adj.into_iter().map(AtomicU32::into_inner).collect()
     }
 
     /// The fan of `v`, if it has one.
@@ -272,15 +168,9 @@ impl LazyCertificates<'_> {
 /// Writes the neighbours of `v` in fan order into `cycle` (one per ring edge) and
 /// returns true, when its ring edges `b → c` chain into exactly one cycle through
 /// distinct vertices other than `v`.
-fn fan_cycle(
-    v: u32,
-    edges: &[(u32, u32, u32, u8)],
-    cycle: &mut [u32],
-    faces: &mut [u32],
-    corners: &mut [u8],
-) -> bool {
+fn fan_cycle(v: u32, edges: &[(u32, u32)], cycle: &mut [u32]) -> bool {
     let k = edges.len();
-    if k < 3 || edges.iter().any(|&(b, c, _, _)| b == v || c == v || b == c) {
+    if k < 3 || edges.iter().any(|&(b, c)| b == v || c == v || b == c) {
         return false;
     }
     // The ring edge leaving each vertex: a scan for ordinary valences, a sorted copy
@@ -296,7 +186,7 @@ fn fan_cycle(
             return false;
         }
     }
-    let leaving = |at: u32| -> Result<Option<(u32, u32, u32, u8)>, ()> {
+    let leaving = |at: u32| -> Result<Option<(u32, u32)>, ()> {
         if let Some(e) = &sorted {
             return Ok(e.binary_search_by_key(&at, |x| x.0).ok().map(|i| e[i]));
         }
@@ -320,10 +210,9 @@ fn fan_cycle(
         if i > 0 && at == first {
             return false;
         }
-        let Ok(Some((_, c, f, corner))) = leaving(at) else {
+        let Ok(Some((_, c))) = leaving(at) else {
             return false;
         };
-        (faces[i], corners[i]) = (f, corner);
         *slot = at;
         at = c;
     }
@@ -397,7 +286,7 @@ mod tests {
     use super::*;
 
     fn certify(m: &TriMesh) -> Vec<bool> {
-        Rings::new(m).certify(&m.positions)
+        Rings::new(m, &Connectivity::new(m)).certify(&m.positions)
     }
 
     /// A square pyramid's apex over a flat ring of 4, plus the base quad.

@@ -23,9 +23,10 @@
 //! [`PairTopology`] case, so that a later exact intersection-segment construction can
 //! follow the same case split.
 
+use crate::geometry::intersection_test_segment_segment_2d;
 use crate::predicates::{
-    needs_rescale, orient2d, orient2d_projected, orient3d_in_range, project, rescaled,
-    Axis, Orientation, PlaneSide,
+    is_degenerate_triangle, needs_rescale, orient2d, orient2d_projected,
+    orient3d_in_range, project, rescaled, Axis, Orientation, PlaneSide,
 };
 
 type Point = [f64; 3];
@@ -240,8 +241,8 @@ fn shared_vertex_intersect(pts: [&Point; 5]) -> bool {
     if od != Zero && oe != Zero && ob != Zero && oc != Zero {
         return oc == od;
     }
-    let f_flat = od == Zero && oe == Zero && collinear(a, b, c);
-    let g_flat = ob == Zero && oc == Zero && collinear(a, d, e);
+    let f_flat = od == Zero && oe == Zero && is_degenerate_triangle(a, b, c);
+    let g_flat = ob == Zero && oc == Zero && is_degenerate_triangle(a, d, e);
     match (f_flat, g_flat) {
         (false, false) => {
             segment_meets_triangle(b, c, [a, d, e], ob, oc)
@@ -439,7 +440,7 @@ enum Shape {
 }
 
 fn shape_of(t: &[Point; 3]) -> Shape {
-    if !collinear(&t[0], &t[1], &t[2]) {
+    if !is_degenerate_triangle(&t[0], &t[1], &t[2]) {
         return Shape::Triangle(*t);
     }
     // Along an axis where the corners are not all equal the (common) line is not
@@ -481,7 +482,7 @@ fn hulls_intersect(p: &[Point; 3], q: &[Point; 3]) -> bool {
         }
         (Shape::Segment(s0, s1), Shape::Point(x))
         | (Shape::Point(x), Shape::Segment(s0, s1)) => {
-            collinear(&s0, &s1, &x) && in_box(&x, &s0, &s1)
+            is_degenerate_triangle(&s0, &s1, &x) && in_box(&x, &s0, &s1)
         }
         (Shape::Point(x), Shape::Point(y)) => x == y,
     }
@@ -496,7 +497,7 @@ fn coplanar_triangles_intersect(t: &[Point; 3], u: &[Point; 3]) -> bool {
     let u2 = u.map(|x| project(&x, axis));
     for i in 0..3 {
         for j in 0..3 {
-            if segments_intersect_2d(&t2[i], &t2[(i + 1) % 3], &u2[j], &u2[(j + 1) % 3]) {
+            if intersection_test_segment_segment_2d(&t2[i], &t2[(i + 1) % 3], &u2[j], &u2[(j + 1) % 3]) {
                 return true;
             }
         }
@@ -525,7 +526,7 @@ fn segment_meets_triangle(
         return point_in_triangle(&s2, &tri)
             || point_in_triangle(&e2, &tri)
             || (0..3)
-                .any(|i| segments_intersect_2d(&s2, &e2, &tri[i], &tri[(i + 1) % 3]));
+                .any(|i| intersection_test_segment_segment_2d(&s2, &e2, &tri[i], &tri[(i + 1) % 3]));
     }
     // The line se crosses the plane at one point of the segment; it lies in the closed
     // triangle iff the line passes on the same side of (or through) all three edges.
@@ -552,7 +553,7 @@ fn segments_intersect(s: &Point, t: &Point, u: &Point, v: &Point) -> bool {
             || orient2d_projected(u, v, s, axis) != Zero
             || orient2d_projected(u, v, t, axis) != Zero;
         if nonflat {
-            return segments_intersect_2d(
+            return intersection_test_segment_segment_2d(
                 &project(s, axis),
                 &project(t, axis),
                 &project(u, axis),
@@ -561,22 +562,6 @@ fn segments_intersect(s: &Point, t: &Point, u: &Point, v: &Point) -> bool {
         }
     }
     boxes_overlap(s, t, u, v)
-}
-
-/// Closed 2-D segments `ab`, `cd`, each possibly a single point.
-fn segments_intersect_2d(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2], d: &[f64; 2]) -> bool {
-    let d1 = orient2d(a, b, c);
-    let d2 = orient2d(a, b, d);
-    let d3 = orient2d(c, d, a);
-    let d4 = orient2d(c, d, b);
-    if d1 == Zero && d2 == Zero && d3 == Zero && d4 == Zero {
-        // collinear (or points): the segments meet iff their boxes do
-        let ov = |k: usize| {
-            a[k].min(b[k]) <= c[k].max(d[k]) && c[k].min(d[k]) <= a[k].max(b[k])
-        };
-        return ov(0) && ov(1);
-    }
-    d1.as_i8() * d2.as_i8() <= 0 && d3.as_i8() * d4.as_i8() <= 0
 }
 
 /// Is 2-D point `x` in the closed proper triangle `t`?
@@ -590,11 +575,6 @@ fn point_in_triangle(x: &[f64; 2], t: &[[f64; 2]; 3]) -> bool {
 
 fn point_in_triangle_2d(x: &Point, t: &[Point; 3], axis: Axis) -> bool {
     point_in_triangle(&project(x, axis), &t.map(|p| project(&p, axis)))
-}
-
-/// Exactly collinear (or coincident) 3-D points: all three projected areas are zero.
-fn collinear(a: &Point, b: &Point, c: &Point) -> bool {
-    Axis::ALL.iter().all(|&k| orient2d_projected(a, b, c, k) == Zero)
 }
 
 /// A projection along which the proper triangle `abc` keeps non-zero area. Tries the
@@ -645,7 +625,7 @@ fn ray_in_wedge(a: &Point, r: &Point, d: &Point, e: &Point) -> bool {
 
 /// Are the rays `a→r` and `a→s` (`r, s ≠ a`) the same ray?
 fn same_ray(a: &Point, r: &Point, s: &Point) -> bool {
-    if !collinear(a, r, s) {
+    if !is_degenerate_triangle(a, r, s) {
         return false;
     }
     // Collinear: compare directions on an axis where r differs from a (then s does too).
@@ -1346,12 +1326,21 @@ mod tests {
         use super::*;
         use std::collections::HashMap;
 
-        pub fn meshes_dir() -> Option<std::path::PathBuf> {
+        /// `../shared/meshes`, or `None` after a loud note naming the missing folder
+        /// and `test`; panics instead when `CI=true` (CI has the folder, so a test
+        /// that would pass by skipping must fail there).
+        pub fn meshes_dir(test: &str) -> Option<std::path::PathBuf> {
             let d = std::path::PathBuf::from(concat!(
                 env!("CARGO_MANIFEST_DIR"),
                 "/../shared/meshes"
             ));
-            d.is_dir().then_some(d)
+            if d.is_dir() {
+                return Some(d);
+            }
+            let note = format!("{test}: SKIPPED, the folder {} is missing", d.display());
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "{note} (CI=true)");
+            eprintln!("note: {note}");
+            None
         }
 
         /// Corner positions of every triangle, as stored: binary STL as its f32 values,
@@ -1498,8 +1487,7 @@ mod tests {
     /// SOURCES.md: self-intersecting pairs (faces) of the small Thingi10K STL meshes.
     #[test]
     fn real_stl_meshes_match_sources() {
-        let Some(dir) = real::meshes_dir() else {
-            eprintln!("skipped: ../shared/meshes not found");
+        let Some(dir) = real::meshes_dir("real_stl_meshes_match_sources") else {
             return;
         };
         let expected = [
@@ -1518,11 +1506,10 @@ mod tests {
     }
 
     /// SOURCES.md: `vhacd_drum.off` 160 pairs (88 faces), `igltut_cow.off` 83 (81).
+    /// Runs in `cargo test` (the dev profile is optimized), on both meshes.
     #[test]
-    #[cfg_attr(debug_assertions, ignore = "slow in debug; run with --release")]
     fn real_off_meshes_match_sources() {
-        let Some(dir) = real::meshes_dir() else {
-            eprintln!("skipped: ../shared/meshes not found");
+        let Some(dir) = real::meshes_dir("real_off_meshes_match_sources") else {
             return;
         };
         for (name, pairs, faces) in
@@ -1542,7 +1529,7 @@ mod tests {
     #[test]
     #[ignore = "benchmark"]
     fn bench_igea_narrow_phase() {
-        let Some(dir) = real::meshes_dir() else {
+        let Some(dir) = real::meshes_dir("bench_igea_narrow_phase") else {
             return;
         };
         let bytes = std::fs::read(dir.join("c3d_igea.ply")).unwrap_or_default();

@@ -26,7 +26,8 @@ use std::io::Write;
 
 use tobj::{LoadError, LoadOptions};
 
-use super::text::{lines, parse_f64, show, tokens};
+use super::text::{lines, non_finite, parse_f64, show, tokens};
+use crate::geometry::is_finite_point;
 use crate::error::FormatError;
 use crate::mesh::TriMesh;
 
@@ -123,13 +124,8 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
     }
     let positions: Vec<[f64; 3]> =
         mesh.positions.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    if let Some(k) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-        let p = positions[k];
-        let bad = p.iter().copied().find(|c| !c.is_finite()).unwrap_or(f64::NAN);
-        let e = FormatError::invalid(format!(
-            "vertex {} has a non-finite coordinate ({bad})",
-            k + 1
-        ));
+    if let Some(k) = positions.iter().position(|p| !is_finite_point(p)) {
+        let e = non_finite(k + 1, positions[k]);
         return Err(match nth_line(bytes, b"v", k) {
             Some(no) => e.at_line(no),
             None => e,

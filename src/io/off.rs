@@ -140,7 +140,7 @@ fn read_body<'a>(
             })?;
             *c = parse_f64(tok, || format!("vertex {i}")).map_err(|e| e.at_line(no))?;
         }
-        if !p.iter().all(|c| c.is_finite()) {
+        if !crate::geometry::is_finite_point(&p) {
             return Err(non_finite(i, p).at_line(no));
         }
         positions.push(p);

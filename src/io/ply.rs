@@ -402,7 +402,7 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
             for k in 0..def.count {
                 let at = body.offset();
                 let Vertex(p) = body.record(&vparser, def, k)?;
-                if !p.iter().all(|c| c.is_finite()) {
+                if !crate::geometry::is_finite_point(&p) {
                     return Err(body.locate(non_finite(k, p), at));
                 }
                 positions.push(p);

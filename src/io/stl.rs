@@ -104,7 +104,7 @@ fn read_binary(bytes: &[u8], n: usize) -> Result<TriMesh, FormatError> {
                 let b = [rec[o], rec[o + 1], rec[o + 2], rec[o + 3]];
                 *out = f32::from_le_bytes(b) as f64;
             }
-            if !p.iter().all(|c| c.is_finite()) {
+            if !crate::geometry::is_finite_point(&p) {
                 let offset = HEADER + RECORD * t + base;
                 return Err(non_finite(3 * t + k, p).at_offset(offset as u64));
             }
@@ -232,7 +232,7 @@ fn read_ascii(bytes: &[u8]) -> Result<TriMesh, FormatError> {
             let vline = t.line;
             let what = || format!("vertex {} of facet {facet}", k + 1);
             let p = [t.number(what)?, t.number(what)?, t.number(what)?];
-            if !p.iter().all(|c| c.is_finite()) {
+            if !crate::geometry::is_finite_point(&p) {
                 return Err(non_finite(positions.len(), p).at_line(vline));
             }
             positions.push(p);

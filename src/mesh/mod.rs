@@ -2,14 +2,19 @@
 //!
 //! A [`TriMesh`] is `#V×3` f64 positions and `#F×3` u32 corner indices, exactly as a
 //! reader produced it (a "soup" for STL). [`weld`] merges bit-identical positions,
-//! and [`stats`] describes the welded mesh as DESIGN.md's `MeshStats`.
+//! [`Connectivity`] holds the welded mesh's edges, adjacency, components and fans (built
+//! once, shared by the statistics and the self-intersection test), and [`mesh_stats`]
+//! describes the welded mesh ([`MeshStats`]; the report's type is made from it).
+//! [`families`] generates the small meshes that tests loop over.
 
+mod connectivity;
+pub mod families;
 mod stats;
 mod weld;
 
-pub use stats::{mesh_stats, Topology};
+pub use connectivity::{Connectivity, Topology, NONE};
+pub use stats::{mesh_stats, MeshStats};
 pub use weld::{weld, Welded};
-
 /// A triangle mesh: `#V×3` positions and `#F×3` faces indexing into them.
 ///
 /// Faces are counter-clockwise seen from outside for an outward-oriented mesh (the

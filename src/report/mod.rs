@@ -6,6 +6,8 @@
 //! Timing fields are `None` under `--no-timings` and then left out, which makes reports
 //! byte-identical from run to run and for any `--jobs`.
 
+mod mesh_stats;
+
 use serde::Serialize;
 
 use crate::error::{Error, ErrorKind};
@@ -168,6 +170,8 @@ pub struct SelfIntersections {
     pub pairs: usize,
     /// Distinct faces in some intersecting pair.
     pub faces: usize,
+    /// Intersecting pairs whose faces lie in different connected components.
+    pub between_components: usize,
 }
 
 /// DESIGN.md `MeshStats`: everything is computed on the exactly welded mesh whose
