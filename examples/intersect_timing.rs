@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use meshfix::deadline::Deadline;
 use meshfix::intersect::{Bvh, SelfIntersector, Skip};
-use meshfix::mesh::Connectivity;
 use meshfix::mesh::weld;
+use meshfix::mesh::Connectivity;
 
 fn median(mut xs: Vec<f64>) -> f64 {
     xs.sort_by(f64::total_cmp);
@@ -61,7 +61,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         time(runs, || meshfix::intersect::patch::Patches::new(&bvh, &connectivity));
     let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh));
     let (broad_skip_s, _) = time(runs, || {
-        bvh.self_pairs(|_, _| false, Skip { subtrees: &skip, certified_vertex: None }, false, &none)
+        bvh.self_pairs(
+            |_, _| false,
+            Skip { subtrees: &skip, certified_vertex: None },
+            false,
+            &none,
+        )
     });
     let candidates_outside_patches = count(&skip)?;
     let (certify_s, certified) = time(runs, || rings.certify(&mesh.positions));

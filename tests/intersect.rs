@@ -399,15 +399,25 @@ fn every_family_matches_brute_force_and_counts_agree() {
             .collect();
         back.sort_unstable();
         assert_eq!(back, want, "{name}: face order and rotation");
-        let flagged = families::self_intersecting().iter().any(|(n, _)| *n == name);
-        assert_eq!(!want.is_empty(), flagged, "{name}: intersecting iff in that family");
+    }
+    for (name, mesh) in families::self_intersecting() {
+        assert!(!pairs(&mesh).is_empty(), "{name}");
+    }
+    let embedded = [
+        families::closed_manifold(),
+        families::with_boundary(),
+        families::non_manifold(),
+    ];
+    for (name, mesh) in embedded.concat() {
+        assert!(pairs(&mesh).is_empty(), "{name}");
     }
 }
 
 #[test]
 fn between_components_counts_interpenetrating_parts_only() {
     use meshfix::mesh::families;
-    let count = |m: &TriMesh| SelfIntersector::new(m).count(m, &Deadline::none()).unwrap();
+    let count =
+        |m: &TriMesh| SelfIntersector::new(m).count(m, &Deadline::none()).unwrap();
     // Two interpenetrating cubes: every pair is between the two components.
     let c = count(&families::interpenetrating_cubes());
     assert!(c.pairs > 0);

@@ -543,10 +543,26 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
             || self.timed_out.load(Ordering::Relaxed)
     }
 
+    /// Polls the deadline (at the start of every sequential task: a traversal split
+    /// into many tasks of fewer than [`DEADLINE_EVERY`] leaf pairs would otherwise
+    /// never poll it) and records the time-out.
+    #[inline]
+    fn expired(&self) -> bool {
+        if self.timed_out.load(Ordering::Relaxed) {
+            return true;
+        }
+        let expired = self.deadline.expired();
+        if expired {
+            self.timed_out.store(true, Ordering::Relaxed);
+        }
+        expired
+    }
+
     /// Whether node `id`'s own pairs are known not to intersect.
     #[inline]
     fn skipped(&self, id: usize) -> bool {
-        self.skip.subtrees.get(id).copied().unwrap_or(false) || self.share_certified_vertex(id, id)
+        self.skip.subtrees.get(id).copied().unwrap_or(false)
+            || self.share_certified_vertex(id, id)
     }
 
     /// Whether every face below `a` and every face below `b` have a vertex in common
@@ -570,6 +586,9 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         }
         if depth == 0 || n.leaf {
             let mut out = Hits::default();
+            if self.expired() {
+                return out;
+            }
             let mut budget = DEADLINE_EVERY;
             self.self_seq(id, &mut out, &mut budget);
             return out;
@@ -597,6 +616,9 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         }
         if depth == 0 || (na.leaf && nb.leaf) {
             let mut out = Hits::default();
+            if self.expired() {
+                return out;
+            }
             let mut budget = DEADLINE_EVERY;
             self.cross_seq(a, b, &mut out, &mut budget);
             return out;
@@ -657,7 +679,8 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
                     None => out.pairs.push([f.min(g), f.max(g)]),
                 }
                 if let Some(groups) = self.groups {
-                    out.across_groups += (groups[f as usize] != groups[g as usize]) as u64;
+                    out.across_groups +=
+                        (groups[f as usize] != groups[g as usize]) as u64;
                 }
                 out.count += 1;
                 if self.first_only {

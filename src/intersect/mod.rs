@@ -65,10 +65,8 @@ impl SelfIntersector {
     /// ([`Connectivity::new`]): `check` builds it once for the statistics and the
     /// intersection test.
     pub fn with_connectivity(mesh: &TriMesh, connectivity: &Connectivity) -> Self {
-        let (bvh, rings) = rayon::join(
-            || Bvh::new(mesh),
-            || star::Rings::new(mesh, connectivity),
-        );
+        let (bvh, rings) =
+            rayon::join(|| Bvh::new(mesh), || star::Rings::new(mesh, connectivity));
         Self::with_rings(mesh, bvh, rings, connectivity)
     }
 
@@ -104,7 +102,8 @@ impl SelfIntersector {
         let subtrees = self.patches.certify(mesh, &self.bvh);
         let stars = self.rings.lazy(&mesh.positions);
         let certified_vertex = |v: u32| stars.get(v);
-        let skip = Skip { subtrees: &subtrees, certified_vertex: Some(&certified_vertex) };
+        let skip =
+            Skip { subtrees: &subtrees, certified_vertex: Some(&certified_vertex) };
         query(skip, &|f, g| narrow(mesh, &stars, f, g))
     }
 
@@ -129,7 +128,8 @@ impl SelfIntersector {
     ) -> Result<SelfIntersectionCounts, TimedOut> {
         let marks: Vec<AtomicBool> =
             (0..mesh.faces.len()).map(|_| AtomicBool::new(false)).collect();
-        let groups = (self.components.len() == mesh.faces.len()).then_some(&self.components);
+        let groups =
+            (self.components.len() == mesh.faces.len()).then_some(&self.components);
         let counted = self.with_certificates(mesh, |skip, test| {
             self.bvh.count_pairs(test, skip, &marks, groups.map(|g| &g[..]), deadline)
         })?;

@@ -111,7 +111,8 @@ impl Patches {
         let adj = order
             .iter()
             .flat_map(|&f| {
-                adjacency[f as usize].map(|g| if g == NONE { NONE } else { rank[g as usize] })
+                adjacency[f as usize]
+                    .map(|g| if g == NONE { NONE } else { rank[g as usize] })
             })
             .collect();
         Patches { adj }

@@ -497,7 +497,12 @@ fn coplanar_triangles_intersect(t: &[Point; 3], u: &[Point; 3]) -> bool {
     let u2 = u.map(|x| project(&x, axis));
     for i in 0..3 {
         for j in 0..3 {
-            if intersection_test_segment_segment_2d(&t2[i], &t2[(i + 1) % 3], &u2[j], &u2[(j + 1) % 3]) {
+            if intersection_test_segment_segment_2d(
+                &t2[i],
+                &t2[(i + 1) % 3],
+                &u2[j],
+                &u2[(j + 1) % 3],
+            ) {
                 return true;
             }
         }
@@ -525,8 +530,9 @@ fn segment_meets_triangle(
         let (s2, e2) = (project(s, axis), project(e, axis));
         return point_in_triangle(&s2, &tri)
             || point_in_triangle(&e2, &tri)
-            || (0..3)
-                .any(|i| intersection_test_segment_segment_2d(&s2, &e2, &tri[i], &tri[(i + 1) % 3]));
+            || (0..3).any(|i| {
+                intersection_test_segment_segment_2d(&s2, &e2, &tri[i], &tri[(i + 1) % 3])
+            });
     }
     // The line se crosses the plane at one point of the segment; it lies in the closed
     // triangle iff the line passes on the same side of (or through) all three edges.

@@ -27,8 +27,8 @@ use std::io::Write;
 use tobj::{LoadError, LoadOptions};
 
 use super::text::{lines, non_finite, parse_f64, show, tokens};
-use crate::geometry::is_finite_point;
 use crate::error::FormatError;
+use crate::geometry::is_finite_point;
 use crate::mesh::TriMesh;
 
 /// The first token of `line`.

@@ -228,7 +228,8 @@ impl Connectivity {
                 edges.push([u, v]);
                 edge_sides_start.push(bucket_start + i as u32);
                 for s in edge {
-                    face_edges[(s.half_edge / 3) as usize][(s.half_edge % 3) as usize] = e;
+                    face_edges[(s.half_edge / 3) as usize][(s.half_edge % 3) as usize] =
+                        e;
                 }
                 let forward = edge.iter().filter(|s| s.forward).count();
                 unbalanced |= 2 * forward != edge.len();
@@ -373,8 +374,8 @@ impl Connectivity {
     /// The corners (`3f + k`) at vertex `v`, in increasing order.
     #[inline]
     pub fn corners_of_vertex(&self, v: usize) -> &[u32] {
-        &self.vertex_corners
-            [self.vertex_corners_start[v] as usize..self.vertex_corners_start[v + 1] as usize]
+        &self.vertex_corners[self.vertex_corners_start[v] as usize
+            ..self.vertex_corners_start[v + 1] as usize]
     }
 
     /// The number of vertices these arrays were built for (`#V`).
@@ -417,10 +418,9 @@ fn duplicates_at_edge(
         if home != (u, v) || edge[..k].iter().any(|t| t.half_edge / 3 == f) {
             continue;
         }
-        if edge
-            .iter()
-            .any(|t| t.half_edge / 3 < f && sorted(faces[(t.half_edge / 3) as usize]) == key)
-        {
+        if edge.iter().any(|t| {
+            t.half_edge / 3 < f && sorted(faces[(t.half_edge / 3) as usize]) == key
+        }) {
             out.push(f);
         }
     }

@@ -30,7 +30,13 @@ pub fn with_boundary() -> Vec<Named> {
     vec![
         ("open_box", open_box),
         ("grid_5_4", grid(5, 4)),
-        ("triangle", TriMesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]])),
+        (
+            "triangle",
+            TriMesh::new(
+                vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                vec![[0, 1, 2]],
+            ),
+        ),
     ]
 }
 
@@ -103,16 +109,23 @@ pub fn all() -> Vec<Named> {
 pub fn tetrahedron() -> TriMesh {
     TriMesh::new(
         vec![[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]],
-        vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
     )
 }
 
 /// The unit cube `[0, 1]³` (8 vertices, 12 faces; vertex `i` at the bits of `i`).
 pub fn cube() -> TriMesh {
     let p = (0..8).map(|i| [(i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64]);
-    let quads =
-        [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let faces =
+        quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
     TriMesh::new(p.collect(), faces)
 }
 
@@ -230,7 +243,8 @@ pub fn grid(n: u32, m: u32) -> TriMesh {
 pub fn translated_union(a: &TriMesh, b: &TriMesh, t: [f64; 3]) -> TriMesh {
     let mut m = a.clone();
     let n = a.positions.len() as u32;
-    m.positions.extend(b.positions.iter().map(|p| [p[0] + t[0], p[1] + t[1], p[2] + t[2]]));
+    m.positions
+        .extend(b.positions.iter().map(|p| [p[0] + t[0], p[1] + t[1], p[2] + t[2]]));
     m.faces.extend(b.faces.iter().map(|f| [f[0] + n, f[1] + n, f[2] + n]));
     m
 }

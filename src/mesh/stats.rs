@@ -139,9 +139,9 @@ pub fn mesh_stats(welded: &Welded, connectivity: &Connectivity) -> MeshStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::TriMesh;
     use crate::mesh::families::{self, cube};
     use crate::mesh::weld;
+    use crate::mesh::TriMesh;
 
     fn stats(m: &TriMesh) -> MeshStats {
         let w = weld(m);
