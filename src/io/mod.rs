@@ -4,7 +4,7 @@
 //! has it (polygons fan-triangulated, no welding), or a [`FormatError`] with the line
 //! or byte offset. Readers never open another file (OBJ `mtllib` is refused), never
 //! allocate more than the remaining bytes can hold, and never panic on bad input.
-//! Writers go through [`write`], which writes a temporary file beside the target and
+//! Writers go through [`write()`], which writes a temporary file beside the target and
 //! renames it into place, so an interrupted run never leaves a half-written mesh.
 
 mod atomic;
