@@ -3,11 +3,15 @@
 //! The data flows one way (see `DESIGN.md`):
 //!
 //! ```text
-//! io (read) → mesh (weld, topology, stats) → intersect (BVH + exact tri-tri)
-//!           → flow → volume → io (write)
+//! io (read) → mesh (weld, connectivity, stats) → intersect (BVH + exact tri-tri)
+//!           → volume (winding numbers) → flow (cMCF) → io (write)
 //! config (validated) → pipeline: files → rayon → commands (check | …) → FileReport
 //!                    → report (serde) → report::export (JSON, JSONL, …)
 //! ```
+//!
+//! [`geometry`] and [`predicates`] are the primitives every stage shares: float
+//! vector arithmetic and boxes, and the exact orientation signs with the queries built
+//! on them.
 //!
 //! The library never depends on clap or indicatif; the `meshfix` binary (feature
 //! `cli`, on by default) is a thin layer over [`config`] and [`pipeline`].
@@ -20,6 +24,7 @@ pub mod commands;
 pub mod config;
 pub mod deadline;
 pub mod error;
+pub mod geometry;
 pub mod intersect;
 pub mod io;
 pub mod mesh;

@@ -473,8 +473,11 @@ mod tests {
         assert!(config.fail_on.triggered_by(&r));
         let mut repaired = r.clone();
         let mut out = input.clone();
-        out.self_intersections =
-            Some(crate::report::SelfIntersections { pairs: 0, faces: 0 });
+        out.self_intersections = Some(crate::report::SelfIntersections {
+            pairs: 0,
+            faces: 0,
+            between_components: 0,
+        });
         repaired.output = Some(crate::report::OutputStats {
             path: "out.ply".into(),
             format: "ply".into(),

@@ -9,8 +9,8 @@ use crate::config::CheckConfig;
 use crate::error::Result;
 use crate::intersect;
 use crate::io::{self, export};
-use crate::mesh::{mesh_stats, weld};
-use crate::report::{ErrorReport, SelfIntersections, Timings};
+use crate::mesh::{mesh_stats, weld, Connectivity};
+use crate::report::{ErrorReport, MeshStats, SelfIntersections, Timings};
 
 /// The `check` step.
 #[derive(Clone, Debug)]
@@ -36,19 +36,24 @@ impl Step for Check {
         let t = Instant::now();
         let welded = weld(&raw);
         drop(raw);
-        let mut stats = mesh_stats(&welded);
+        let connectivity = Connectivity::new(&welded.mesh);
+        let mut stats = MeshStats::from(mesh_stats(&welded, &connectivity));
         timings.stats = Some(t.elapsed().as_secs_f64());
         ctx.check()?;
 
         let mut outcome = FileOutcome::default();
         if self.config.self_intersections {
             let t = Instant::now();
-            let si = intersect::SelfIntersector::new(&welded.mesh);
+            let si = intersect::SelfIntersector::with_connectivity(
+                &welded.mesh,
+                &connectivity,
+            );
             let counts =
                 si.count(&welded.mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?;
             stats.self_intersections = Some(SelfIntersections {
                 pairs: counts.pairs as usize,
                 faces: counts.faces(),
+                between_components: counts.between_components as usize,
             });
             timings.self_intersections = Some(t.elapsed().as_secs_f64());
             if let (Some(dir), true) =

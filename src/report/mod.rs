@@ -7,6 +7,7 @@
 //! byte-identical from run to run and for any `--jobs`.
 
 pub mod export;
+mod mesh_stats;
 
 use std::collections::BTreeMap;
 
@@ -203,6 +204,8 @@ pub struct SelfIntersections {
     pub pairs: usize,
     /// Distinct faces in some intersecting pair.
     pub faces: usize,
+    /// Intersecting pairs whose faces lie in different connected components.
+    pub between_components: usize,
 }
 
 /// DESIGN.md `MeshStats`: everything is computed on the exactly welded mesh whose
