@@ -17,6 +17,7 @@
 
 pub mod deadline;
 pub mod error;
+pub mod flow;
 pub mod intersect;
 pub mod io;
 pub mod mesh;

@@ -1,0 +1,537 @@
+//! The flow loop (DESIGN.md "cMCF"; gptoolbox `conformalized_mean_curvature_flow.m`).
+//!
+//! 1. [`clean`] the welded input; normalize it to unit area, centred at its
+//!    area-weighted centroid (the [`Frame`]).
+//! 2. With `until_embedded`, test the cleaned input exactly: embedded → zero
+//!    iterations, positions unchanged ([`StopReason::AlreadyEmbedded`]).
+//! 3. Build `L0` once from the normalized input ([`stiffness_matrix`]); the solver's
+//!    symbolic analysis once.
+//! 4. Each step: `M_t` from the current unit-area iterate `U_t` ([`mass_matrix`]);
+//!    solve `(M_t − h·L0) U_{t+1} = M_t U_t`; recentre and rescale to unit area; check
+//!    for collapse; map to the input frame and test with the one [`SelfIntersector`]
+//!    (refitted, early exit). At checkpoints (iterations 4, 8, 16, …) while
+//!    intersecting, all pairs are listed to tell [`StopReason::BetweenComponents`] and
+//!    [`StopReason::Stalled`].
+//! 5. With `refine = K`, the embedding step is bisected K times for the least step
+//!    length from the last intersecting iterate that still embeds (embedding need not
+//!    be monotone in the step length: this finds *a* transition point, the smallest
+//!    embedded length among those tried).
+//!
+//! `Method::Mcf` rebuilds `L` from `U_t` every step (and refactorizes).
+//! [`Laplacian::Auto`] runs its variants in turn from the input (see there).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::clean::clean;
+use super::components::face_components;
+use super::mass::{cross, mass_matrix};
+use super::normalize::{signed_volume, Frame};
+use super::pattern::{Pattern, SparseSym};
+use super::solve::{Solver, SolverKind};
+use super::stiffness::stiffness_matrix;
+use super::{
+    Attempt, FlowError, FlowObserver, FlowOutcome, FlowParams, HistoryEntry, Laplacian,
+    Method, PhaseTimings, StopReason,
+};
+use crate::deadline::Deadline;
+use crate::intersect::SelfIntersector;
+use crate::mesh::TriMesh;
+use crate::predicates::is_degenerate_triangle;
+
+/// A component whose share of the total area falls below this fraction of its share
+/// in the input has collapsed.
+pub const COLLAPSE_SHARE: f64 = 1e-12;
+
+/// Faces whose normalized area is below `TINY_FACE / #F` are checked exactly for
+/// degeneracy (the float area of an exactly degenerate face is rounding noise).
+const TINY_FACE: f64 = 1e-12;
+
+/// Runs the flow on the welded `mesh` (see the module docs and [`FlowParams`]).
+///
+/// Errors only when the flow cannot start ([`FlowError`]); every failure during the
+/// flow is a [`StopReason`] with the last finite iterate.
+pub fn cmcf(
+    mesh: &TriMesh,
+    params: &FlowParams,
+    deadline: &Deadline,
+    observer: &mut dyn FlowObserver,
+) -> Result<FlowOutcome, FlowError> {
+    if !(params.time_step > 0.0 && params.time_step.is_finite()) {
+        return Err(FlowError::InvalidParams(format!(
+            "time_step must be finite and > 0, got {}",
+            params.time_step
+        )));
+    }
+    if !(params.tolerance >= 0.0) {
+        return Err(FlowError::InvalidParams(format!(
+            "tolerance must be >= 0, got {}",
+            params.tolerance
+        )));
+    }
+    let start = Instant::now();
+    if let Some(v) = mesh.positions.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
+        return Err(FlowError::NonFinite(v as u32));
+    }
+    let cleaned = clean(mesh)?;
+    if cleaned.mesh.faces.is_empty() {
+        return Err(FlowError::Empty);
+    }
+    let work = cleaned.mesh;
+    let frame = Frame::of(&work.positions, &work.faces).ok_or_else(|| {
+        FlowError::ZeroArea(super::normalize::area_centroid(&work.positions, &work.faces).0)
+    })?;
+    let pattern = Arc::new(Pattern::new(work.positions.len(), &work.faces));
+    let (components, n_components) = face_components(&work.faces);
+    let mut timings = PhaseTimings { clean: start.elapsed().as_secs_f64(), ..Default::default() };
+
+    let input_area = frame.scale * frame.scale;
+    let input_volume = signed_volume(&work.positions, &work.faces);
+    let mut outcome = FlowOutcome {
+        positions: work.positions.clone(),
+        faces: work.faces.clone(),
+        vertex_map: cleaned.vertex_map,
+        repairs: cleaned.repairs,
+        laplacian: first_variant(params.laplacian),
+        attempts: Vec::new(),
+        iterations: 0,
+        flow_time: 0.0,
+        time_step: params.time_step,
+        stop_reason: StopReason::MaxIters,
+        embedded: None,
+        history: vec![HistoryEntry {
+            iteration: 0,
+            flow_time: 0.0,
+            intersecting: None,
+            area: input_area,
+            signed_volume: input_volume,
+        }],
+        final_delta: 0.0,
+        timings: PhaseTimings::default(),
+    };
+
+    let mut intersector = None;
+    if params.until_embedded {
+        let t = Instant::now();
+        let si = SelfIntersector::new(&work);
+        let hit = si.any(&work, deadline);
+        timings.self_intersections += t.elapsed().as_secs_f64();
+        match hit {
+            Err(_) => {
+                outcome.stop_reason = StopReason::Timeout;
+                outcome.timings = timings;
+                return Ok(outcome);
+            }
+            Ok(false) => {
+                outcome.stop_reason = StopReason::AlreadyEmbedded;
+                outcome.embedded = Some(true);
+                outcome.history[0].intersecting = Some(false);
+                outcome.timings = timings;
+                return Ok(outcome);
+            }
+            Ok(true) => outcome.history[0].intersecting = Some(true),
+        }
+        intersector = Some(si);
+    }
+
+    let sequence: Vec<Laplacian> = match params.laplacian {
+        Laplacian::Auto if params.until_embedded => Laplacian::AUTO_SEQUENCE.to_vec(),
+        l => vec![first_variant(l)],
+    };
+    let ctx = Context {
+        work: &work,
+        frame,
+        pattern: &pattern,
+        components: &components,
+        n_components,
+        params,
+        deadline,
+    };
+    for (i, &laplacian) in sequence.iter().enumerate() {
+        let run = ctx.attempt(laplacian, intersector.as_mut(), observer, &mut timings);
+        outcome.attempts.push(Attempt {
+            laplacian,
+            iterations: run.iterations,
+            stop_reason: run.stop_reason,
+        });
+        let last = i + 1 == sequence.len()
+            || run.embedded == Some(true)
+            || matches!(run.stop_reason, StopReason::Timeout | StopReason::BetweenComponents);
+        if last {
+            outcome.laplacian = laplacian;
+            outcome.positions = match &run.positions {
+                Some(u) => {
+                    let mut out = Vec::new();
+                    frame.to_input(u, &mut out);
+                    out
+                }
+                None => work.positions.clone(),
+            };
+            outcome.iterations = run.iterations;
+            outcome.flow_time = run.flow_time;
+            outcome.stop_reason = run.stop_reason;
+            outcome.embedded = run.embedded;
+            let mut history = vec![outcome.history[0].clone()];
+            history.extend(run.history);
+            outcome.history = history;
+            outcome.final_delta = run.final_delta;
+            break;
+        }
+    }
+    outcome.timings = timings;
+    Ok(outcome)
+}
+
+/// `Auto`'s first variant, or `l`.
+fn first_variant(l: Laplacian) -> Laplacian {
+    match l {
+        Laplacian::Auto => Laplacian::AUTO_SEQUENCE[0],
+        l => l,
+    }
+}
+
+/// What one attempt produced.
+struct Run {
+    /// The final iterate, normalized frame; `None`: the cleaned input unchanged.
+    positions: Option<Vec<[f64; 3]>>,
+    iterations: u32,
+    flow_time: f64,
+    stop_reason: StopReason,
+    embedded: Option<bool>,
+    /// Rows 1.. (row 0 is the input's, shared by every attempt).
+    history: Vec<HistoryEntry>,
+    final_delta: f64,
+}
+
+/// What every attempt shares.
+struct Context<'a> {
+    /// The cleaned input, input frame.
+    work: &'a TriMesh,
+    frame: Frame,
+    pattern: &'a Arc<Pattern>,
+    components: &'a [u32],
+    n_components: usize,
+    params: &'a FlowParams,
+    deadline: &'a Deadline,
+}
+
+/// The intersecting pairs at a checkpoint.
+struct Checkpoint {
+    pairs: usize,
+    all_between: bool,
+}
+
+impl Context<'_> {
+    fn faces(&self) -> &[[u32; 3]] {
+        &self.work.faces
+    }
+
+    /// Per-component area of the normalized `u` (sequential in face order).
+    fn component_areas(&self, face_areas: &[f64]) -> Vec<f64> {
+        let mut a = vec![0.0; self.n_components];
+        for (f, &x) in face_areas.iter().enumerate() {
+            a[self.components[f] as usize] += x;
+        }
+        a
+    }
+
+    fn attempt(
+        &self,
+        laplacian: Laplacian,
+        mut si: Option<&mut SelfIntersector>,
+        observer: &mut dyn FlowObserver,
+        timings: &mut PhaseTimings,
+    ) -> Run {
+        let p = self.params;
+        let h = p.time_step;
+        let faces = self.faces();
+        let mut run = Run {
+            positions: None,
+            iterations: 0,
+            flow_time: 0.0,
+            stop_reason: StopReason::MaxIters,
+            embedded: si.as_ref().map(|_| false),
+            history: Vec::new(),
+            final_delta: 0.0,
+        };
+        let t = Instant::now();
+        let mut u = self.work.positions.clone();
+        self.frame.to_normalized(&mut u);
+        timings.normalize += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let l0 = stiffness_matrix(&u, faces, self.pattern, laplacian);
+        timings.stiffness += t.elapsed().as_secs_f64();
+        if !l0.is_finite() {
+            run.stop_reason = StopReason::NumericalFailure;
+            return run;
+        }
+        let kind = if p.method == Method::Mcf { SolverKind::Refactor } else { p.solver };
+        let mut solver = match Solver::new(self.pattern, kind) {
+            Ok(s) => s,
+            Err(_) => {
+                run.stop_reason = StopReason::NumericalFailure;
+                return run;
+            }
+        };
+        let initial_share = self.component_areas(&face_areas(&u, faces));
+        let mut tested = TriMesh::new(Vec::new(), faces.to_vec());
+        let mut checkpoint: Option<Checkpoint> = None;
+        let mut next_checkpoint = 4u32;
+        let started = |run: &mut Run, u: &Vec<[f64; 3]>| run.positions = Some(u.clone());
+        loop {
+            if self.deadline.expired() {
+                run.stop_reason = StopReason::Timeout;
+                break;
+            }
+            let t = Instant::now();
+            let (mass, _) = mass_matrix(&u, faces, p.mass);
+            timings.mass += t.elapsed().as_secs_f64();
+            let l_t;
+            let l: &SparseSym = if p.method == Method::Mcf && run.iterations > 0 {
+                let t = Instant::now();
+                l_t = stiffness_matrix(&u, faces, self.pattern, laplacian);
+                timings.stiffness += t.elapsed().as_secs_f64();
+                &l_t
+            } else {
+                &l0
+            };
+            let rhs: Vec<[f64; 3]> =
+                u.iter().zip(&mass).map(|(x, &m)| x.map(|c| c * m)).collect();
+            let step = self.step(&mut solver, l, &mass, h, &rhs, &u, timings);
+            let Some(x) = step else {
+                run.stop_reason = StopReason::NumericalFailure;
+                break;
+            };
+            // Collapse: judged on the new iterate, which is then discarded.
+            let t = Instant::now();
+            let collapsed = self.collapsed(&x, &initial_share);
+            timings.normalize += t.elapsed().as_secs_f64();
+            if collapsed {
+                run.stop_reason = StopReason::Collapsed;
+                break;
+            }
+            let delta = rms_displacement(&x, &u, &mass) / h;
+            let u_old = std::mem::replace(&mut u, x);
+            started(&mut run, &u);
+            run.iterations += 1;
+            run.flow_time += h;
+            run.final_delta = delta;
+            let want = si.is_some() || observer.wants_iterates();
+            if want {
+                let t = Instant::now();
+                self.frame.to_input(&u, &mut tested.positions);
+                timings.normalize += t.elapsed().as_secs_f64();
+            }
+            let mut intersecting = None;
+            if let Some(si) = si.as_deref_mut() {
+                let t = Instant::now();
+                si.refit(&tested);
+                let hit = si.any(&tested, self.deadline);
+                timings.self_intersections += t.elapsed().as_secs_f64();
+                match hit {
+                    Ok(x) => intersecting = Some(x),
+                    Err(_) => {
+                        run.embedded = None;
+                        run.history.push(self.entry(&run, &u, None));
+                        run.stop_reason = StopReason::Timeout;
+                        break;
+                    }
+                }
+            }
+            run.embedded = intersecting.map(|x| !x);
+            run.history.push(self.entry(&run, &u, intersecting));
+            observer.step(run.iterations, intersecting);
+            if observer.wants_iterates() {
+                observer.iterate(run.iterations, &tested.positions);
+            }
+            if intersecting == Some(false) {
+                run.stop_reason = StopReason::Embedded;
+                if p.refine > 0 {
+                    let si = si.as_deref_mut().expect("tested");
+                    self.refine(&mut run, &mut solver, l, &mass, &rhs, &u_old, si, timings);
+                }
+                break;
+            }
+            if intersecting == Some(true) && run.iterations == next_checkpoint {
+                next_checkpoint *= 2;
+                let si = si.as_deref_mut().expect("tested");
+                let t = Instant::now();
+                let pairs = si.all_pairs(&tested, self.deadline);
+                timings.self_intersections += t.elapsed().as_secs_f64();
+                let Ok(pairs) = pairs else {
+                    run.stop_reason = StopReason::Timeout;
+                    break;
+                };
+                let now = Checkpoint {
+                    pairs: pairs.len(),
+                    all_between: pairs.iter().all(|&[f, g]| {
+                        self.components[f as usize] != self.components[g as usize]
+                    }),
+                };
+                if let Some(before) = &checkpoint {
+                    if now.pairs >= before.pairs {
+                        if now.all_between && before.all_between {
+                            run.stop_reason = StopReason::BetweenComponents;
+                            break;
+                        }
+                        if run.iterations >= 16 {
+                            run.stop_reason = StopReason::Stalled;
+                            break;
+                        }
+                    }
+                }
+                checkpoint = Some(now);
+            }
+            if delta < p.tolerance {
+                run.stop_reason = StopReason::Converged;
+                break;
+            }
+            if run.iterations >= p.max_iters {
+                run.stop_reason = StopReason::MaxIters;
+                break;
+            }
+        }
+        let stats = &solver.stats;
+        timings.factor += stats.factor_s;
+        timings.solve += stats.solve_s;
+        run
+    }
+
+    /// One solve from `u` with step `h` and the normalization; `None` on a numerical
+    /// failure.
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &self,
+        solver: &mut Solver,
+        l: &SparseSym,
+        mass: &[f64],
+        h: f64,
+        rhs: &[[f64; 3]],
+        u: &[[f64; 3]],
+        timings: &mut PhaseTimings,
+    ) -> Option<Vec<[f64; 3]>> {
+        solver.set_matrix(l, mass, h);
+        let mut x = solver.solve(rhs, u).ok()?;
+        let t = Instant::now();
+        let frame = Frame::of(&x, self.faces());
+        if let Some(f) = frame {
+            f.to_normalized(&mut x);
+        }
+        timings.normalize += t.elapsed().as_secs_f64();
+        let ok = frame.is_some() && x.iter().all(|p| p.iter().all(|c| c.is_finite()));
+        ok.then_some(x)
+    }
+
+    /// Whether the normalized iterate `x` has collapsed (see [`StopReason::Collapsed`]).
+    fn collapsed(&self, x: &[[f64; 3]], initial_share: &[f64]) -> bool {
+        let faces = self.faces();
+        let areas = face_areas(x, faces);
+        let share = self.component_areas(&areas);
+        if share.iter().zip(initial_share).any(|(&s, &s0)| s < COLLAPSE_SHARE * s0) {
+            return true;
+        }
+        let tiny = TINY_FACE / faces.len() as f64;
+        areas.par_iter().enumerate().any(|(f, &a)| {
+            if a > tiny {
+                return false;
+            }
+            let t = faces[f].map(|v| x[v as usize]);
+            if !is_degenerate_triangle(&t[0], &t[1], &t[2]) {
+                return false;
+            }
+            let [a, b, c] = self.work.triangle(f);
+            !is_degenerate_triangle(&a, &b, &c)
+        })
+    }
+
+    /// History row for the normalized iterate `u`.
+    fn entry(&self, run: &Run, u: &[[f64; 3]], intersecting: Option<bool>) -> HistoryEntry {
+        let s = self.frame.scale;
+        HistoryEntry {
+            iteration: run.iterations,
+            flow_time: run.flow_time,
+            intersecting,
+            area: s * s,
+            signed_volume: signed_volume(u, self.faces()) * s * s * s,
+        }
+    }
+
+    /// Bisects the last step of `run` (which embedded) `refine` times; `rhs`, `mass`
+    /// and `u_prev` (the iterate it started from) are the last step's.
+    #[allow(clippy::too_many_arguments)]
+    fn refine(
+        &self,
+        run: &mut Run,
+        solver: &mut Solver,
+        l: &SparseSym,
+        mass: &[f64],
+        rhs: &[[f64; 3]],
+        u_prev: &[[f64; 3]],
+        si: &mut SelfIntersector,
+        timings: &mut PhaseTimings,
+    ) {
+        let h = self.params.time_step;
+        let before = run.flow_time - h;
+        let (mut lo, mut hi) = (0.0, h);
+        let mut tested = TriMesh::new(Vec::new(), self.faces().to_vec());
+        for _ in 0..self.params.refine {
+            if self.deadline.expired() {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            let Some(x) = self.step(solver, l, mass, mid, rhs, u_prev, timings) else {
+                break;
+            };
+            let t = Instant::now();
+            self.frame.to_input(&x, &mut tested.positions);
+            si.refit(&tested);
+            let hit = si.any(&tested, self.deadline);
+            timings.self_intersections += t.elapsed().as_secs_f64();
+            match hit {
+                Ok(false) => {
+                    hi = mid;
+                    run.positions = Some(x);
+                }
+                Ok(true) => lo = mid,
+                Err(_) => break,
+            }
+        }
+        run.flow_time = before + hi;
+        let u = run.positions.clone().expect("a step was taken");
+        let row = self.entry(run, &u, Some(false));
+        *run.history.last_mut().expect("a step was taken") = row;
+    }
+}
+
+/// `#F` face areas.
+fn face_areas(x: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
+    faces
+        .par_iter()
+        .with_min_len(4096)
+        .map(|f| {
+            let [a, b, c] = f.map(|v| x[v as usize]);
+            let n = cross(
+                &[b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                &[c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+            );
+            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+        })
+        .collect()
+}
+
+/// `sqrt(Σ M_i |x_i − u_i|² / Σ M_i)`, summed in index order.
+fn rms_displacement(x: &[[f64; 3]], u: &[[f64; 3]], mass: &[f64]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((a, b), &m) in x.iter().zip(u).zip(mass) {
+        let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        num += m * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        den += m;
+    }
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        0.0
+    }
+}

@@ -1,0 +1,399 @@
+//! Solving `A X = B` for `A = M − h·L` (`#V×#V`, symmetric positive definite when `M`
+//! is positive and `L` negative semi-definite) and three right-hand sides (`#V×3`).
+//!
+//! faer's sparse Cholesky (`LLᵀ`): the symbolic analysis (AMD ordering, elimination
+//! tree, supernodes) is done once per mesh, since `A`'s pattern is the mesh's vertex
+//! adjacency; solves run with `Par::Seq` (DESIGN.md "Architecture": faer's parallel
+//! solve measured 15–20× slower here). In cMCF `A_t` changes only on its diagonal from
+//! step to step, so two strategies ([`SolverKind`]):
+//!
+//! * `refactor`: a numeric factorization of `A_t` every step, then two triangular
+//!   solves;
+//! * `pcg`: the last factor as preconditioner for the conjugate gradient method,
+//!   warm-started at the current positions; only when it needs more than
+//!   [`PCG_MAX_ITERS`] iterations is `A_t` refactorized (and that factor becomes the
+//!   preconditioner). Its residual tolerance is [`PCG_TOLERANCE`].
+//!
+//! Dot products are summed sequentially in index order and the matrix product runs by
+//! rows, so the results do not depend on the thread count.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, Mat, Par, Side};
+use serde::Serialize;
+
+use super::pattern::{Pattern, SparseSym};
+
+/// How [`Solver::solve`] solves each step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKind {
+    /// `"refactor"`: numeric Cholesky refactorization every step.
+    Refactor,
+    /// `"pcg"`: conjugate gradient preconditioned by the last factor {default}.
+    Pcg,
+}
+
+/// Most conjugate-gradient iterations before [`SolverKind::Pcg`] refactorizes.
+pub const PCG_MAX_ITERS: usize = 30;
+/// Relative residual `‖b − Ax‖₂ / ‖b‖₂` at which a column of the conjugate gradient
+/// counts as solved.
+pub const PCG_TOLERANCE: f64 = 1e-10;
+
+/// Why a solve failed.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SolveError {
+    /// `A` or the right-hand side has a non-finite entry.
+    #[error("the system has a non-finite entry")]
+    NonFinite,
+    /// The Cholesky factorization failed: `A` is not numerically positive definite.
+    #[error("the Cholesky factorization failed: {0}")]
+    Factorization(String),
+    /// The solution has a non-finite entry.
+    #[error("the solution is not finite")]
+    NonFiniteSolution,
+}
+
+/// Counters and seconds of a [`Solver`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SolverStats {
+    /// Numeric factorizations.
+    pub factorizations: u32,
+    /// Conjugate-gradient iterations (summed over steps).
+    pub pcg_iterations: u32,
+    /// Seconds in symbolic and numeric factorizations.
+    pub factor_s: f64,
+    /// Seconds in solves (triangular solves, products, conjugate gradient).
+    pub solve_s: f64,
+}
+
+/// The solver of one mesh's `A = M − hL` systems.
+pub struct Solver {
+    kind: SolverKind,
+    /// Current `A` on the mesh's full pattern.
+    a: SparseSym,
+    /// The upper triangle of `A` in compressed columns (faer's input): column `j` is
+    /// row `j`'s prefix up to its diagonal.
+    upper_col_ptr: Vec<usize>,
+    upper_rows: Vec<usize>,
+    upper_from_full: Vec<usize>,
+    upper_values: Vec<f64>,
+    symbolic: SymbolicCholesky<usize>,
+    factor: Vec<f64>,
+    factored: bool,
+    /// Set when `A` changed since the last factorization.
+    stale: bool,
+    /// Scratch of the numeric factorization and of the solves.
+    scratch: MemBuffer,
+    /// Counters.
+    pub stats: SolverStats,
+}
+
+impl Solver {
+    /// The symbolic analysis of `pattern`.
+    pub fn new(pattern: &Arc<Pattern>, kind: SolverKind) -> Result<Solver, SolveError> {
+        let t = Instant::now();
+        let n = pattern.n();
+        let mut upper_col_ptr = Vec::with_capacity(n + 1);
+        let mut upper_rows = Vec::new();
+        let mut upper_from_full = Vec::new();
+        upper_col_ptr.push(0);
+        for j in 0..n {
+            for k in pattern.row_ptr[j]..=pattern.diag[j] {
+                upper_rows.push(pattern.cols[k] as usize);
+                upper_from_full.push(k);
+            }
+            upper_col_ptr.push(upper_rows.len());
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
+        let req = symbolic
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq));
+        let scratch = MemBuffer::new(req);
+        let factor = vec![0.0; symbolic.len_val()];
+        let upper_values = vec![0.0; upper_rows.len()];
+        let stats = SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
+        Ok(Solver {
+            kind,
+            a: SparseSym { pattern: Arc::clone(pattern), values: vec![0.0; pattern.nnz()] },
+            upper_col_ptr,
+            upper_rows,
+            upper_from_full,
+            upper_values,
+            symbolic,
+            factor,
+            factored: false,
+            stale: true,
+            scratch,
+            stats,
+        })
+    }
+
+    /// Entries in the Cholesky factor.
+    pub fn factor_nnz(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
+    /// Sets `A = diag(mass) − h·stiffness`.
+    pub fn set_matrix(&mut self, stiffness: &SparseSym, mass: &[f64], h: f64) {
+        let p = Arc::clone(&self.a.pattern);
+        for (a, l) in self.a.values.iter_mut().zip(&stiffness.values) {
+            *a = -h * l;
+        }
+        for (i, &d) in p.diag.iter().enumerate() {
+            self.a.values[d] += mass[i];
+        }
+        self.stale = true;
+    }
+
+    /// The current `A`.
+    pub fn matrix(&self) -> &SparseSym {
+        &self.a
+    }
+
+    /// Factorizes the current `A` (numeric phase only).
+    pub fn refactor(&mut self) -> Result<(), SolveError> {
+        let t = Instant::now();
+        let r = self.refactor_inner();
+        self.stats.factor_s += t.elapsed().as_secs_f64();
+        r
+    }
+
+    fn refactor_inner(&mut self) -> Result<(), SolveError> {
+        if !self.a.is_finite() {
+            self.factored = false;
+            return Err(SolveError::NonFinite);
+        }
+        for (u, &k) in self.upper_values.iter_mut().zip(&self.upper_from_full) {
+            *u = self.a.values[k];
+        }
+        let n = self.a.pattern.n();
+        let sym =
+            SymbolicSparseColMatRef::new_checked(n, n, &self.upper_col_ptr, None, &self.upper_rows);
+        let a = SparseColMatRef::new(sym, &self.upper_values);
+        let r = self.symbolic.factorize_numeric_llt(
+            &mut self.factor,
+            a,
+            Side::Upper,
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+            Default::default(),
+        )
+        .map(|_| ());
+        self.stats.factorizations += 1;
+        match r {
+            Ok(_) if self.factor.iter().all(|v| v.is_finite()) => {
+                self.factored = true;
+                self.stale = false;
+                Ok(())
+            }
+            Ok(_) => {
+                self.factored = false;
+                Err(SolveError::Factorization("non-finite factor".into()))
+            }
+            Err(e) => {
+                self.factored = false;
+                Err(SolveError::Factorization(format!("{e:?}")))
+            }
+        }
+    }
+
+    /// `rhs ← F⁻¹ rhs` with the current factor `F`.
+    fn apply_factor(&mut self, rhs: &mut Mat<f64>) {
+        let llt = LltRef::new(&self.symbolic, &self.factor);
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            rhs.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+        );
+    }
+
+    /// Solves `A X = B` for the `#V×3` `rhs`, starting the conjugate gradient from
+    /// `guess` (ignored by `refactor`).
+    pub fn solve(
+        &mut self,
+        rhs: &[[f64; 3]],
+        guess: &[[f64; 3]],
+    ) -> Result<Vec<[f64; 3]>, SolveError> {
+        if rhs.iter().any(|r| r.iter().any(|x| !x.is_finite())) {
+            return Err(SolveError::NonFinite);
+        }
+        let direct = match self.kind {
+            SolverKind::Refactor => true,
+            SolverKind::Pcg => !self.factored,
+        };
+        if direct && (self.stale || !self.factored) {
+            self.refactor()?;
+        }
+        let t = Instant::now();
+        let x = if direct {
+            Some(self.direct(rhs))
+        } else {
+            self.pcg(rhs, guess)
+        };
+        self.stats.solve_s += t.elapsed().as_secs_f64();
+        let x = match x {
+            Some(x) => x,
+            None => {
+                self.refactor()?;
+                let t = Instant::now();
+                let x = self.direct(rhs);
+                self.stats.solve_s += t.elapsed().as_secs_f64();
+                x
+            }
+        };
+        if x.iter().any(|r| r.iter().any(|v| !v.is_finite())) {
+            return Err(SolveError::NonFiniteSolution);
+        }
+        Ok(x)
+    }
+
+    fn direct(&mut self, rhs: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        let mut b = to_mat(rhs);
+        self.apply_factor(&mut b);
+        from_mat(&b)
+    }
+
+    /// The preconditioned conjugate gradient on the three columns at once; `None`
+    /// when some column has not converged after [`PCG_MAX_ITERS`] iterations (or
+    /// broke down).
+    fn pcg(&mut self, b: &[[f64; 3]], guess: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
+        let n = b.len();
+        let mut x = guess.to_vec();
+        let ax = self.a.mul(&x);
+        let mut r: Vec<[f64; 3]> =
+            (0..n).map(|i| std::array::from_fn(|c| b[i][c] - ax[i][c])).collect();
+        let bnorm = dots(b, b).map(f64::sqrt);
+        let mut active: [bool; 3] =
+            std::array::from_fn(|c| dots(&r, &r)[c].sqrt() > PCG_TOLERANCE * bnorm[c]);
+        if !active.iter().any(|&a| a) {
+            return Some(x);
+        }
+        let mut zm = to_mat(&r);
+        self.apply_factor(&mut zm);
+        let z = from_mat(&zm);
+        let mut p = z.clone();
+        let mut rz = dots(&r, &z);
+        for _ in 0..PCG_MAX_ITERS {
+            self.stats.pcg_iterations += 1;
+            let q = self.a.mul(&p);
+            let pq = dots(&p, &q);
+            let alpha: [f64; 3] = std::array::from_fn(|c| {
+                if active[c] && pq[c] > 0.0 {
+                    rz[c] / pq[c]
+                } else {
+                    0.0
+                }
+            });
+            for i in 0..n {
+                for c in 0..3 {
+                    x[i][c] += alpha[c] * p[i][c];
+                    r[i][c] -= alpha[c] * q[i][c];
+                }
+            }
+            let rr = dots(&r, &r);
+            for c in 0..3 {
+                if !rr[c].is_finite() {
+                    return None;
+                }
+                if active[c] && (rr[c].sqrt() <= PCG_TOLERANCE * bnorm[c] || !(pq[c] > 0.0)) {
+                    active[c] = false;
+                }
+            }
+            if !active.iter().any(|&a| a) {
+                return Some(x);
+            }
+            let mut zm = to_mat(&r);
+            self.apply_factor(&mut zm);
+            let z = from_mat(&zm);
+            let rz_new = dots(&r, &z);
+            let beta: [f64; 3] = std::array::from_fn(|c| {
+                if active[c] {
+                    rz_new[c] / rz[c]
+                } else {
+                    0.0
+                }
+            });
+            for i in 0..n {
+                for c in 0..3 {
+                    p[i][c] = z[i][c] + beta[c] * p[i][c];
+                }
+            }
+            rz = rz_new;
+        }
+        None
+    }
+}
+
+/// Column-wise dot products, summed in index order.
+fn dots(a: &[[f64; 3]], b: &[[f64; 3]]) -> [f64; 3] {
+    let mut s = [0.0; 3];
+    for (x, y) in a.iter().zip(b) {
+        for c in 0..3 {
+            s[c] += x[c] * y[c];
+        }
+    }
+    s
+}
+
+fn to_mat(x: &[[f64; 3]]) -> Mat<f64> {
+    Mat::from_fn(x.len(), 3, |i, j| x[i][j])
+}
+
+fn from_mat(m: &Mat<f64>) -> Vec<[f64; 3]> {
+    (0..m.nrows()).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flow::{families, mass::mass_matrix, stiffness::stiffness_matrix, Laplacian, Mass};
+
+    #[test]
+    fn both_solvers_agree_and_solve() {
+        let m = families::bumpy_sphere();
+        let pattern = Arc::new(Pattern::new(m.positions.len(), &m.faces));
+        let l = stiffness_matrix(&m.positions, &m.faces, &pattern, Laplacian::Cotan);
+        let (mass, _) = mass_matrix(&m.positions, &m.faces, Mass::Barycentric);
+        let rhs: Vec<[f64; 3]> =
+            m.positions.iter().zip(&mass).map(|(p, w)| p.map(|x| x * w)).collect();
+        let mut out = Vec::new();
+        for kind in [SolverKind::Refactor, SolverKind::Pcg] {
+            let mut s = Solver::new(&pattern, kind).unwrap();
+            s.set_matrix(&l, &mass, 1e-2);
+            s.solve(&rhs, &m.positions).unwrap();
+            // A different diagonal: PCG reuses the old factor.
+            let mass2: Vec<f64> = mass.iter().map(|w| w * 1.1).collect();
+            s.set_matrix(&l, &mass2, 1e-2);
+            let x = s.solve(&rhs, &m.positions).unwrap();
+            let ax = s.matrix().mul(&x);
+            for (y, b) in ax.iter().zip(&rhs) {
+                for c in 0..3 {
+                    assert!((y[c] - b[c]).abs() < 1e-9, "{kind:?}");
+                }
+            }
+            out.push(x);
+        }
+        for (a, b) in out[0].iter().zip(&out[1]) {
+            for c in 0..3 {
+                assert!((a[c] - b[c]).abs() < 1e-8);
+            }
+        }
+    }
+}
