@@ -10,8 +10,10 @@
 //!    solve `(M_t − h·L0) U_{t+1} = M_t U_t`; recentre and rescale to unit area; check
 //!    for collapse; map to the input frame and test with the one [`SelfIntersector`]
 //!    (refitted, early exit). At checkpoints (iterations 4, 8, 16, …) while
-//!    intersecting, all pairs are listed to tell [`StopReason::BetweenComponents`] and
-//!    [`StopReason::Stalled`].
+//!    intersecting, all pairs are listed; once [`STALL_FLOW_TIME`] has passed, a count
+//!    that did not fall since the previous checkpoint stops the flow:
+//!    [`StopReason::BetweenComponents`] when both checkpoints had only pairs between
+//!    different components, else [`StopReason::Stalled`].
 //! 5. With `refine = K`, the embedding step is bisected K times for the least step
 //!    length from the last intersecting iterate that still embeds (embedding need not
 //!    be monotone in the step length: this finds *a* transition point, the smallest
@@ -44,6 +46,11 @@ use crate::predicates::is_degenerate_triangle;
 /// A component whose share of the total area falls below this fraction of its share
 /// in the input has collapsed.
 pub const COLLAPSE_SHARE: f64 = 1e-12;
+
+/// Between-component and stall decisions are taken only once this much flow time
+/// (normalized units; a unit-area sphere has radius 0.28) has passed: the number of
+/// intersecting pairs can stay flat for a while before it falls.
+pub const STALL_FLOW_TIME: f64 = 0.05;
 
 /// Faces whose normalized area is below `TINY_FACE / #F` are checked exactly for
 /// degeneracy (the float area of an exactly degenerate face is rounding noise).
@@ -371,15 +378,13 @@ impl Context<'_> {
                     }),
                 };
                 if let Some(before) = &checkpoint {
-                    if now.pairs >= before.pairs {
-                        if now.all_between && before.all_between {
-                            run.stop_reason = StopReason::BetweenComponents;
-                            break;
-                        }
-                        if run.iterations >= 16 {
-                            run.stop_reason = StopReason::Stalled;
-                            break;
-                        }
+                    if now.pairs >= before.pairs && run.flow_time >= STALL_FLOW_TIME {
+                        run.stop_reason = if now.all_between && before.all_between {
+                            StopReason::BetweenComponents
+                        } else {
+                            StopReason::Stalled
+                        };
+                        break;
                     }
                 }
                 checkpoint = Some(now);
@@ -392,6 +397,23 @@ impl Context<'_> {
                 run.stop_reason = StopReason::MaxIters;
                 break;
             }
+        }
+        // A flow that ends intersecting: is it an assembly of interpenetrating parts?
+        let ended = matches!(
+            run.stop_reason,
+            StopReason::Converged | StopReason::MaxIters | StopReason::Stalled
+        );
+        if let (true, Some(false), Some(si)) = (ended, run.embedded, si) {
+            let t = Instant::now();
+            if let Ok(pairs) = si.all_pairs(&tested, self.deadline) {
+                let between = |&[f, g]: &[u32; 2]| {
+                    self.components[f as usize] != self.components[g as usize]
+                };
+                if !pairs.is_empty() && pairs.iter().all(between) {
+                    run.stop_reason = StopReason::BetweenComponents;
+                }
+            }
+            timings.self_intersections += t.elapsed().as_secs_f64();
         }
         let stats = &solver.stats;
         timings.factor += stats.factor_s;
@@ -533,5 +555,202 @@ fn rms_displacement(x: &[[f64; 3]], u: &[[f64; 3]], mass: &[f64]) -> f64 {
         (num / den).sqrt()
     } else {
         0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flow::{families, Mass, NoObserver};
+    use std::time::Duration;
+
+    fn run(m: &TriMesh, params: &FlowParams) -> FlowOutcome {
+        cmcf(m, params, &Deadline::none(), &mut NoObserver).unwrap()
+    }
+
+    fn free(laplacian: Laplacian, iters: u32, h: f64) -> FlowParams {
+        FlowParams {
+            until_embedded: false,
+            max_iters: iters,
+            time_step: h,
+            laplacian,
+            tolerance: 0.0,
+            ..FlowParams::default()
+        }
+    }
+
+    /// Radii about the area-weighted centroid, in units of the mean radius.
+    fn radii(m: &TriMesh, positions: &[[f64; 3]]) -> (Vec<f64>, [f64; 3]) {
+        let (_, c) = crate::flow::normalize::area_centroid(positions, &m.faces);
+        let r: Vec<f64> = positions
+            .iter()
+            .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt())
+            .collect();
+        let mean = r.iter().sum::<f64>() / r.len() as f64;
+        (r.iter().map(|x| x / mean).collect(), c)
+    }
+
+    fn variance(r: &[f64]) -> f64 {
+        let mean = r.iter().sum::<f64>() / r.len() as f64;
+        r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / r.len() as f64
+    }
+
+    #[test]
+    fn a_sphere_stays_a_sphere() {
+        let m = families::icosphere(3);
+        let (r0, _) = radii(&m, &m.positions);
+        for solver in [SolverKind::Refactor, SolverKind::Pcg] {
+            let out = run(&m, &FlowParams { solver, ..free(Laplacian::Cotan, 20, 1e-2) });
+            assert_eq!(out.iterations, 20);
+            assert_eq!(out.stop_reason, StopReason::MaxIters);
+            assert_eq!(out.embedded, None);
+            let (r, c) = radii(&m, &out.positions);
+            // The icosphere's vertices are not equally spaced: the discrete flow
+            // moves them by a little.
+            for (a, b) in r.iter().zip(&r0) {
+                assert!((a - b).abs() < 5e-3, "{a} {b}");
+            }
+            assert!(c.iter().all(|x| x.abs() < 1e-12), "{c:?}");
+            let (a0, a1) = (out.history[0].area, out.history.last().unwrap().area);
+            assert!((a0 - a1).abs() < 1e-12 * a0);
+        }
+    }
+
+    #[test]
+    fn a_bumpy_sphere_rounds() {
+        let m = families::bumpy_sphere();
+        let (r0, _) = radii(&m, &m.positions);
+        let out = run(&m, &free(Laplacian::Cotan, 30, 1e-2));
+        let (r, _) = radii(&m, &out.positions);
+        assert!(variance(&r) < 0.05 * variance(&r0), "{} {}", variance(&r), variance(&r0));
+        let out = run(&m, &FlowParams { tolerance: 0.05, ..free(Laplacian::Mollified, 300, 1e-2) });
+        assert_eq!(out.stop_reason, StopReason::Converged);
+        assert!(out.final_delta < 0.05);
+    }
+
+    #[test]
+    fn a_poked_sphere_embeds() {
+        let m = families::poked_sphere();
+        assert!(crate::intersect::has_self_intersection(&m, &Deadline::none()).unwrap());
+        let out = run(&m, &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::Embedded, "{:?}", out.attempts);
+        assert_eq!(out.embedded, Some(true));
+        let flowed = TriMesh::new(out.positions.clone(), out.faces.clone());
+        assert!(!crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap());
+        assert!(out.history.last().unwrap().intersecting == Some(false));
+        assert!(out.history[..out.history.len() - 1].iter().all(|h| h.intersecting == Some(true)));
+        // Refinement never needs more flow.
+        let refined = run(&m, &FlowParams { refine: 6, ..FlowParams::default() });
+        assert_eq!(refined.stop_reason, StopReason::Embedded);
+        assert!(refined.flow_time <= out.flow_time);
+        let flowed = TriMesh::new(refined.positions, refined.faces);
+        assert!(!crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap());
+    }
+
+    #[test]
+    fn already_embedded_is_unchanged() {
+        for m in [families::bumpy_sphere(), families::torus(24, 12), families::duplicate_face()] {
+            let out = run(&m, &FlowParams::default());
+            assert_eq!(out.stop_reason, StopReason::AlreadyEmbedded);
+            assert_eq!(out.iterations, 0);
+            assert_eq!(out.embedded, Some(true));
+            assert_eq!(out.positions, m.positions);
+        }
+    }
+
+    #[test]
+    fn cleaning_is_counted() {
+        let out = run(&families::repeated_index(), &FlowParams::default());
+        assert_eq!(out.repairs.repeated_index_faces, 1);
+        assert_eq!(out.faces.len(), 12);
+        let out = run(&families::duplicate_face(), &FlowParams::default());
+        assert_eq!(out.repairs.duplicate_faces, 1);
+    }
+
+    #[test]
+    fn cotan_on_a_zero_area_face_fails_without_nan() {
+        let m = families::zero_area_face();
+        let out = run(&m, &free(Laplacian::Cotan, 10, 1e-3));
+        assert_eq!(out.stop_reason, StopReason::NumericalFailure);
+        assert_eq!(out.iterations, 0);
+        assert_eq!(out.positions, m.positions);
+        // Mollified flows it.
+        for l in [Laplacian::Mollified, Laplacian::MollifiedClipped] {
+            let out = run(&m, &free(l, 10, 1e-3));
+            assert_eq!(out.stop_reason, StopReason::MaxIters, "{l:?}");
+            assert!(out.positions.iter().flatten().all(|x| x.is_finite()));
+        }
+    }
+
+    #[test]
+    fn every_family_flows_finitely() {
+        for (name, m) in families::all() {
+            for mass in [Mass::Barycentric, Mass::Mixed] {
+                for method in [Method::Cmcf, Method::Mcf] {
+                    let p = FlowParams { mass, method, ..free(Laplacian::Mollified, 5, 1e-3) };
+                    let out = run(&m, &p);
+                    assert!(
+                        out.positions.iter().flatten().all(|x| x.is_finite()),
+                        "{name} {mass:?} {method:?}"
+                    );
+                    assert!(
+                        matches!(out.stop_reason, StopReason::MaxIters | StopReason::Collapsed),
+                        "{name} {mass:?} {method:?} {:?}",
+                        out.stop_reason
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn interpenetrating_parts_stop_between_components() {
+        let m = families::concentric_spheres();
+        let out = run(&m, &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::BetweenComponents, "{:?}", out.attempts);
+        assert_eq!(out.embedded, Some(false));
+        assert_eq!(out.attempts.len(), 1);
+        // Overlapping spheres, on the other hand, separate: each shrinks about its own
+        // centre while the pair is rescaled about theirs.
+        let out = run(&families::two_overlapping_spheres(), &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::Embedded);
+    }
+
+    #[test]
+    fn timeout_returns_the_input() {
+        let m = families::poked_sphere();
+        let d = Deadline::after(Some(Duration::ZERO));
+        let out = cmcf(&m, &FlowParams::default(), &d, &mut NoObserver).unwrap();
+        assert_eq!(out.stop_reason, StopReason::Timeout);
+        assert_eq!(out.iterations, 0);
+        assert_eq!(out.positions, m.positions);
+    }
+
+    #[test]
+    fn same_result_for_any_thread_count() {
+        let m = families::poked_sphere();
+        let p = free(Laplacian::Mollified, 5, 1e-2);
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let four = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
+        let a = one.install(|| run(&m, &p));
+        let b = four.install(|| run(&m, &p));
+        assert_eq!(a.positions, b.positions);
+        assert_eq!(a.history, b.history);
+    }
+
+    #[test]
+    fn bad_parameters_and_inputs_are_errors() {
+        let m = families::cube();
+        let d = Deadline::none();
+        let p = FlowParams { time_step: 0.0, ..FlowParams::default() };
+        assert!(matches!(cmcf(&m, &p, &d, &mut NoObserver), Err(FlowError::InvalidParams(_))));
+        let mut bad = m.clone();
+        bad.positions[3][1] = f64::NAN;
+        let p = FlowParams::default();
+        assert_eq!(cmcf(&bad, &p, &d, &mut NoObserver), Err(FlowError::NonFinite(3)));
+        let flat = TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 1, 2]]);
+        assert!(matches!(cmcf(&flat, &p, &d, &mut NoObserver), Err(FlowError::ZeroArea(_))));
+        let empty = TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 0, 2]]);
+        assert_eq!(cmcf(&empty, &p, &d, &mut NoObserver), Err(FlowError::Empty));
     }
 }

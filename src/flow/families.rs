@@ -206,6 +206,19 @@ pub fn two_overlapping_spheres() -> TriMesh {
     TriMesh::new(positions, faces)
 }
 
+/// Two unit spheres about one centre, one rotated: they cross everywhere, and stay
+/// so, since both shrink about the same point.
+pub fn concentric_spheres() -> TriMesh {
+    let a = icosphere(2);
+    let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+    let mut positions = a.positions.clone();
+    positions.extend(a.positions.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]));
+    let n = a.positions.len() as u32;
+    let mut faces = a.faces.clone();
+    faces.extend(a.faces.iter().map(|f| f.map(|v| v + n)));
+    TriMesh::new(positions, faces)
+}
+
 /// The families the operator invariants loop over.
 pub fn all() -> Vec<(&'static str, TriMesh)> {
     vec![

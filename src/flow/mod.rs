@@ -203,7 +203,7 @@ pub struct FlowParams {
     /// Convergence: the flow is `converged` when the M-weighted RMS displacement of the
     /// unit-area iterate per unit flow time, `sqrt(Σ M_i |U_i − U'_i|²) / h` (Σ M = 1),
     /// falls below this. Scale-free, unlike gptoolbox's `1e-13` on
-    /// `trace(((U−U')ᵀM(U−U')).^2)`, which is met after one tiny step {1e-4}.
+    /// `trace(((U−U')ᵀM(U−U')).^2)`, which is met after one tiny step. Möbius drift (vertices sliding tangentially on the limit sphere) can keep the measure above it for a long time {1e-3}.
     pub tolerance: f64,
 }
 
@@ -218,7 +218,7 @@ impl Default for FlowParams {
             mass: Mass::Barycentric,
             method: Method::Cmcf,
             solver: SolverKind::Pcg,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
         }
     }
 }
@@ -250,8 +250,9 @@ pub enum StopReason {
     /// iterate before the collapsed one is returned.
     Collapsed,
     /// `"between_components"`: only pairs of faces in different connected components
-    /// intersect, and their number stopped decreasing: an assembly of interpenetrating
-    /// parts, which no flow of the surface separates.
+    /// intersect, and their number stopped decreasing (or the flow converged or ran
+    /// out of iterations so): an assembly of interpenetrating parts that this flow
+    /// does not separate.
     BetweenComponents,
     /// `"stalled"`: the number of intersecting pairs, counted at checkpoints
     /// (iterations 16, 32, 64, …), stopped decreasing: the flow stopped helping.

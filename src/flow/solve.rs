@@ -12,7 +12,8 @@
 //! * `pcg`: the last factor as preconditioner for the conjugate gradient method,
 //!   warm-started at the current positions; only when it needs more than
 //!   [`PCG_MAX_ITERS`] iterations is `A_t` refactorized (and that factor becomes the
-//!   preconditioner). Its residual tolerance is [`PCG_TOLERANCE`].
+//!   preconditioner); after a solve that took more than [`PCG_REFRESH_ITERS`], the
+//!   next step refactorizes first. Its residual tolerance is [`PCG_TOLERANCE`].
 //!
 //! Dot products are summed sequentially in index order and the matrix product runs by
 //! rows, so the results do not depend on the thread count.
@@ -43,6 +44,9 @@ pub enum SolverKind {
 
 /// Most conjugate-gradient iterations before [`SolverKind::Pcg`] refactorizes.
 pub const PCG_MAX_ITERS: usize = 30;
+/// After a conjugate-gradient solve that needed more than this many iterations, the
+/// next solve refactorizes first (the preconditioner has drifted too far from `A`).
+pub const PCG_REFRESH_ITERS: u32 = 8;
 /// Relative residual `‖b − Ax‖₂ / ‖b‖₂` at which a column of the conjugate gradient
 /// counts as solved.
 pub const PCG_TOLERANCE: f64 = 1e-10;
@@ -90,6 +94,8 @@ pub struct Solver {
     factored: bool,
     /// Set when `A` changed since the last factorization.
     stale: bool,
+    /// Set when the next conjugate-gradient solve should refactorize first.
+    refresh: bool,
     /// Scratch of the numeric factorization and of the solves.
     scratch: MemBuffer,
     /// Counters.
@@ -138,6 +144,7 @@ impl Solver {
             factor,
             factored: false,
             stale: true,
+            refresh: false,
             scratch,
             stats,
         })
@@ -236,8 +243,9 @@ impl Solver {
         }
         let direct = match self.kind {
             SolverKind::Refactor => true,
-            SolverKind::Pcg => !self.factored,
+            SolverKind::Pcg => !self.factored || self.refresh,
         };
+        self.refresh = false;
         if direct && (self.stale || !self.factored) {
             self.refactor()?;
         }
@@ -245,7 +253,10 @@ impl Solver {
         let x = if direct {
             Some(self.direct(rhs))
         } else {
-            self.pcg(rhs, guess)
+            let before = self.stats.pcg_iterations;
+            let x = self.pcg(rhs, guess);
+            self.refresh = self.stats.pcg_iterations - before > PCG_REFRESH_ITERS;
+            x
         };
         self.stats.solve_s += t.elapsed().as_secs_f64();
         let x = match x {
