@@ -24,6 +24,7 @@ pub mod commands;
 pub mod config;
 pub mod deadline;
 pub mod error;
+pub mod flow;
 pub mod geometry;
 pub mod intersect;
 pub mod io;
