@@ -3,13 +3,20 @@
 //! `Args` mirrors the flags and is only validated; [`Args::into_config`] resolves them
 //! into the library's [`Config`] (ripgrep's low-level/high-level args split).
 
+use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Mutex;
 
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use meshfix::config::{parse_shard, CheckConfig, CommandConfig, ReportTarget};
-use meshfix::pipeline::Progress;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use meshfix::config::{
+    parse_shard, CheckConfig, CommandConfig, ConfigError, FlowConfig, OutputFormat,
+    ReportTarget,
+};
+use meshfix::flow::{FlowParams, Laplacian, Mass, Method};
+use meshfix::io::display_path;
+use meshfix::pipeline::{InputFile, Progress};
 use meshfix::report::{FileReport, Status};
 use meshfix::{Config, FailOn};
 
@@ -17,11 +24,13 @@ const EXIT_CODES: &str = "\
 Exit codes:
   0  nothing listed in --fail-on was found
   1  something listed in --fail-on was found (by default: a file failed to load or
-     an export could not be written, or a mesh self-intersects)
+     an export could not be written, or a mesh self-intersects; for flow, the mesh
+     as written)
   2  usage or fatal error (bad flags, unwritable report)";
 
-/// Diagnose triangle meshes (OBJ, PLY, STL, OFF) in batch: topology, exact
-/// self-intersections, area and volume, as one JSON report.
+/// Diagnose triangle meshes (OBJ, PLY, STL, OFF) in batch — topology, exact
+/// self-intersections, area and volume — and repair self-intersections with
+/// conformalized mean curvature flow; one JSON report.
 #[derive(Parser, Debug)]
 #[command(name = "meshfix", version, after_help = EXIT_CODES)]
 pub struct Args {
@@ -37,6 +46,11 @@ pub enum Command {
     /// report; writes no meshes.
     #[command(after_help = EXIT_CODES)]
     Check(CheckArgs),
+    /// Flow meshes with conformalized mean curvature flow (Kazhdan, Solomon, Ben-Chen
+    /// 2012); with --until-embedded, until the exact test finds no
+    /// self-intersection. Writes the flowed meshes under --out and a JSON report.
+    #[command(after_help = EXIT_CODES)]
+    Flow(FlowArgs),
 }
 
 impl Command {
@@ -50,6 +64,10 @@ impl Command {
                     export_intersections: a.export_intersections,
                 }),
             ),
+            Command::Flow(a) => {
+                let common = a.common;
+                (common, CommandConfig::Flow(a.flow.into_config()?))
+            }
         };
         common.into_config(command)
     }
@@ -124,9 +142,97 @@ pub struct CheckArgs {
     pub export_intersections: Option<PathBuf>,
 }
 
+/// `meshfix flow`.
+#[derive(clap::Args, Debug)]
+pub struct FlowArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    #[command(flatten)]
+    pub flow: FlowOnlyArgs,
+}
+
+/// The options only `flow` takes.
+#[derive(clap::Args, Debug)]
+pub struct FlowOnlyArgs {
+    /// Test the input first and stop at the first iterate free of self-intersections
+    /// (exact test).
+    #[arg(long)]
+    pub until_embedded: bool,
+    /// Time step in unit-area units (the mesh is scaled to unit area first)
+    /// [default: 1e-3].
+    #[arg(long, visible_alias = "delta", value_name = "H")]
+    pub time_step: Option<f64>,
+    /// Most steps (per stiffness tried) [default: 300].
+    #[arg(long, value_name = "N")]
+    pub max_iters: Option<u32>,
+    /// Bisect the step that embeds K times, for the least flow that embeds (needs
+    /// --until-embedded).
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub refine: u32,
+    /// The fixed stiffness L0: auto, cotan (gptoolbox's exactly), mollified, clipped,
+    /// mollified-clipped.
+    #[arg(long, value_name = "L", default_value = "auto")]
+    pub laplacian: String,
+    /// The lumped mass, rebuilt every step: barycentric, voronoi, mixed.
+    #[arg(long, value_name = "M", default_value = "barycentric")]
+    pub mass: String,
+    /// cmcf (conformalized, L fixed) or mcf (classic, L rebuilt every step).
+    #[arg(long, value_name = "METHOD", default_value = "cmcf")]
+    pub method: String,
+    /// Folder for the flowed meshes, mirroring the inputs' relative paths.
+    #[arg(long, value_name = "DIR", default_value = meshfix::config::DEFAULT_OUT)]
+    pub out: PathBuf,
+    /// Output format: same (as the input), obj, ply, stl, off.
+    #[arg(long, value_name = "FORMAT", default_value = "same")]
+    pub format: String,
+    /// Also write every iterate into <out>/<path>/<name>.steps/ (to animate the flow).
+    #[arg(long)]
+    pub save_steps: bool,
+}
+
+impl FlowOnlyArgs {
+    fn into_config(self) -> Result<FlowConfig, ConfigError> {
+        let unknown = |option, value: &str, expected| ConfigError::UnknownValue {
+            option,
+            value: value.to_string(),
+            expected,
+        };
+        let defaults = FlowParams::default();
+        let params = FlowParams {
+            until_embedded: self.until_embedded,
+            time_step: self.time_step.unwrap_or(defaults.time_step),
+            max_iters: self.max_iters.unwrap_or(defaults.max_iters),
+            refine: self.refine,
+            laplacian: Laplacian::from_name(&self.laplacian).ok_or_else(|| {
+                unknown(
+                    "--laplacian",
+                    &self.laplacian,
+                    "auto, cotan, mollified, clipped or mollified-clipped",
+                )
+            })?,
+            mass: Mass::from_name(&self.mass).ok_or_else(|| {
+                unknown("--mass", &self.mass, "barycentric, voronoi or mixed")
+            })?,
+            method: match self.method.as_str() {
+                "cmcf" => Method::Cmcf,
+                "mcf" => Method::Mcf,
+                other => return Err(unknown("--method", other, "cmcf or mcf")),
+            },
+            ..defaults
+        };
+        let format = OutputFormat::from_name(&self.format).ok_or_else(|| {
+            unknown("--format", &self.format, "same, obj, ply, stl or off")
+        })?;
+        Ok(FlowConfig { params, out: self.out, format, save_steps: self.save_steps })
+    }
+}
+
 /// The progress bar and the summary on standard error (hyperfine's one place for bars).
 pub struct StderrProgress {
     bar: Option<ProgressBar>,
+    /// The files bar and one bar per file whose work reports progress (`flow`).
+    multi: Option<MultiProgress>,
+    file_bars: Mutex<HashMap<String, ProgressBar>>,
     quiet: bool,
 }
 
@@ -134,9 +240,10 @@ impl StderrProgress {
     /// A bar only when standard error is a terminal and not `--quiet`.
     pub fn new(quiet: bool) -> Self {
         let show = !quiet && std::io::stderr().is_terminal();
-        let bar = show.then(|| {
-            let bar =
-                ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+        let multi =
+            show.then(|| MultiProgress::with_draw_target(ProgressDrawTarget::stderr()));
+        let bar = multi.as_ref().map(|multi| {
+            let bar = multi.add(ProgressBar::new(0));
             if let Ok(style) = ProgressStyle::with_template(
                 "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} files  {wide_msg}",
             ) {
@@ -144,7 +251,7 @@ impl StderrProgress {
             }
             bar
         });
-        StderrProgress { bar, quiet }
+        StderrProgress { bar, multi, file_bars: Mutex::new(HashMap::new()), quiet }
     }
 
     /// One line of totals, unless `--quiet`.
@@ -169,7 +276,32 @@ impl Progress for StderrProgress {
         }
     }
 
+    fn file_progress(&self, file: &InputFile, done: u64, total: u64, status: &str) {
+        let Some(multi) = &self.multi else { return };
+        let Ok(mut bars) = self.file_bars.lock() else { return };
+        let name = display_path(&file.path);
+        let bar = bars.entry(name.clone()).or_insert_with(|| {
+            let bar = multi.add(ProgressBar::new(total));
+            if let Ok(style) = ProgressStyle::with_template(
+                "  {spinner} {prefix} step {pos} (at most {len})  {wide_msg}",
+            ) {
+                bar.set_style(style);
+            }
+            bar.set_prefix(name);
+            bar
+        });
+        bar.set_position(done);
+        bar.set_message(status.to_string());
+    }
+
     fn file_done(&self, r: &FileReport) {
+        if let Some(bar) = self.file_bars.lock().ok().and_then(|mut b| b.remove(&r.path))
+        {
+            bar.finish_and_clear();
+            if let Some(multi) = &self.multi {
+                multi.remove(&bar);
+            }
+        }
         if let Some(bar) = &self.bar {
             bar.set_message(r.path.clone());
             bar.inc(1);

@@ -17,7 +17,8 @@ use std::time::Duration;
 
 use serde::Serialize;
 
-use crate::io::display_path;
+use crate::flow::{FlowParams, SolverKind};
+use crate::io::{display_path, Format};
 use crate::report::{FileReport, Status};
 
 /// Findings that can make the exit code 1 (`--fail-on`).
@@ -118,6 +119,8 @@ pub enum ReportTarget {
 pub enum CommandConfig {
     /// `meshfix check`: diagnose only.
     Check(CheckConfig),
+    /// `meshfix flow`: cMCF, writing the flowed meshes.
+    Flow(FlowConfig),
 }
 
 impl CommandConfig {
@@ -125,6 +128,7 @@ impl CommandConfig {
     pub fn name(&self) -> &'static str {
         match self {
             CommandConfig::Check(_) => "check",
+            CommandConfig::Flow(_) => "flow",
         }
     }
 }
@@ -144,6 +148,65 @@ impl Default for CheckConfig {
         CheckConfig { self_intersections: true, export_intersections: None }
     }
 }
+
+/// The format `flow` writes (`--format`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum OutputFormat {
+    /// The input's own format {default}.
+    #[default]
+    Same,
+    /// This format.
+    Format(Format),
+}
+
+impl OutputFormat {
+    /// The `--format` value named `name` (`same`, `obj`, `ply`, `stl`, `off`).
+    pub fn from_name(name: &str) -> Option<OutputFormat> {
+        match name {
+            "same" => Some(OutputFormat::Same),
+            other => Format::from_name(other)
+                .filter(|_| other == other.to_ascii_lowercase())
+                .map(OutputFormat::Format),
+        }
+    }
+
+    /// The `--format` name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            OutputFormat::Same => "same",
+            OutputFormat::Format(f) => f.extension(),
+        }
+    }
+}
+
+/// Options of `meshfix flow` (DESIGN.md "cMCF").
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlowConfig {
+    /// The flow's parameters ([`FlowParams::default`] documents the defaults; the
+    /// command's `--until-embedded` is off unless asked for).
+    pub params: FlowParams,
+    /// Where the flowed meshes go, mirroring the inputs' relative paths
+    /// {`meshfix-out`}.
+    pub out: PathBuf,
+    /// The format written {same as the input}.
+    pub format: OutputFormat,
+    /// Also write every iterate, `<out>/<relative dir>/<stem>.steps/<stem>.NNNN.<ext>`.
+    pub save_steps: bool,
+}
+
+impl Default for FlowConfig {
+    fn default() -> Self {
+        FlowConfig {
+            params: FlowParams { until_embedded: false, ..FlowParams::default() },
+            out: PathBuf::from(DEFAULT_OUT),
+            format: OutputFormat::Same,
+            save_steps: false,
+        }
+    }
+}
+
+/// The folder `flow` writes into when `--out` is not given.
+pub const DEFAULT_OUT: &str = "meshfix-out";
 
 /// Everything a run needs (ripgrep's `HiArgs`). Build it with [`Config::new`], set the
 /// fields, and let [`Config::validate`] (which `run_batch` calls) accept it.
@@ -214,6 +277,24 @@ impl Config {
                     return Err(ConfigError::ExportWithoutSelfIntersections);
                 }
             }
+            CommandConfig::Flow(c) => {
+                let h = c.params.time_step;
+                if !(h.is_finite() && h > 0.0) {
+                    return Err(ConfigError::BadTimeStep(h));
+                }
+                if c.params.max_iters == 0 {
+                    return Err(ConfigError::ZeroMaxIters);
+                }
+                if c.params.refine > MAX_REFINE {
+                    return Err(ConfigError::BadRefine(c.params.refine));
+                }
+                if c.params.refine > 0 && !c.params.until_embedded {
+                    return Err(ConfigError::RefineWithoutUntilEmbedded);
+                }
+                if c.out.as_os_str().is_empty() {
+                    return Err(ConfigError::EmptyOut);
+                }
+            }
         }
         Ok(())
     }
@@ -230,6 +311,7 @@ impl Config {
             CommandConfig::Check(c) => {
                 c.export_intersections.iter().map(|p| p.as_path()).collect()
             }
+            CommandConfig::Flow(c) => vec![c.out.as_path()],
         }
     }
 
@@ -241,6 +323,23 @@ impl Config {
             CommandConfig::Check(c) => CommandSettings::Check(CheckSettings {
                 self_intersections: c.self_intersections,
                 export_intersections: c.export_intersections.as_deref().map(display_path),
+            }),
+            CommandConfig::Flow(c) => CommandSettings::Flow(FlowSettings {
+                until_embedded: c.params.until_embedded,
+                time_step: c.params.time_step,
+                max_iters: c.params.max_iters,
+                refine: c.params.refine,
+                laplacian: c.params.laplacian.as_str(),
+                mass: c.params.mass.as_str(),
+                method: c.params.method.as_str(),
+                solver: match c.params.solver {
+                    SolverKind::Refactor => "refactor",
+                    SolverKind::Pcg => "pcg",
+                },
+                tolerance: c.params.tolerance,
+                out: display_path(&c.out),
+                format: c.format.as_str(),
+                save_steps: c.save_steps,
             }),
         };
         Settings {
@@ -304,6 +403,37 @@ impl Settings {
 pub enum CommandSettings {
     /// `check`.
     Check(CheckSettings),
+    /// `flow`.
+    Flow(FlowSettings),
+}
+
+/// Settings of `flow` (the flow's parameters, as [`FlowParams`] documents them).
+#[derive(Clone, Debug, Serialize)]
+pub struct FlowSettings {
+    /// `--until-embedded`.
+    pub until_embedded: bool,
+    /// `--time-step`, unit-area units.
+    pub time_step: f64,
+    /// `--max-iters`.
+    pub max_iters: u32,
+    /// `--refine`.
+    pub refine: u32,
+    /// `--laplacian`.
+    pub laplacian: &'static str,
+    /// `--mass`.
+    pub mass: &'static str,
+    /// `--method`.
+    pub method: &'static str,
+    /// How each step's system is solved.
+    pub solver: &'static str,
+    /// The convergence tolerance (see `FlowParams::tolerance`).
+    pub tolerance: f64,
+    /// `--out`.
+    pub out: String,
+    /// `--format`.
+    pub format: &'static str,
+    /// `--save-steps`.
+    pub save_steps: bool,
 }
 
 /// Settings of `check`.
@@ -357,7 +487,39 @@ pub enum ConfigError {
          --no-self-intersections)"
     )]
     ExportWithoutSelfIntersections,
+    /// The flow's time step is zero, negative or not finite. Pass a positive number
+    /// (in unit-area units; the default is 1e-3).
+    #[error("the time step (--time-step) must be a positive number, got {0}")]
+    BadTimeStep(f64),
+    /// `--max-iters 0` would never step. Pass at least 1.
+    #[error("--max-iters must be at least 1")]
+    ZeroMaxIters,
+    /// `--refine` above [`MAX_REFINE`] bisects below an f64's precision. Pass at most
+    /// 52.
+    #[error("--refine must be at most 52, got {0}")]
+    BadRefine(u32),
+    /// `--refine` bisects the step that embedded, so it needs `--until-embedded`.
+    #[error("--refine needs --until-embedded (it bisects the step that embeds)")]
+    RefineWithoutUntilEmbedded,
+    /// `--out` is empty. Name a folder.
+    #[error("--out must name a folder")]
+    EmptyOut,
+    /// An unknown `--laplacian`, `--mass`, `--method` or `--format` value. Use one of
+    /// the values listed.
+    #[error("unknown {option} '{value}' (expected {expected})")]
+    UnknownValue {
+        /// The option.
+        option: &'static str,
+        /// The value given.
+        value: String,
+        /// The values it takes.
+        expected: &'static str,
+    },
 }
+
+/// The most bisections `--refine` takes: each halves the last step, and 52 halvings
+/// reach the precision of an f64 time step.
+pub const MAX_REFINE: u32 = 52;
 
 /// Parses `--shard K/N` (the numbers are checked by [`Config::validate`]).
 pub fn parse_shard(s: &str) -> Result<(usize, usize), ConfigError> {

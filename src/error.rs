@@ -172,6 +172,17 @@ pub enum Error {
         /// What failed.
         message: String,
     },
+    /// The flow could not start on this mesh (no face left after cleaning, zero area,
+    /// a non-finite coordinate): the message says which. Such a mesh has nothing a
+    /// flow can repair; fix the file.
+    #[error("{}", path.display())]
+    Flow {
+        /// The file.
+        path: PathBuf,
+        /// Why the flow could not start.
+        #[source]
+        source: crate::flow::FlowError,
+    },
     /// A bug in meshfix (a panic caught while processing the file). Please report it.
     #[error("{}: internal error: {message}", path.display())]
     Internal {
@@ -205,6 +216,7 @@ impl Error {
             Error::UnsupportedFormat { .. } => ErrorKind::Parse,
             Error::Timeout { .. } => ErrorKind::Timeout,
             Error::Numerical { .. } => ErrorKind::Numerical,
+            Error::Flow { .. } => ErrorKind::InvalidMesh,
             Error::Internal { .. } => ErrorKind::Internal,
             Error::InvalidConfig(_) => ErrorKind::Usage,
         }

@@ -33,6 +33,11 @@ pub trait Progress: Sync {
     fn begin(&self, files: usize) {
         let _ = files;
     }
+    /// A long piece of work on one file moved on: `done` of at most `total` units
+    /// (`flow`: steps of `--max-iters`), with a short status (`"intersecting"`).
+    fn file_progress(&self, file: &InputFile, done: u64, total: u64, status: &str) {
+        let _ = (file, done, total, status);
+    }
     /// One file finished.
     fn file_done(&self, report: &FileReport) {
         let _ = report;
@@ -160,17 +165,23 @@ fn catch_internal<T>(path: &Path, work: impl FnOnce() -> Result<T>) -> Result<T>
 /// Processes one file with the step of `config`'s command. Never panics: a panic
 /// inside becomes a `failed` entry of kind `internal`.
 pub fn process_file(file: &InputFile, config: &Config) -> FileReport {
-    run_step(step_for(config).as_ref(), file, config)
+    run_step(step_for(config).as_ref(), file, config, &NoProgress)
 }
 
 /// Processes one file with `step`: the per-file deadline, timings, the caught panic.
-fn run_step(step: &dyn Step, file: &InputFile, config: &Config) -> FileReport {
+fn run_step(
+    step: &dyn Step,
+    file: &InputFile,
+    config: &Config,
+    progress: &dyn Progress,
+) -> FileReport {
     let start = Instant::now();
     let mut timings = Timings::default();
     let ctx = FileContext {
         file,
         deadline: Deadline::after(config.timeout()),
         timeout_s: config.timeout_s,
+        progress,
     };
     let result = catch_internal(&file.path, || step.process(&ctx, &mut timings));
     let mut report = FileReport {
@@ -178,6 +189,7 @@ fn run_step(step: &dyn Step, file: &InputFile, config: &Config) -> FileReport {
         status: Status::Ok,
         error: None,
         input: None,
+        flow: None,
         output: None,
         exports: Vec::new(),
         export_error: None,
@@ -187,6 +199,7 @@ fn run_step(step: &dyn Step, file: &InputFile, config: &Config) -> FileReport {
     match result {
         Ok(outcome) => {
             report.input = outcome.input;
+            report.flow = outcome.flow;
             report.output = outcome.output;
             report.exports = outcome.exports;
             report.export_error = outcome.export_error;
@@ -250,7 +263,7 @@ fn run_files(
                 if stop.load(Ordering::Relaxed) {
                     return None;
                 }
-                let r = run_step(step.as_ref(), f, config);
+                let r = run_step(step.as_ref(), f, config, progress);
                 if let Ok(mut guard) = sink.lock() {
                     let (exporters, done) = &mut *guard;
                     done.push(r.clone());

@@ -4,13 +4,12 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use super::diagnose::diagnose;
 use super::{FileContext, FileOutcome, Step};
 use crate::config::CheckConfig;
 use crate::error::Result;
-use crate::intersect;
-use crate::io::{self, export};
-use crate::mesh::{mesh_stats, weld, Connectivity};
-use crate::report::{ErrorReport, MeshStats, SelfIntersections, Timings};
+use crate::io::export;
+use crate::report::{ErrorReport, Timings};
 
 /// The `check` step.
 #[derive(Clone, Debug)]
@@ -28,34 +27,10 @@ impl Step for Check {
         timings: &mut Timings,
     ) -> Result<FileOutcome> {
         let file = ctx.file;
-        let t = Instant::now();
-        let raw = io::read(&file.path)?;
-        timings.load = Some(t.elapsed().as_secs_f64());
-        ctx.check()?;
-
-        let t = Instant::now();
-        let welded = weld(&raw);
-        drop(raw);
-        let connectivity = Connectivity::new(&welded.mesh);
-        let mut stats = MeshStats::from(mesh_stats(&welded, &connectivity));
-        timings.stats = Some(t.elapsed().as_secs_f64());
-        ctx.check()?;
-
+        let d = diagnose(ctx, timings, self.config.self_intersections)?;
         let mut outcome = FileOutcome::default();
-        if self.config.self_intersections {
-            let t = Instant::now();
-            let si = intersect::SelfIntersector::with_connectivity(
-                &welded.mesh,
-                &connectivity,
-            );
-            let counts =
-                si.count(&welded.mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?;
-            stats.self_intersections = Some(SelfIntersections {
-                pairs: counts.pairs as usize,
-                faces: counts.faces(),
-                between_components: counts.between_components as usize,
-            });
-            timings.self_intersections = Some(t.elapsed().as_secs_f64());
+        if let (Some(si), Some(counts)) = (&d.intersector, &d.counts) {
+            let welded = &d.welded;
             if let (Some(dir), true) =
                 (&self.config.export_intersections, counts.pairs > 0)
             {
@@ -87,7 +62,7 @@ impl Step for Check {
                 timings.write = Some(t.elapsed().as_secs_f64());
             }
         }
-        outcome.input = Some(stats);
+        outcome.input = Some(d.stats);
         Ok(outcome)
     }
 }

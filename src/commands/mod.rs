@@ -6,15 +6,17 @@
 //! variant to [`CommandConfig`], one step file here and one arm in [`step_for`].
 
 pub mod check;
+pub mod diagnose;
+pub mod flow;
 
 use crate::config::{CommandConfig, Config};
 use crate::deadline::{Deadline, TimedOut};
 use crate::error::{Error, Result};
-use crate::pipeline::InputFile;
-use crate::report::{ErrorReport, MeshStats, OutputStats, Timings};
+use crate::pipeline::{InputFile, Progress};
+use crate::report::{ErrorReport, FlowStats, MeshStats, OutputStats, Timings};
 
 /// One file's context: the file and its time limit.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct FileContext<'a> {
     /// The file to process.
     pub file: &'a InputFile,
@@ -22,6 +24,8 @@ pub struct FileContext<'a> {
     pub deadline: Deadline,
     /// The limit in seconds, for the error message.
     pub timeout_s: Option<f64>,
+    /// Where a long step reports how far it got (a progress bar per big mesh).
+    pub progress: &'a dyn Progress,
 }
 
 impl FileContext<'_> {
@@ -44,6 +48,8 @@ impl FileContext<'_> {
 pub struct FileOutcome {
     /// Statistics of the input mesh (after welding).
     pub input: Option<MeshStats>,
+    /// What the flow did (`flow`).
+    pub flow: Option<FlowStats>,
     /// The mesh as written, re-checked (`flow`).
     pub output: Option<OutputStats>,
     /// Files written besides the report.
@@ -70,5 +76,10 @@ pub fn step_for(config: &Config) -> Box<dyn Step> {
         CommandConfig::Check(c) => {
             Box::new(check::Check { config: c.clone(), inputs: config.inputs.clone() })
         }
+        CommandConfig::Flow(c) => Box::new(flow::Flow {
+            config: c.clone(),
+            inputs: config.inputs.clone(),
+            timings: !config.no_timings,
+        }),
     }
 }

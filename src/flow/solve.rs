@@ -118,7 +118,8 @@ impl Solver {
             }
             upper_col_ptr.push(upper_rows.len());
         }
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
+        let sym =
+            SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
         let symbolic = factorize_symbolic_cholesky(
             sym,
             Side::Upper,
@@ -132,10 +133,14 @@ impl Solver {
         let scratch = MemBuffer::new(req);
         let factor = vec![0.0; symbolic.len_val()];
         let upper_values = vec![0.0; upper_rows.len()];
-        let stats = SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
+        let stats =
+            SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
         Ok(Solver {
             kind,
-            a: SparseSym { pattern: Arc::clone(pattern), values: vec![0.0; pattern.nnz()] },
+            a: SparseSym {
+                pattern: Arc::clone(pattern),
+                values: vec![0.0; pattern.nnz()],
+            },
             upper_col_ptr,
             upper_rows,
             upper_from_full,
@@ -189,19 +194,26 @@ impl Solver {
             *u = self.a.values[k];
         }
         let n = self.a.pattern.n();
-        let sym =
-            SymbolicSparseColMatRef::new_checked(n, n, &self.upper_col_ptr, None, &self.upper_rows);
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            &self.upper_col_ptr,
+            None,
+            &self.upper_rows,
+        );
         let a = SparseColMatRef::new(sym, &self.upper_values);
-        let r = self.symbolic.factorize_numeric_llt(
-            &mut self.factor,
-            a,
-            Side::Upper,
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut self.scratch),
-            Default::default(),
-        )
-        .map(|_| ());
+        let r = self
+            .symbolic
+            .factorize_numeric_llt(
+                &mut self.factor,
+                a,
+                Side::Upper,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+                Default::default(),
+            )
+            .map(|_| ());
         self.stats.factorizations += 1;
         match r {
             Ok(_) if self.factor.iter().all(|v| v.is_finite()) => {
@@ -323,7 +335,9 @@ impl Solver {
                 if !rr[c].is_finite() {
                     return None;
                 }
-                if active[c] && (rr[c].sqrt() <= PCG_TOLERANCE * bnorm[c] || !(pq[c] > 0.0)) {
+                if active[c]
+                    && (rr[c].sqrt() <= PCG_TOLERANCE * bnorm[c] || !(pq[c] > 0.0))
+                {
                     active[c] = false;
                 }
             }
@@ -334,13 +348,8 @@ impl Solver {
             self.apply_factor(&mut zm);
             let z = from_mat(&zm);
             let rz_new = dots(&r, &z);
-            let beta: [f64; 3] = std::array::from_fn(|c| {
-                if active[c] {
-                    rz_new[c] / rz[c]
-                } else {
-                    0.0
-                }
-            });
+            let beta: [f64; 3] =
+                std::array::from_fn(|c| if active[c] { rz_new[c] / rz[c] } else { 0.0 });
             for i in 0..n {
                 for c in 0..3 {
                     p[i][c] = z[i][c] + beta[c] * p[i][c];
@@ -374,7 +383,9 @@ fn from_mat(m: &Mat<f64>) -> Vec<[f64; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::flow::{families, mass::mass_matrix, stiffness::stiffness_matrix, Laplacian, Mass};
+    use crate::flow::{
+        families, mass::mass_matrix, stiffness::stiffness_matrix, Laplacian, Mass,
+    };
 
     #[test]
     fn both_solvers_agree_and_solve() {

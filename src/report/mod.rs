@@ -7,6 +7,7 @@
 //! byte-identical from run to run and for any `--jobs`.
 
 pub mod export;
+pub mod flow;
 mod mesh_stats;
 
 use std::collections::BTreeMap;
@@ -14,6 +15,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::error::{Error, ErrorKind};
+pub use flow::FlowStats;
 
 /// The report's schema version.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -99,6 +101,9 @@ pub struct FileReport {
     /// Statistics of the input mesh (after welding); absent when loading failed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub input: Option<MeshStats>,
+    /// What `flow` did (`flow` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flow: Option<FlowStats>,
     /// The mesh as written (`flow`); absent for `check`, which writes no meshes.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub output: Option<OutputStats>,

@@ -1,0 +1,204 @@
+//! `meshfix flow`: load and diagnose like `check`, flow with cMCF
+//! ([`crate::flow::cmcf()`]), write the flowed mesh under `--out` (mirroring the
+//! input's relative path, never over an input, atomically) and re-check it as written.
+//!
+//! The output statistics are those of the file read back from disk: STL stores f32,
+//! so an output that rounding makes intersect again is reported as intersecting
+//! (and makes the exit code 1 under `--fail-on intersecting`), whatever the flow saw.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use super::diagnose::diagnose;
+use super::{FileContext, FileOutcome, Step};
+use crate::config::{FlowConfig, OutputFormat};
+use crate::error::{Error, Result};
+use crate::flow::{self, FlowObserver};
+use crate::io::{self, display_path, refuse_input, Format};
+use crate::mesh::TriMesh;
+use crate::report::{ErrorReport, FlowStats, OutputStats, Timings};
+
+/// The `flow` step.
+#[derive(Clone, Debug)]
+pub struct Flow {
+    /// The command's options.
+    pub config: FlowConfig,
+    /// The inputs as given: outputs never overwrite them.
+    pub inputs: Vec<PathBuf>,
+    /// Whether the report keeps timings (`--no-timings` drops them).
+    pub timings: bool,
+}
+
+impl Step for Flow {
+    fn process(
+        &self,
+        ctx: &FileContext<'_>,
+        timings: &mut Timings,
+    ) -> Result<FileOutcome> {
+        let file = ctx.file;
+        let input = diagnose(ctx, timings, true)?;
+        let format = match self.config.format {
+            OutputFormat::Same => Format::from_path(&file.path)
+                .ok_or_else(|| Error::UnsupportedFormat { path: file.path.clone() })?,
+            OutputFormat::Format(f) => f,
+        };
+        let out_path = output_path(&self.config.out, &file.relative, format);
+        // Refuse before flowing: an hour of flow must not end in "would overwrite".
+        refuse_input(&out_path, &self.inputs)?;
+
+        let t = Instant::now();
+        let mut observer = Observer {
+            ctx,
+            max_iters: self.config.params.max_iters,
+            steps: self.config.save_steps.then(|| Steps {
+                faces: Vec::new(),
+                folder: steps_folder(&out_path),
+                format,
+                error: None,
+                written: Vec::new(),
+            }),
+        };
+        if let Some(steps) = &mut observer.steps {
+            // The faces of every iterate are the cleaned input's, as cmcf cleans.
+            steps.faces = flow::clean(&input.welded.mesh)
+                .map_err(|e| flow_error(&file.path, e))?
+                .mesh
+                .faces;
+        }
+        let outcome = flow::cmcf(
+            &input.welded.mesh,
+            &self.config.params,
+            &ctx.deadline,
+            &mut observer,
+        )
+        .map_err(|e| flow_error(&file.path, e))?;
+        timings.flow = Some(t.elapsed().as_secs_f64());
+        let flow_stats = FlowStats::new(&self.config.params, &outcome, self.timings);
+
+        let t = Instant::now();
+        let flowed = TriMesh::new(outcome.positions, outcome.faces);
+        drop(input.welded);
+        write_mesh(&out_path, &flowed, format)?;
+        drop(flowed);
+        // Re-checked as written: read back from disk, welded, diagnosed.
+        let written = diagnose_file(ctx, &out_path)?;
+        timings.write = Some(t.elapsed().as_secs_f64());
+
+        let steps = observer.steps.take();
+        Ok(FileOutcome {
+            input: Some(input.stats),
+            flow: Some(flow_stats),
+            output: Some(OutputStats {
+                path: display_path(&out_path),
+                format: format.extension().to_string(),
+                stats: written,
+            }),
+            exports: steps.as_ref().map_or_else(Vec::new, |s| s.written.clone()),
+            export_error: steps.and_then(|s| s.error),
+        })
+    }
+}
+
+/// `out/<relative>` with the extension of `format` (lower case).
+fn output_path(out: &Path, relative: &Path, format: Format) -> PathBuf {
+    out.join(relative).with_extension(format.extension())
+}
+
+/// `<out folder>/<stem>.steps/` for `--save-steps`.
+fn steps_folder(out_path: &Path) -> PathBuf {
+    let stem = out_path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    out_path.with_file_name(format!("{}.steps", stem.unwrap_or_default()))
+}
+
+/// Writes `mesh` to `path` as `format`, atomically, creating the folder.
+fn write_mesh(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
+    if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|e| Error::io(folder, e))?;
+    }
+    io::write(path, mesh, format)
+}
+
+/// The statistics of the mesh file at `path` (an output), with the exact
+/// self-intersection test, under `ctx`'s deadline.
+fn diagnose_file(ctx: &FileContext<'_>, path: &Path) -> Result<crate::report::MeshStats> {
+    let file = crate::pipeline::InputFile {
+        path: path.to_path_buf(),
+        relative: PathBuf::from(path.file_name().unwrap_or_default()),
+    };
+    let out_ctx = FileContext { file: &file, ..ctx.clone() };
+    let mut scratch = Timings::default();
+    Ok(diagnose(&out_ctx, &mut scratch, true)?.stats)
+}
+
+fn flow_error(path: &Path, e: flow::FlowError) -> Error {
+    Error::Flow { path: path.to_path_buf(), source: e }
+}
+
+/// `--save-steps`: every iterate written beside the output.
+struct Steps {
+    faces: Vec<[u32; 3]>,
+    folder: PathBuf,
+    format: Format,
+    /// The first write that failed (the flow goes on; the file reports it).
+    error: Option<ErrorReport>,
+    written: Vec<String>,
+}
+
+/// Passes the flow's progress to the batch's progress and, with `--save-steps`,
+/// writes every iterate.
+struct Observer<'a, 'c> {
+    ctx: &'a FileContext<'c>,
+    max_iters: u32,
+    steps: Option<Steps>,
+}
+
+impl FlowObserver for Observer<'_, '_> {
+    fn step(&mut self, iteration: u32, intersecting: Option<bool>) {
+        let status = match intersecting {
+            Some(true) => "intersecting",
+            Some(false) => "embedded",
+            None => "",
+        };
+        self.ctx.progress.file_progress(
+            self.ctx.file,
+            u64::from(iteration),
+            u64::from(self.max_iters),
+            status,
+        );
+    }
+
+    fn wants_iterates(&self) -> bool {
+        self.steps.is_some()
+    }
+
+    fn iterate(&mut self, iteration: u32, positions: &[[f64; 3]]) {
+        let Some(steps) = &mut self.steps else { return };
+        if steps.error.is_some() {
+            return;
+        }
+        let stem = steps.folder.file_stem().map(|s| s.to_string_lossy().into_owned());
+        let path = steps.folder.join(format!(
+            "{}.{iteration:04}.{}",
+            stem.unwrap_or_default(),
+            steps.format.extension()
+        ));
+        let mesh = TriMesh::new(positions.to_vec(), steps.faces.clone());
+        match write_mesh(&path, &mesh, steps.format) {
+            Ok(()) => steps.written.push(display_path(&path)),
+            Err(e) => steps.error = Some(ErrorReport::from(&e)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outputs_mirror_the_relative_path_with_the_format_extension() {
+        let p = output_path(Path::new("out"), Path::new("a/b/mesh.OBJ"), Format::Ply);
+        assert_eq!(p, Path::new("out/a/b/mesh.ply"));
+        let s = steps_folder(&p);
+        assert_eq!(s, Path::new("out/a/b/mesh.steps"));
+    }
+}

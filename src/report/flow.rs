@@ -1,0 +1,154 @@
+//! DESIGN.md `FlowStats`: what `meshfix flow` did to one mesh, serialize-only.
+//!
+//! Built from the library's [`crate::flow::FlowOutcome`]; every float goes through
+//! [`finite`], so a report never holds NaN.
+
+use serde::Serialize;
+
+use super::finite;
+use crate::flow::{FlowOutcome, FlowParams};
+
+/// The flow of one file.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FlowStats {
+    /// `"cmcf"` or `"mcf"`.
+    pub method: &'static str,
+    /// The stiffness that produced the output (`"auto"` resolved to the variant used).
+    pub laplacian: &'static str,
+    /// The lumped mass.
+    pub mass: &'static str,
+    /// The time step `h`, unit-area units.
+    pub time_step: Option<f64>,
+    /// Steps taken by the attempt that produced the output.
+    pub iterations: u32,
+    /// Flow time of the output (sum of its steps, unit-area units).
+    pub flow_time: Option<f64>,
+    /// What cleaning removed before the flow.
+    pub repairs: Repairs,
+    /// Why the flow stopped (see the README's list).
+    pub stop_reason: &'static str,
+    /// Whether the flowed positions are free of self-intersections (before the
+    /// format's rounding: the `output` statistics say what was written); `null` when
+    /// not tested (without `--until-embedded`).
+    pub embedded: Option<bool>,
+    /// Every attempt in order (`--laplacian auto` may restart from the input with
+    /// another stiffness).
+    pub attempts: Vec<Attempt>,
+    /// The last step's convergence measure: M-weighted RMS displacement of the
+    /// unit-area iterate per unit flow time.
+    pub final_delta: Option<f64>,
+    /// The output attempt's states, row 0 the input.
+    pub history: Vec<HistoryEntry>,
+    /// Seconds per phase; left out under `--no-timings`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timings_s: Option<FlowTimings>,
+}
+
+/// Counts of what cleaning removed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Repairs {
+    /// Faces with a repeated vertex index after welding (dropped).
+    pub repeated_index_faces: usize,
+    /// Faces on the same three vertices as an earlier face (dropped; the first kept).
+    pub duplicate_faces: usize,
+    /// Vertices no remaining face uses (dropped).
+    pub unreferenced_vertices: usize,
+}
+
+/// One run of the flow with one stiffness.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Attempt {
+    /// The stiffness.
+    pub laplacian: &'static str,
+    /// Steps taken.
+    pub iterations: u32,
+    /// Why it stopped.
+    pub stop_reason: &'static str,
+}
+
+/// The state after `iteration` steps.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HistoryEntry {
+    /// Steps taken.
+    pub iteration: u32,
+    /// Flow time so far.
+    pub flow_time: Option<f64>,
+    /// Whether it self-intersects (`null`: not tested).
+    pub intersecting: Option<bool>,
+    /// Area, input frame.
+    pub area: Option<f64>,
+    /// Signed volume, input frame.
+    pub signed_volume: Option<f64>,
+}
+
+/// Seconds per phase of the flow (summed over steps and attempts).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FlowTimings {
+    /// Cleaning.
+    pub clean: f64,
+    /// Stiffness assembly.
+    pub stiffness: f64,
+    /// Mass assembly, every step.
+    pub mass: f64,
+    /// Cholesky factorizations.
+    pub factor: f64,
+    /// Solves.
+    pub solve: f64,
+    /// Recentring, rescaling, collapse checks.
+    pub normalize: f64,
+    /// Exact self-intersection tests.
+    pub self_intersections: f64,
+}
+
+impl FlowStats {
+    /// The report of `outcome`, a flow run with `params`; `timings` unless
+    /// `--no-timings`.
+    pub fn new(params: &FlowParams, outcome: &FlowOutcome, timings: bool) -> FlowStats {
+        let t = &outcome.timings;
+        FlowStats {
+            method: params.method.as_str(),
+            laplacian: outcome.laplacian.as_str(),
+            mass: params.mass.as_str(),
+            time_step: finite(outcome.time_step),
+            iterations: outcome.iterations,
+            flow_time: finite(outcome.flow_time),
+            repairs: Repairs {
+                repeated_index_faces: outcome.repairs.repeated_index_faces,
+                duplicate_faces: outcome.repairs.duplicate_faces,
+                unreferenced_vertices: outcome.repairs.unreferenced_vertices,
+            },
+            stop_reason: outcome.stop_reason.as_str(),
+            embedded: outcome.embedded,
+            attempts: outcome
+                .attempts
+                .iter()
+                .map(|a| Attempt {
+                    laplacian: a.laplacian.as_str(),
+                    iterations: a.iterations,
+                    stop_reason: a.stop_reason.as_str(),
+                })
+                .collect(),
+            final_delta: finite(outcome.final_delta),
+            history: outcome
+                .history
+                .iter()
+                .map(|h| HistoryEntry {
+                    iteration: h.iteration,
+                    flow_time: finite(h.flow_time),
+                    intersecting: h.intersecting,
+                    area: finite(h.area),
+                    signed_volume: finite(h.signed_volume),
+                })
+                .collect(),
+            timings_s: timings.then(|| FlowTimings {
+                clean: t.clean,
+                stiffness: t.stiffness,
+                mass: t.mass,
+                factor: t.factor,
+                solve: t.solve,
+                normalize: t.normalize,
+                self_intersections: t.self_intersections,
+            }),
+        }
+    }
+}
