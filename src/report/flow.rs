@@ -140,7 +140,7 @@ impl FlowStats {
                     signed_volume: finite(h.signed_volume),
                 })
                 .collect(),
-            timings_s: timings.then(|| FlowTimings {
+            timings_s: timings.then_some(FlowTimings {
                 clean: t.clean,
                 stiffness: t.stiffness,
                 mass: t.mass,
