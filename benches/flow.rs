@@ -12,7 +12,9 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use meshfix::flow::normalize::Frame;
-use meshfix::flow::{clean, mass_matrix, stiffness_matrix, Laplacian, Mass, Pattern, Solver, SolverKind};
+use meshfix::flow::{
+    clean, mass_matrix, stiffness_matrix, Laplacian, Mass, Pattern, Solver, SolverKind,
+};
 use meshfix::mesh::{weld, TriMesh};
 
 fn load(name: &str) -> Option<TriMesh> {
@@ -33,9 +35,16 @@ fn meshes() -> Vec<String> {
 }
 
 /// One cMCF step from `u` (normalized) with `L0`, in place.
-fn step(solver: &mut Solver, l0: &meshfix::flow::SparseSym, faces: &[[u32; 3]], u: &mut Vec<[f64; 3]>, h: f64) {
+fn step(
+    solver: &mut Solver,
+    l0: &meshfix::flow::SparseSym,
+    faces: &[[u32; 3]],
+    u: &mut Vec<[f64; 3]>,
+    h: f64,
+) {
     let (mass, _) = mass_matrix(u, faces, Mass::Barycentric);
-    let rhs: Vec<[f64; 3]> = u.iter().zip(&mass).map(|(x, &m)| x.map(|c| c * m)).collect();
+    let rhs: Vec<[f64; 3]> =
+        u.iter().zip(&mass).map(|(x, &m)| x.map(|c| c * m)).collect();
     solver.set_matrix(l0, &mass, h);
     let mut x = solver.solve(&rhs, u).expect("solvable");
     Frame::of(&x, faces).expect("area").to_normalized(&mut x);
@@ -63,7 +72,9 @@ fn bench(c: &mut Criterion) {
             b.iter(|| Solver::new(&pattern, SolverKind::Pcg).expect("symbolic"))
         });
         let l0 = stiffness_matrix(&u, &mesh.faces, &pattern, Laplacian::Mollified);
-        for (kind, label) in [(SolverKind::Refactor, "step/refactor"), (SolverKind::Pcg, "step/pcg")] {
+        for (kind, label) in
+            [(SolverKind::Refactor, "step/refactor"), (SolverKind::Pcg, "step/pcg")]
+        {
             let mut solver = Solver::new(&pattern, kind).expect("symbolic");
             let mut state = u.clone();
             // The first step factorizes for both.

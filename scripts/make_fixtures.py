@@ -566,6 +566,63 @@ def build_meshes():
                    area=48, signed_volume=16, bbox=((0, 0, 0), (3, 2.5, 2.25)), genus=0,
                    self_intersecting=True, solid_volume=13.375))
 
+    # dented_box.off / dented_box_dirty.obj: what `flow --until-embedded` repairs -------
+    # The box [0,2]^3 with its top face fanned around a centre vertex, and that vertex
+    # pushed down through the bottom to (1,1,-1): every top fan face pierces the bottom
+    # face (its edge from the centre crosses z=0 at a third of the way, inside the
+    # square). One closed component: V 4 bottom + 8 top ring + 1 centre = 13, F 2 bottom
+    # + 8 fan + 4 pentagon sides x 3 = 22, E = 3F/2 = 33, chi 2, genus 0. Area and
+    # volume follow from the coordinates (computed below; --check recomputes them).
+    dv = [(0.0, 0.0, 0.0), (2.0, 0.0, 0.0), (2.0, 2.0, 0.0), (0.0, 2.0, 0.0),
+          (0.0, 0.0, 2.0), (1.0, 0.0, 2.0), (2.0, 0.0, 2.0), (2.0, 1.0, 2.0),
+          (2.0, 2.0, 2.0), (1.0, 2.0, 2.0), (0.0, 2.0, 2.0), (0.0, 1.0, 2.0),
+          (1.0, 1.0, -1.0)]
+    dt = [(0, 3, 2), (0, 2, 1)]
+    dt += [(12, 4 + k, 4 + (k + 1) % 8) for k in range(8)]
+    dt += fan_all([(0, 1, 6, 5, 4), (1, 2, 8, 7, 6), (2, 3, 10, 9, 8), (3, 0, 4, 11, 10)])
+    assert len(dt) == 22
+
+    def area_volume(V, F):
+        area = vol = 0.0
+        for a, b, c in F:
+            A, B, C = V[a], V[b], V[c]
+            u = [B[k] - A[k] for k in range(3)]
+            w = [C[k] - A[k] for k in range(3)]
+            n = (u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                 u[0] * w[1] - u[1] * w[0])
+            area += 0.5 * math.sqrt(sum(x * x for x in n))
+            vol += (A[0] * (B[1] * C[2] - B[2] * C[1]) - A[1] * (B[0] * C[2] - B[2] * C[0])
+                    + A[2] * (B[0] * C[1] - B[1] * C[0])) / 6.0
+        return area, vol
+
+    da, dvol = area_volume(dv, dt)
+    add_mesh("dented_box.off",
+             off_text(dv, dt, "box [0,2]^3, top fanned around (1,1,2) pushed to (1,1,-1)"),
+             stats("closed box whose top-centre vertex is pushed through the bottom: one "
+                   "self-intersecting component that `flow --until-embedded` repairs",
+                   file_vertices=13, vertices=13, faces=22, edges=33, components=1,
+                   area=da, signed_volume=dvol, bbox=((0, 0, -1), (2, 2, 2)), genus=0,
+                   self_intersecting=True))
+    # The same, dirty as real scans are: one side triangle (3, 11, 10) missing (open:
+    # boundary 3-11-10), a copy of the fan face (12, 4, 5) wound the other way (a
+    # duplicate: its 3 edges get a third side), and a zero-area face (0, 13, 1) on the
+    # bottom edge through its midpoint 13 = (1, 0, 0) (edge 0-1 gets a third side; 0-13
+    # and 13-1 are boundary). V 14, F 22 - 1 + 2 = 23, E 33 + 2 = 35, chi 2; boundary
+    # edges 5 in 2 loops; non-manifold edges 12-4, 4-5, 5-12, 0-1 and their 5 vertices.
+    xv = dv + [(1.0, 0.0, 0.0)]
+    xt = [t for t in dt if t != (3, 11, 10)] + [(5, 4, 12), (0, 13, 1)]
+    assert len(xt) == 23
+    xa, xvol = area_volume(xv, xt)
+    add_mesh("dented_box_dirty.obj",
+             obj_text(xv, xt, ["dented box, open, with a duplicate and a zero-area face"]),
+             stats("the dented box made dirty: open (one side triangle missing), a duplicate "
+                   "face, a zero-area face on a bottom edge; non-manifold",
+                   file_vertices=14, vertices=14, faces=23, edges=35, components=1,
+                   degenerate_faces=1, duplicate_faces=1, boundary_edges=5,
+                   boundary_loops=2, non_manifold_edges=4, non_manifold_vertices=5,
+                   area=xa, signed_volume=xvol, bbox=((0, 0, -1), (2, 2, 2)),
+                   self_intersecting=True, solid_volume=None))
+
     # inverted_tet.off ---------------------------------------------------------------------
     # Consistently inward: oriented (no inconsistent edges) but signed volume -1. Its
     # winding number is -1 inside, so the positive-winding region is empty: solid 0.

@@ -13,7 +13,7 @@ use super::diagnose::diagnose;
 use super::{FileContext, FileOutcome, Step};
 use crate::config::{FlowConfig, OutputFormat};
 use crate::error::{Error, Result};
-use crate::flow::{self, FlowObserver};
+use crate::flow::{self, FlowObserver, StopReason};
 use crate::io::{self, display_path, refuse_input, Format};
 use crate::mesh::TriMesh;
 use crate::report::{ErrorReport, FlowStats, OutputStats, Timings};
@@ -73,6 +73,10 @@ impl Step for Flow {
         )
         .map_err(|e| flow_error(&file.path, e))?;
         timings.flow = Some(t.elapsed().as_secs_f64());
+        if outcome.stop_reason == StopReason::Timeout {
+            // `--timeout` makes the file a `failed` entry, as for `check`.
+            return Err(ctx.timed_out(crate::deadline::TimedOut));
+        }
         let flow_stats = FlowStats::new(&self.config.params, &outcome, self.timings);
 
         let t = Instant::now();
