@@ -3,5 +3,6 @@
 mod util;
 
 mod cli;
+mod flow;
 mod intersect;
 mod shared_meshes;

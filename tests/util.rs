@@ -114,7 +114,56 @@ pub struct FileReport {
     #[serde(default)]
     pub exports: Vec<String>,
     pub export_error: Option<ErrorReport>,
-    pub output: Option<serde_json::Value>,
+    pub flow: Option<FlowStats>,
+    pub output: Option<OutputStats>,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct OutputStats {
+    pub path: String,
+    pub format: String,
+    #[serde(flatten)]
+    pub stats: MeshStats,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct FlowStats {
+    pub method: String,
+    pub laplacian: String,
+    pub mass: String,
+    pub time_step: Option<f64>,
+    pub iterations: u32,
+    pub flow_time: Option<f64>,
+    pub repairs: Repairs,
+    pub stop_reason: String,
+    pub embedded: Option<bool>,
+    pub attempts: Vec<Attempt>,
+    pub final_delta: Option<f64>,
+    pub history: Vec<HistoryEntry>,
+    pub timings_s: Option<serde_json::Value>,
+}
+
+#[derive(Debug, Deserialize, PartialEq)]
+pub struct Repairs {
+    pub repeated_index_faces: usize,
+    pub duplicate_faces: usize,
+    pub unreferenced_vertices: usize,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct Attempt {
+    pub laplacian: String,
+    pub iterations: u32,
+    pub stop_reason: String,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct HistoryEntry {
+    pub iteration: u32,
+    pub flow_time: Option<f64>,
+    pub intersecting: Option<bool>,
+    pub area: Option<f64>,
+    pub signed_volume: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

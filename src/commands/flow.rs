@@ -56,6 +56,7 @@ impl Step for Flow {
                 format,
                 error: None,
                 written: Vec::new(),
+                last: 0,
             }),
         };
         if let Some(steps) = &mut observer.steps {
@@ -146,6 +147,8 @@ struct Steps {
     /// The first write that failed (the flow goes on; the file reports it).
     error: Option<ErrorReport>,
     written: Vec<String>,
+    /// The last iteration written (a smaller one starts a new attempt).
+    last: u32,
 }
 
 /// Passes the flow's progress to the batch's progress and, with `--save-steps`,
@@ -177,6 +180,15 @@ impl FlowObserver for Observer<'_, '_> {
 
     fn iterate(&mut self, iteration: u32, positions: &[[f64; 3]]) {
         let Some(steps) = &mut self.steps else { return };
+        if iteration <= steps.last {
+            // `--laplacian auto` restarted from the input with another stiffness: keep
+            // only the steps of the flow that produces the output.
+            for old in steps.written.drain(..) {
+                let _ = std::fs::remove_file(old);
+            }
+            steps.error = None;
+        }
+        steps.last = iteration;
         if steps.error.is_some() {
             return;
         }

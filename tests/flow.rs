@@ -1,0 +1,190 @@
+//! End-to-end runs of `meshfix flow` on the bundled fixtures: outputs written where
+//! asked, re-checked as written, never over an input, the same bytes for any `-j`.
+
+use std::path::Path;
+
+use crate::expected_got;
+use crate::util::*;
+
+/// `meshfix flow <args> --out <out> --no-timings -q`, its report and exit code.
+fn flow(args: &[&str], out: &Path) -> (Report, i32) {
+    let out_s = out.to_str().expect("utf-8 temp path");
+    let mut all = vec!["flow"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", out_s, "--no-timings", "-q"]);
+    let o = meshfix(&all);
+    (report(&o), code(&o))
+}
+
+#[test]
+fn the_dirty_dented_box_comes_out_embedded_and_re_checks_clean() {
+    let d = tempdir();
+    let (r, exit) =
+        flow(&["--until-embedded", "fixtures/meshes/dented_box_dirty.obj"], d.path());
+    expected_got!(0, exit, "exit code: the output is embedded");
+    let f = file(&r, "dented_box_dirty.obj");
+    expected_got!("ok", f.status.as_str(), "status ({:?})", f.error);
+    let input = f.input.as_ref().expect("input stats");
+    assert!(input.self_intersections.expect("tested").pairs > 0, "input intersects");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!("embedded", fl.stop_reason.as_str(), "stop reason ({fl:?})");
+    expected_got!(Some(true), fl.embedded, "embedded");
+    expected_got!(
+        Repairs { repeated_index_faces: 0, duplicate_faces: 1, unreferenced_vertices: 0 },
+        fl.repairs,
+        "cleaning drops the duplicate face"
+    );
+    assert!(fl.iterations >= 1, "it had to flow");
+    expected_got!(fl.iterations as usize + 1, fl.history.len(), "history rows");
+    expected_got!(Some(true), fl.history[0].intersecting, "row 0 is the input");
+    let out = f.output.as_ref().expect("output stats");
+    expected_got!(
+        0,
+        out.stats.self_intersections.expect("re-checked").pairs,
+        "output pairs"
+    );
+    expected_got!(input.faces - 1, out.stats.faces, "faces kept: all but the duplicate");
+    expected_got!("obj", out.format.as_str(), "format same as the input");
+    let written = d.path().join("dented_box_dirty.obj");
+    assert!(written.is_file(), "output at {}", written.display());
+    assert!(out.path.ends_with("dented_box_dirty.obj"), "{}", out.path);
+    // Read back independently: the written file is what the report describes.
+    let again =
+        report(&meshfix(&["check", written.to_str().unwrap(), "--no-timings", "-q"]));
+    let a = again.files[0].input.as_ref().expect("stats");
+    expected_got!(0, a.self_intersections.unwrap().pairs, "check of the written file");
+    expected_got!(out.stats.area, a.area, "area as reported");
+}
+
+#[test]
+fn an_embedded_input_is_written_unchanged_after_zero_steps() {
+    let d = tempdir();
+    let (r, exit) = flow(&["--until-embedded", "fixtures/meshes/torus.ply"], d.path());
+    expected_got!(0, exit, "exit code");
+    let f = file(&r, "torus.ply");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!("already_embedded", fl.stop_reason.as_str(), "stop reason");
+    expected_got!(0, fl.iterations, "iterations");
+    let (i, o) = (f.input.as_ref().unwrap(), &f.output.as_ref().unwrap().stats);
+    // PLY stores doubles: the written positions are the input's bit for bit.
+    expected_got!(i.bbox, o.bbox, "bbox");
+    expected_got!(i.signed_volume, o.signed_volume, "signed volume");
+    expected_got!(i.area, o.area, "area");
+}
+
+#[test]
+fn flowing_without_until_embedded_runs_and_reports_untested() {
+    let d = tempdir();
+    let (r, _) = flow(&["--max-iters", "3", "fixtures/meshes/octahedron.off"], d.path());
+    let fl = file(&r, "octahedron.off").flow.as_ref().expect("flow");
+    expected_got!(None, fl.embedded, "not tested without --until-embedded");
+    assert!(fl.iterations <= 3, "{}", fl.iterations);
+    // The output is still re-checked exactly.
+    let o = &file(&r, "octahedron.off").output.as_ref().unwrap().stats;
+    expected_got!(0, o.self_intersections.unwrap().pairs, "a flowed octahedron");
+    // Area and centroid are restored: the unit-area iterate is mapped back.
+    let (a_in, a_out) = (file(&r, "octahedron.off").input.as_ref().unwrap().area, o.area);
+    let rel = (a_in.unwrap() - a_out.unwrap()).abs() / a_in.unwrap();
+    assert!(rel < 1e-9, "area restored: {a_in:?} vs {a_out:?}");
+}
+
+#[test]
+fn outputs_are_the_same_bytes_for_any_job_count() {
+    let (d1, d2) = (tempdir(), tempdir());
+    let args = ["--until-embedded", "fixtures/meshes"];
+    let run = |d: &Path, j: &str| {
+        let mut a = vec!["flow", "-j", j];
+        a.extend_from_slice(&args);
+        a.extend_from_slice(&["--out", d.to_str().unwrap(), "--no-timings", "-q"]);
+        let o = meshfix(&a);
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let (r1, r2) = (run(d1.path(), "1"), run(d2.path(), "2"));
+    let strip = |s: &str, d: &Path| s.replace(d.to_str().unwrap(), "OUT");
+    assert!(strip(&r1, d1.path()) == strip(&r2, d2.path()), "reports differ with -j");
+    let mut names: Vec<_> =
+        std::fs::read_dir(d1.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    names.sort();
+    assert!(names.len() > 10, "outputs written: {names:?}");
+    for n in names {
+        let (a, b) = (d1.path().join(&n), d2.path().join(&n));
+        if a.is_file() {
+            assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(), "{n:?}");
+        }
+    }
+}
+
+#[test]
+fn an_output_that_would_overwrite_its_input_is_refused_and_the_input_kept() {
+    let d = tempdir();
+    let input = d.path().join("dented_box.off");
+    std::fs::copy(fixture("meshes/dented_box.off"), &input).unwrap();
+    let before = std::fs::read(&input).unwrap();
+    let o = meshfix(&[
+        "flow",
+        input.to_str().unwrap(),
+        "--out",
+        d.path().to_str().unwrap(),
+        "--no-timings",
+        "-q",
+    ]);
+    expected_got!(1, code(&o), "exit code: a failed file");
+    let r = report(&o);
+    let f = &r.files[0];
+    expected_got!("failed", f.status.as_str(), "status");
+    let e = f.error.as_ref().unwrap();
+    expected_got!("io", e.kind.as_str(), "kind");
+    let why = reason(&f.path, &e.message);
+    assert!(why.contains("refusing to overwrite an input"), "{why}");
+    assert!(std::fs::read(&input).unwrap() == before, "input untouched");
+}
+
+#[test]
+fn stl_outputs_are_re_checked_after_f32_rounding_and_steps_can_be_saved() {
+    let d = tempdir();
+    let (r, _) = flow(
+        &[
+            "--until-embedded",
+            "--format",
+            "stl",
+            "--save-steps",
+            "fixtures/meshes/dented_box_dirty.obj",
+        ],
+        d.path(),
+    );
+    let f = file(&r, "dented_box_dirty.obj");
+    let out = f.output.as_ref().expect("output");
+    expected_got!("stl", out.format.as_str(), "format");
+    assert!(d.path().join("dented_box_dirty.stl").is_file());
+    // STL is a soup: the re-check welds it again, so the face count survives.
+    expected_got!(22, out.stats.faces, "faces as written");
+    let n = f.flow.as_ref().unwrap().iterations as usize;
+    expected_got!(n, f.exports.len(), "one saved step per iteration");
+    for e in &f.exports {
+        assert!(Path::new(e).is_file(), "{e}");
+        assert!(e.contains("dented_box_dirty.steps/"), "{e}");
+    }
+}
+
+#[test]
+fn bad_flow_options_are_usage_errors() {
+    let d = tempdir();
+    let out = d.path().to_str().unwrap();
+    for args in [
+        &["--time-step", "0"][..],
+        &["--time-step", "nan"],
+        &["--max-iters", "0"],
+        &["--refine", "2"],
+        &["--laplacian", "bogus"],
+        &["--mass", "lumped"],
+        &["--method", "wave"],
+        &["--format", "gltf"],
+    ] {
+        let mut a = vec!["flow", "fixtures/meshes/cube.obj", "--out", out];
+        a.extend_from_slice(args);
+        let o = meshfix(&a);
+        expected_got!(2, code(&o), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("meshfix:") || err.contains("error"), "{args:?}: {err}");
+    }
+}
