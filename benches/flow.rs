@@ -63,7 +63,11 @@ fn bench(c: &mut Criterion) {
             b.iter(|| Solver::new(&pattern, SolverKind::Pcg).expect("symbolic"))
         });
         let l0 = stiffness_matrix(&u, &mesh.faces, &pattern, Laplacian::Mollified);
-        for (kind, label) in [(SolverKind::Refactor, "step/refactor"), (SolverKind::Pcg, "step/pcg")] {
+        for (kind, label) in [
+            (SolverKind::Refactor, "step/refactor"),
+            (SolverKind::Pcg, "step/pcg"),
+            (SolverKind::PcgF32, "step/pcg_f32"),
+        ] {
             let mut solver = Solver::new(&pattern, kind).expect("symbolic");
             let mut state = u.clone();
             // The first step factorizes for both.

@@ -87,8 +87,14 @@ pub enum Laplacian {
 
 impl Laplacian {
     /// The variants [`Laplacian::Auto`] tries, in order.
+    ///
+    /// Measured (target/flow_sweep.md, h = 1e-3, the 17 closed self-intersecting
+    /// shared meshes): mollified-clipped embeds 16 (crank in 3 steps, polygirl in 1;
+    /// it stalls on thingi10k_68246), mollified embeds 14 (68246 in 1 step; stalls on
+    /// cow1, polygirl, crank), cotan 11 and clipped 14 (both fail on the Thingi STLs'
+    /// zero-area faces). Mollified-clipped first, then mollified, embeds all 17.
     pub const AUTO_SEQUENCE: [Laplacian; 2] =
-        [Laplacian::Mollified, Laplacian::MollifiedClipped];
+        [Laplacian::MollifiedClipped, Laplacian::Mollified];
 
     /// The `--laplacian` name.
     pub fn as_str(self) -> &'static str {

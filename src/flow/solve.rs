@@ -38,8 +38,14 @@ use super::pattern::{Pattern, SparseSym};
 pub enum SolverKind {
     /// `"refactor"`: numeric Cholesky refactorization every step.
     Refactor,
-    /// `"pcg"`: conjugate gradient preconditioned by the last factor {default}.
+    /// `"pcg"`: conjugate gradient preconditioned by the last factor.
     Pcg,
+    /// `"pcg_f32"`: as `pcg`, with the factor computed and applied in single
+    /// precision (half the memory traffic of the triangular solves, which dominate on
+    /// large meshes); the iteration itself is in double precision, so the solution
+    /// meets the same residual tolerance. Falls back to `pcg` if the single-precision
+    /// factorization fails.
+    PcgF32,
 }
 
 /// Most conjugate-gradient iterations before [`SolverKind::Pcg`] refactorizes.
@@ -91,6 +97,10 @@ pub struct Solver {
     upper_values: Vec<f64>,
     symbolic: SymbolicCholesky<usize>,
     factor: Vec<f64>,
+    /// The single-precision factor (`pcg_f32`), and its input.
+    factor32: Vec<f32>,
+    upper_values32: Vec<f32>,
+    single: bool,
     factored: bool,
     /// Set when `A` changed since the last factorization.
     stale: bool,
@@ -128,10 +138,18 @@ impl Solver {
         .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
         let req = symbolic
             .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-            .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq));
+            .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq))
+            .or(symbolic.factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
+            .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
         let scratch = MemBuffer::new(req);
-        let factor = vec![0.0; symbolic.len_val()];
+        let single = kind == SolverKind::PcgF32;
+        let (factor, factor32) = if single {
+            (Vec::new(), vec![0.0f32; symbolic.len_val()])
+        } else {
+            (vec![0.0; symbolic.len_val()], Vec::new())
+        };
         let upper_values = vec![0.0; upper_rows.len()];
+        let upper_values32 = if single { vec![0.0f32; upper_rows.len()] } else { Vec::new() };
         let stats = SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
         Ok(Solver {
             kind,
@@ -142,6 +160,9 @@ impl Solver {
             upper_values,
             symbolic,
             factor,
+            factor32,
+            upper_values32,
+            single,
             factored: false,
             stale: true,
             refresh: false,
@@ -185,12 +206,38 @@ impl Solver {
             self.factored = false;
             return Err(SolveError::NonFinite);
         }
-        for (u, &k) in self.upper_values.iter_mut().zip(&self.upper_from_full) {
-            *u = self.a.values[k];
-        }
         let n = self.a.pattern.n();
         let sym =
             SymbolicSparseColMatRef::new_checked(n, n, &self.upper_col_ptr, None, &self.upper_rows);
+        if self.single {
+            for (u, &k) in self.upper_values32.iter_mut().zip(&self.upper_from_full) {
+                *u = self.a.values[k] as f32;
+            }
+            let a = SparseColMatRef::new(sym, &self.upper_values32);
+            let r = self.symbolic.factorize_numeric_llt(
+                &mut self.factor32,
+                a,
+                Side::Upper,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+                Default::default(),
+            );
+            self.stats.factorizations += 1;
+            if r.is_ok() && self.factor32.iter().all(|v| v.is_finite()) {
+                self.factored = true;
+                self.stale = false;
+                return Ok(());
+            }
+            // Not positive definite in single precision: double from now on.
+            self.single = false;
+            self.factor32 = Vec::new();
+            self.upper_values32 = Vec::new();
+            self.factor = vec![0.0; self.symbolic.len_val()];
+        }
+        for (u, &k) in self.upper_values.iter_mut().zip(&self.upper_from_full) {
+            *u = self.a.values[k];
+        }
         let a = SparseColMatRef::new(sym, &self.upper_values);
         let r = self.symbolic.factorize_numeric_llt(
             &mut self.factor,
@@ -222,6 +269,18 @@ impl Solver {
 
     /// `rhs ← F⁻¹ rhs` with the current factor `F`.
     fn apply_factor(&mut self, rhs: &mut Mat<f64>) {
+        if self.single {
+            let mut r32 = Mat::from_fn(rhs.nrows(), rhs.ncols(), |i, j| rhs[(i, j)] as f32);
+            let llt = LltRef::new(&self.symbolic, &self.factor32);
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                r32.as_mut(),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+            );
+            *rhs = Mat::from_fn(rhs.nrows(), rhs.ncols(), |i, j| f64::from(r32[(i, j)]));
+            return;
+        }
         let llt = LltRef::new(&self.symbolic, &self.factor);
         llt.solve_in_place_with_conj(
             Conj::No,
@@ -244,6 +303,14 @@ impl Solver {
         let direct = match self.kind {
             SolverKind::Refactor => true,
             SolverKind::Pcg => !self.factored || self.refresh,
+            // A single-precision factor is never exact: always iterate.
+            SolverKind::PcgF32 if self.single => {
+                if !self.factored || self.refresh {
+                    self.refactor()?;
+                }
+                false
+            }
+            SolverKind::PcgF32 => !self.factored || self.refresh,
         };
         self.refresh = false;
         if direct && (self.stale || !self.factored) {
@@ -264,7 +331,10 @@ impl Solver {
             None => {
                 self.refactor()?;
                 let t = Instant::now();
-                let x = self.direct(rhs);
+                let x = match self.single {
+                    true => self.pcg(rhs, guess).ok_or(SolveError::NonFiniteSolution)?,
+                    false => self.direct(rhs),
+                };
                 self.stats.solve_s += t.elapsed().as_secs_f64();
                 x
             }
@@ -385,7 +455,7 @@ mod tests {
         let rhs: Vec<[f64; 3]> =
             m.positions.iter().zip(&mass).map(|(p, w)| p.map(|x| x * w)).collect();
         let mut out = Vec::new();
-        for kind in [SolverKind::Refactor, SolverKind::Pcg] {
+        for kind in [SolverKind::Refactor, SolverKind::Pcg, SolverKind::PcgF32] {
             let mut s = Solver::new(&pattern, kind).unwrap();
             s.set_matrix(&l, &mass, 1e-2);
             s.solve(&rhs, &m.positions).unwrap();

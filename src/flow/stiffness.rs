@@ -36,7 +36,7 @@ use super::Laplacian;
 use crate::sum::Sum;
 
 /// `L` for `positions` (`#V×3`) on `pattern` (built from the mesh's `#F×3` `faces`),
-/// for the variant `laplacian` (`Auto` means its first variant, mollified).
+/// for the variant `laplacian` (`Auto` means its first variant).
 pub fn stiffness_matrix(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
