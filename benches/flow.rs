@@ -32,14 +32,27 @@ fn meshes() -> Vec<String> {
     names.split(',').map(str::to_string).collect()
 }
 
-/// One cMCF step from `u` (normalized) with `L0`, in place.
-fn step(solver: &mut Solver, l0: &meshfix::flow::SparseSym, faces: &[[u32; 3]], u: &mut Vec<[f64; 3]>, h: f64) {
+/// One cMCF step from `u` (normalized) with `L0`, in place, as `cmcf` does it (the
+/// guess is `u` mapped by the last step's similarity).
+fn step(
+    solver: &mut Solver,
+    l0: &meshfix::flow::SparseSym,
+    faces: &[[u32; 3]],
+    (u, last): &mut (Vec<[f64; 3]>, Option<Frame>),
+    h: f64,
+) {
     let (mass, _) = mass_matrix(u, faces, Mass::Barycentric);
     let rhs: Vec<[f64; 3]> = u.iter().zip(&mass).map(|(x, &m)| x.map(|c| c * m)).collect();
     solver.set_matrix(l0, &mass, h);
-    let mut x = solver.solve(&rhs, u).expect("solvable");
-    Frame::of(&x, faces).expect("area").to_normalized(&mut x);
+    let mut guess = u.clone();
+    if let Some(f) = last {
+        f.to_input(u, &mut guess);
+    }
+    let mut x = solver.solve(&rhs, &guess).expect("solvable");
+    let f = Frame::of(&x, faces).expect("area");
+    f.to_normalized(&mut x);
     *u = x;
+    *last = Some(f);
 }
 
 fn bench(c: &mut Criterion) {
@@ -69,7 +82,7 @@ fn bench(c: &mut Criterion) {
             (SolverKind::PcgF32, "step/pcg_f32"),
         ] {
             let mut solver = Solver::new(&pattern, kind).expect("symbolic");
-            let mut state = u.clone();
+            let mut state = (u.clone(), None);
             // The first step factorizes for both.
             step(&mut solver, &l0, &mesh.faces, &mut state, 1e-3);
             g.bench_function(label, |b| {

@@ -5,7 +5,7 @@
 //! ```text
 //! cargo run --release --example flow_sweep -- [--variants cotan,mollified,...]
 //!     [--steps 1e-4,1e-3,1e-2] [--max-iters 300] [--timeout 60] [--meshes DIR]
-//!     [--only NAME,...] [--solver pcg|refactor]
+//!     [--only NAME,...] [--solver pcg_f32|pcg|refactor]
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -21,7 +21,7 @@ fn main() {
     let mut timeout = 60.0f64;
     let mut dir = PathBuf::from("../shared/meshes");
     let mut only: Option<String> = None;
-    let mut solver = SolverKind::Pcg;
+    let mut solver = SolverKind::PcgF32;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut v = || args.next().expect("a value");
@@ -35,7 +35,8 @@ fn main() {
             "--solver" => {
                 solver = match v().as_str() {
                     "refactor" => SolverKind::Refactor,
-                    _ => SolverKind::Pcg,
+                    "pcg" => SolverKind::Pcg,
+                    _ => SolverKind::PcgF32,
                 }
             }
             _ => panic!("unknown argument {a}"),

@@ -286,6 +286,7 @@ impl Context<'_> {
         let mut tested = TriMesh::new(Vec::new(), faces.to_vec());
         let mut checkpoint: Option<Checkpoint> = None;
         let mut next_checkpoint = 4u32;
+        let mut last_frame: Option<Frame> = None;
         let started = |run: &mut Run, u: &Vec<[f64; 3]>| run.positions = Some(u.clone());
         loop {
             if self.deadline.expired() {
@@ -306,8 +307,19 @@ impl Context<'_> {
             };
             let rhs: Vec<[f64; 3]> =
                 u.iter().zip(&mass).map(|(x, &m)| x.map(|c| c * m)).collect();
-            let step = self.step(&mut solver, l, &mass, h, &rhs, &u, timings);
-            let Some(x) = step else {
+            // The conjugate gradient starts from `u` shrunk and shifted as the last
+            // step shrank and shifted its iterate (the un-normalized solution differs
+            // from `u` mostly by that similarity: a few per cent per step).
+            let guess = match &last_frame {
+                Some(f) => {
+                    let mut g = Vec::new();
+                    f.to_input(&u, &mut g);
+                    g
+                }
+                None => u.clone(),
+            };
+            let step = self.step(&mut solver, l, &mass, h, &rhs, &guess, timings);
+            let Some((x, step_frame)) = step else {
                 run.stop_reason = StopReason::NumericalFailure;
                 break;
             };
@@ -319,6 +331,7 @@ impl Context<'_> {
                 run.stop_reason = StopReason::Collapsed;
                 break;
             }
+            last_frame = Some(step_frame);
             let delta = rms_displacement(&x, &u, &mass) / h;
             let u_old = std::mem::replace(&mut u, x);
             started(&mut run, &u);
@@ -431,11 +444,11 @@ impl Context<'_> {
         mass: &[f64],
         h: f64,
         rhs: &[[f64; 3]],
-        u: &[[f64; 3]],
+        guess: &[[f64; 3]],
         timings: &mut PhaseTimings,
-    ) -> Option<Vec<[f64; 3]>> {
+    ) -> Option<(Vec<[f64; 3]>, Frame)> {
         solver.set_matrix(l, mass, h);
-        let mut x = solver.solve(rhs, u).ok()?;
+        let mut x = solver.solve(rhs, guess).ok()?;
         let t = Instant::now();
         let frame = Frame::of(&x, self.faces());
         if let Some(f) = frame {
@@ -443,7 +456,7 @@ impl Context<'_> {
         }
         timings.normalize += t.elapsed().as_secs_f64();
         let ok = frame.is_some() && x.iter().all(|p| p.iter().all(|c| c.is_finite()));
-        ok.then_some(x)
+        frame.filter(|_| ok).map(|f| (x, f))
     }
 
     /// Whether the normalized iterate `x` has collapsed (see [`StopReason::Collapsed`]).
@@ -503,7 +516,7 @@ impl Context<'_> {
                 break;
             }
             let mid = 0.5 * (lo + hi);
-            let Some(x) = self.step(solver, l, mass, mid, rhs, u_prev, timings) else {
+            let Some((x, _)) = self.step(solver, l, mass, mid, rhs, u_prev, timings) else {
                 break;
             };
             let t = Instant::now();

@@ -204,7 +204,9 @@ pub struct FlowParams {
     pub mass: Mass,
     /// cMCF or classic MCF {cmcf}.
     pub method: Method,
-    /// How `A_t` is solved {pcg}.
+    /// How `A_t` is solved {pcg_f32: measured per step (mass + solve + normalize),
+    /// venus 100 k faces: refactor 86 ms, pcg 150 ms, pcg_f32 84 ms; igea loop1 1.07 M
+    /// faces: refactor 2.59 s, pcg 2.41 s, pcg_f32 1.86 s (benches/flow.rs)}.
     pub solver: SolverKind,
     /// Convergence: the flow is `converged` when the M-weighted RMS displacement of the
     /// unit-area iterate per unit flow time, `sqrt(Σ M_i |U_i − U'_i|²) / h` (Σ M = 1),
@@ -223,7 +225,7 @@ impl Default for FlowParams {
             laplacian: Laplacian::Auto,
             mass: Mass::Barycentric,
             method: Method::Cmcf,
-            solver: SolverKind::Pcg,
+            solver: SolverKind::PcgF32,
             tolerance: 1e-3,
         }
     }

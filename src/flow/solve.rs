@@ -40,7 +40,7 @@ pub enum SolverKind {
     Refactor,
     /// `"pcg"`: conjugate gradient preconditioned by the last factor.
     Pcg,
-    /// `"pcg_f32"`: as `pcg`, with the factor computed and applied in single
+    /// `"pcg_f32"` {default}: as `pcg`, with the factor computed and applied in single
     /// precision (half the memory traffic of the triangular solves, which dominate on
     /// large meshes); the iteration itself is in double precision, so the solution
     /// meets the same residual tolerance. Falls back to `pcg` if the single-precision
