@@ -12,7 +12,9 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use meshfix::flow::normalize::Frame;
-use meshfix::flow::{clean, mass_matrix, stiffness_matrix, Laplacian, Mass, Pattern, Solver, SolverKind};
+use meshfix::flow::{
+    clean, mass_matrix, stiffness_matrix, Laplacian, Mass, Pattern, Solver, SolverKind,
+};
 use meshfix::mesh::{weld, TriMesh};
 
 fn load(name: &str) -> Option<TriMesh> {
@@ -42,7 +44,8 @@ fn step(
     h: f64,
 ) {
     let (mass, _) = mass_matrix(u, faces, Mass::Barycentric);
-    let rhs: Vec<[f64; 3]> = u.iter().zip(&mass).map(|(x, &m)| x.map(|c| c * m)).collect();
+    let rhs: Vec<[f64; 3]> =
+        u.iter().zip(&mass).map(|(x, &m)| x.map(|c| c * m)).collect();
     solver.set_matrix(l0, &mass, h);
     let mut guess = u.clone();
     if let Some(f) = last {

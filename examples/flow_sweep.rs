@@ -67,19 +67,30 @@ fn main() {
                 };
                 let deadline = Deadline::after(Some(Duration::from_secs_f64(timeout)));
                 let t = Instant::now();
-                let out = cmcf(&mesh, &params, &deadline, &mut NoObserver).expect("flow runs");
+                let out =
+                    cmcf(&mesh, &params, &deadline, &mut NoObserver).expect("flow runs");
                 let secs = t.elapsed().as_secs_f64();
                 let steps_taken: u32 = out.attempts.iter().map(|a| a.iterations).sum();
                 let tm = &out.timings;
                 let per_step = if steps_taken > 0 {
-                    format!("{:.4}", (tm.mass + tm.solve + tm.normalize) / steps_taken as f64)
+                    format!(
+                        "{:.4}",
+                        (tm.mass + tm.solve + tm.normalize) / steps_taken as f64
+                    )
                 } else {
                     "-".into()
                 };
                 let attempts: Vec<String> = out
                     .attempts
                     .iter()
-                    .map(|a| format!("{} {} {}", a.laplacian.as_str(), a.iterations, a.stop_reason.as_str()))
+                    .map(|a| {
+                        format!(
+                            "{} {} {}",
+                            a.laplacian.as_str(),
+                            a.iterations,
+                            a.stop_reason.as_str()
+                        )
+                    })
                     .collect();
                 println!(
                     "| {name} | {closed} | {} | {h:e} | {} | {} | {} | {secs:.2} | {per_step} | {} |",

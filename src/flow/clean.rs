@@ -69,7 +69,8 @@ pub fn clean(mesh: &TriMesh) -> Result<Cleaned, FlowError> {
             repairs.duplicate_faces += 1;
         }
     }
-    let face_map: Vec<u32> = (0..mesh.faces.len() as u32).filter(|&f| keep[f as usize]).collect();
+    let face_map: Vec<u32> =
+        (0..mesh.faces.len() as u32).filter(|&f| keep[f as usize]).collect();
     let mut new_index = vec![u32::MAX; n];
     for &f in &face_map {
         for v in mesh.faces[f as usize] {
@@ -98,12 +99,17 @@ mod tests {
 
     #[test]
     fn removes_and_counts() {
-        let p = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [5.0; 3]];
+        let p =
+            vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [5.0; 3]];
         let faces = vec![[0, 1, 2], [0, 0, 3], [2, 1, 0], [1, 2, 0], [0, 1, 3]];
         let c = clean(&TriMesh::new(p, faces)).unwrap();
         assert_eq!(
             c.repairs,
-            Repairs { repeated_index_faces: 1, duplicate_faces: 2, unreferenced_vertices: 1 }
+            Repairs {
+                repeated_index_faces: 1,
+                duplicate_faces: 2,
+                unreferenced_vertices: 1
+            }
         );
         assert_eq!(c.mesh.faces, vec![[0, 1, 2], [0, 1, 3]]);
         assert_eq!(c.face_map, vec![0, 4]);

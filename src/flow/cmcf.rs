@@ -72,14 +72,15 @@ pub fn cmcf(
             params.time_step
         )));
     }
-    if !(params.tolerance >= 0.0) {
+    if params.tolerance.is_nan() || params.tolerance < 0.0 {
         return Err(FlowError::InvalidParams(format!(
             "tolerance must be >= 0, got {}",
             params.tolerance
         )));
     }
     let start = Instant::now();
-    if let Some(v) = mesh.positions.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
+    if let Some(v) = mesh.positions.iter().position(|p| p.iter().any(|x| !x.is_finite()))
+    {
         return Err(FlowError::NonFinite(v as u32));
     }
     let cleaned = clean(mesh)?;
@@ -88,11 +89,14 @@ pub fn cmcf(
     }
     let work = cleaned.mesh;
     let frame = Frame::of(&work.positions, &work.faces).ok_or_else(|| {
-        FlowError::ZeroArea(super::normalize::area_centroid(&work.positions, &work.faces).0)
+        FlowError::ZeroArea(
+            super::normalize::area_centroid(&work.positions, &work.faces).0,
+        )
     })?;
     let pattern = Arc::new(Pattern::new(work.positions.len(), &work.faces));
     let (components, n_components) = face_components(&work.faces);
-    let mut timings = PhaseTimings { clean: start.elapsed().as_secs_f64(), ..Default::default() };
+    let mut timings =
+        PhaseTimings { clean: start.elapsed().as_secs_f64(), ..Default::default() };
 
     let input_area = frame.scale * frame.scale;
     let input_volume = signed_volume(&work.positions, &work.faces);
@@ -165,7 +169,10 @@ pub fn cmcf(
         });
         let last = i + 1 == sequence.len()
             || run.embedded == Some(true)
-            || matches!(run.stop_reason, StopReason::Timeout | StopReason::BetweenComponents);
+            || matches!(
+                run.stop_reason,
+                StopReason::Timeout | StopReason::BetweenComponents
+            );
         if last {
             outcome.laplacian = laplacian;
             outcome.positions = match &run.positions {
@@ -370,7 +377,16 @@ impl Context<'_> {
                 run.stop_reason = StopReason::Embedded;
                 if p.refine > 0 {
                     let si = si.as_deref_mut().expect("tested");
-                    self.refine(&mut run, &mut solver, l, &mass, &rhs, &u_old, si, timings);
+                    self.refine(
+                        &mut run,
+                        &mut solver,
+                        l,
+                        &mass,
+                        &rhs,
+                        &u_old,
+                        si,
+                        timings,
+                    );
                 }
                 break;
             }
@@ -482,7 +498,12 @@ impl Context<'_> {
     }
 
     /// History row for the normalized iterate `u`.
-    fn entry(&self, run: &Run, u: &[[f64; 3]], intersecting: Option<bool>) -> HistoryEntry {
+    fn entry(
+        &self,
+        run: &Run,
+        u: &[[f64; 3]],
+        intersecting: Option<bool>,
+    ) -> HistoryEntry {
         let s = self.frame.scale;
         HistoryEntry {
             iteration: run.iterations,
@@ -516,7 +537,8 @@ impl Context<'_> {
                 break;
             }
             let mid = 0.5 * (lo + hi);
-            let Some((x, _)) = self.step(solver, l, mass, mid, rhs, u_prev, timings) else {
+            let Some((x, _)) = self.step(solver, l, mass, mid, rhs, u_prev, timings)
+            else {
                 break;
             };
             let t = Instant::now();
@@ -597,7 +619,10 @@ mod tests {
         let (_, c) = crate::flow::normalize::area_centroid(positions, &m.faces);
         let r: Vec<f64> = positions
             .iter()
-            .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt())
+            .map(|p| {
+                ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2))
+                    .sqrt()
+            })
             .collect();
         let mean = r.iter().sum::<f64>() / r.len() as f64;
         (r.iter().map(|x| x / mean).collect(), c)
@@ -635,8 +660,16 @@ mod tests {
         let (r0, _) = radii(&m, &m.positions);
         let out = run(&m, &free(Laplacian::Cotan, 30, 1e-2));
         let (r, _) = radii(&m, &out.positions);
-        assert!(variance(&r) < 0.05 * variance(&r0), "{} {}", variance(&r), variance(&r0));
-        let out = run(&m, &FlowParams { tolerance: 0.05, ..free(Laplacian::Mollified, 300, 1e-2) });
+        assert!(
+            variance(&r) < 0.05 * variance(&r0),
+            "{} {}",
+            variance(&r),
+            variance(&r0)
+        );
+        let out = run(
+            &m,
+            &FlowParams { tolerance: 0.05, ..free(Laplacian::Mollified, 300, 1e-2) },
+        );
         assert_eq!(out.stop_reason, StopReason::Converged);
         assert!(out.final_delta < 0.05);
     }
@@ -649,20 +682,30 @@ mod tests {
         assert_eq!(out.stop_reason, StopReason::Embedded, "{:?}", out.attempts);
         assert_eq!(out.embedded, Some(true));
         let flowed = TriMesh::new(out.positions.clone(), out.faces.clone());
-        assert!(!crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap());
+        assert!(
+            !crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap()
+        );
         assert!(out.history.last().unwrap().intersecting == Some(false));
-        assert!(out.history[..out.history.len() - 1].iter().all(|h| h.intersecting == Some(true)));
+        assert!(out.history[..out.history.len() - 1]
+            .iter()
+            .all(|h| h.intersecting == Some(true)));
         // Refinement never needs more flow.
         let refined = run(&m, &FlowParams { refine: 6, ..FlowParams::default() });
         assert_eq!(refined.stop_reason, StopReason::Embedded);
         assert!(refined.flow_time <= out.flow_time);
         let flowed = TriMesh::new(refined.positions, refined.faces);
-        assert!(!crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap());
+        assert!(
+            !crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap()
+        );
     }
 
     #[test]
     fn already_embedded_is_unchanged() {
-        for m in [families::bumpy_sphere(), families::torus(24, 12), families::duplicate_face()] {
+        for m in [
+            families::bumpy_sphere(),
+            families::torus(24, 12),
+            families::duplicate_face(),
+        ] {
             let out = run(&m, &FlowParams::default());
             assert_eq!(out.stop_reason, StopReason::AlreadyEmbedded);
             assert_eq!(out.iterations, 0);
@@ -700,14 +743,21 @@ mod tests {
         for (name, m) in families::all() {
             for mass in [Mass::Barycentric, Mass::Mixed] {
                 for method in [Method::Cmcf, Method::Mcf] {
-                    let p = FlowParams { mass, method, ..free(Laplacian::Mollified, 5, 1e-3) };
+                    let p = FlowParams {
+                        mass,
+                        method,
+                        ..free(Laplacian::Mollified, 5, 1e-3)
+                    };
                     let out = run(&m, &p);
                     assert!(
                         out.positions.iter().flatten().all(|x| x.is_finite()),
                         "{name} {mass:?} {method:?}"
                     );
                     assert!(
-                        matches!(out.stop_reason, StopReason::MaxIters | StopReason::Collapsed),
+                        matches!(
+                            out.stop_reason,
+                            StopReason::MaxIters | StopReason::Collapsed
+                        ),
                         "{name} {mass:?} {method:?} {:?}",
                         out.stop_reason
                     );
@@ -756,13 +806,19 @@ mod tests {
         let m = families::cube();
         let d = Deadline::none();
         let p = FlowParams { time_step: 0.0, ..FlowParams::default() };
-        assert!(matches!(cmcf(&m, &p, &d, &mut NoObserver), Err(FlowError::InvalidParams(_))));
+        assert!(matches!(
+            cmcf(&m, &p, &d, &mut NoObserver),
+            Err(FlowError::InvalidParams(_))
+        ));
         let mut bad = m.clone();
         bad.positions[3][1] = f64::NAN;
         let p = FlowParams::default();
         assert_eq!(cmcf(&bad, &p, &d, &mut NoObserver), Err(FlowError::NonFinite(3)));
         let flat = TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 1, 2]]);
-        assert!(matches!(cmcf(&flat, &p, &d, &mut NoObserver), Err(FlowError::ZeroArea(_))));
+        assert!(matches!(
+            cmcf(&flat, &p, &d, &mut NoObserver),
+            Err(FlowError::ZeroArea(_))
+        ));
         let empty = TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 0, 2]]);
         assert_eq!(cmcf(&empty, &p, &d, &mut NoObserver), Err(FlowError::Empty));
     }

@@ -60,7 +60,14 @@ mod tests {
 
     #[test]
     fn two_tetrahedra_and_a_bowtie() {
-        let tet = |o: u32| [[o, o + 1, o + 2], [o, o + 3, o + 1], [o + 1, o + 3, o + 2], [o + 2, o + 3, o]];
+        let tet = |o: u32| {
+            [
+                [o, o + 1, o + 2],
+                [o, o + 3, o + 1],
+                [o + 1, o + 3, o + 2],
+                [o + 2, o + 3, o],
+            ]
+        };
         let mut faces: Vec<[u32; 3]> = tet(0).to_vec();
         faces.extend(tet(4));
         // Two faces sharing only vertex 0.

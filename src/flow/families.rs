@@ -135,7 +135,9 @@ pub fn icosphere(level: u32) -> TriMesh {
 pub fn bumpy_sphere() -> TriMesh {
     let mut m = icosphere(3);
     for p in &mut m.positions {
-        let r = 1.0 + 0.25 * (3.0 * p[0]).sin() * (2.0 * p[1]).cos() + 0.1 * (5.0 * p[2]).sin();
+        let r = 1.0
+            + 0.25 * (3.0 * p[0]).sin() * (2.0 * p[1]).cos()
+            + 0.1 * (5.0 * p[2]).sin();
         *p = [1.8 * r * p[0], r * p[1], 0.7 * r * p[2]];
     }
     m
@@ -169,7 +171,11 @@ pub fn open_grid(n: u32) -> TriMesh {
     for i in 0..=n {
         for j in 0..=n {
             let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
-            positions.push([x, y, 0.3 * (std::f64::consts::PI * x).sin() * (3.0 * y).sin()]);
+            positions.push([
+                x,
+                y,
+                0.3 * (std::f64::consts::PI * x).sin() * (3.0 * y).sin(),
+            ]);
         }
     }
     let id = |i: u32, j: u32| i * (n + 1) + j;
@@ -212,7 +218,9 @@ pub fn concentric_spheres() -> TriMesh {
     let a = icosphere(2);
     let (c, s) = (0.3f64.cos(), 0.3f64.sin());
     let mut positions = a.positions.clone();
-    positions.extend(a.positions.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]));
+    positions.extend(
+        a.positions.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]),
+    );
     let n = a.positions.len() as u32;
     let mut faces = a.faces.clone();
     faces.extend(a.faces.iter().map(|f| f.map(|v| v + n)));

@@ -43,7 +43,7 @@ pub fn mass_matrix(
 fn corner_areas(positions: &[[f64; 3]], f: &[u32; 3], kind: Mass) -> ([f64; 3], f64) {
     let p = f.map(|v| positions[v as usize]);
     let area = 0.5 * norm(&cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])));
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return ([0.0; 3], area.max(0.0));
     }
     if kind == Mass::Barycentric {

@@ -93,9 +93,12 @@ impl Frame {
     pub fn to_input(&self, positions: &[[f64; 3]], out: &mut Vec<[f64; 3]>) {
         let (c, s) = (self.centre, self.scale);
         out.clear();
-        out.par_extend(positions.par_iter().with_min_len(4096).map(|p| {
-            std::array::from_fn(|k| p[k] * s + c[k])
-        }));
+        out.par_extend(
+            positions
+                .par_iter()
+                .with_min_len(4096)
+                .map(|p| std::array::from_fn(|k| p[k] * s + c[k])),
+        );
     }
 }
 

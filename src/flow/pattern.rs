@@ -35,7 +35,11 @@ impl Pattern {
                 let key = |i: u32, j: u32| (u64::from(i) << 32) | u64::from(j);
                 [key(a, b), key(b, a), key(b, c), key(c, b), key(c, a), key(a, c)]
             })
-            .chain((0..n as u32).into_par_iter().map(|i| (u64::from(i) << 32) | u64::from(i)))
+            .chain(
+                (0..n as u32)
+                    .into_par_iter()
+                    .map(|i| (u64::from(i) << 32) | u64::from(i)),
+            )
             .collect();
         entries.par_sort_unstable();
         entries.dedup();

@@ -128,7 +128,8 @@ impl Solver {
             }
             upper_col_ptr.push(upper_rows.len());
         }
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
+        let sym =
+            SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
         let symbolic = factorize_symbolic_cholesky(
             sym,
             Side::Upper,
@@ -139,7 +140,8 @@ impl Solver {
         let req = symbolic
             .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
             .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq))
-            .or(symbolic.factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
+            .or(symbolic
+                .factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
             .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
         let scratch = MemBuffer::new(req);
         let single = kind == SolverKind::PcgF32;
@@ -149,11 +151,16 @@ impl Solver {
             (vec![0.0; symbolic.len_val()], Vec::new())
         };
         let upper_values = vec![0.0; upper_rows.len()];
-        let upper_values32 = if single { vec![0.0f32; upper_rows.len()] } else { Vec::new() };
-        let stats = SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
+        let upper_values32 =
+            if single { vec![0.0f32; upper_rows.len()] } else { Vec::new() };
+        let stats =
+            SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
         Ok(Solver {
             kind,
-            a: SparseSym { pattern: Arc::clone(pattern), values: vec![0.0; pattern.nnz()] },
+            a: SparseSym {
+                pattern: Arc::clone(pattern),
+                values: vec![0.0; pattern.nnz()],
+            },
             upper_col_ptr,
             upper_rows,
             upper_from_full,
@@ -207,8 +214,13 @@ impl Solver {
             return Err(SolveError::NonFinite);
         }
         let n = self.a.pattern.n();
-        let sym =
-            SymbolicSparseColMatRef::new_checked(n, n, &self.upper_col_ptr, None, &self.upper_rows);
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            &self.upper_col_ptr,
+            None,
+            &self.upper_rows,
+        );
         if self.single {
             for (u, &k) in self.upper_values32.iter_mut().zip(&self.upper_from_full) {
                 *u = self.a.values[k] as f32;
@@ -239,16 +251,18 @@ impl Solver {
             *u = self.a.values[k];
         }
         let a = SparseColMatRef::new(sym, &self.upper_values);
-        let r = self.symbolic.factorize_numeric_llt(
-            &mut self.factor,
-            a,
-            Side::Upper,
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut self.scratch),
-            Default::default(),
-        )
-        .map(|_| ());
+        let r = self
+            .symbolic
+            .factorize_numeric_llt(
+                &mut self.factor,
+                a,
+                Side::Upper,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+                Default::default(),
+            )
+            .map(|_| ());
         self.stats.factorizations += 1;
         match r {
             Ok(_) if self.factor.iter().all(|v| v.is_finite()) => {
@@ -270,7 +284,8 @@ impl Solver {
     /// `rhs ← F⁻¹ rhs` with the current factor `F`.
     fn apply_factor(&mut self, rhs: &mut Mat<f64>) {
         if self.single {
-            let mut r32 = Mat::from_fn(rhs.nrows(), rhs.ncols(), |i, j| rhs[(i, j)] as f32);
+            let mut r32 =
+                Mat::from_fn(rhs.nrows(), rhs.ncols(), |i, j| rhs[(i, j)] as f32);
             let llt = LltRef::new(&self.symbolic, &self.factor32);
             llt.solve_in_place_with_conj(
                 Conj::No,
@@ -393,7 +408,9 @@ impl Solver {
                 if !rr[c].is_finite() {
                     return None;
                 }
-                if active[c] && (rr[c].sqrt() <= PCG_TOLERANCE * bnorm[c] || !(pq[c] > 0.0)) {
+                if active[c]
+                    && (rr[c].sqrt() <= PCG_TOLERANCE * bnorm[c] || pq[c].is_nan() || pq[c] <= 0.0)
+                {
                     active[c] = false;
                 }
             }
@@ -404,13 +421,8 @@ impl Solver {
             self.apply_factor(&mut zm);
             let z = from_mat(&zm);
             let rz_new = dots(&r, &z);
-            let beta: [f64; 3] = std::array::from_fn(|c| {
-                if active[c] {
-                    rz_new[c] / rz[c]
-                } else {
-                    0.0
-                }
-            });
+            let beta: [f64; 3] =
+                std::array::from_fn(|c| if active[c] { rz_new[c] / rz[c] } else { 0.0 });
             for i in 0..n {
                 for c in 0..3 {
                     p[i][c] = z[i][c] + beta[c] * p[i][c];
@@ -444,7 +456,9 @@ fn from_mat(m: &Mat<f64>) -> Vec<[f64; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::flow::{families, mass::mass_matrix, stiffness::stiffness_matrix, Laplacian, Mass};
+    use crate::flow::{
+        families, mass::mass_matrix, stiffness::stiffness_matrix, Laplacian, Mass,
+    };
 
     #[test]
     fn both_solvers_agree_and_solve() {

@@ -214,7 +214,10 @@ mod tests {
                 if !l.mollified() && !lm.is_finite() {
                     // cotan on a zero-area face, or on a needle whose Heron area
                     // rounds to zero: infinite, as libigl's.
-                    assert!(matches!(name, "zero_area_face" | "needle_face"), "{name} {l:?}");
+                    assert!(
+                        matches!(name, "zero_area_face" | "needle_face"),
+                        "{name} {l:?}"
+                    );
                     continue;
                 }
                 assert!(lm.is_finite(), "{name} {l:?}");
@@ -222,7 +225,10 @@ mod tests {
                 let ones = vec![[1.0; 3]; p.n()];
                 let scale = lm.values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                 for (i, y) in lm.mul(&ones).iter().enumerate() {
-                    assert!(y[0].abs() <= 1e-12 * scale.max(1.0), "{name} {l:?} row {i}: {y:?}");
+                    assert!(
+                        y[0].abs() <= 1e-12 * scale.max(1.0),
+                        "{name} {l:?} row {i}: {y:?}"
+                    );
                 }
                 for i in 0..p.n() {
                     assert!(lm.values[p.diag[i]] <= 0.0, "{name} {l:?} diag {i}");
