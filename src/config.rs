@@ -335,6 +335,7 @@ impl Config {
                 solver: match c.params.solver {
                     SolverKind::Refactor => "refactor",
                     SolverKind::Pcg => "pcg",
+                    SolverKind::PcgF32 => "pcg_f32",
                 },
                 tolerance: c.params.tolerance,
                 out: display_path(&c.out),

@@ -87,8 +87,14 @@ pub enum Laplacian {
 
 impl Laplacian {
     /// The variants [`Laplacian::Auto`] tries, in order.
+    ///
+    /// Measured (target/flow_sweep.md, h = 1e-3, the 17 closed self-intersecting
+    /// shared meshes): mollified-clipped embeds 16 (crank in 3 steps, polygirl in 1;
+    /// it stalls on thingi10k_68246), mollified embeds 14 (68246 in 1 step; stalls on
+    /// cow1, polygirl, crank), cotan 11 and clipped 14 (both fail on the Thingi STLs'
+    /// zero-area faces). Mollified-clipped first, then mollified, embeds all 17.
     pub const AUTO_SEQUENCE: [Laplacian; 2] =
-        [Laplacian::Mollified, Laplacian::MollifiedClipped];
+        [Laplacian::MollifiedClipped, Laplacian::Mollified];
 
     /// The `--laplacian` name.
     pub fn as_str(self) -> &'static str {
@@ -198,7 +204,9 @@ pub struct FlowParams {
     pub mass: Mass,
     /// cMCF or classic MCF {cmcf}.
     pub method: Method,
-    /// How `A_t` is solved {pcg}.
+    /// How `A_t` is solved {pcg_f32: measured per step (mass + solve + normalize),
+    /// venus 100 k faces: refactor 86 ms, pcg 150 ms, pcg_f32 84 ms; igea loop1 1.07 M
+    /// faces: refactor 2.59 s, pcg 2.41 s, pcg_f32 1.86 s (benches/flow.rs)}.
     pub solver: SolverKind,
     /// Convergence: the flow is `converged` when the M-weighted RMS displacement of the
     /// unit-area iterate per unit flow time, `sqrt(Σ M_i |U_i − U'_i|²) / h` (Σ M = 1),
@@ -217,7 +225,7 @@ impl Default for FlowParams {
             laplacian: Laplacian::Auto,
             mass: Mass::Barycentric,
             method: Method::Cmcf,
-            solver: SolverKind::Pcg,
+            solver: SolverKind::PcgF32,
             tolerance: 1e-3,
         }
     }
