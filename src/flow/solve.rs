@@ -54,8 +54,9 @@ pub const PCG_MAX_ITERS: usize = 30;
 /// next solve refactorizes first (the preconditioner has drifted too far from `A`).
 pub const PCG_REFRESH_ITERS: u32 = 8;
 /// Relative residual `‖b − Ax‖₂ / ‖b‖₂` at which a column of the conjugate gradient
-/// counts as solved.
-pub const PCG_TOLERANCE: f64 = 1e-10;
+/// counts as solved. The position error it leaves (about as relative) is far below
+/// the flow's own time-discretization error; 1e-10 cost loop1 0.6 s more per step.
+pub const PCG_TOLERANCE: f64 = 1e-8;
 
 /// Why a solve failed.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -409,7 +410,9 @@ impl Solver {
                     return None;
                 }
                 if active[c]
-                    && (rr[c].sqrt() <= PCG_TOLERANCE * bnorm[c] || pq[c].is_nan() || pq[c] <= 0.0)
+                    && (rr[c].sqrt() <= PCG_TOLERANCE * bnorm[c]
+                        || pq[c].is_nan()
+                        || pq[c] <= 0.0)
                 {
                     active[c] = false;
                 }
