@@ -8,6 +8,7 @@ use std::time::Instant;
 use meshfix::deadline::Deadline;
 use meshfix::intersect::{Bvh, SelfIntersector, Skip};
 use meshfix::mesh::weld;
+use meshfix::mesh::Connectivity;
 
 fn median(mut xs: Vec<f64>) -> f64 {
     xs.sort_by(f64::total_cmp);
@@ -46,19 +47,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 false
             },
-            Skip { subtrees, vertex: None },
+            Skip { subtrees, certified_vertex: None },
             false,
             &none,
         )
         .map(|_| counter.into_inner())
     };
     let candidates = count(&[])?;
-    let (rings_s, rings) = time(runs, || meshfix::intersect::star::Rings::new(&mesh));
+    let (connectivity_s, connectivity) = time(runs, || Connectivity::new(&mesh));
+    let (rings_s, rings) =
+        time(runs, || meshfix::intersect::star::Rings::new(&mesh, &connectivity));
     let (patches_s, patches) =
-        time(runs, || meshfix::intersect::patch::Patches::new(&mesh, &bvh, &rings));
+        time(runs, || meshfix::intersect::patch::Patches::new(&bvh, &connectivity));
     let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh));
     let (broad_skip_s, _) = time(runs, || {
-        bvh.self_pairs(|_, _| false, Skip { subtrees: &skip, vertex: None }, false, &none)
+        bvh.self_pairs(
+            |_, _| false,
+            Skip { subtrees: &skip, certified_vertex: None },
+            false,
+            &none,
+        )
     });
     let candidates_outside_patches = count(&skip)?;
     let (certify_s, certified) = time(runs, || rings.certify(&mesh.positions));
@@ -76,6 +84,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (any_s, any) = time(runs, || SelfIntersector::new(&mesh).any(&mesh, &none));
     let si = SelfIntersector::new(&mesh);
     let (any_prebuilt_s, _) = time(runs, || si.any(&mesh, &none));
+    // `check`'s path: the connectivity (shared with the statistics) is given.
+    let (count_shared_s, _) = time(runs, || {
+        SelfIntersector::with_connectivity(&mesh, &connectivity).count(&mesh, &none)
+    });
     let faces = meshfix::intersect::intersecting_faces(&pairs).len();
     println!(
         "{}",
@@ -92,6 +104,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "bvh_build": build_s,
                 "broad_phase_traversal": broad_s,
                 "bvh_refit": (refit_s - clone_s).max(0.0),
+                "connectivity": connectivity_s,
                 "rings": rings_s,
                 "patches_adjacency": patches_s,
                 "patch_certify": patch_certify_s,
@@ -101,6 +114,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "all_pairs_first_call": first_s,
                 "any": any_s,
                 "any_prebuilt_bvh": any_prebuilt_s,
+                "count_with_connectivity": count_shared_s,
             }
         })
     );

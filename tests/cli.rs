@@ -435,16 +435,27 @@ fn a_fatal_error_prints_its_reason_once() {
     );
 }
 
-/// `--help` describes what exists: no repair, no cMCF, no `flow` yet.
+/// `--help` describes what exists: `check` diagnoses only, `flow` repairs with cMCF,
+/// and nothing promises the solid volume (the next milestone) yet.
 #[test]
 fn help_promises_only_what_exists() {
-    for args in [vec!["--help"], vec!["check", "--help"]] {
-        let out = meshfix(&args);
+    let help = |args: &[&str]| {
+        let out = meshfix(args);
         expected_got!(0, code(&out), "{args:?}");
-        let help = String::from_utf8_lossy(&out.stdout).to_lowercase();
-        for word in ["repair", "cmcf", "flow"] {
-            assert!(!help.contains(word), "{args:?} mentions '{word}':\n{help}");
-        }
+        String::from_utf8_lossy(&out.stdout).to_lowercase()
+    };
+    let top = help(&["--help"]);
+    assert!(top.contains("check") && top.contains("flow"), "{top}");
+    let check = help(&["check", "--help"]);
+    for word in ["repair", "cmcf", "curvature flow"] {
+        assert!(!check.contains(word), "check --help mentions '{word}':\n{check}");
+    }
+    let flow = help(&["flow", "--help"]);
+    for word in ["--until-embedded", "--laplacian", "--out", "--time-step"] {
+        assert!(flow.contains(word), "flow --help lacks '{word}':\n{flow}");
+    }
+    for h in [&top, &check, &flow] {
+        assert!(!h.contains("solid volume"), "promises the solid volume:\n{h}");
     }
 }
 

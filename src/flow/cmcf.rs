@@ -147,9 +147,12 @@ pub fn cmcf(
         intersector = Some(si);
     }
 
-    let sequence: Vec<Laplacian> = match params.laplacian {
-        Laplacian::Auto if params.until_embedded => Laplacian::AUTO_SEQUENCE.to_vec(),
-        l => vec![first_variant(l)],
+    let sequence: Vec<(Laplacian, f64)> = match params.laplacian {
+        Laplacian::Auto if params.until_embedded => Laplacian::AUTO_SEQUENCE
+            .iter()
+            .map(|&(l, factor)| (l, factor * params.time_step))
+            .collect(),
+        l => vec![(first_variant(l), params.time_step)],
     };
     let ctx = Context {
         work: &work,
@@ -160,10 +163,11 @@ pub fn cmcf(
         params,
         deadline,
     };
-    for (i, &laplacian) in sequence.iter().enumerate() {
-        let run = ctx.attempt(laplacian, intersector.as_mut(), observer, &mut timings);
+    for (i, &(laplacian, h)) in sequence.iter().enumerate() {
+        let run = ctx.attempt(laplacian, h, intersector.as_mut(), observer, &mut timings);
         outcome.attempts.push(Attempt {
             laplacian,
+            time_step: h,
             iterations: run.iterations,
             stop_reason: run.stop_reason,
         });
@@ -175,6 +179,7 @@ pub fn cmcf(
             );
         if last {
             outcome.laplacian = laplacian;
+            outcome.time_step = h;
             outcome.positions = match &run.positions {
                 Some(u) => {
                     let mut out = Vec::new();
@@ -201,7 +206,7 @@ pub fn cmcf(
 /// `Auto`'s first variant, or `l`.
 fn first_variant(l: Laplacian) -> Laplacian {
     match l {
-        Laplacian::Auto => Laplacian::AUTO_SEQUENCE[0],
+        Laplacian::Auto => Laplacian::AUTO_SEQUENCE[0].0,
         l => l,
     }
 }
@@ -254,12 +259,12 @@ impl Context<'_> {
     fn attempt(
         &self,
         laplacian: Laplacian,
+        h: f64,
         mut si: Option<&mut SelfIntersector>,
         observer: &mut dyn FlowObserver,
         timings: &mut PhaseTimings,
     ) -> Run {
         let p = self.params;
-        let h = p.time_step;
         let faces = self.faces();
         let mut run = Run {
             positions: None,
@@ -384,6 +389,7 @@ impl Context<'_> {
                         &mass,
                         &rhs,
                         &u_old,
+                        h,
                         si,
                         timings,
                     );
@@ -525,10 +531,10 @@ impl Context<'_> {
         mass: &[f64],
         rhs: &[[f64; 3]],
         u_prev: &[[f64; 3]],
+        h: f64,
         si: &mut SelfIntersector,
         timings: &mut PhaseTimings,
     ) {
-        let h = self.params.time_step;
         let before = run.flow_time - h;
         let (mut lo, mut hi) = (0.0, h);
         let mut tested = TriMesh::new(Vec::new(), self.faces().to_vec());

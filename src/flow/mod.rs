@@ -93,8 +93,20 @@ impl Laplacian {
     /// it stalls on thingi10k_68246), mollified embeds 14 (68246 in 1 step; stalls on
     /// cow1, polygirl, crank), cotan 11 and clipped 14 (both fail on the Thingi STLs'
     /// zero-area faces). Mollified-clipped first, then mollified, embeds all 17.
-    pub const AUTO_SEQUENCE: [Laplacian; 2] =
-        [Laplacian::MollifiedClipped, Laplacian::Mollified];
+    ///
+    /// Both can stall on a coarse mesh whose fold needs a long flow (the bundled
+    /// `dented_box.off`: a vertex pushed through the opposite face, 13 vertices): the
+    /// stall test fires at flow time 0.064 with h = 1e-3 while the flow needs ≈ 0.2.
+    /// The third attempt takes 30× the time step, so the same 64-step budget reaches
+    /// flow time ≈ 2 (implicit steps stay stable at any h); it embeds the dented box in
+    /// 6 steps and is never reached on the shared meshes.
+    ///
+    /// Each entry is a stiffness and the factor on `--time-step` it runs with.
+    pub const AUTO_SEQUENCE: [(Laplacian, f64); 3] = [
+        (Laplacian::MollifiedClipped, 1.0),
+        (Laplacian::Mollified, 1.0),
+        (Laplacian::MollifiedClipped, 30.0),
+    ];
 
     /// The `--laplacian` name.
     pub fn as_str(self) -> &'static str {
@@ -327,6 +339,8 @@ pub struct PhaseTimings {
 pub struct Attempt {
     /// The variant used.
     pub laplacian: Laplacian,
+    /// Its time step.
+    pub time_step: f64,
     /// Steps taken.
     pub iterations: u32,
     /// Why it stopped.

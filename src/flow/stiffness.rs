@@ -44,7 +44,7 @@ pub fn stiffness_matrix(
     laplacian: Laplacian,
 ) -> SparseSym {
     let laplacian = match laplacian {
-        Laplacian::Auto => Laplacian::AUTO_SEQUENCE[0],
+        Laplacian::Auto => Laplacian::AUTO_SEQUENCE[0].0,
         l => l,
     };
     // Edge lengths opposite each corner, from the same subtraction for both faces of

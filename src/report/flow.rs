@@ -17,7 +17,7 @@ pub struct FlowStats {
     pub laplacian: &'static str,
     /// The lumped mass.
     pub mass: &'static str,
-    /// The time step `h`, unit-area units.
+    /// The time step `h` of the attempt that produced the output, unit-area units.
     pub time_step: Option<f64>,
     /// Steps taken by the attempt that produced the output.
     pub iterations: u32,
@@ -60,6 +60,8 @@ pub struct Repairs {
 pub struct Attempt {
     /// The stiffness.
     pub laplacian: &'static str,
+    /// Its time step (`auto`'s last attempt takes a longer one).
+    pub time_step: Option<f64>,
     /// Steps taken.
     pub iterations: u32,
     /// Why it stopped.
@@ -124,6 +126,7 @@ impl FlowStats {
                 .iter()
                 .map(|a| Attempt {
                     laplacian: a.laplacian.as_str(),
+                    time_step: finite(a.time_step),
                     iterations: a.iterations,
                     stop_reason: a.stop_reason.as_str(),
                 })
