@@ -128,12 +128,16 @@ def bench_intersect(runs, names, cgal_max_faces):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--runs', type=int, default=5)
-    ap.add_argument('--only', choices=['load', 'intersect'])
+    ap.add_argument('--only', choices=['load', 'intersect', 'flow'])
     ap.add_argument('--quick', action='store_true', help='fewer meshes')
     a = ap.parse_args()
     print('meshfix benchmarks, %s, %d cores; runs=%d' % (time.strftime('%Y-%m-%d'), os.cpu_count(), a.runs))
     if a.only in (None, 'load'):
         bench_load(a.runs, ['derived_igea_loop1.ply', 'c3d_nefertiti.obj'])
+    if a.only in (None, 'flow'):
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import bench_flow
+        bench_flow.main(a.runs, a.quick)
     if a.only in (None, 'intersect'):
         names = ['c3d_igea.ply', 'vhacd_crank.off'] if a.quick else [
             'c3d_igea.ply', 'derived_igea_loop1.ply', 'vhacd_crank.off', 'vhacd_mannequin-devil.off', 'igltut_cow.off']

@@ -111,3 +111,48 @@ fn shared_meshes_match_sources_and_volumes() {
         );
     }
 }
+
+/// Issue #8's acceptance: with default settings every closed self-intersecting mesh
+/// of SOURCES.md comes out of `flow --until-embedded` embedded, and each written
+/// output re-checks (read back from disk, exact test) with zero pairs; the open ones
+/// too where the flow embeds them, and none fails.
+#[test]
+fn flow_until_embedded_embeds_every_self_intersecting_shared_mesh() {
+    let Some(dir) =
+        shared_meshes("flow_until_embedded_embeds_every_self_intersecting_shared_mesh")
+    else {
+        return;
+    };
+    let sources = std::fs::read_to_string(dir.join("SOURCES.md")).expect("SOURCES.md");
+    let bad: Vec<(String, bool)> = sources_rows(&sources)
+        .into_iter()
+        .filter(|row| pairs_and_faces(&row["self-intersecting pairs"]).0 > 0)
+        .map(|row| (row["file"].clone(), row["closed"] == "True"))
+        .collect();
+    assert!(bad.len() >= 15, "self-intersecting meshes in SOURCES.md: {}", bad.len());
+    let out_dir = tempdir();
+    let mut args = vec!["flow", "--until-embedded", "--no-timings", "-q"];
+    let paths: Vec<String> =
+        bad.iter().map(|(n, _)| dir.join(n).to_string_lossy().into_owned()).collect();
+    args.extend(paths.iter().map(String::as_str));
+    args.extend(["--out", out_dir.path().to_str().unwrap()]);
+    let out = meshfix(&args);
+    let r = report(&out);
+    for (name, closed) in &bad {
+        let f = file(&r, &format!("/{name}"));
+        expected_got!("ok", f.status.as_str(), "{name}: {:?}", f.error);
+        let fl = f.flow.as_ref().expect("flow stats");
+        let pairs =
+            f.output.as_ref().expect("output").stats.self_intersections.unwrap().pairs;
+        if *closed {
+            expected_got!(
+                "embedded",
+                fl.stop_reason.as_str(),
+                "{name}: {:?}",
+                fl.attempts
+            );
+            expected_got!(0, pairs, "{name}: pairs of the written output");
+        }
+    }
+    expected_got!(0, code(&out), "exit code: every output is embedded");
+}
