@@ -746,7 +746,7 @@ mod tests {
 
     #[test]
     fn every_family_flows_finitely() {
-        for (name, m) in families::all() {
+        for (name, m) in families::flow_families() {
             for mass in [Mass::Barycentric, Mass::Mixed] {
                 for method in [Method::Cmcf, Method::Mcf] {
                     let p = FlowParams {

@@ -102,7 +102,7 @@ mod tests {
 
     #[test]
     fn positive_and_sums_to_the_area() {
-        for (name, m) in families::all() {
+        for (name, m) in families::flow_families() {
             for kind in [Mass::Barycentric, Mass::Mixed, Mass::Voronoi] {
                 let (d, areas) = mass_matrix(&m.positions, &m.faces, kind);
                 let total: f64 = areas.iter().sum();

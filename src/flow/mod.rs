@@ -47,8 +47,9 @@ pub mod pattern;
 pub mod solve;
 pub mod stiffness;
 
+/// The test mesh families (one generator for every stage's tests).
 #[cfg(test)]
-pub(crate) mod families;
+pub(crate) use crate::mesh::families;
 
 use serde::Serialize;
 

@@ -208,7 +208,7 @@ mod tests {
 
     #[test]
     fn invariants_on_every_family() {
-        for (name, m) in families::all() {
+        for (name, m) in families::flow_families() {
             for l in ALL {
                 let lm = build(&m, l);
                 if !l.mollified() && !lm.is_finite() {

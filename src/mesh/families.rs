@@ -7,6 +7,7 @@
 //! from outside where there is an outside.
 
 use super::TriMesh;
+use crate::predicates::is_degenerate_triangle;
 
 /// A named mesh of a family.
 pub type Named = (&'static str, TriMesh);
@@ -268,6 +269,150 @@ pub fn folded_fan() -> TriMesh {
     }
     let faces = (0..k).map(|i| [0, 1 + i, 1 + (i + 1) % k]).collect();
     TriMesh::new(positions, faces)
+}
+
+// Families for the flow's operator tests: dirty cubes (zero-area, needle, repeated-index,
+// duplicate faces, a fin), smooth genus-0 shapes and two-sphere assemblies.
+
+/// The cube with the face `[0, 1, 5]` split at a vertex `m` on edge 0–1 and the
+/// sliver `[0, 1, m]` closing the gap: closed, manifold, and the sliver has the area
+/// of the triangle `0 1 m`.
+fn cube_with_sliver(m: [f64; 3]) -> TriMesh {
+    let mut c = cube();
+    c.positions.push(m);
+    c.faces.retain(|f| *f != [0, 1, 5]);
+    c.faces.extend([[0, 8, 5], [8, 1, 5], [0, 1, 8]]);
+    c
+}
+
+/// Closed cube with an exactly zero-area face (its corners are collinear).
+pub fn zero_area_face() -> TriMesh {
+    cube_with_sliver([0.5, 0.0, 0.0])
+}
+
+/// Closed cube with a needle: a face of area ~5e-13 and one angle ~1e-12.
+pub fn needle_face() -> TriMesh {
+    cube_with_sliver([0.5, -1e-12, 0.0])
+}
+
+/// The cube plus a face with a repeated index.
+pub fn repeated_index() -> TriMesh {
+    let mut c = cube();
+    c.faces.push([0, 0, 1]);
+    c
+}
+
+/// The cube plus a copy of one face, reversed.
+pub fn duplicate_face() -> TriMesh {
+    let mut c = cube();
+    c.faces.push([3, 2, 0]);
+    c
+}
+
+/// The cube with a fin: a third face on edge 0–1 (non-manifold edge), pointing away.
+pub fn fin() -> TriMesh {
+    let mut c = cube();
+    c.positions.push([0.5, -1.0, -1.0]);
+    c.faces.push([0, 1, 8]);
+    c
+}
+
+/// A stretched, bumpy genus-0 surface (icosphere 3, radius modulated, x stretched).
+pub fn bumpy_sphere() -> TriMesh {
+    let mut m = icosphere(3);
+    for p in &mut m.positions {
+        let r = 1.0
+            + 0.25 * (3.0 * p[0]).sin() * (2.0 * p[1]).cos()
+            + 0.1 * (5.0 * p[2]).sin();
+        *p = [1.8 * r * p[0], r * p[1], 0.7 * r * p[2]];
+    }
+    m
+}
+
+/// An open `n × n` grid over `[0,1]²` with a bump (one boundary loop).
+pub fn open_grid(n: u32) -> TriMesh {
+    let mut positions = Vec::new();
+    for i in 0..=n {
+        for j in 0..=n {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            positions.push([
+                x,
+                y,
+                0.3 * (std::f64::consts::PI * x).sin() * (3.0 * y).sin(),
+            ]);
+        }
+    }
+    let id = |i: u32, j: u32| i * (n + 1) + j;
+    let mut faces = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    TriMesh::new(positions, faces)
+}
+
+/// A self-intersecting sphere: icosphere 3 with the vertices of a cap around the
+/// north pole pushed down through the south side (a finger poking out below).
+pub fn poked_sphere() -> TriMesh {
+    let mut m = icosphere(3);
+    for p in &mut m.positions {
+        if p[1] > 0.97 {
+            p[1] = -1.3 - (p[1] - 0.97) * 5.0;
+        }
+    }
+    m
+}
+
+/// Two unit icospheres overlapping (centres 1 apart): an assembly no flow separates.
+pub fn two_overlapping_spheres() -> TriMesh {
+    let a = icosphere(2);
+    let mut positions = a.positions.clone();
+    positions.extend(a.positions.iter().map(|p| [p[0] + 1.0, p[1], p[2]]));
+    let n = a.positions.len() as u32;
+    let mut faces = a.faces.clone();
+    faces.extend(a.faces.iter().map(|f| f.map(|v| v + n)));
+    TriMesh::new(positions, faces)
+}
+
+/// Two unit spheres about one centre, one rotated: they cross everywhere, and stay
+/// so, since both shrink about the same point.
+pub fn concentric_spheres() -> TriMesh {
+    let a = icosphere(2);
+    let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+    let mut positions = a.positions.clone();
+    positions.extend(
+        a.positions.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]),
+    );
+    let n = a.positions.len() as u32;
+    let mut faces = a.faces.clone();
+    faces.extend(a.faces.iter().map(|f| f.map(|v| v + n)));
+    TriMesh::new(positions, faces)
+}
+
+/// The families the operator invariants loop over.
+pub fn flow_families() -> Vec<Named> {
+    vec![
+        ("cube", cube()),
+        ("icosphere", icosphere(2)),
+        ("bumpy_sphere", bumpy_sphere()),
+        ("torus", torus(24, 12)),
+        ("open_grid", open_grid(8)),
+        ("fin", fin()),
+        ("zero_area_face", zero_area_face()),
+        ("needle_face", needle_face()),
+        ("duplicate_face", duplicate_face()),
+        ("poked_sphere", poked_sphere()),
+    ]
+}
+
+/// Whether some face of `m` has exactly zero area.
+pub fn has_zero_area_face(m: &TriMesh) -> bool {
+    (0..m.faces.len()).any(|f| {
+        let [a, b, c] = m.triangle(f);
+        is_degenerate_triangle(&a, &b, &c)
+    })
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 use serde::Serialize;
 
 use super::finite;
-use crate::flow::{FlowOutcome, FlowParams};
+use crate::flow::{FlowOutcome, FlowParams, PhaseTimings, Repairs};
 
 /// The flow of one file.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -41,18 +41,7 @@ pub struct FlowStats {
     pub history: Vec<HistoryEntry>,
     /// Seconds per phase; left out under `--no-timings`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub timings_s: Option<FlowTimings>,
-}
-
-/// Counts of what cleaning removed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub struct Repairs {
-    /// Faces with a repeated vertex index after welding (dropped).
-    pub repeated_index_faces: usize,
-    /// Faces on the same three vertices as an earlier face (dropped; the first kept).
-    pub duplicate_faces: usize,
-    /// Vertices no remaining face uses (dropped).
-    pub unreferenced_vertices: usize,
+    pub timings_s: Option<PhaseTimings>,
 }
 
 /// One run of the flow with one stiffness.
@@ -83,30 +72,10 @@ pub struct HistoryEntry {
     pub signed_volume: Option<f64>,
 }
 
-/// Seconds per phase of the flow (summed over steps and attempts).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FlowTimings {
-    /// Cleaning.
-    pub clean: f64,
-    /// Stiffness assembly.
-    pub stiffness: f64,
-    /// Mass assembly, every step.
-    pub mass: f64,
-    /// Cholesky factorizations.
-    pub factor: f64,
-    /// Solves.
-    pub solve: f64,
-    /// Recentring, rescaling, collapse checks.
-    pub normalize: f64,
-    /// Exact self-intersection tests.
-    pub self_intersections: f64,
-}
-
 impl FlowStats {
     /// The report of `outcome`, a flow run with `params`; `timings` unless
     /// `--no-timings`.
     pub fn new(params: &FlowParams, outcome: &FlowOutcome, timings: bool) -> FlowStats {
-        let t = &outcome.timings;
         FlowStats {
             method: params.method.as_str(),
             laplacian: outcome.laplacian.as_str(),
@@ -114,11 +83,7 @@ impl FlowStats {
             time_step: finite(outcome.time_step),
             iterations: outcome.iterations,
             flow_time: finite(outcome.flow_time),
-            repairs: Repairs {
-                repeated_index_faces: outcome.repairs.repeated_index_faces,
-                duplicate_faces: outcome.repairs.duplicate_faces,
-                unreferenced_vertices: outcome.repairs.unreferenced_vertices,
-            },
+            repairs: outcome.repairs,
             stop_reason: outcome.stop_reason.as_str(),
             embedded: outcome.embedded,
             attempts: outcome
@@ -143,15 +108,7 @@ impl FlowStats {
                     signed_volume: finite(h.signed_volume),
                 })
                 .collect(),
-            timings_s: timings.then_some(FlowTimings {
-                clean: t.clean,
-                stiffness: t.stiffness,
-                mass: t.mass,
-                factor: t.factor,
-                solve: t.solve,
-                normalize: t.normalize,
-                self_intersections: t.self_intersections,
-            }),
+            timings_s: timings.then(|| outcome.timings.clone()),
         }
     }
 }
