@@ -8,7 +8,8 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use meshfix::deadline::Deadline;
-use meshfix::intersect::{patch::Patches, Bvh, SelfIntersector, Skip};
+use meshfix::intersect::patch::{OrientationMasks, Patches};
+use meshfix::intersect::{Bvh, SelfIntersector, Skip};
 use meshfix::mesh::{weld, TriMesh};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Vector;
@@ -117,9 +118,11 @@ fn bench_soups(c: &mut Criterion) {
     ] {
         let mut g = c.benchmark_group(name);
         g.sample_size(10);
-        let bvh = Bvh::new(&mesh);
+        let (bvh, masks) = Bvh::with_fold(&mesh, &OrientationMasks);
         let patches = Patches::new(&bvh, &meshfix::mesh::Connectivity::new(&mesh));
-        g.bench_function("patch_certify", |b| b.iter(|| patches.certify(&mesh, &bvh)));
+        g.bench_function("patch_certify", |b| {
+            b.iter(|| patches.certify(&mesh, &bvh, &masks))
+        });
         let si = SelfIntersector::new(&mesh);
         g.bench_function("any_prebuilt", |b| b.iter(|| si.any(&mesh, &none)));
         g.finish();

@@ -6,6 +6,7 @@
 use std::time::Instant;
 
 use meshfix::deadline::Deadline;
+use meshfix::intersect::patch::OrientationMasks;
 use meshfix::intersect::{Bvh, SelfIntersector, Skip};
 use meshfix::mesh::weld;
 use meshfix::mesh::Connectivity;
@@ -37,7 +38,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The first call in a fresh process, as a single `meshfix check` makes it (cold
     // caches, first-touch page faults), before any repetition warms things up.
     let (first_s, _) = time(1, || SelfIntersector::new(&mesh).all_pairs(&mesh, &none));
-    let (build_s, bvh) = time(runs, || Bvh::new(&mesh));
+    // With the patch certificates' orientation masks, folded in the same pass.
+    let (build_s, (bvh, masks)) = time(runs, || Bvh::with_fold(&mesh, &OrientationMasks));
     let (broad_s, _) =
         time(runs, || bvh.self_pairs(|_, _| false, Skip::default(), false, &none));
     let count = |subtrees: &[bool]| {
@@ -59,7 +61,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         time(runs, || meshfix::intersect::star::Rings::new(&mesh, &connectivity));
     let (patches_s, patches) =
         time(runs, || meshfix::intersect::patch::Patches::new(&bvh, &connectivity));
-    let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh));
+    let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh, &masks));
     let (broad_skip_s, _) = time(runs, || {
         bvh.self_pairs(
             |_, _| false,
@@ -73,17 +75,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let certified =
         certified.iter().filter(|&&c| c).count() as f64 / mesh.positions.len() as f64;
     let (refit_s, _) = time(runs, || {
-        let mut b = bvh.clone();
-        b.refit(&mesh);
-        b
+        let (mut b, mut m) = (bvh.clone(), masks.clone());
+        b.refit_with(&mesh, &OrientationMasks, &mut m);
+        (b, m)
     });
-    let (clone_s, _) = time(runs, || bvh.clone());
+    let (clone_s, _) = time(runs, || (bvh.clone(), masks.clone()));
     let (all_s, pairs) =
         time(runs, || SelfIntersector::new(&mesh).all_pairs(&mesh, &none));
     let pairs = pairs?;
     let (any_s, any) = time(runs, || SelfIntersector::new(&mesh).any(&mesh, &none));
     let si = SelfIntersector::new(&mesh);
     let (any_prebuilt_s, _) = time(runs, || si.any(&mesh, &none));
+    // A flow step: refit to the (here unchanged) positions, then `any`.
+    let mut stepper = SelfIntersector::new(&mesh);
+    let (flow_step_s, _) = time(runs, || {
+        stepper.refit(&mesh);
+        stepper.any(&mesh, &none)
+    });
     // `check`'s path: the connectivity (shared with the statistics) is given.
     let (count_shared_s, _) = time(runs, || {
         SelfIntersector::with_connectivity(&mesh, &connectivity).count(&mesh, &none)
@@ -114,6 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "all_pairs_first_call": first_s,
                 "any": any_s,
                 "any_prebuilt_bvh": any_prebuilt_s,
+                "flow_step_refit_any": flow_step_s,
                 "count_with_connectivity": count_shared_s,
             }
         })

@@ -18,9 +18,11 @@
 //! same faces, which is what the flow needs after each step.
 //!
 //! The tree knows boxes and faces only. What a caller wants per node (the patch
-//! certificates' orientation masks, say) it computes with [`Bvh::fold_nodes`] into an
-//! array indexed by node id, and offers back through [`Bvh::mark_subtrees`] and
-//! [`Skip`]: the BVH serves any query over the faces of a mesh, certificates or not.
+//! certificates' orientation masks, say) it describes as a [`NodeFold`]: a value per
+//! leaf and a merge, folded bottom-up in the same pass as the boxes
+//! ([`Bvh::with_fold`], [`Bvh::refit_with`]) into an array the caller owns, indexed by
+//! node id. It offers its results back through [`Bvh::mark_subtrees`] and [`Skip`]:
+//! the BVH serves any query over the faces of a mesh, certificates or not.
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -67,6 +69,27 @@ pub struct Skip<'a> {
     pub certified_vertex: Option<&'a (dyn Fn(u32) -> bool + Sync)>,
 }
 
+/// A value per node, computed bottom-up together with the boxes ([`Bvh::with_fold`],
+/// [`Bvh::refit_with`]): `leaf` at the leaf of each face, `merge` at internal nodes.
+/// Folding in the box pass costs no extra walk over the tree, and the leaf sees the
+/// triangle the box is made from. `()` folds nothing ([`Bvh::new`], [`Bvh::refit`]).
+pub trait NodeFold: Sync {
+    /// The value kept per node.
+    type Value: Copy + Default + Send + Sync;
+    /// The value at the leaf of face `face`, whose corners are `triangle`.
+    fn leaf(&self, face: u32, triangle: &[[f64; 3]; 3]) -> Self::Value;
+    /// The value at an internal node, from its children's.
+    fn merge(&self, left: Self::Value, right: Self::Value) -> Self::Value;
+}
+
+impl NodeFold for () {
+    type Value = ();
+    #[inline]
+    fn leaf(&self, _: u32, _: &[[f64; 3]; 3]) {}
+    #[inline]
+    fn merge(&self, _: (), _: ()) {}
+}
+
 /// Spreads the low 10 bits of `x` to every third bit (a 30-bit Morton code).
 #[inline]
 fn spread(mut x: u32) -> u32 {
@@ -84,9 +107,16 @@ const PARALLEL_BUILD: usize = 4096;
 impl Bvh {
     /// Builds the tree over the faces of `mesh` (which may be empty).
     pub fn new(mesh: &TriMesh) -> Bvh {
+        Bvh::with_fold(mesh, &()).0
+    }
+
+    /// Builds the tree over the faces of `mesh` (which may be empty) and `fold`'s value
+    /// at every node, indexed by node id (one per node: [`Bvh::node_count`]).
+    pub fn with_fold<F: NodeFold>(mesh: &TriMesh, fold: &F) -> (Bvh, Vec<F::Value>) {
         let nf = mesh.faces.len();
         if nf == 0 {
-            return Bvh { nodes: Vec::new(), order: Vec::new(), shared: Vec::new() };
+            let bvh = Bvh { nodes: Vec::new(), order: Vec::new(), shared: Vec::new() };
+            return (bvh, Vec::new());
         }
         let bounds = mesh
             .positions
@@ -128,11 +158,12 @@ impl Bvh {
         // large part of the build, and a sequential `vec!` would pay it on one core.
         let mut nodes: Vec<Node> =
             (0..2 * nf - 1).into_par_iter().map(|_| PLACEHOLDER).collect();
+        let mut values = vec![F::Value::default(); 2 * nf - 1];
         let (order, _) = rayon::join(
             || keys.par_iter().map(|&k| k as u32).collect(),
-            || build(mesh, &keys, &mut nodes, 0),
+            || build(mesh, fold, &keys, &mut nodes, &mut values, 0),
         );
-        Bvh { nodes, order, shared: Vec::new() }
+        (Bvh { nodes, order, shared: Vec::new() }, values)
     }
 
     /// Records, for every internal node, the vertices that all faces below have, so
@@ -159,23 +190,6 @@ impl Bvh {
     /// [`Bvh::mark_subtrees`] returns.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
-    }
-
-    /// One value per node, bottom-up: `leaf(f)` at the leaf of face `f`, and
-    /// `merge(left, right)` at an internal node (in parallel over big subtrees). Node
-    /// ids are those of [`Bvh::mark_subtrees`]; recompute after a [`Bvh::refit`] when
-    /// the values depend on positions.
-    pub fn fold_nodes<V, L, M>(&self, leaf: L, merge: M) -> Vec<V>
-    where
-        V: Copy + Default + Send + Sync,
-        L: Fn(u32) -> V + Sync,
-        M: Fn(V, V) -> V + Sync,
-    {
-        let mut out = vec![V::default(); self.nodes.len()];
-        if !self.nodes.is_empty() {
-            fold(&self.nodes, &mut out, 0, &leaf, &merge);
-        }
-        out
     }
 
     /// Visits subtrees top-down and flags those that `accept(id, lo, n)` accepts,
@@ -231,8 +245,25 @@ impl Bvh {
     /// Recomputes every box from `mesh`'s current positions, keeping the tree's shape.
     /// `mesh` must have the faces the tree was built from.
     pub fn refit(&mut self, mesh: &TriMesh) {
+        let mut none = vec![(); self.nodes.len()];
+        self.refit_with(mesh, &(), &mut none);
+    }
+
+    /// [`Bvh::refit`], recomputing `fold`'s value at every node into `values` (one per
+    /// node, indexed by node id, as [`Bvh::with_fold`] made them) in the same pass.
+    ///
+    /// # Panics
+    ///
+    /// When `values` does not have one entry per node.
+    pub fn refit_with<F: NodeFold>(
+        &mut self,
+        mesh: &TriMesh,
+        fold: &F,
+        values: &mut [F::Value],
+    ) {
+        assert_eq!(values.len(), self.nodes.len(), "one value per node");
         if !self.nodes.is_empty() {
-            refit(mesh, &mut self.nodes, 0);
+            refit(mesh, fold, &mut self.nodes, values, 0);
         }
     }
 
@@ -374,32 +405,45 @@ fn radix_sort_codes(keys: &mut Vec<u64>) {
 
 /// Builds the subtree over the sorted `keys` into `nodes` (exactly `2·keys.len() − 1`
 /// of them, the subtree's root first; child indices are absolute, `base` being the
-/// index of `nodes[0]`) and returns its box.
-fn build(mesh: &TriMesh, keys: &[u64], nodes: &mut [Node], base: u32) -> Aabb {
+/// index of `nodes[0]`) and `fold`'s values into `values` (parallel to `nodes`), and
+/// returns the subtree root's box and value.
+fn build<F: NodeFold>(
+    mesh: &TriMesh,
+    fold: &F,
+    keys: &[u64],
+    nodes: &mut [Node],
+    values: &mut [F::Value],
+    base: u32,
+) -> (Aabb, F::Value) {
     if keys.len() == 1 {
         let f = keys[0] as u32;
-        let aabb = Aabb::of_triangle(&mesh.triangle(f as usize));
+        let t = mesh.triangle(f as usize);
+        let (aabb, value) = (Aabb::of_triangle(&t), fold.leaf(f, &t));
         nodes[0] = Node { aabb, index: f, leaf: true };
-        return aabb;
+        values[0] = value;
+        return (aabb, value);
     }
     let mid = split(keys);
     let (root, rest) = nodes.split_at_mut(1);
     let (left, right) = rest.split_at_mut(2 * mid - 1);
+    let (root_value, rest_values) = values.split_at_mut(1);
+    let (left_values, right_values) = rest_values.split_at_mut(2 * mid - 1);
     let right_base = base + 2 * mid as u32;
     let (a, b) = if keys.len() > PARALLEL_BUILD {
         rayon::join(
-            || build(mesh, &keys[..mid], left, base + 1),
-            || build(mesh, &keys[mid..], right, right_base),
+            || build(mesh, fold, &keys[..mid], left, left_values, base + 1),
+            || build(mesh, fold, &keys[mid..], right, right_values, right_base),
         )
     } else {
         (
-            build(mesh, &keys[..mid], left, base + 1),
-            build(mesh, &keys[mid..], right, right_base),
+            build(mesh, fold, &keys[..mid], left, left_values, base + 1),
+            build(mesh, fold, &keys[mid..], right, right_values, right_base),
         )
     };
-    let aabb = a.merge(&b);
+    let (aabb, value) = (a.0.merge(&b.0), fold.merge(a.1, b.1));
     root[0] = Node { aabb, index: right_base, leaf: false };
-    aabb
+    root_value[0] = value;
+    (aabb, value)
 }
 
 /// Fills `shared` (parallel to `nodes`, the subtree at `nodes[0]`) with up to two
@@ -446,55 +490,43 @@ fn shared_vertices(
 /// "No vertex" in [`Bvh`]'s shared-vertex lists.
 const NO_VERTEX: u32 = u32::MAX;
 
-/// Recomputes the boxes of the subtree whose root is `nodes[0]` (`2n − 1` nodes).
-fn refit(mesh: &TriMesh, nodes: &mut [Node], base: u32) -> Aabb {
+/// Recomputes the boxes of the subtree whose root is `nodes[0]` (`2n − 1` nodes) and
+/// `fold`'s values into `values` (parallel to `nodes`; `base` is the id of `nodes[0]`).
+fn refit<F: NodeFold>(
+    mesh: &TriMesh,
+    fold: &F,
+    nodes: &mut [Node],
+    values: &mut [F::Value],
+    base: u32,
+) -> (Aabb, F::Value) {
     let n = nodes[0];
     if n.leaf {
-        let aabb = Aabb::of_triangle(&mesh.triangle(n.index as usize));
+        let t = mesh.triangle(n.index as usize);
+        let (aabb, value) = (Aabb::of_triangle(&t), fold.leaf(n.index, &t));
         nodes[0].aabb = aabb;
-        return aabb;
-    }
-    let (root, rest) = nodes.split_at_mut(1);
-    let (left, right) = rest.split_at_mut((n.index - base - 1) as usize);
-    let (a, b) = if rest_len(left, right) > 2 * PARALLEL_BUILD {
-        rayon::join(|| refit(mesh, left, base + 1), || refit(mesh, right, n.index))
-    } else {
-        (refit(mesh, left, base + 1), refit(mesh, right, n.index))
-    };
-    root[0].aabb = a.merge(&b);
-    root[0].aabb
-}
-
-/// [`Bvh::fold_nodes`] over the subtree whose root is `nodes[0]`, writing `out`
-/// (parallel to `nodes`; `base` is the id of `nodes[0]`).
-fn fold<V, L, M>(nodes: &[Node], out: &mut [V], base: u32, leaf: &L, merge: &M) -> V
-where
-    V: Copy + Send + Sync,
-    L: Fn(u32) -> V + Sync,
-    M: Fn(V, V) -> V + Sync,
-{
-    let n = nodes[0];
-    if n.leaf {
-        out[0] = leaf(n.index);
-        return out[0];
+        values[0] = value;
+        return (aabb, value);
     }
     let split = (n.index - base) as usize;
-    let (root, rest) = out.split_at_mut(1);
+    let (root, rest) = nodes.split_at_mut(1);
     let (left, right) = rest.split_at_mut(split - 1);
-    let (nodes_left, nodes_right) = (&nodes[1..split], &nodes[split..]);
-    let (a, b) = if nodes.len() > 2 * PARALLEL_BUILD {
+    let (root_value, rest_values) = values.split_at_mut(1);
+    let (left_values, right_values) = rest_values.split_at_mut(split - 1);
+    let (a, b) = if rest_len(left, right) > 2 * PARALLEL_BUILD {
         rayon::join(
-            || fold(nodes_left, left, base + 1, leaf, merge),
-            || fold(nodes_right, right, n.index, leaf, merge),
+            || refit(mesh, fold, left, left_values, base + 1),
+            || refit(mesh, fold, right, right_values, n.index),
         )
     } else {
         (
-            fold(nodes_left, left, base + 1, leaf, merge),
-            fold(nodes_right, right, n.index, leaf, merge),
+            refit(mesh, fold, left, left_values, base + 1),
+            refit(mesh, fold, right, right_values, n.index),
         )
     };
-    root[0] = merge(a, b);
-    root[0]
+    let (aabb, value) = (a.0.merge(&b.0), fold.merge(a.1, b.1));
+    root[0].aabb = aabb;
+    root_value[0] = value;
+    (aabb, value)
 }
 
 #[inline]

@@ -26,18 +26,26 @@ pub mod star;
 pub mod tri_tri;
 
 use std::sync::atomic::AtomicBool;
+use std::sync::OnceLock;
 
 use crate::deadline::{Deadline, TimedOut};
 use crate::error::Result;
 use crate::mesh::{Connectivity, TriMesh};
 
-pub use bvh::{Bvh, PairCount, Skip};
+pub use bvh::{Bvh, NodeFold, PairCount, Skip};
+use patch::OrientationMasks;
 
 /// The exact self-intersection test of one mesh's faces, reusable while only the
 /// positions change.
 #[derive(Clone, Debug)]
 pub struct SelfIntersector {
     bvh: Bvh,
+    /// Per BVH node, the [`OrientationMasks`] at the positions of the last build or
+    /// refit (folded with the boxes).
+    masks: Vec<u8>,
+    /// The patch certificates at those positions, made by the first query after the
+    /// build or refit and kept until the next refit.
+    subtrees: OnceLock<Vec<bool>>,
     rings: star::Rings,
     patches: patch::Patches,
     /// `#F`: the connected component of every face (to count pairs between them).
@@ -49,29 +57,32 @@ impl SelfIntersector {
     /// positions for the shared-vertex rules to hold), and the mesh's connectivity
     /// with it. Use [`SelfIntersector::with_connectivity`] when that exists already.
     pub fn new(mesh: &TriMesh) -> Self {
-        let (bvh, (connectivity, rings)) = rayon::join(
-            || Bvh::new(mesh),
+        let ((bvh, masks), (connectivity, rings)) = rayon::join(
+            || Bvh::with_fold(mesh, &OrientationMasks),
             || {
                 let c = Connectivity::new(mesh);
                 let rings = star::Rings::new(mesh, &c);
                 (c, rings)
             },
         );
-        Self::with_rings(mesh, bvh, rings, &connectivity)
+        Self::with_rings(mesh, bvh, masks, rings, &connectivity)
     }
 
     /// [`SelfIntersector::new`] with the `connectivity` of `mesh` already built
     /// ([`Connectivity::new`]): `check` builds it once for the statistics and the
     /// intersection test.
     pub fn with_connectivity(mesh: &TriMesh, connectivity: &Connectivity) -> Self {
-        let (bvh, rings) =
-            rayon::join(|| Bvh::new(mesh), || star::Rings::new(mesh, connectivity));
-        Self::with_rings(mesh, bvh, rings, connectivity)
+        let ((bvh, masks), rings) = rayon::join(
+            || Bvh::with_fold(mesh, &OrientationMasks),
+            || star::Rings::new(mesh, connectivity),
+        );
+        Self::with_rings(mesh, bvh, masks, rings, connectivity)
     }
 
     fn with_rings(
         mesh: &TriMesh,
         mut bvh: Bvh,
+        masks: Vec<u8>,
         rings: star::Rings,
         connectivity: &Connectivity,
     ) -> Self {
@@ -80,29 +91,40 @@ impl SelfIntersector {
         }
         let patches = patch::Patches::new(&bvh, connectivity);
         let components = connectivity.face_components.clone();
-        SelfIntersector { bvh, rings, patches, components }
+        SelfIntersector {
+            bvh,
+            masks,
+            subtrees: OnceLock::new(),
+            rings,
+            patches,
+            components,
+        }
     }
 
     /// Updates the broad phase to `mesh`'s current positions; `mesh` must have the faces
-    /// this was built with. Cheaper than [`SelfIntersector::new`] (no sort).
+    /// this was built with. Cheaper than [`SelfIntersector::new`] (no sort). The queries
+    /// that follow must be given the mesh at these positions.
     pub fn refit(&mut self, mesh: &TriMesh) {
-        self.bvh.refit(mesh);
+        self.bvh.refit_with(mesh, &OrientationMasks, &mut self.masks);
+        self.subtrees = OnceLock::new();
     }
 
-    /// Runs `query` with the per-query certificates at `mesh`'s positions: what the
-    /// traversal may skip (certified BVH subtrees, subtrees sharing a certified vertex)
-    /// and the pair test, which skips pairs sharing a certified vertex. Star
+    /// Runs `query` with the certificates at `mesh`'s positions (those of the last
+    /// build or refit): what the traversal may skip (certified BVH subtrees, subtrees
+    /// sharing a certified vertex) and the pair test, which skips pairs sharing a
+    /// certified vertex. Patch certificates are made once per build or refit; star
     /// certificates are computed as the traversal asks for them.
     fn with_certificates<R>(
         &self,
         mesh: &TriMesh,
         query: impl FnOnce(Skip<'_>, &(dyn Fn(u32, u32) -> bool + Sync)) -> R,
     ) -> R {
-        let subtrees = self.patches.certify(mesh, &self.bvh);
+        let subtrees = self
+            .subtrees
+            .get_or_init(|| self.patches.certify(mesh, &self.bvh, &self.masks));
         let stars = self.rings.lazy(&mesh.positions);
         let certified_vertex = |v: u32| stars.get(v);
-        let skip =
-            Skip { subtrees: &subtrees, certified_vertex: Some(&certified_vertex) };
+        let skip = Skip { subtrees, certified_vertex: Some(&certified_vertex) };
         query(skip, &|f, g| narrow(mesh, &stars, f, g))
     }
 

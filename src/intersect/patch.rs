@@ -52,13 +52,14 @@
 //! through the usual star certificates and pairwise test.
 //!
 //! Condition (1) is a per-face bit mask, AND-ed up the tree into an array indexed by
-//! BVH node ([`Bvh::fold_nodes`], recomputed at every query's positions), so a subtree
-//! whose normals disagree is rejected for free; condition (2) needs the face adjacency,
+//! BVH node ([`OrientationMasks`], a [`NodeFold`] computed in the same pass as the
+//! boxes when the tree is built or refitted), so a subtree whose normals disagree is
+//! rejected for free; condition (2) needs the face adjacency,
 //! which is topology: it is taken once per mesh from the [`Connectivity`] and renumbered
 //! into the BVH's leaf order ([`Patches::new`]), so that "is the face across this edge
 //! in the subtree" is one comparison.
 
-use super::bvh::Bvh;
+use super::bvh::{Bvh, NodeFold};
 use crate::geometry::intersection_test_segment_segment_2d;
 use crate::mesh::{Connectivity, TriMesh, NONE};
 use crate::predicates::{orient2d, project, projected_orientations, Axis, Orientation};
@@ -83,6 +84,26 @@ pub fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
         }
     }
     mask
+}
+
+/// The [`orientation_mask`] bits shared by every face below each BVH node, folded with
+/// the boxes ([`Bvh::with_fold`], [`Bvh::refit_with`]): what [`Patches::certify`]
+/// takes as `masks`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OrientationMasks;
+
+impl NodeFold for OrientationMasks {
+    type Value = u8;
+
+    #[inline]
+    fn leaf(&self, _: u32, triangle: &[[f64; 3]; 3]) -> u8 {
+        orientation_mask(triangle)
+    }
+
+    #[inline]
+    fn merge(&self, left: u8, right: u8) -> u8 {
+        left & right
+    }
 }
 
 /// The face adjacency of a mesh in its BVH's leaf order (topology only).
@@ -120,15 +141,15 @@ impl Patches {
 
     /// One flag per BVH node: whether its subtree is certified free of intersecting
     /// pairs at `mesh`'s positions (the module docs). `bvh` must be built or refitted
-    /// at these positions, from the mesh these patches were made for.
-    pub fn certify(&self, mesh: &TriMesh, bvh: &Bvh) -> Vec<bool> {
-        if self.adj.len() != 3 * bvh.leaf_order().len() || self.adj.is_empty() {
+    /// at these positions, from the mesh these patches were made for, and `masks` be
+    /// the [`OrientationMasks`] folded with it.
+    pub fn certify(&self, mesh: &TriMesh, bvh: &Bvh, masks: &[u8]) -> Vec<bool> {
+        if self.adj.len() != 3 * bvh.leaf_order().len()
+            || self.adj.is_empty()
+            || masks.len() != bvh.node_count()
+        {
             return vec![false; bvh.node_count()];
         }
-        let masks = bvh.fold_nodes(
-            |f| orientation_mask(&mesh.triangle(f as usize)),
-            |a: u8, b: u8| a & b,
-        );
         bvh.mark_subtrees(MIN_PATCH, |id, lo, n| {
             let mask = masks[id];
             mask != 0
@@ -325,8 +346,8 @@ mod tests {
     }
 
     fn root_certified(mesh: &TriMesh) -> bool {
-        let bvh = Bvh::new(mesh);
-        Patches::new(&bvh, &Connectivity::new(mesh)).certify(mesh, &bvh)[0]
+        let (bvh, masks) = Bvh::with_fold(mesh, &OrientationMasks);
+        Patches::new(&bvh, &Connectivity::new(mesh)).certify(mesh, &bvh, &masks)[0]
     }
 
     #[test]
