@@ -815,6 +815,43 @@ mod tests {
         assert_eq!(got, brute_force(&mesh));
     }
 
+    /// Counts the faces whose first corner has x > 0.5 (position-dependent).
+    struct RightOfHalf;
+
+    impl NodeFold for RightOfHalf {
+        type Value = u32;
+        fn leaf(&self, _: u32, t: &[[f64; 3]; 3]) -> u32 {
+            (t[0][0] > 0.5) as u32
+        }
+        fn merge(&self, a: u32, b: u32) -> u32 {
+            a + b
+        }
+    }
+
+    #[test]
+    fn folds_follow_build_and_refit() {
+        let mut mesh = soup(9000, 13);
+        let count = |m: &TriMesh| {
+            m.faces.iter().filter(|f| m.positions[f[0] as usize][0] > 0.5).count() as u32
+        };
+        let (mut bvh, mut values) = Bvh::with_fold(&mesh, &RightOfHalf);
+        assert_eq!(values.len(), bvh.node_count());
+        assert_eq!(values[0], count(&mesh));
+        for p in &mut mesh.positions {
+            p[0] = 1.0 - p[0] * p[0];
+        }
+        bvh.refit_with(&mesh, &RightOfHalf, &mut values);
+        assert_eq!(values[0], count(&mesh));
+        // Every internal node is the sum of its children.
+        for (id, n) in bvh.nodes.iter().enumerate() {
+            if !n.leaf {
+                assert_eq!(values[id], values[id + 1] + values[n.index as usize]);
+            }
+        }
+        let (_, none) = Bvh::with_fold(&TriMesh::default(), &RightOfHalf);
+        assert!(none.is_empty());
+    }
+
     #[test]
     fn first_only_stops_with_one_pair() {
         let mesh = soup(2000, 5);

@@ -216,6 +216,9 @@ pub fn self_intersections(
 }
 
 /// Whether the welded `mesh` has any intersecting pair of faces (early exit).
+///
+/// Library API: a one-shot test for callers that do not keep a [`SelfIntersector`]
+/// (the flow's final check).
 pub fn has_self_intersection(
     mesh: &TriMesh,
     deadline: &Deadline,

@@ -74,7 +74,7 @@ const MAX_PATCH: usize = 1 << 14;
 /// Bit `a` (`a` = 0, 1, 2 for dropping x, y, z) when the triangle projects with strictly
 /// positive orientation along axis `a`; bit `3 + a` when strictly negative.
 #[inline]
-pub fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
+fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
     let mut mask = 0;
     for (axis, o) in projected_orientations(&t[0], &t[1], &t[2]).into_iter().enumerate() {
         match o {
@@ -86,7 +86,9 @@ pub fn orientation_mask(t: &[[f64; 3]; 3]) -> u8 {
     mask
 }
 
-/// The [`orientation_mask`] bits shared by every face below each BVH node, folded with
+/// The orientation bits shared by every face below each BVH node (bit `a`, for `a` =
+/// 0, 1, 2 dropping x, y, z, when the face projects with strictly positive orientation
+/// along axis `a`; bit `3 + a` when strictly negative), folded with
 /// the boxes ([`Bvh::with_fold`], [`Bvh::refit_with`]): what [`Patches::certify`]
 /// takes as `masks`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -235,7 +237,7 @@ impl Patches {
 /// Exact: orientation signs and coordinate comparisons only. A sweep over the edges'
 /// extents keeps it near-linear on the short, well-spread loops of real patches; it
 /// answers false (not proven simple) rather than spend more than `O(l)` edge pairs.
-pub fn is_simple_polygon(pts: &[[f64; 2]]) -> bool {
+fn is_simple_polygon(pts: &[[f64; 2]]) -> bool {
     let l = pts.len();
     if l < 3 {
         return false;

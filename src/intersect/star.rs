@@ -97,7 +97,7 @@ impl Rings {
     }
 
     /// The most faces at one vertex.
-    pub fn max_valence(&self) -> usize {
+    pub(crate) fn max_valence(&self) -> usize {
         self.offset.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0)
     }
 
@@ -127,7 +127,7 @@ impl Rings {
     /// The certificates of [`Rings::certify`], each computed on first use: a query
     /// whose broad phase already skips most vertex stars (patch certificates) pays only
     /// for the vertices it asks about.
-    pub fn lazy<'a>(&'a self, positions: &'a [[f64; 3]]) -> LazyCertificates<'a> {
+    pub(crate) fn lazy<'a>(&'a self, positions: &'a [[f64; 3]]) -> LazyCertificates<'a> {
         LazyCertificates {
             rings: self,
             positions,
@@ -142,7 +142,7 @@ const NOT_CERTIFIED: u8 = 2;
 
 /// Per-vertex star certificates computed on demand ([`Rings::lazy`]). Threads that race
 /// on one vertex compute the same answer, so relaxed atomics suffice.
-pub struct LazyCertificates<'a> {
+pub(crate) struct LazyCertificates<'a> {
     rings: &'a Rings,
     positions: &'a [[f64; 3]],
     state: Vec<AtomicU8>,
@@ -151,7 +151,7 @@ pub struct LazyCertificates<'a> {
 impl LazyCertificates<'_> {
     /// Whether `v`'s star is certified free of intersecting pairs.
     #[inline]
-    pub fn get(&self, v: u32) -> bool {
+    pub(crate) fn get(&self, v: u32) -> bool {
         let s = &self.state[v as usize];
         match s.load(Ordering::Relaxed) {
             CERTIFIED => true,

@@ -590,6 +590,9 @@ impl Connectivity {
         c
     }
 
+    // The accessors below are library API for the arrays' readers (the flow's
+    // cleaning walks edges and vertex fans with them).
+
     /// The sides (half-edges `3f + k`) of edge `e`.
     #[inline]
     pub fn sides_of_edge(&self, e: usize) -> &[u32] {
