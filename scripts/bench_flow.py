@@ -76,8 +76,8 @@ def per_step(runs, names, delta, steps):
     print('\n### Per flow step: `meshfix flow --laplacian cotan --time-step %g --max-iters %d` '
           'vs `cmcf_igl.py --normalize-first --delta %g --max-iter %d` (medians of %d runs)\n'
           % (delta, steps, delta, steps, runs))
-    print('| mesh | faces | steps | meshfix s/step (mass + solve + normalize) | port s/step | port / meshfix '
-          '| meshfix factorization (once) s | meshfix peak memory MiB |')
+    print('| mesh | faces | steps | meshfix s/step (mass + factorizations + solve + normalize) | port s/step '
+          '(mass + SuperLU solve + normalize) | port / meshfix | meshfix factorizations, all steps, s | meshfix peak memory MiB |')
     print('|---|---|---|---|---|---|---|---|')
     for name in names:
         path = os.path.join(MESHES, name)
@@ -92,7 +92,8 @@ def per_step(runs, names, delta, steps):
                 t = fl['timings_s']
                 iters = fl['iterations']
                 faces = f['input']['faces']
-                ours.append((t.get('mass', 0) + t.get('solve', 0) + t.get('normalize', 0)) / max(iters, 1))
+                ours.append((t.get('mass', 0) + t.get('factor', 0) + t.get('solve', 0) + t.get('normalize', 0))
+                            / max(iters, 1))
                 factor.append(t.get('factor', 0.0))
                 if mem is None:
                     mem = peak_rss_mib(cmd)
@@ -213,7 +214,8 @@ def main(runs, quick):
     names = ['vhacd_venus-original.off'] if quick else ['vhacd_venus-original.off', 'vhacd_crank.off',
                                                        'derived_igea_loop1.ply']
     per_step(runs, names, delta, 5)
-    end_to_end(1 if quick else max(1, min(runs, 3)), delta)
+    # The port takes ~5 min over the folder: one run (a ratio of ~20x is far above noise).
+    end_to_end(1, delta)
     pymeshfix_compare()
 
 

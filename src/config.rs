@@ -17,7 +17,7 @@ use std::time::Duration;
 
 use serde::Serialize;
 
-use crate::flow::{FlowParams, SolverKind};
+use crate::flow::FlowParams;
 use crate::io::{display_path, Format};
 use crate::report::{FileReport, Status};
 
@@ -332,11 +332,7 @@ impl Config {
                 laplacian: c.params.laplacian.as_str(),
                 mass: c.params.mass.as_str(),
                 method: c.params.method.as_str(),
-                solver: match c.params.solver {
-                    SolverKind::Refactor => "refactor",
-                    SolverKind::Pcg => "pcg",
-                    SolverKind::PcgF32 => "pcg_f32",
-                },
+                solver: c.params.solver.as_str(),
                 tolerance: c.params.tolerance,
                 out: display_path(&c.out),
                 format: c.format.as_str(),

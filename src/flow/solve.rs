@@ -46,6 +46,37 @@ pub enum SolverKind {
     /// meets the same residual tolerance. Falls back to `pcg` if the single-precision
     /// factorization fails.
     PcgF32,
+    /// `"auto"` {default}: [`SolverKind::Refactor`] below [`REFACTOR_BELOW`] vertices,
+    /// where a fresh factor per step is cheaper than the conjugate-gradient iterations
+    /// a stale one needs (venus, 50 k vertices: 77 ms against 112 ms per step), and
+    /// [`SolverKind::PcgF32`] above (loop1, 537 k vertices: 1.27 s against ≈2.6 s).
+    Auto,
+}
+
+/// Below this many vertices [`SolverKind::Auto`] refactorizes every step. Between the
+/// two measured sizes (50 k and 537 k vertices) the crossover was not measured; the
+/// threshold sits where the factor's fill (≈ n log n) starts to dominate a step.
+pub const REFACTOR_BELOW: usize = 200_000;
+
+impl SolverKind {
+    /// The solver `Auto` stands for on a system of `n` unknowns (others: themselves).
+    pub fn resolve(self, n: usize) -> SolverKind {
+        match self {
+            SolverKind::Auto if n < REFACTOR_BELOW => SolverKind::Refactor,
+            SolverKind::Auto => SolverKind::PcgF32,
+            k => k,
+        }
+    }
+
+    /// The name in the report's settings.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverKind::Refactor => "refactor",
+            SolverKind::Pcg => "pcg",
+            SolverKind::PcgF32 => "pcg_f32",
+            SolverKind::Auto => "auto",
+        }
+    }
 }
 
 /// Most conjugate-gradient iterations before [`SolverKind::Pcg`] refactorizes.
@@ -145,6 +176,7 @@ impl Solver {
                 .factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
             .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
         let scratch = MemBuffer::new(req);
+        let kind = kind.resolve(n);
         let single = kind == SolverKind::PcgF32;
         let (factor, factor32) = if single {
             (Vec::new(), vec![0.0f32; symbolic.len_val()])
@@ -317,7 +349,8 @@ impl Solver {
             return Err(SolveError::NonFinite);
         }
         let direct = match self.kind {
-            SolverKind::Refactor => true,
+            // `Auto` is resolved in `new`; refactorizing is its safe reading.
+            SolverKind::Refactor | SolverKind::Auto => true,
             SolverKind::Pcg => !self.factored || self.refresh,
             // A single-precision factor is never exact: always iterate.
             SolverKind::PcgF32 if self.single => {
