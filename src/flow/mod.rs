@@ -9,7 +9,7 @@
 //!
 //! One operator per file:
 //!
-//! * [`clean`]: drops faces with a repeated index, repeated faces and unreferenced
+//! * [`mod@clean`]: drops faces with a repeated index, repeated faces and unreferenced
 //!   vertices (no flow can separate two faces on the same three vertices);
 //! * [`pattern`]: the `#V×#V` sparsity pattern (vertex adjacency + diagonal), built once;
 //! * [`components`]: per-face connected-component ids (union-find over shared edges);
