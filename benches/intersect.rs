@@ -119,8 +119,7 @@ fn bench_soups(c: &mut Criterion) {
         let mut g = c.benchmark_group(name);
         g.sample_size(10);
         let (bvh, masks) = Bvh::with_fold(&mesh, &OrientationMasks);
-        let patches =
-            Patches::new(&bvh, meshfix::mesh::Connectivity::new(&mesh).face_graph());
+        let patches = Patches::new(&bvh, &meshfix::mesh::Connectivity::new(&mesh));
         g.bench_function("patch_certify", |b| {
             b.iter(|| patches.certify(&mesh, &bvh, &masks))
         });

@@ -57,12 +57,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let candidates = count(&[])?;
     let (connectivity_s, connectivity) = time(runs, || Connectivity::new(&mesh));
-    let (rings_s, rings) = time(runs, || {
-        meshfix::intersect::star::Rings::new(&mesh, connectivity.face_graph())
-    });
-    let (patches_s, patches) = time(runs, || {
-        meshfix::intersect::patch::Patches::new(&bvh, connectivity.face_graph())
-    });
+    let (rings_s, rings) =
+        time(runs, || meshfix::intersect::star::Rings::new(&mesh, &connectivity));
+    let (patches_s, patches) =
+        time(runs, || meshfix::intersect::patch::Patches::new(&bvh, &connectivity));
     let (patch_certify_s, skip) = time(runs, || patches.certify(&mesh, &bvh, &masks));
     let (broad_skip_s, _) = time(runs, || {
         bvh.self_pairs(

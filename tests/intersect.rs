@@ -269,16 +269,15 @@ fn patches_are_certified_on_embedded_sheets_only() {
     use meshfix::mesh::Connectivity;
     let certified = |mesh: &TriMesh| {
         let (bvh, masks) = Bvh::with_fold(mesh, &OrientationMasks);
-        let flags = Patches::new(&bvh, Connectivity::new(mesh).face_graph())
-            .certify(mesh, &bvh, &masks);
+        let flags =
+            Patches::new(&bvh, &Connectivity::new(mesh)).certify(mesh, &bvh, &masks);
         flags.iter().filter(|&&f| f).count()
     };
     // A flat 40 × 40 grid is one embedded patch (the whole tree, 3042 faces).
     let flat = grid(40, 40, |i, j| [i as f64, j as f64, 0.0], &[]);
     let root = {
         let (bvh, masks) = Bvh::with_fold(&flat, &OrientationMasks);
-        Patches::new(&bvh, Connectivity::new(&flat).face_graph())
-            .certify(&flat, &bvh, &masks)[0]
+        Patches::new(&bvh, &Connectivity::new(&flat)).certify(&flat, &bvh, &masks)[0]
     };
     assert!(root, "the flat grid's root");
     assert!(pairs(&flat).is_empty());

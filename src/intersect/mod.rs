@@ -30,7 +30,7 @@ use std::sync::OnceLock;
 
 use crate::deadline::{Deadline, TimedOut};
 use crate::error::Result;
-use crate::mesh::{Connectivity, FaceGraph, FaceGraphRef, TriMesh};
+use crate::mesh::{Connectivity, TriMesh};
 
 pub use bvh::{Bvh, NodeFold, PairCount, Skip};
 use patch::OrientationMasks;
@@ -60,13 +60,12 @@ impl SelfIntersector {
         let ((bvh, masks), (connectivity, rings)) = rayon::join(
             || Bvh::with_fold(mesh, &OrientationMasks),
             || {
-                // Only the arrays the test reads, not the whole connectivity.
-                let g = FaceGraph::new(mesh);
-                let rings = star::Rings::new(mesh, g.as_ref());
-                (g, rings)
+                let c = Connectivity::new(mesh);
+                let rings = star::Rings::new(mesh, &c);
+                (c, rings)
             },
         );
-        Self::with_rings(mesh, bvh, masks, rings, connectivity.as_ref())
+        Self::with_rings(mesh, bvh, masks, rings, &connectivity)
     }
 
     /// [`SelfIntersector::new`] with the `connectivity` of `mesh` already built
@@ -75,9 +74,9 @@ impl SelfIntersector {
     pub fn with_connectivity(mesh: &TriMesh, connectivity: &Connectivity) -> Self {
         let ((bvh, masks), rings) = rayon::join(
             || Bvh::with_fold(mesh, &OrientationMasks),
-            || star::Rings::new(mesh, connectivity.face_graph()),
+            || star::Rings::new(mesh, connectivity),
         );
-        Self::with_rings(mesh, bvh, masks, rings, connectivity.face_graph())
+        Self::with_rings(mesh, bvh, masks, rings, connectivity)
     }
 
     fn with_rings(
@@ -85,13 +84,13 @@ impl SelfIntersector {
         mut bvh: Bvh,
         masks: Vec<u8>,
         rings: star::Rings,
-        connectivity: FaceGraphRef<'_>,
+        connectivity: &Connectivity,
     ) -> Self {
         if rings.max_valence() > HIGH_VALENCE {
             bvh.record_shared_vertices(mesh);
         }
         let patches = patch::Patches::new(&bvh, connectivity);
-        let components = connectivity.face_components.to_vec();
+        let components = connectivity.face_components.clone();
         SelfIntersector {
             bvh,
             masks,

@@ -61,7 +61,7 @@
 
 use super::bvh::{Bvh, NodeFold};
 use crate::geometry::intersection_test_segment_segment_2d;
-use crate::mesh::{FaceGraphRef, TriMesh, NONE};
+use crate::mesh::{Connectivity, TriMesh, NONE};
 use crate::predicates::{orient2d, project, projected_orientations, Axis, Orientation};
 
 /// Subtrees of fewer faces are not tried: their pairs are few and the star
@@ -121,9 +121,9 @@ pub struct Patches {
 impl Patches {
     /// The face adjacency of `connectivity` renumbered into `bvh`'s leaf order (both
     /// built from the same mesh).
-    pub fn new(bvh: &Bvh, connectivity: FaceGraphRef<'_>) -> Patches {
+    pub fn new(bvh: &Bvh, connectivity: &Connectivity) -> Patches {
         let order = bvh.leaf_order();
-        let adjacency = connectivity.face_adjacency;
+        let adjacency = &connectivity.face_adjacency;
         if adjacency.len() != order.len() {
             return Patches::default();
         }
@@ -349,8 +349,7 @@ mod tests {
 
     fn root_certified(mesh: &TriMesh) -> bool {
         let (bvh, masks) = Bvh::with_fold(mesh, &OrientationMasks);
-        Patches::new(&bvh, crate::mesh::FaceGraph::new(mesh).as_ref())
-            .certify(mesh, &bvh, &masks)[0]
+        Patches::new(&bvh, &Connectivity::new(mesh)).certify(mesh, &bvh, &masks)[0]
     }
 
     #[test]

@@ -30,7 +30,7 @@
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU8, Ordering};
 
-use crate::mesh::{FaceGraphRef, TriMesh};
+use crate::mesh::{Connectivity, TriMesh};
 use crate::predicates::{orient2d, project, Axis, Orientation};
 
 /// For every vertex whose incident faces form one closed, consistently oriented fan,
@@ -49,10 +49,10 @@ pub struct Rings {
 impl Rings {
     /// The fans of `mesh`'s vertices (topology only), from the corners at each vertex
     /// in `connectivity` (built from `mesh`).
-    pub fn new(mesh: &TriMesh, connectivity: FaceGraphRef<'_>) -> Rings {
+    pub fn new(mesh: &TriMesh, connectivity: &Connectivity) -> Rings {
         let nv = mesh.positions.len();
-        let start = connectivity.vertex_corners_start;
-        let corners = connectivity.vertex_corners;
+        let start = &connectivity.vertex_corners_start;
+        let corners = &connectivity.vertex_corners;
         // Walk each vertex's ring edges into one cycle, in place: the ring has as many
         // entries as the vertex has corners, so it reuses the same offsets. Vertices go
         // in parallel chunks, each owning its slice of the array.
@@ -93,7 +93,7 @@ impl Rings {
                 }
             }
         });
-        Rings { offset: start.to_vec(), ring, closed }
+        Rings { offset: start.clone(), ring, closed }
     }
 
     /// The most faces at one vertex.
@@ -286,7 +286,7 @@ mod tests {
     use super::*;
 
     fn certify(m: &TriMesh) -> Vec<bool> {
-        Rings::new(m, crate::mesh::FaceGraph::new(m).as_ref()).certify(&m.positions)
+        Rings::new(m, &Connectivity::new(m)).certify(&m.positions)
     }
 
     /// A square pyramid's apex over a flat ring of 4, plus the base quad.

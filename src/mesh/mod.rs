@@ -8,13 +8,11 @@
 //! [`families`] generates the small meshes that tests loop over.
 
 mod connectivity;
-mod face_graph;
 pub mod families;
 mod stats;
 mod weld;
 
 pub use connectivity::{Connectivity, Topology, NONE};
-pub use face_graph::{FaceGraph, FaceGraphRef};
 pub use stats::{mesh_stats, MeshStats};
 pub use weld::{weld, Welded};
 /// A triangle mesh: `#V×3` positions and `#F×3` faces indexing into them.
