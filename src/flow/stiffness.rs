@@ -47,20 +47,8 @@ pub fn stiffness_matrix(
         Laplacian::Auto => Laplacian::AUTO_SEQUENCE[0].0,
         l => l,
     };
-    // Edge lengths opposite each corner, from the same subtraction for both faces of
-    // an edge (|p − q| = |q − p| exactly).
-    let mut lengths: Vec<[f64; 3]> = faces
-        .par_iter()
-        .map(|f| {
-            std::array::from_fn(|k| {
-                let (p, q) = (
-                    positions[f[(k + 1) % 3] as usize],
-                    positions[f[(k + 2) % 3] as usize],
-                );
-                dist(&p, &q)
-            })
-        })
-        .collect();
+    // Squared edge lengths opposite each corner, from the same subtraction for both
+    // faces of an edge (|p − q| = |q − p| exactly), and their square roots.
     let mut squared: Vec<[f64; 3]> = faces
         .par_iter()
         .map(|f| {
@@ -73,6 +61,8 @@ pub fn stiffness_matrix(
             })
         })
         .collect();
+    let mut lengths: Vec<[f64; 3]> =
+        squared.par_iter().map(|s| s.map(f64::sqrt)).collect();
     if laplacian.mollified() {
         let eps = mollification(positions, pattern, &lengths);
         if eps > 0.0 {

@@ -368,12 +368,7 @@ pub fn poked_sphere() -> TriMesh {
 /// Two unit icospheres overlapping (centres 1 apart): an assembly no flow separates.
 pub fn two_overlapping_spheres() -> TriMesh {
     let a = icosphere(2);
-    let mut positions = a.positions.clone();
-    positions.extend(a.positions.iter().map(|p| [p[0] + 1.0, p[1], p[2]]));
-    let n = a.positions.len() as u32;
-    let mut faces = a.faces.clone();
-    faces.extend(a.faces.iter().map(|f| f.map(|v| v + n)));
-    TriMesh::new(positions, faces)
+    translated_union(&a, &a, [1.0, 0.0, 0.0])
 }
 
 /// Two unit spheres about one centre, one rotated: they cross everywhere, and stay
@@ -381,14 +376,14 @@ pub fn two_overlapping_spheres() -> TriMesh {
 pub fn concentric_spheres() -> TriMesh {
     let a = icosphere(2);
     let (c, s) = (0.3f64.cos(), 0.3f64.sin());
-    let mut positions = a.positions.clone();
-    positions.extend(
-        a.positions.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]),
+    let rotated = TriMesh::new(
+        a.positions
+            .iter()
+            .map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]])
+            .collect(),
+        a.faces.clone(),
     );
-    let n = a.positions.len() as u32;
-    let mut faces = a.faces.clone();
-    faces.extend(a.faces.iter().map(|f| f.map(|v| v + n)));
-    TriMesh::new(positions, faces)
+    translated_union(&a, &rotated, [0.0; 3])
 }
 
 /// The families the operator invariants loop over.
