@@ -17,6 +17,8 @@
 //! Vocabulary: corner `3f + k` is corner `k` of face `f`; side (half-edge) `3f + k`
 //! runs from corner `k` to corner `k + 1 (mod 3)`.
 
+use rayon::prelude::*;
+
 use super::TriMesh;
 
 /// "None" in the index arrays of [`Connectivity`].
@@ -146,146 +148,33 @@ impl Connectivity {
         let nf = mesh.faces.len();
         let faces = &mesh.faces;
 
-        // Counting sorts of the sides (by their smaller vertex) and of the corners (by
-        // their vertex), both in one pass over the faces for counting and one for
-        // filling.
-        let mut start = vec![0u32; nv + 1];
-        let mut corner_start = vec![0u32; nv + 1];
-        let mut repeated_index_faces = Vec::new();
-        for (fi, f) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let (u, v) = (f[k], f[(k + 1) % 3]);
-                if u != v {
-                    start[u.min(v) as usize + 1] += 1;
-                }
-                corner_start[u as usize + 1] += 1;
-            }
-            if f[0] == f[1] || f[1] == f[2] || f[2] == f[0] {
-                repeated_index_faces.push(fi as u32);
-            }
-        }
-        for i in 0..nv {
-            start[i + 1] += start[i];
-            corner_start[i + 1] += corner_start[i];
-        }
-        let mut fill = start.clone();
-        let mut corner_fill = corner_start.clone();
-        let mut sides =
-            vec![Side { other: 0, half_edge: 0, forward: false }; start[nv] as usize];
-        let mut vertex_corners = vec![0u32; corner_start[nv] as usize];
-        for (fi, f) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let (u, v) = (f[k], f[(k + 1) % 3]);
-                let h = 3 * fi as u32 + k as u32;
-                if u != v {
-                    let slot = &mut fill[u.min(v) as usize];
-                    sides[*slot as usize] =
-                        Side { other: u.max(v), half_edge: h, forward: u < v };
-                    *slot += 1;
-                }
-                let slot = &mut corner_fill[u as usize];
-                vertex_corners[*slot as usize] = h;
-                *slot += 1;
-            }
-        }
-        drop((fill, corner_fill));
-
-        let mut topo = Topology::default();
-        let mut face_sets = UnionFind::new(nf);
-        let mut corner_fans = UnionFind::new(3 * nf);
-        let mut boundary_graph = UnionFind::new(nv);
-        let mut on_non_manifold_edge = vec![false; nv];
-        let mut edges = Vec::with_capacity(sides.len() / 2 + 1);
-        let mut edge_sides_start = Vec::with_capacity(sides.len() / 2 + 2);
-        let mut face_edges = vec![[NONE; 3]; nf];
-        let mut face_adjacency = vec![[NONE; 3]; nf];
-        let mut boundary_edges = Vec::new();
-        let mut duplicate_faces = Vec::new();
-        // The corner of the face of side `h` that sits at vertex `x`.
-        let corner_at = |h: u32, x: u32| -> u32 {
-            let (f, k) = (h / 3, h % 3);
-            if faces[f as usize][k as usize] == x {
-                h
-            } else {
-                3 * f + (k + 1) % 3
-            }
-        };
-        let mut unbalanced = false;
-        for u in 0..nv {
-            let bucket = &mut sides[start[u] as usize..start[u + 1] as usize];
-            bucket.sort_unstable_by_key(|s| (s.other, s.half_edge));
-            let bucket_start = start[u];
-            let u = u as u32;
-            let mut i = 0;
-            while i < bucket.len() {
-                let v = bucket[i].other;
-                let mut j = i + 1;
-                while j < bucket.len() && bucket[j].other == v {
-                    j += 1;
-                }
-                let edge = &bucket[i..j];
-                let e = edges.len() as u32;
-                edges.push([u, v]);
-                edge_sides_start.push(bucket_start + i as u32);
-                for s in edge {
-                    face_edges[(s.half_edge / 3) as usize][(s.half_edge % 3) as usize] =
-                        e;
-                }
-                let forward = edge.iter().filter(|s| s.forward).count();
-                unbalanced |= 2 * forward != edge.len();
-                if edge.len() > 1 {
-                    duplicates_at_edge(faces, edge, u, v, &mut duplicate_faces);
-                }
-                for s in &edge[1..] {
-                    face_sets.union(edge[0].half_edge / 3, s.half_edge / 3);
-                }
-                match edge.len() {
-                    1 => {
-                        boundary_edges.push(e);
-                        boundary_graph.union(u, v);
-                    }
-                    2 => {
-                        let (a, b) = (edge[0].half_edge, edge[1].half_edge);
-                        if edge[0].forward == edge[1].forward {
-                            topo.inconsistent_edges += 1;
-                        } else {
-                            face_adjacency[(a / 3) as usize][(a % 3) as usize] = b / 3;
-                            face_adjacency[(b / 3) as usize][(b % 3) as usize] = a / 3;
-                        }
-                        for x in [u, v] {
-                            corner_fans.union(corner_at(a, x), corner_at(b, x));
-                        }
-                    }
-                    _ => {
-                        topo.non_manifold_edges += 1;
-                        on_non_manifold_edge[u as usize] = true;
-                        on_non_manifold_edge[v as usize] = true;
-                    }
-                }
-                i = j;
-            }
-        }
-        edge_sides_start.push(sides.len() as u32);
+        // The two counting sorts are independent, and so are the edge pass (sequential:
+        // edge numbering and union–find) and the vertex fans (per vertex, in parallel
+        // chunks): each pair runs side by side.
+        let ((start, mut sides, repeated_index_faces), (corner_start, vertex_corners)) =
+            rayon::join(|| sort_sides(faces, nv), || sort_corners(faces, nv));
+        let (edge_pass, several_fans) = rayon::join(
+            || EdgePass::run(faces, &start, &mut sides),
+            || several_fans(faces, &corner_start, &vertex_corners),
+        );
+        let EdgePass {
+            mut topo,
+            mut face_sets,
+            mut boundary_graph,
+            on_non_manifold_edge,
+            edges,
+            edge_sides_start,
+            face_edges,
+            face_adjacency,
+            boundary_edges,
+            mut duplicate_faces,
+            unbalanced,
+        } = edge_pass;
         let edge_sides: Vec<u32> = sides.iter().map(|s| s.half_edge).collect();
         drop(sides);
         topo.edges = edges.len();
         topo.boundary_edges = boundary_edges.len();
 
-        // Fans: a vertex whose corners fall into more than one union–find class.
-        let mut first_fan = vec![NONE; nv];
-        let mut several_fans = vec![false; nv];
-        for (fi, f) in faces.iter().enumerate() {
-            for (k, &v) in f.iter().enumerate() {
-                let root = corner_fans.find(3 * fi as u32 + k as u32);
-                let first = &mut first_fan[v as usize];
-                if *first == NONE {
-                    *first = root;
-                } else if *first != root {
-                    several_fans[v as usize] = true;
-                }
-            }
-        }
-        drop(first_fan);
         topo.non_manifold_vertices =
             (0..nv).filter(|&v| several_fans[v] || on_non_manifold_edge[v]).count();
 
@@ -394,6 +283,234 @@ impl Connectivity {
     }
 }
 
+/// The face sides `u → v` (`u ≠ v`) bucketed at `min(u, v)` (a counting sort over the
+/// faces): the `#V+1` bucket offsets, the sides, and the faces with a repeated index.
+fn sort_sides(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<Side>, Vec<u32>) {
+    let mut start = vec![0u32; nv + 1];
+    let mut repeated_index_faces = Vec::new();
+    for (fi, f) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let (u, v) = (f[k], f[(k + 1) % 3]);
+            if u != v {
+                start[u.min(v) as usize + 1] += 1;
+            }
+        }
+        if f[0] == f[1] || f[1] == f[2] || f[2] == f[0] {
+            repeated_index_faces.push(fi as u32);
+        }
+    }
+    for i in 0..nv {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut sides =
+        vec![Side { other: 0, half_edge: 0, forward: false }; start[nv] as usize];
+    for (fi, f) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let (u, v) = (f[k], f[(k + 1) % 3]);
+            if u != v {
+                let slot = &mut fill[u.min(v) as usize];
+                sides[*slot as usize] = Side {
+                    other: u.max(v),
+                    half_edge: 3 * fi as u32 + k as u32,
+                    forward: u < v,
+                };
+                *slot += 1;
+            }
+        }
+    }
+    (start, sides, repeated_index_faces)
+}
+
+/// The corners `3f + k` bucketed at their vertex (a counting sort over the faces, so
+/// each bucket is increasing): the `#V+1` offsets and the corners.
+fn sort_corners(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; nv + 1];
+    for f in faces {
+        for &u in f {
+            start[u as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut corners = vec![0u32; start[nv] as usize];
+    for (fi, f) in faces.iter().enumerate() {
+        for (k, &u) in f.iter().enumerate() {
+            let slot = &mut fill[u as usize];
+            corners[*slot as usize] = 3 * fi as u32 + k as u32;
+            *slot += 1;
+        }
+    }
+    (start, corners)
+}
+
+/// What the sequential pass over the edges finds (see [`EdgePass::run`]).
+struct EdgePass {
+    topo: Topology,
+    face_sets: UnionFind,
+    boundary_graph: UnionFind,
+    on_non_manifold_edge: Vec<bool>,
+    edges: Vec<[u32; 2]>,
+    edge_sides_start: Vec<u32>,
+    face_edges: Vec<[u32; 3]>,
+    face_adjacency: Vec<[u32; 3]>,
+    boundary_edges: Vec<u32>,
+    duplicate_faces: Vec<u32>,
+    unbalanced: bool,
+}
+
+impl EdgePass {
+    /// Sorts each bucket of `sides` (offsets `start`, from [`sort_sides`]) by its other
+    /// end, so the edges come out lexicographically sorted, and walks the edges:
+    /// numbering, face edges and adjacency, boundary, non-manifold and inconsistent
+    /// edges, duplicate faces, and the union–find of faces into components.
+    fn run(faces: &[[u32; 3]], start: &[u32], sides: &mut [Side]) -> EdgePass {
+        let nv = start.len() - 1;
+        let nf = faces.len();
+        let mut topo = Topology::default();
+        let mut face_sets = UnionFind::new(nf);
+        let mut boundary_graph = UnionFind::new(nv);
+        let mut on_non_manifold_edge = vec![false; nv];
+        let mut edges = Vec::with_capacity(sides.len() / 2 + 1);
+        let mut edge_sides_start = Vec::with_capacity(sides.len() / 2 + 2);
+        let mut face_edges = vec![[NONE; 3]; nf];
+        let mut face_adjacency = vec![[NONE; 3]; nf];
+        let mut boundary_edges = Vec::new();
+        let mut duplicate_faces = Vec::new();
+        let mut unbalanced = false;
+        for u in 0..nv {
+            let bucket = &mut sides[start[u] as usize..start[u + 1] as usize];
+            bucket.sort_unstable_by_key(|s| (s.other, s.half_edge));
+            let bucket_start = start[u];
+            let u = u as u32;
+            let mut i = 0;
+            while i < bucket.len() {
+                let v = bucket[i].other;
+                let mut j = i + 1;
+                while j < bucket.len() && bucket[j].other == v {
+                    j += 1;
+                }
+                let edge = &bucket[i..j];
+                let e = edges.len() as u32;
+                edges.push([u, v]);
+                edge_sides_start.push(bucket_start + i as u32);
+                for s in edge {
+                    face_edges[(s.half_edge / 3) as usize][(s.half_edge % 3) as usize] =
+                        e;
+                }
+                let forward = edge.iter().filter(|s| s.forward).count();
+                unbalanced |= 2 * forward != edge.len();
+                if edge.len() > 1 {
+                    duplicates_at_edge(faces, edge, u, v, &mut duplicate_faces);
+                }
+                for s in &edge[1..] {
+                    face_sets.union(edge[0].half_edge / 3, s.half_edge / 3);
+                }
+                match edge.len() {
+                    1 => {
+                        boundary_edges.push(e);
+                        boundary_graph.union(u, v);
+                    }
+                    2 => {
+                        let (a, b) = (edge[0].half_edge, edge[1].half_edge);
+                        if edge[0].forward == edge[1].forward {
+                            topo.inconsistent_edges += 1;
+                        } else {
+                            face_adjacency[(a / 3) as usize][(a % 3) as usize] = b / 3;
+                            face_adjacency[(b / 3) as usize][(b % 3) as usize] = a / 3;
+                        }
+                    }
+                    _ => {
+                        topo.non_manifold_edges += 1;
+                        on_non_manifold_edge[u as usize] = true;
+                        on_non_manifold_edge[v as usize] = true;
+                    }
+                }
+                i = j;
+            }
+        }
+        edge_sides_start.push(sides.len() as u32);
+        EdgePass {
+            topo,
+            face_sets,
+            boundary_graph,
+            on_non_manifold_edge,
+            edges,
+            edge_sides_start,
+            face_edges,
+            face_adjacency,
+            boundary_edges,
+            duplicate_faces,
+            unbalanced,
+        }
+    }
+}
+
+/// For every vertex, whether its faces form more than one fan: its corners, joined
+/// across the edges at it that have exactly two sides, fall into more than one class.
+/// Each vertex is settled from its own corners alone (an edge `{v, w}`'s sides are the
+/// sides between `v` and `w` of the faces at `v`, each seen from exactly one of its
+/// corners at `v`), so vertices run in parallel chunks.
+fn several_fans(faces: &[[u32; 3]], start: &[u32], corners: &[u32]) -> Vec<bool> {
+    let nv = start.len() - 1;
+    let chunk = nv.div_ceil(4 * rayon::current_num_threads()).max(1);
+    let mut out = vec![false; nv];
+    out.par_chunks_mut(chunk).enumerate().for_each(|(c, out)| {
+        let v0 = c * chunk;
+        // `(w, i)`: a side between the vertex and `w`, seen from its local corner `i`.
+        let mut ends: Vec<(u32, u32)> = Vec::new();
+        let mut parent: Vec<u32> = Vec::new();
+        for (dv, several) in out.iter_mut().enumerate() {
+            let v = (v0 + dv) as u32;
+            let at = &corners[start[v as usize] as usize..start[v as usize + 1] as usize];
+            if at.len() < 2 {
+                continue;
+            }
+            ends.clear();
+            for (i, &h) in at.iter().enumerate() {
+                let t = faces[(h / 3) as usize];
+                let k = (h % 3) as usize;
+                // The side leaving the corner (`v → a`) and the one entering it (`b → v`).
+                let (a, b) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+                if a != v {
+                    ends.push((a, i as u32));
+                }
+                if b != v {
+                    ends.push((b, i as u32));
+                }
+            }
+            ends.sort_unstable();
+            parent.clear();
+            parent.extend(0..at.len() as u32);
+            let root = |parent: &mut Vec<u32>, mut x: u32| {
+                while parent[x as usize] != x {
+                    x = parent[x as usize];
+                }
+                x
+            };
+            let mut i = 0;
+            while i < ends.len() {
+                let mut j = i + 1;
+                while j < ends.len() && ends[j].0 == ends[i].0 {
+                    j += 1;
+                }
+                if j - i == 2 {
+                    let (ra, rb) =
+                        (root(&mut parent, ends[i].1), root(&mut parent, ends[i + 1].1));
+                    if ra != rb {
+                        parent[ra.max(rb) as usize] = ra.min(rb);
+                    }
+                }
+                i = j;
+            }
+            *several = (1..at.len() as u32).any(|x| root(&mut parent, x) != 0);
+        }
+    });
+    out
+}
+
 /// A face's vertices, sorted.
 #[inline]
 fn sorted(f: [u32; 3]) -> [u32; 3] {
@@ -413,6 +530,14 @@ fn duplicates_at_edge(
     v: u32,
     out: &mut Vec<u32>,
 ) {
+    // Two copies share the vertex opposite this edge too: on the usual two-sided edge,
+    // different opposite vertices settle it without sorting anything.
+    if let [s, t] = edge {
+        let opposite = |h: u32| faces[(h / 3) as usize][((h + 2) % 3) as usize];
+        if opposite(s.half_edge) != opposite(t.half_edge) {
+            return;
+        }
+    }
     for (k, s) in edge.iter().enumerate() {
         let f = s.half_edge / 3;
         let key = sorted(faces[f as usize]);
