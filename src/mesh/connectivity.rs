@@ -3,16 +3,16 @@
 //! statistics ([`super::mesh_stats`]), the self-intersection certificates
 //! ([`crate::intersect`]) and the flow's cleaning all read the same [`Connectivity`].
 //!
-//! One fused pass builds it. Two counting sorts run over the faces together: the face
-//! sides `u → v` bucketed at their smaller vertex (edges: each bucket sorted by the
+//! One fused pass builds it. Two counting sorts run over the faces side by side: the
+//! face sides `u → v` bucketed at their smaller vertex (edges: each bucket sorted by the
 //! other end, so the edges come out lexicographically sorted), and the corners bucketed
 //! at their vertex (vertex fans). Each edge's sides then tell boundary (1 side),
 //! manifold (2) and non-manifold (> 2) edges and, for manifold edges, whether the two
 //! faces traverse it in opposite directions (consistently oriented: then the faces are
-//! adjacent across it). Union–find over faces gives the components; union–find over
-//! face corners, joined across manifold edges, gives the fans around each vertex, so a
-//! vertex with more than one fan (a "bowtie") is non-manifold even when all its edges
-//! are manifold.
+//! adjacent across it); union–find over faces gives the components. Beside that
+//! sequential edge pass, each vertex's corners are joined across its two-sided edges
+//! (a small union–find per vertex, vertices in parallel), so a vertex with more than
+//! one fan (a "bowtie") is non-manifold even when all its edges are manifold.
 //!
 //! Vocabulary: corner `3f + k` is corner `k` of face `f`; side (half-edge) `3f + k`
 //! runs from corner `k` to corner `k + 1 (mod 3)`.
