@@ -33,6 +33,7 @@ pub mod pipeline;
 pub mod predicates;
 pub mod report;
 pub mod sum;
+pub mod volume;
 pub use config::{Config, FailOn};
 
 pub use error::{Error, ErrorKind, Result};

@@ -35,13 +35,15 @@ impl Step for Check {
                 (&self.config.export_intersections, counts.pairs > 0)
             {
                 let t = Instant::now();
-                let pairs = if counts.pairs <= export::EXPORT_MAX_PAIRS {
+                let pairs = if counts.pairs > export::EXPORT_MAX_PAIRS {
+                    None
+                } else if let Some(p) = &d.pairs {
+                    Some(p.clone())
+                } else {
                     Some(
                         si.all_pairs(&welded.mesh, &ctx.deadline)
                             .map_err(|e| ctx.timed_out(e))?,
                     )
-                } else {
-                    None
                 };
                 let found = export::Intersections {
                     intersecting: &counts.intersecting,

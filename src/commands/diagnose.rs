@@ -9,6 +9,7 @@ use crate::intersect::{SelfIntersectionCounts, SelfIntersector};
 use crate::io;
 use crate::mesh::{mesh_stats, weld, Connectivity, Welded};
 use crate::report::{MeshStats, SelfIntersections, Timings};
+use crate::volume;
 
 /// A loaded and diagnosed mesh.
 pub struct Diagnosis {
@@ -20,11 +21,15 @@ pub struct Diagnosis {
     pub intersector: Option<SelfIntersector>,
     /// What the test found, when it ran.
     pub counts: Option<SelfIntersectionCounts>,
+    /// Every intersecting pair, when the test ran on a closed mesh (the solid volume
+    /// needs them; exports reuse them).
+    pub pairs: Option<Vec<[u32; 2]>>,
 }
 
 /// Loads `ctx.file`, welds it, computes its statistics and, when
-/// `self_intersections`, counts its intersecting pairs; fills `timings.load`,
-/// `.stats` and `.self_intersections` as each phase finishes.
+/// `self_intersections`, counts its intersecting pairs and computes its solid volume
+/// (from the pairs, found once); fills `timings.load`, `.stats`, `.self_intersections`
+/// and `.solid_volume` as each phase finishes.
 pub fn diagnose(
     ctx: &FileContext<'_>,
     timings: &mut Timings,
@@ -43,19 +48,51 @@ pub fn diagnose(
     timings.stats = Some(t.elapsed().as_secs_f64());
     ctx.check()?;
 
-    let (mut intersector, mut counts) = (None, None);
+    let (mut intersector, mut counts, mut pairs) = (None, None, None);
     if self_intersections {
         let t = Instant::now();
-        let si = SelfIntersector::with_connectivity(&welded.mesh, &connectivity);
-        let c = si.count(&welded.mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?;
+        let mesh = &welded.mesh;
+        let si = SelfIntersector::with_connectivity(mesh, &connectivity);
+        let topo = &connectivity.topology;
+        // A closed mesh has a winding number, and its solid volume needs every pair:
+        // find them once and count them; otherwise count without storing them.
+        let c = if topo.boundary_edges == 0 && topo.balanced {
+            let p = si.all_pairs(mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?;
+            let c = SelfIntersectionCounts::from_pairs(
+                &p,
+                &connectivity.face_components,
+                mesh.faces.len(),
+            );
+            pairs = Some(p);
+            c
+        } else {
+            si.count(mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?
+        };
         stats.self_intersections = Some(SelfIntersections {
             pairs: c.pairs as usize,
             faces: c.faces(),
             between_components: c.between_components as usize,
         });
         timings.self_intersections = Some(t.elapsed().as_secs_f64());
+        ctx.check()?;
+
+        let t = Instant::now();
+        let solid = volume::solid_volume(
+            mesh,
+            &connectivity,
+            si.bvh(),
+            pairs.as_deref().unwrap_or(&[]),
+            &ctx.deadline,
+        )
+        .map_err(|e| ctx.timed_out(e))?;
+        stats.solid_volume = solid.value().filter(|v| v.is_finite());
+        stats.solid_volume_note = solid.note().map(str::to_string);
+        timings.solid_volume = Some(t.elapsed().as_secs_f64());
         intersector = Some(si);
         counts = Some(c);
+    } else {
+        stats.solid_volume_note =
+            Some("not computed: it needs the self-intersection test".to_string());
     }
-    Ok(Diagnosis { welded, stats, intersector, counts })
+    Ok(Diagnosis { welded, stats, intersector, counts, pairs })
 }

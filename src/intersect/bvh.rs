@@ -186,6 +186,28 @@ impl Bvh {
         &self.order
     }
 
+    /// Calls `visit(f)` for every face `f` whose box overlaps the closed box `query`
+    /// (touching counts), in depth-first order: the candidates of a point, segment or
+    /// ray query, which the caller then decides exactly.
+    pub fn for_each_overlapping(&self, query: &Aabb, mut visit: impl FnMut(u32)) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = vec![0usize];
+        while let Some(id) = stack.pop() {
+            let n = self.nodes[id];
+            if !n.aabb.overlaps(query) {
+                continue;
+            }
+            if n.leaf {
+                visit(n.index);
+            } else {
+                stack.push(n.index as usize);
+                stack.push(id + 1);
+            }
+        }
+    }
+
     /// Number of nodes (`2F − 1`, or 0 for no faces): the length of the flags
     /// [`Bvh::mark_subtrees`] returns.
     pub fn node_count(&self) -> usize {

@@ -101,6 +101,11 @@ impl SelfIntersector {
         }
     }
 
+    /// The broad phase's tree (for point and ray queries on the same mesh).
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+
     /// Updates the broad phase to `mesh`'s current positions; `mesh` must have the faces
     /// this was built with. Cheaper than [`SelfIntersector::new`] (no sort). The queries
     /// that follow must be given the mesh at these positions.
@@ -201,6 +206,29 @@ pub struct SelfIntersectionCounts {
 }
 
 impl SelfIntersectionCounts {
+    /// The counts of `pairs` (every intersecting pair, as [`SelfIntersector::all_pairs`]
+    /// returns them) on a mesh of `faces` faces whose connected components are
+    /// `components` (one per face): what [`SelfIntersector::count`] finds, without a
+    /// second traversal when the pairs are needed anyway.
+    pub fn from_pairs(pairs: &[[u32; 2]], components: &[u32], faces: usize) -> Self {
+        let mut intersecting = vec![false; faces];
+        let mut between_components = 0u64;
+        for &[f, g] in pairs {
+            intersecting[f as usize] = true;
+            intersecting[g as usize] = true;
+            if components.len() == faces
+                && components[f as usize] != components[g as usize]
+            {
+                between_components += 1;
+            }
+        }
+        SelfIntersectionCounts {
+            pairs: pairs.len() as u64,
+            between_components,
+            intersecting,
+        }
+    }
+
     /// The number of faces in some intersecting pair.
     pub fn faces(&self) -> usize {
         self.intersecting.iter().filter(|&&x| x).count()

@@ -32,6 +32,7 @@ impl From<&mesh::MeshStats> for MeshStats {
             solid_volume: None,
             bbox: Bbox { min: s.bbox.min, max: s.bbox.max },
             self_intersections: None,
+            solid_volume_note: None,
         }
     }
 }

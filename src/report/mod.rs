@@ -259,10 +259,15 @@ pub struct MeshStats {
     /// Divergence-theorem volume Σ a·(b×c)/6 (compensated sum); positive for a closed
     /// mesh with outward (counter-clockwise seen from outside) faces.
     pub signed_volume: Option<f64>,
-    /// Volume of the region of positive winding number; `null` until implemented.
+    /// Volume of the region of positive winding number (DESIGN.md "Volumes"); `null`
+    /// where it is not defined or not computed, with the reason in
+    /// `solid_volume_note`.
     pub solid_volume: Option<f64>,
     /// Bounding box.
     pub bbox: Bbox,
     /// Exact self-intersections; `null` when the test was not run.
     pub self_intersections: Option<SelfIntersections>,
+    /// Why `solid_volume` is `null` (left out when it is not).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solid_volume_note: Option<String>,
 }

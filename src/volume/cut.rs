@@ -1,0 +1,214 @@
+//! Where one face of an intersecting pair crosses the other: the segment of face `f`
+//! along which face `g` passes through it, in `f`'s own coordinates.
+//!
+//! Coordinates on `f = (f0, f1, f2)` are barycentric `β = (β1, β2)`:
+//! `x = f0 + β1 (f1 − f0) + β2 (f2 − f0)`, so `f0` is the origin, `f1 = (1, 0)`,
+//! `f2 = (0, 1)`, and area fractions of `f` are twice areas in β. The sweep
+//! ([`super::sweep`]) looks at `f` from corner `f0`; what it needs of a crossing face is
+//! the segment and how the winding number in front of `f` changes across it.
+//!
+//! Decisions are exact signs ([`orient3d`]): which vertices lie on which side of the
+//! other face's plane, and so which edges the segment's end points lie on. The end
+//! points themselves are constructed in `f64` (an edge's crossing with a plane, at the
+//! ratio of the two signed distances), which moves the pieces' areas by rounding only.
+//! Only *transversal* pairs are handled: a pair whose faces are coplanar, or where a
+//! vertex that the two faces do not share lies exactly in the other face's plane
+//! (a touching contact, common in CAD parts), is reported as such.
+
+use crate::geometry::{cross, dot, sub};
+use crate::mesh::TriMesh;
+use crate::predicates::{orient3d, Orientation};
+
+/// How face `g` crosses face `f`, seen from `f`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cut {
+    /// The segment `p q` (β coordinates) not through corner `f0`; crossing it away from
+    /// `f0` changes the winding number in front of `f` by `sigma` (±1).
+    Chord {
+        /// One end.
+        p: [f64; 2],
+        /// The other end.
+        q: [f64; 2],
+        /// +1 when `f0` is in front of `g` (crossing goes from `g`'s front to its back).
+        sigma: i8,
+    },
+    /// A segment from corner `f0` (which `g` shares) in the direction
+    /// `λ = β2 / (β1 + β2)` (0 along `f0 f1`, 1 along `f0 f2`); turning around `f0`
+    /// from `f1`'s side to `f2`'s changes the winding number in front of `f` near `f0`
+    /// by `sigma`.
+    Spoke {
+        /// The direction.
+        lambda: f64,
+        /// +1 when `f1` is in front of `g`.
+        sigma: i8,
+    },
+}
+
+/// Why a pair cannot be cut transversally.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NotTransversal {
+    /// The two faces are coplanar (overlapping).
+    Coplanar,
+    /// A vertex of one lies in the other's plane without being shared.
+    Touching,
+}
+
+/// `g`'s cut of `f` (an intersecting pair of faces with non-zero area), or `None` when
+/// rounding leaves no segment of positive length.
+pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal> {
+    let (tf, tg) = (mesh.faces[f as usize], mesh.faces[g as usize]);
+    let (pf, pg) = (mesh.triangle(f as usize), mesh.triangle(g as usize));
+    let shared_f: [bool; 3] = std::array::from_fn(|i| tg.contains(&tf[i]));
+    let shared_g: [bool; 3] = std::array::from_fn(|j| tf.contains(&tg[j]));
+    let side = |plane: &[[f64; 3]; 3], p: &[f64; 3]| {
+        orient3d(&plane[0], &plane[1], &plane[2], p)
+    };
+    let sg: [Orientation; 3] = std::array::from_fn(|j| side(&pf, &pg[j]));
+    if sg.iter().all(|&s| s == Orientation::Zero) {
+        return Err(NotTransversal::Coplanar);
+    }
+    let sf: [Orientation; 3] = std::array::from_fn(|i| side(&pg, &pf[i]));
+    let touching = |shared: &[bool; 3], s: &[Orientation; 3]| {
+        (0..3).any(|i| !shared[i] && s[i] == Orientation::Zero)
+    };
+    if touching(&shared_f, &sf) || touching(&shared_g, &sg) {
+        return Err(NotTransversal::Touching);
+    }
+    let corner = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    let nf = cross(&sub(&pf[1], &pf[0]), &sub(&pf[2], &pf[0]));
+    let ng = cross(&sub(&pg[1], &pg[0]), &sub(&pg[2], &pg[0]));
+    // f ∩ plane(g): shared corners and edges whose ends are on opposite sides.
+    let mut on_f: Vec<([f64; 3], [f64; 2])> = Vec::with_capacity(2);
+    for i in 0..3 {
+        let j = (i + 1) % 3;
+        if shared_f[i] {
+            on_f.push((pf[i], corner[i]));
+        } else if !shared_f[j] && sf[i] != sf[j] {
+            let (di, dj) =
+                (dot(&sub(&pf[i], &pg[0]), &ng), dot(&sub(&pf[j], &pg[0]), &ng));
+            let t = crossing_ratio(di, dj);
+            on_f.push((lerp3(&pf[i], &pf[j], t), lerp2(&corner[i], &corner[j], t)));
+        }
+    }
+    // g ∩ plane(f), mapped to β.
+    let to_beta = Beta::new(&pf);
+    let mut on_g: Vec<([f64; 3], [f64; 2])> = Vec::with_capacity(2);
+    for i in 0..3 {
+        let j = (i + 1) % 3;
+        if shared_g[i] {
+            let k = tf.iter().position(|&v| v == tg[i]).unwrap_or(0);
+            on_g.push((pg[i], corner[k]));
+        } else if !shared_g[j] && sg[i] != sg[j] {
+            let (di, dj) =
+                (dot(&sub(&pg[i], &pf[0]), &nf), dot(&sub(&pg[j], &pf[0]), &nf));
+            let x = lerp3(&pg[i], &pg[j], crossing_ratio(di, dj));
+            on_g.push((x, to_beta.of(&x)));
+        }
+    }
+    if on_f.len() != 2 || on_g.len() != 2 {
+        // Cannot happen for a transversal intersecting pair; refuse rather than guess.
+        return Err(NotTransversal::Touching);
+    }
+    // The segment is the overlap of the two intervals on the planes' common line.
+    let d = cross(&nf, &ng);
+    let t = |x: &[f64; 3]| dot(&d, x);
+    let sort = |mut v: Vec<([f64; 3], [f64; 2])>| {
+        if t(&v[0].0) > t(&v[1].0) {
+            v.swap(0, 1);
+        }
+        v
+    };
+    let (a, b) = (sort(on_f), sort(on_g));
+    // Ties go to f's own points, whose β is exact (corners, points on f's edges).
+    let lo = if t(&b[0].0) > t(&a[0].0) { b[0] } else { a[0] };
+    let hi = if t(&b[1].0) < t(&a[1].0) { b[1] } else { a[1] };
+    if t(&lo.0) >= t(&hi.0) {
+        return Ok(None);
+    }
+    let (p, q) = (lo.1, hi.1);
+    if shared_f[0] {
+        // The segment runs from f0: a spoke, in the direction of its other end.
+        let other = if p == corner[0] { q } else { p };
+        let sum = other[0] + other[1];
+        if sum <= 0.0 {
+            return Ok(None);
+        }
+        let sigma = if sf[1] == Orientation::Positive { 1 } else { -1 };
+        return Ok(Some(Cut::Spoke { lambda: (other[1] / sum).clamp(0.0, 1.0), sigma }));
+    }
+    let sigma = if sf[0] == Orientation::Positive { 1 } else { -1 };
+    Ok(Some(Cut::Chord { p, q, sigma }))
+}
+
+/// Where the segment from a point at signed distance `di` to one at `dj` (opposite
+/// signs) crosses the plane, as a fraction of the way.
+#[inline]
+fn crossing_ratio(di: f64, dj: f64) -> f64 {
+    let t = di / (di - dj);
+    if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.5
+    }
+}
+
+#[inline]
+fn lerp3(a: &[f64; 3], b: &[f64; 3], t: f64) -> [f64; 3] {
+    std::array::from_fn(|k| a[k] + t * (b[k] - a[k]))
+}
+
+#[inline]
+fn lerp2(a: &[f64; 2], b: &[f64; 2], t: f64) -> [f64; 2] {
+    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+}
+
+/// Barycentric coordinates on a triangle's plane, by projection onto the coordinate
+/// plane its normal is closest to (where the triangle's projection is largest).
+pub struct Beta {
+    o: [f64; 2],
+    u: [f64; 2],
+    v: [f64; 2],
+    det: f64,
+    drop: usize,
+}
+
+impl Beta {
+    /// The coordinates of triangle `t` (non-zero area).
+    pub fn new(t: &[[f64; 3]; 3]) -> Beta {
+        let n = cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]));
+        let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2);
+        let proj = |p: &[f64; 3]| -> [f64; 2] {
+            match drop {
+                0 => [p[1], p[2]],
+                1 => [p[2], p[0]],
+                _ => [p[0], p[1]],
+            }
+        };
+        let o = proj(&t[0]);
+        let (a, b) = (proj(&t[1]), proj(&t[2]));
+        let u = [a[0] - o[0], a[1] - o[1]];
+        let v = [b[0] - o[0], b[1] - o[1]];
+        Beta { o, u, v, det: u[0] * v[1] - u[1] * v[0], drop }
+    }
+
+    /// `β` of point `x` of the plane.
+    pub fn of(&self, x: &[f64; 3]) -> [f64; 2] {
+        let p = match self.drop {
+            0 => [x[1], x[2]],
+            1 => [x[2], x[0]],
+            _ => [x[0], x[1]],
+        };
+        let w = [p[0] - self.o[0], p[1] - self.o[1]];
+        [
+            (w[0] * self.v[1] - w[1] * self.v[0]) / self.det,
+            (self.u[0] * w[1] - self.u[1] * w[0]) / self.det,
+        ]
+    }
+}
+
+/// The point with coordinates `beta` on triangle `t`.
+pub fn point(t: &[[f64; 3]; 3], beta: &[f64; 2]) -> [f64; 3] {
+    std::array::from_fn(|k| {
+        t[0][k] + beta[0] * (t[1][k] - t[0][k]) + beta[1] * (t[2][k] - t[0][k])
+    })
+}

@@ -1,0 +1,301 @@
+//! The solid volume of a closed mesh: the volume of the region whose winding number is
+//! positive (DESIGN.md "Volumes"), which stays right when the mesh intersects itself.
+//!
+//! The definition is that of Zhou, Grinspun, Zorin and Jacobson, "Mesh Arrangements for
+//! Solid Geometry" (SIGGRAPH 2016), libigl's self-union: split the surface along its
+//! intersection curves, give every piece the winding numbers on its two sides, keep
+//! the pieces that separate `w ≤ 0` from `w > 0`, and sum their signed volumes. We do
+//! not re-mesh. Crossing a face of non-zero area from its front (where its normal
+//! points) to its back raises `w` by exactly one where no other face passes, so a piece
+//! of face `f` bounds the region exactly when the winding number just in front of it
+//! is 0, and then contributes `V_f · area(piece) / area(f)`, where
+//! `V_f = a·(b×c)/6` is the face's signed-volume term (the piece lies in `f`'s plane).
+//! Hence
+//!
+//! `solid_volume = Σ_f V_f · (fraction of f whose front has w = 0)`.
+//!
+//! * A face that no other face crosses (nearly all of them) is one piece. Across an
+//!   edge shared by two such faces, consistently oriented, the front winding number is
+//!   the same, so union–find over those edges groups them, and one exact winding
+//!   number per group ([`winding::Winding::in_front_of`], a ray cast decided by
+//!   orientation signs) labels the whole group. An embedded mesh needs nothing else.
+//! * A face that others cross is cut into pieces ([`cut`], [`sweep`]); the winding
+//!   number in front of each piece is the face's label plus exact ±1 steps, and the
+//!   label comes from one exact winding number at the face's largest piece.
+//!
+//! Decisions are exact (orientation signs); constructed points (the ends of the
+//! intersection segments) are `f64`, so the pieces' areas, and through them the
+//! volume, carry rounding errors (relative 1e-12 or better on the shared meshes,
+//! against libigl's exact arrangement). Not yet handled, and reported as such with
+//! `solid_volume: null`: coplanar overlapping faces, and vertices lying exactly in a
+//! crossing face's plane (touching contacts); open meshes and meshes whose edges are
+//! not balanced have no winding number at all.
+
+pub mod cut;
+pub mod sweep;
+pub mod winding;
+
+use rayon::prelude::*;
+
+use crate::deadline::{Deadline, TimedOut};
+use crate::geometry::{cross, dot, sub};
+use crate::intersect::Bvh;
+use crate::mesh::{Connectivity, TriMesh, NONE};
+use crate::predicates::is_degenerate_triangle;
+use crate::sum::Sum;
+
+use cut::{Cut, NotTransversal};
+use sweep::Pieces;
+use winding::Winding;
+
+/// The solid volume, or why there is none.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SolidVolume {
+    /// The volume of the region with positive winding number.
+    Value(f64),
+    /// Not computed: the reason, for the report's `solid_volume_note`.
+    Undefined(String),
+}
+
+impl SolidVolume {
+    /// The value, if there is one.
+    pub fn value(&self) -> Option<f64> {
+        match self {
+            SolidVolume::Value(v) => Some(*v),
+            SolidVolume::Undefined(_) => None,
+        }
+    }
+
+    /// The reason there is no value.
+    pub fn note(&self) -> Option<&str> {
+        match self {
+            SolidVolume::Value(_) => None,
+            SolidVolume::Undefined(n) => Some(n),
+        }
+    }
+}
+
+/// How many faces of a group, or pieces of a face, are tried before a label is given
+/// up as uncertifiable.
+const TRIES: usize = 8;
+
+/// The solid volume of the welded `mesh` (with its `connectivity`, the `bvh` over its
+/// faces and every intersecting pair of faces `pairs`, as
+/// [`crate::intersect::SelfIntersector::all_pairs`] returns them).
+pub fn solid_volume(
+    mesh: &TriMesh,
+    connectivity: &Connectivity,
+    bvh: &Bvh,
+    pairs: &[[u32; 2]],
+    deadline: &Deadline,
+) -> Result<SolidVolume, TimedOut> {
+    let topo = &connectivity.topology;
+    if topo.boundary_edges > 0 {
+        return Ok(SolidVolume::Undefined(format!(
+            "open mesh ({} boundary edges): the winding number is not defined",
+            topo.boundary_edges
+        )));
+    }
+    if !topo.balanced {
+        return Ok(SolidVolume::Undefined(
+            "some edge is traversed more often in one direction than in the other \
+             (inconsistent orientation): the winding number is not defined"
+                .to_string(),
+        ));
+    }
+    let nf = mesh.faces.len();
+    let solid: Vec<bool> = (0..nf)
+        .into_par_iter()
+        .map(|f| {
+            let [a, b, c] = mesh.triangle(f);
+            !is_degenerate_triangle(&a, &b, &c)
+        })
+        .collect();
+
+    // Every pair between faces of non-zero area cuts both faces.
+    let cuts: Vec<Result<[Option<Cut>; 2], NotTransversal>> = pairs
+        .par_iter()
+        .map(|&[f, g]| {
+            if !solid[f as usize] || !solid[g as usize] {
+                return Ok([None, None]);
+            }
+            Ok([cut::cut(mesh, f, g)?, cut::cut(mesh, g, f)?])
+        })
+        .collect();
+    deadline.check()?;
+    let (mut coplanar, mut touching) = (0usize, 0usize);
+    for c in &cuts {
+        match c {
+            Err(NotTransversal::Coplanar) => coplanar += 1,
+            Err(NotTransversal::Touching) => touching += 1,
+            Ok(_) => {}
+        }
+    }
+    if coplanar + touching > 0 {
+        return Ok(SolidVolume::Undefined(format!(
+            "not yet supported: {coplanar} intersecting pairs of coplanar faces and \
+             {touching} pairs touching at a vertex in the other face's plane"
+        )));
+    }
+    // The cuts of every face, grouped (CSR).
+    let mut start = vec![0u32; nf + 1];
+    for (c, &[f, g]) in cuts.iter().zip(pairs) {
+        let c = c.as_ref().expect("errors returned above");
+        start[f as usize + 1] += c[0].is_some() as u32;
+        start[g as usize + 1] += c[1].is_some() as u32;
+    }
+    for i in 0..nf {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut by_face = vec![Cut::Spoke { lambda: 0.0, sigma: 0 }; start[nf] as usize];
+    for (c, &[f, g]) in cuts.iter().zip(pairs) {
+        let c = c.as_ref().expect("errors returned above");
+        for (face, cut) in [(f, c[0]), (g, c[1])] {
+            if let Some(cut) = cut {
+                by_face[fill[face as usize] as usize] = cut;
+                fill[face as usize] += 1;
+            }
+        }
+    }
+    drop((cuts, fill));
+    let cut_faces: Vec<u32> =
+        (0..nf as u32).filter(|&f| start[f as usize + 1] > start[f as usize]).collect();
+
+    let winding = Winding::new(mesh, bvh, &solid);
+    let unsettled = || {
+        SolidVolume::Undefined(
+            "a winding number could not be certified (every ray and sample point met \
+             an edge, a vertex or another face within rounding)"
+                .to_string(),
+        )
+    };
+
+    // Faces that others cross: pieces, and a label from the largest pieces.
+    let cut_results: Vec<Option<(Pieces, i64)>> = cut_faces
+        .par_iter()
+        .map(|&f| {
+            if deadline.expired() {
+                return None;
+            }
+            let pieces = sweep::sweep(
+                &by_face[start[f as usize] as usize..start[f as usize + 1] as usize],
+            );
+            let t = mesh.triangle(f as usize);
+            let label = pieces.largest.iter().take(TRIES).find_map(|piece| {
+                let p = cut::point(&t, &piece.inside);
+                winding.in_front_of(f, &p).map(|w| w - piece.offset)
+            })?;
+            Some((pieces, label))
+        })
+        .collect();
+    deadline.check()?;
+    if cut_results.iter().any(|r| r.is_none()) {
+        return Ok(unsettled());
+    }
+
+    // Faces no other face crosses: groups joined across their shared oriented edges.
+    let mut is_cut = vec![false; nf];
+    for &f in &cut_faces {
+        is_cut[f as usize] = true;
+    }
+    let whole = |f: usize| solid[f] && !is_cut[f];
+    let mut parent: Vec<u32> = (0..nf as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let grand = parent[parent[x as usize] as usize];
+            parent[x as usize] = grand;
+            x = grand;
+        }
+        x
+    }
+    for f in 0..nf {
+        if !whole(f) {
+            continue;
+        }
+        for &g in &connectivity.face_adjacency[f] {
+            if g != NONE && (g as usize) > f && whole(g as usize) {
+                let (a, b) = (root(&mut parent, f as u32), root(&mut parent, g));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+    }
+    // Each group's members in face order (the root is the least member).
+    let mut members: Vec<(u32, u32)> = (0..nf as u32)
+        .filter(|&f| whole(f as usize))
+        .map(|f| (root(&mut parent, f), f))
+        .collect();
+    members.sort_unstable();
+    let mut groups: Vec<&[(u32, u32)]> = members.chunk_by(|a, b| a.0 == b.0).collect();
+    groups.sort_by_key(|g| g[0].0);
+    let labels: Vec<Option<i64>> = groups
+        .par_iter()
+        .map(|group| {
+            if deadline.expired() {
+                return None;
+            }
+            group.iter().take(TRIES).find_map(|&(_, f)| {
+                let [a, b, c] = mesh.triangle(f as usize);
+                let p: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
+                winding.in_front_of(f, &p)
+            })
+        })
+        .collect();
+    deadline.check()?;
+    if labels.iter().any(|l| l.is_none()) {
+        return Ok(unsettled());
+    }
+    let mut label = vec![0i64; nf];
+    for (group, l) in groups.iter().zip(&labels) {
+        for &(_, f) in group.iter() {
+            label[f as usize] = l.expect("checked above");
+        }
+    }
+    let mut fraction = vec![0.0f64; nf];
+    for f in 0..nf {
+        if whole(f) && label[f] == 0 {
+            fraction[f] = 1.0;
+        }
+    }
+    for (&f, r) in cut_faces.iter().zip(&cut_results) {
+        let (pieces, l) = r.as_ref().expect("checked above");
+        fraction[f as usize] = pieces.fraction_outside(*l);
+    }
+
+    // Σ V_f · fraction, about the bounding box's centre as the signed volume is
+    // (the same value exactly, since the kept pieces form a closed surface), in fixed
+    // chunks merged in order: the same for any thread count.
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &mesh.positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let o: [f64; 3] = std::array::from_fn(|k| 0.5 * lo[k] + 0.5 * hi[k]);
+    let volume = (0..nf)
+        .collect::<Vec<_>>()
+        .par_chunks(4096)
+        .map(|chunk| {
+            let mut s = Sum::new();
+            for &f in chunk {
+                if fraction[f] != 0.0 {
+                    let [a, b, c] = mesh.triangle(f);
+                    let (a, b, c) = (sub(&a, &o), sub(&b, &o), sub(&c, &o));
+                    let v = dot(&a, &cross(&b, &c));
+                    s.add(if fraction[f] == 1.0 { v } else { v * fraction[f] });
+                }
+            }
+            s
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold(Sum::new(), |mut a, b| {
+            a.merge(b);
+            a
+        });
+    Ok(SolidVolume::Value(volume.value() / 6.0))
+}

@@ -1,0 +1,301 @@
+//! The winding number of a closed mesh at a point off its surface, decided exactly.
+//!
+//! For a closed triangle mesh (every edge traversed as often in one direction as in
+//! the other) the winding number `w(p)` is an integer: 0 far away, and it changes by
+//! exactly ±1 across a face at a point no other face passes through (+1 from the side
+//! the normal `(b−a)×(c−a)` points to, the *front*, to the *back*). So a ray from `p`
+//! to a point `q` outside the mesh's bounding box gives `w(p)` as a signed count of
+//! the faces it crosses: +1 for each face whose back `p` is on, −1 for each whose
+//! front (Jordan's ray-crossing parity with signs; Jacobson et al. 2013 note that the
+//! generalized winding number equals it on closed meshes).
+//!
+//! Every decision is an exact [`orient3d`] sign. The segment `pq` crosses triangle
+//! `abc` properly when `p` and `q` lie strictly on opposite sides of its plane and
+//! `pq` passes strictly inside its three edges (`orient3d(p, q, a, b)`, … all of one
+//! sign). When the line touches an edge or a vertex, or `p` lies on a face's plane
+//! inside it, the count would need a tie-break: we take another direction instead
+//! (six axis-parallel rays, which keep the broad phase's query box thin). Zero-area
+//! faces are skipped: their solid angle is zero everywhere, so they never change `w`.
+
+use crate::geometry::Aabb;
+use crate::intersect::Bvh;
+use crate::mesh::TriMesh;
+use crate::predicates::{orient3d, Orientation};
+
+/// Exact winding numbers of one closed mesh.
+pub struct Winding<'a> {
+    mesh: &'a TriMesh,
+    bvh: &'a Bvh,
+    /// `#F`: whether the face has non-zero area (the others are skipped).
+    solid: &'a [bool],
+    /// A box strictly containing every vertex.
+    outside: Aabb,
+}
+
+/// How a segment meets a triangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Crossing {
+    /// No common point.
+    None,
+    /// Through the interior, with `p` on the back (`+1`) or the front (`−1`).
+    Proper(i64),
+    /// Through an edge or a vertex, or with an end point in the triangle's plane
+    /// inside it: not counted, the caller tries another segment.
+    Degenerate,
+}
+
+/// How segment `pq` meets triangle `abc` (see the module docs), given that `q` is not
+/// in the triangle when it lies in its plane (true for a point outside the mesh's box).
+pub fn crossing(
+    a: &[f64; 3],
+    b: &[f64; 3],
+    c: &[f64; 3],
+    p: &[f64; 3],
+    q: &[f64; 3],
+) -> Crossing {
+    let sp = orient3d(a, b, c, p);
+    let sq = orient3d(a, b, c, q);
+    if sp != Orientation::Zero && sp == sq {
+        return Crossing::None;
+    }
+    if sp != Orientation::Zero && sq == Orientation::Zero {
+        // The line meets the plane only at `q`, which is not in the triangle.
+        return Crossing::None;
+    }
+    let e = [orient3d(p, q, a, b), orient3d(p, q, b, c), orient3d(p, q, c, a)];
+    let positive = e.iter().filter(|&&s| s == Orientation::Positive).count();
+    let negative = e.iter().filter(|&&s| s == Orientation::Negative).count();
+    if positive > 0 && negative > 0 {
+        return Crossing::None;
+    }
+    if sp == Orientation::Zero || positive + negative < 3 {
+        // `p` in the plane with the line through the triangle, or the line through an
+        // edge or a vertex (or `pq` in the plane itself: all zero).
+        return Crossing::Degenerate;
+    }
+    Crossing::Proper(if sp == Orientation::Negative { 1 } else { -1 })
+}
+
+impl<'a> Winding<'a> {
+    /// The winding numbers of `mesh` (closed; `bvh` built over its faces), skipping
+    /// the faces whose `solid` flag is false (zero area).
+    pub fn new(mesh: &'a TriMesh, bvh: &'a Bvh, solid: &'a [bool]) -> Winding<'a> {
+        let mut outside = Aabb::EMPTY;
+        for p in &mesh.positions {
+            outside.grow(p);
+        }
+        for k in 0..3 {
+            outside.min[k] = beyond(outside.min[k], -1.0);
+            outside.max[k] = beyond(outside.max[k], 1.0);
+        }
+        Winding { mesh, bvh, solid, outside }
+    }
+
+    /// `w(p)`, or `None` when every one of the six axis-parallel rays from `p` meets
+    /// an edge or a vertex, or `p` lies on the surface.
+    pub fn at(&self, p: &[f64; 3]) -> Option<i64> {
+        (0..6).find_map(|ray| self.along(p, ray / 2, ray % 2 == 1))
+    }
+
+    /// The signed crossing count of the ray from `p` along axis `k` (towards `−∞`
+    /// when `negative`), or `None` if it is degenerate.
+    fn along(&self, p: &[f64; 3], k: usize, negative: bool) -> Option<i64> {
+        if !p.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let mut q = *p;
+        q[k] = if negative { self.outside.min[k] } else { self.outside.max[k] };
+        let mut query = Aabb { min: *p, max: *p };
+        query.grow(&q);
+        self.count(p, &q, &query, None)
+    }
+
+    /// The signed count of the faces that segment `pq` crosses (boxes overlapping
+    /// `query`), leaving out face `except`; `None` if any contact is degenerate.
+    fn count(
+        &self,
+        p: &[f64; 3],
+        q: &[f64; 3],
+        query: &Aabb,
+        except: Option<u32>,
+    ) -> Option<i64> {
+        let mut w = 0i64;
+        let mut degenerate = false;
+        self.bvh.for_each_overlapping(query, |f| {
+            if degenerate || !self.solid[f as usize] || Some(f) == except {
+                return;
+            }
+            let [a, b, c] = self.mesh.triangle(f as usize);
+            match crossing(&a, &b, &c, p, q) {
+                Crossing::None => {}
+                Crossing::Proper(s) => w += s,
+                Crossing::Degenerate => degenerate = true,
+            }
+        });
+        (!degenerate).then_some(w)
+    }
+
+    /// The winding number just in front of face `f` at the point of `f` nearest to
+    /// `p`, where `p` is a point within rounding of `f`'s plane that projects into
+    /// `f`'s interior; `None` when that cannot be certified (another face passes
+    /// within rounding of `p`, or every ray is degenerate).
+    ///
+    /// `p` is nudged along the coordinate axis closest to `f`'s normal, one ulp at a
+    /// time and doubling, until two points `p⁻`, `p⁺` lie strictly on the back and
+    /// the front of `f`. If the tiny segment `p⁻p⁺` crosses `f` properly and no other
+    /// face touches it, then `w` just in front of `f` there is `w(p⁺)`: exact,
+    /// although the point of `f` itself is not representable.
+    pub fn in_front_of(&self, f: u32, p: &[f64; 3]) -> Option<i64> {
+        let [a, b, c] = self.mesh.triangle(f as usize);
+        let n = crate::geometry::cross(
+            &crate::geometry::sub(&b, &a),
+            &crate::geometry::sub(&c, &a),
+        );
+        let k = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))?;
+        let toward_front = if n[k] > 0.0 { 1.0 } else { -1.0 };
+        let side = orient3d(&a, &b, &c, p);
+        let nudge = |dir: f64| -> Option<[f64; 3]> {
+            let want = if dir * toward_front > 0.0 {
+                Orientation::Positive
+            } else {
+                Orientation::Negative
+            };
+            let mut step = ulp(p[k]);
+            for _ in 0..64 {
+                let mut x = *p;
+                x[k] = p[k] + dir * step;
+                if orient3d(&a, &b, &c, &x) == want {
+                    return Some(x);
+                }
+                step *= 2.0;
+            }
+            None
+        };
+        let (back, front) = match side {
+            Orientation::Positive => (nudge(-toward_front)?, *p),
+            Orientation::Negative => (*p, nudge(toward_front)?),
+            Orientation::Zero => (nudge(-toward_front)?, nudge(toward_front)?),
+        };
+        if crossing(&a, &b, &c, &back, &front) != Crossing::Proper(1) {
+            return None;
+        }
+        let mut query = Aabb { min: back, max: back };
+        query.grow(&front);
+        // Any other face touching the tiny segment makes the point ambiguous.
+        let mut clear = true;
+        self.bvh.for_each_overlapping(&query, |g| {
+            if clear && g != f && self.solid[g as usize] {
+                let [a, b, c] = self.mesh.triangle(g as usize);
+                if touches(&a, &b, &c, &back, &front) {
+                    clear = false;
+                }
+            }
+        });
+        if !clear {
+            return None;
+        }
+        self.at(&front)
+    }
+}
+
+/// Whether segment `pq` and triangle `abc` may share a point (exact; `true` also for
+/// every contact [`crossing`] calls degenerate).
+fn touches(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], p: &[f64; 3], q: &[f64; 3]) -> bool {
+    let (sp, sq) = (orient3d(a, b, c, p), orient3d(a, b, c, q));
+    if sp != Orientation::Zero && sp == sq {
+        return false;
+    }
+    let e = [orient3d(p, q, a, b), orient3d(p, q, b, c), orient3d(p, q, c, a)];
+    let positive = e.iter().any(|&s| s == Orientation::Positive);
+    let negative = e.iter().any(|&s| s == Orientation::Negative);
+    // Coplanar segment and triangle (all zero) are reported as touching: conservative.
+    !(positive && negative)
+}
+
+/// A value strictly beyond `x` in direction `dir` (±1), finite when possible.
+fn beyond(x: f64, dir: f64) -> f64 {
+    let y = x + dir * (x.abs() + 1.0);
+    if y.is_finite() {
+        y
+    } else {
+        dir * f64::MAX
+    }
+}
+
+/// The spacing of `f64` values at `x` (the smallest normal spacing at 0).
+fn ulp(x: f64) -> f64 {
+    let x = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        return f64::MIN_POSITIVE;
+    }
+    let next = f64::from_bits(x.to_bits() + 1);
+    (next - x).max(f64::MIN_POSITIVE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::families;
+
+    fn winding_of(mesh: &TriMesh, p: [f64; 3]) -> Option<i64> {
+        let bvh = Bvh::new(mesh);
+        let solid = vec![true; mesh.faces.len()];
+        Winding::new(mesh, &bvh, &solid).at(&p)
+    }
+
+    #[test]
+    fn cube_inside_outside_and_inverted() {
+        let cube = families::cube();
+        let c: Vec<f64> = (0..3)
+            .map(|k| cube.positions.iter().map(|p| p[k]).sum::<f64>() / 8.0)
+            .collect();
+        let inside = [c[0] + 0.013, c[1] - 0.021, c[2] + 0.007];
+        assert_eq!(winding_of(&cube, inside), Some(1));
+        assert_eq!(winding_of(&cube, [100.0, 0.3, 0.2]), Some(0));
+        let mut inverted = cube.clone();
+        for f in &mut inverted.faces {
+            f.swap(1, 2);
+        }
+        assert_eq!(winding_of(&inverted, inside), Some(-1));
+    }
+
+    #[test]
+    fn crossing_signs_and_degenerate_contacts() {
+        let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        // Normal +z: p below is behind.
+        assert_eq!(
+            crossing(&a, &b, &c, &[0.2, 0.2, -1.0], &[0.2, 0.2, 5.0]),
+            Crossing::Proper(1)
+        );
+        assert_eq!(
+            crossing(&a, &b, &c, &[0.2, 0.2, 1.0], &[0.2, 0.2, -5.0]),
+            Crossing::Proper(-1)
+        );
+        // Through an edge and through a vertex.
+        assert_eq!(
+            crossing(&a, &b, &c, &[0.5, 0.0, -1.0], &[0.5, 0.0, 1.0]),
+            Crossing::Degenerate
+        );
+        assert_eq!(
+            crossing(&a, &b, &c, &[0.0, 0.0, -1.0], &[0.0, 0.0, 1.0]),
+            Crossing::Degenerate
+        );
+        assert_eq!(
+            crossing(&a, &b, &c, &[2.0, 2.0, -1.0], &[2.0, 2.0, 1.0]),
+            Crossing::None
+        );
+    }
+
+    #[test]
+    fn in_front_of_a_cube_face_is_outside() {
+        let cube = families::cube();
+        let bvh = Bvh::new(&cube);
+        let solid = vec![true; cube.faces.len()];
+        let w = Winding::new(&cube, &bvh, &solid);
+        for f in 0..cube.faces.len() {
+            let [a, b, c] = cube.triangle(f);
+            let p: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
+            assert_eq!(w.in_front_of(f as u32, &p), Some(0), "face {f}");
+        }
+    }
+}
