@@ -241,6 +241,50 @@ pub fn orient3d(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], d: &[f64; 3]) -> Orien
     PlaneSide::new(&a, &b, &c).side(&d)
 }
 
+/// [`orient3d`] of four mesh vertices (indices `ids`) under a symbolic perturbation
+/// (Edelsbrunner and Mücke's Simulation of Simplicity, 1990): vertex `i` moves by
+/// `ε_{i,z} e_z + ε_{i,y} e_y + ε_{i,x} e_x`, infinitesimals ordered first by axis
+/// (`z`, `y`, `x`), then by vertex index, each dominating all later ones and every
+/// product. One perturbation for the whole mesh, so every sign is that of one generic
+/// nearby mesh: where the exact determinant is zero, the sign is that of its first
+/// non-zero derivative in that order, `±` a component of the normal of the triangle of
+/// the other three points — an exact projected [`orient2d`]. `Zero` only when two of
+/// `ids` are equal (the same vertex moves with itself) or the four points are
+/// collinear.
+pub fn orient3d_perturbed(p: [&[f64; 3]; 4], ids: [u32; 4]) -> Orientation {
+    let [a, b, c, d] = p;
+    let exact = orient3d(a, b, c, d);
+    if exact != Orientation::Zero {
+        return exact;
+    }
+    for i in 0..4 {
+        for j in i + 1..4 {
+            if ids[i] == ids[j] {
+                return Orientation::Zero;
+            }
+        }
+    }
+    let mut order = [0usize, 1, 2, 3];
+    order.sort_by_key(|&i| ids[i]);
+    for axis in [Axis::Z, Axis::Y, Axis::X] {
+        for &i in &order {
+            // det = (d−a)·((b−a)×(c−a)) is alternating in its four points: moving `d`
+            // along `e_axis` changes it by component `axis` of (b−a)×(c−a); moving
+            // another point, by minus that of the triangle with `d` in its place.
+            let t = match i {
+                3 => orient2d_projected(a, b, c, axis),
+                0 => orient2d_projected(d, b, c, axis).reversed(),
+                1 => orient2d_projected(a, d, c, axis).reversed(),
+                _ => orient2d_projected(a, b, d, axis).reversed(),
+            };
+            if t != Orientation::Zero {
+                return t;
+            }
+        }
+    }
+    Orientation::Zero
+}
+
 /// `orient3d` for points already known to be in the safe range (see
 /// [`normalize_scale`]): Shewchuk's stage-A filter, then the exact adaptive path.
 #[inline]

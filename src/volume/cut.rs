@@ -11,13 +11,13 @@
 //! other face's plane, and so which edges the segment's end points lie on. The end
 //! points themselves are constructed in `f64` (an edge's crossing with a plane, at the
 //! ratio of the two signed distances), which moves the pieces' areas by rounding only.
-//! Only *transversal* pairs are handled: a pair whose faces are coplanar, or where a
-//! vertex that the two faces do not share lies exactly in the other face's plane
-//! (a touching contact, common in CAD parts), is reported as such.
+//! A vertex lying exactly in the other face's plane (a touching contact, common in CAD
+//! parts) is put on one side by a symbolic perturbation; a pair of coplanar faces is
+//! reported as such (not yet handled).
 
 use crate::geometry::{cross, dot, sub};
 use crate::mesh::TriMesh;
-use crate::predicates::{orient3d, Orientation};
+use crate::predicates::{orient3d, orient3d_perturbed, Orientation};
 
 /// How face `g` crosses face `f`, seen from `f`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +29,11 @@ pub enum Cut {
         p: [f64; 2],
         /// The other end.
         q: [f64; 2],
+        /// `λ` of `p` (see [`Cut::Spoke`]; given, since an end at `f0` itself, the
+        /// limit of a touching contact, has it from the edge it lies on).
+        lp: f64,
+        /// `λ` of `q`.
+        lq: f64,
         /// +1 when `f0` is in front of `g` (crossing goes from `g`'s front to its back).
         sigma: i8,
     },
@@ -54,65 +59,87 @@ pub enum NotTransversal {
 }
 
 /// `g`'s cut of `f` (an intersecting pair of faces with non-zero area), or `None` when
-/// rounding leaves no segment of positive length.
+/// the faces do not cross (they touch only, in the perturbed mesh) or rounding leaves
+/// no segment of positive length.
+///
+/// Which side of a plane a vertex lies on is decided under the mesh's symbolic
+/// perturbation ([`orient3d_perturbed`]), so a vertex lying exactly in the other
+/// face's plane (a touching contact) is consistently on one side; the end points are
+/// constructed from the unperturbed coordinates (the perturbation's limit), so such a
+/// vertex gives an end point at the vertex itself. The volume is continuous in the
+/// vertex positions, so this limit is the volume of the mesh as given.
 pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal> {
     let (tf, tg) = (mesh.faces[f as usize], mesh.faces[g as usize]);
     let (pf, pg) = (mesh.triangle(f as usize), mesh.triangle(g as usize));
     let shared_f: [bool; 3] = std::array::from_fn(|i| tg.contains(&tf[i]));
     let shared_g: [bool; 3] = std::array::from_fn(|j| tf.contains(&tg[j]));
-    let side = |plane: &[[f64; 3]; 3], p: &[f64; 3]| {
-        orient3d(&plane[0], &plane[1], &plane[2], p)
-    };
-    let sg: [Orientation; 3] = std::array::from_fn(|j| side(&pf, &pg[j]));
-    if sg.iter().all(|&s| s == Orientation::Zero) {
+    if (0..3).all(|j| orient3d(&pf[0], &pf[1], &pf[2], &pg[j]) == Orientation::Zero) {
         return Err(NotTransversal::Coplanar);
     }
-    let sf: [Orientation; 3] = std::array::from_fn(|i| side(&pg, &pf[i]));
-    let touching = |shared: &[bool; 3], s: &[Orientation; 3]| {
-        (0..3).any(|i| !shared[i] && s[i] == Orientation::Zero)
+    let side = |plane: &[[f64; 3]; 3], ids: &[u32; 3], p: &[f64; 3], id: u32| {
+        orient3d_perturbed(
+            [&plane[0], &plane[1], &plane[2], p],
+            [ids[0], ids[1], ids[2], id],
+        )
     };
-    if touching(&shared_f, &sf) || touching(&shared_g, &sg) {
-        return Err(NotTransversal::Touching);
-    }
+    let sf: [Orientation; 3] = std::array::from_fn(|i| side(&pg, &tg, &pf[i], tf[i]));
+    let sg: [Orientation; 3] = std::array::from_fn(|j| side(&pf, &tf, &pg[j], tg[j]));
     let corner = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    // λ of the corners (f0's is taken from the edge the point lies on).
+    let corner_lambda = [f64::NAN, 0.0, 1.0];
     let nf = cross(&sub(&pf[1], &pf[0]), &sub(&pf[2], &pf[0]));
     let ng = cross(&sub(&pg[1], &pg[0]), &sub(&pg[2], &pg[0]));
-    // f ∩ plane(g): shared corners and edges whose ends are on opposite sides.
-    let mut on_f: Vec<([f64; 3], [f64; 2])> = Vec::with_capacity(2);
+    // f ∩ plane(g): shared corners and edges whose ends are on opposite sides. Each
+    // point: its position, β and λ.
+    let mut on_f: Vec<([f64; 3], [f64; 2], f64)> = Vec::with_capacity(2);
     for i in 0..3 {
         let j = (i + 1) % 3;
         if shared_f[i] {
-            on_f.push((pf[i], corner[i]));
+            on_f.push((pf[i], corner[i], corner_lambda[i]));
         } else if !shared_f[j] && sf[i] != sf[j] {
             let (di, dj) =
                 (dot(&sub(&pf[i], &pg[0]), &ng), dot(&sub(&pf[j], &pg[0]), &ng));
             let t = crossing_ratio(di, dj);
-            on_f.push((lerp3(&pf[i], &pf[j], t), lerp2(&corner[i], &corner[j], t)));
+            let beta = lerp2(&corner[i], &corner[j], t);
+            let lambda = match i {
+                0 => 0.0,
+                2 => 1.0,
+                _ => lambda_of(&beta),
+            };
+            on_f.push((lerp3(&pf[i], &pf[j], t), beta, lambda));
         }
     }
-    // g ∩ plane(f), mapped to β.
+    // g ∩ plane(f), mapped to β. An edge's point is computed from its ends in index
+    // order, so the two faces on the edge construct the same point.
     let to_beta = Beta::new(&pf);
-    let mut on_g: Vec<([f64; 3], [f64; 2])> = Vec::with_capacity(2);
+    let mut on_g: Vec<([f64; 3], [f64; 2], f64)> = Vec::with_capacity(2);
     for i in 0..3 {
         let j = (i + 1) % 3;
         if shared_g[i] {
             let k = tf.iter().position(|&v| v == tg[i]).unwrap_or(0);
-            on_g.push((pg[i], corner[k]));
+            on_g.push((pg[i], corner[k], corner_lambda[k]));
         } else if !shared_g[j] && sg[i] != sg[j] {
+            let (i, j) = if tg[i] < tg[j] { (i, j) } else { (j, i) };
             let (di, dj) =
                 (dot(&sub(&pg[i], &pf[0]), &nf), dot(&sub(&pg[j], &pf[0]), &nf));
             let x = lerp3(&pg[i], &pg[j], crossing_ratio(di, dj));
-            on_g.push((x, to_beta.of(&x)));
+            let beta = to_beta.of(&x);
+            on_g.push((x, beta, lambda_of(&beta)));
         }
     }
-    if on_f.len() != 2 || on_g.len() != 2 {
-        // Cannot happen for a transversal intersecting pair; refuse rather than guess.
+    if on_f.len() < 2 || on_g.len() < 2 {
+        // One face lies on one side of the other's plane, touching it at most at a
+        // shared vertex: no crossing.
+        return Ok(None);
+    }
+    if on_f.len() > 2 || on_g.len() > 2 {
+        // Cannot happen with the perturbed signs; refuse rather than guess.
         return Err(NotTransversal::Touching);
     }
     // The segment is the overlap of the two intervals on the planes' common line.
     let d = cross(&nf, &ng);
     let t = |x: &[f64; 3]| dot(&d, x);
-    let sort = |mut v: Vec<([f64; 3], [f64; 2])>| {
+    let sort = |mut v: Vec<([f64; 3], [f64; 2], f64)>| {
         if t(&v[0].0) > t(&v[1].0) {
             v.swap(0, 1);
         }
@@ -125,19 +152,28 @@ pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal
     if t(&lo.0) >= t(&hi.0) {
         return Ok(None);
     }
-    let (p, q) = (lo.1, hi.1);
     if shared_f[0] {
         // The segment runs from f0: a spoke, in the direction of its other end.
-        let other = if p == corner[0] { q } else { p };
-        let sum = other[0] + other[1];
-        if sum <= 0.0 {
+        let other = if lo.1 == corner[0] { hi } else { lo };
+        if other.1 == corner[0] {
             return Ok(None);
         }
         let sigma = if sf[1] == Orientation::Positive { 1 } else { -1 };
-        return Ok(Some(Cut::Spoke { lambda: (other[1] / sum).clamp(0.0, 1.0), sigma }));
+        return Ok(Some(Cut::Spoke { lambda: other.2, sigma }));
     }
     let sigma = if sf[0] == Orientation::Positive { 1 } else { -1 };
-    Ok(Some(Cut::Chord { p, q, sigma }))
+    Ok(Some(Cut::Chord { p: lo.1, q: hi.1, lp: lo.2, lq: hi.2, sigma }))
+}
+
+/// `λ = β2 / (β1 + β2)` of a β point other than `f0` (0 at `f0`).
+#[inline]
+pub fn lambda_of(p: &[f64; 2]) -> f64 {
+    let s = p[0] + p[1];
+    if s > 0.0 {
+        (p[1] / s).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 /// Where the segment from a point at signed distance `di` to one at `dj` (opposite

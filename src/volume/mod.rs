@@ -132,10 +132,14 @@ pub fn solid_volume(
         }
     }
     if coplanar + touching > 0 {
-        return Ok(SolidVolume::Undefined(format!(
-            "not yet supported: {coplanar} intersecting pairs of coplanar faces and \
-             {touching} pairs touching at a vertex in the other face's plane"
-        )));
+        return Ok(SolidVolume::Undefined(if touching == 0 {
+            format!("not yet supported: {coplanar} intersecting pairs of coplanar faces")
+        } else {
+            format!(
+                "not yet supported: {coplanar} intersecting pairs of coplanar faces, \
+                 {touching} pairs without a transversal segment"
+            )
+        }));
     }
     // The cuts of every face, grouped (CSR).
     let mut start = vec![0u32; nf + 1];

@@ -19,7 +19,7 @@
 //! the order of two chords or of a wedge's ends affects only a wedge or a piece as
 //! thin as that rounding.
 
-use super::cut::Cut;
+use super::cut::{lambda_of, Cut};
 
 /// One piece of a face.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,17 +64,6 @@ impl Pieces {
     }
 }
 
-/// `λ` of a β point other than the origin.
-#[inline]
-fn lambda(p: &[f64; 2]) -> f64 {
-    let s = p[0] + p[1];
-    if s > 0.0 {
-        (p[1] / s).clamp(0.0, 1.0)
-    } else {
-        0.0
-    }
-}
-
 #[inline]
 fn cross2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]
@@ -112,8 +101,7 @@ pub fn sweep(cuts: &[Cut]) -> Pieces {
     let mut spokes = Vec::new();
     for c in cuts {
         match *c {
-            Cut::Chord { p, q, sigma } => {
-                let (lp, lq) = (lambda(&p), lambda(&q));
+            Cut::Chord { p, q, lp, lq, sigma } => {
                 // A chord seen edge-on from f0 (possible only through rounding) covers
                 // no wedge.
                 if lp < lq {
@@ -203,7 +191,7 @@ fn crossing_lambda(a: &Chord, b: &Chord) -> Option<f64> {
         return None;
     }
     let x = [a.p[0] + s * d1[0], a.p[1] + s * d1[1]];
-    Some(lambda(&x))
+    Some(lambda_of(&x))
 }
 
 #[cfg(test)]
@@ -223,7 +211,13 @@ mod tests {
     #[test]
     fn a_chord_parallel_to_the_far_edge_splits_by_its_square() {
         // The chord β1 + β2 = 1/2: the piece near f0 has a quarter of the area.
-        let p = sweep(&[Cut::Chord { p: [0.5, 0.0], q: [0.0, 0.5], sigma: 1 }]);
+        let p = sweep(&[Cut::Chord {
+            p: [0.5, 0.0],
+            q: [0.0, 0.5],
+            lp: 0.0,
+            lq: 1.0,
+            sigma: 1,
+        }]);
         assert!((total(&p) - 1.0).abs() < 1e-15);
         assert!((p.fraction_outside(0) - 0.25).abs() < 1e-15);
         assert!((p.fraction_outside(-1) - 0.75).abs() < 1e-15);
@@ -232,8 +226,8 @@ mod tests {
     #[test]
     fn crossing_chords_and_a_spoke() {
         let cuts = [
-            Cut::Chord { p: [0.6, 0.0], q: [0.1, 0.9], sigma: 1 },
-            Cut::Chord { p: [0.1, 0.0], q: [0.5, 0.5], sigma: -1 },
+            Cut::Chord { p: [0.6, 0.0], q: [0.1, 0.9], lp: 0.0, lq: 0.9, sigma: 1 },
+            Cut::Chord { p: [0.1, 0.0], q: [0.5, 0.5], lp: 0.0, lq: 0.5, sigma: -1 },
             Cut::Spoke { lambda: 0.3, sigma: 1 },
         ];
         let p = sweep(&cuts);
