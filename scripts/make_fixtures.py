@@ -566,6 +566,55 @@ def build_meshes():
                    area=48, signed_volume=16, bbox=((0, 0, 0), (3, 2.5, 2.25)), genus=0,
                    self_intersecting=True, solid_volume=13.375))
 
+    # Solid volumes of closed meshes (issue #9): union, nesting, cavity, touching. -------
+    def box_off(boxes, comment):
+        """OFF text of axis-aligned boxes (size, offset, inverted), 12 triangles each."""
+        verts, tris = [], []
+        for size, offset, inverted in boxes:
+            base = len(verts)
+            verts += scaled_cube(size, offset)
+            for t in CUBE_T:
+                t = tuple(i + base for i in t)
+                tris.append((t[0], t[2], t[1]) if inverted else t)
+        L = ["OFF", "# " + comment, "%d %d 0" % (len(verts), len(tris))]
+        L += [vline(p) for p in verts]
+        L += ["3 " + " ".join(str(i) for i in t) for t in tris]
+        return ("\n".join(L) + "\n").encode("ascii"), len(verts), len(tris)
+
+    def two_boxes(name, boxes, comment, desc, *, area, signed, solid, bbox, intersecting):
+        data, nv, nt = box_off(boxes, comment)
+        add_mesh(name, data,
+                 stats(desc, file_vertices=nv, vertices=nv, faces=nt, edges=36,
+                       components=2, area=area, signed_volume=signed, bbox=bbox, genus=0,
+                       self_intersecting=intersecting, solid_volume=solid))
+
+    # [0,2]^3 and [1,3]^3: the overlap [1,2]^3 has volume 1, the union 15. The second
+    # box's edges cross the first one's faces exactly on their diagonals (touching
+    # contacts the solid volume must decide consistently).
+    two_boxes("overlapping_boxes.off", [(2, (0, 0, 0), False), (2, (1, 1, 1), False)],
+              "cubes [0,2]^3 and [1,3]^3, overlapping in [1,2]^3",
+              "two overlapping cubes whose edges meet the other's face diagonals: signed "
+              "volume 16, solid (union) 15",
+              area=48, signed=16, solid=15, bbox=((0, 0, 0), (3, 3, 3)), intersecting=True)
+    # [0,3]^3 with [1,2]^3 inside, both outward: the winding number is 2 inside the
+    # inner box, so the signed volume counts it twice (28); the solid volume is 27.
+    two_boxes("nested_boxes.off", [(3, (0, 0, 0), False), (1, (1, 1, 1), False)],
+              "cube [1,2]^3 inside cube [0,3]^3, both outward",
+              "a cube nested in a same-orientation cube: signed volume 28, solid 27",
+              area=60, signed=28, solid=27, bbox=((0, 0, 0), (3, 3, 3)), intersecting=False)
+    # [0,3]^3 with an inverted [1,2]^3 inside: a cavity, solid = signed = 26.
+    two_boxes("cavity_box.off", [(3, (0, 0, 0), False), (1, (1, 1, 1), True)],
+              "cube [0,3]^3 with an inward-facing cube [1,2]^3 inside: a cavity",
+              "a cube with an inverted cube inside it (a cavity): signed and solid 26",
+              area=60, signed=26, solid=26, bbox=((0, 0, 0), (3, 3, 3)), intersecting=False)
+    # [0,2]^3 and [1,3]x[0,2]x[0,2]: faces on y = 0, y = 2, z = 0, z = 2 overlap
+    # coplanar; the union is 12. solid_volume is left out: coplanar overlaps are not
+    # handled yet (meshfix reports null with a note; tests/cli.rs checks that).
+    two_boxes("coplanar_boxes.off", [(2, (0, 0, 0), False), (2, (1, 0, 0), False)],
+              "cubes [0,2]^3 and [1,3]x[0,2]x[0,2]: four pairs of coplanar faces overlap",
+              "two cubes overlapping with coplanar faces (union volume 12)",
+              area=48, signed=16, solid="omit", bbox=((0, 0, 0), (3, 2, 2)), intersecting=True)
+
     # dented_box.off / dented_box_dirty.obj: what `flow --until-embedded` repairs -------
     # The box [0,2]^3 with its top face fanned around a centre vertex, and that vertex
     # pushed down through the bottom to (1,1,-1): every top fan face pierces the bottom

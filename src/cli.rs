@@ -29,7 +29,7 @@ Exit codes:
   2  usage or fatal error (bad flags, unwritable report)";
 
 /// Diagnose triangle meshes (OBJ, PLY, STL, OFF) in batch — topology, exact
-/// self-intersections, area and volume — and repair self-intersections with
+/// self-intersections, area, signed and solid volume — and repair self-intersections with
 /// conformalized mean curvature flow; one JSON report.
 #[derive(Parser, Debug)]
 #[command(name = "meshfix", version, after_help = EXIT_CODES)]
@@ -42,8 +42,9 @@ pub struct Args {
 /// [`CommonArgs`].
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Diagnose meshes: topology, exact self-intersections, area, volume. Writes a JSON
-    /// report; writes no meshes.
+    /// Diagnose meshes: topology, exact self-intersections, area, signed volume and the
+    /// solid volume (of the region of positive winding number, right also when the mesh
+    /// intersects itself). Writes a JSON report; writes no meshes.
     #[command(after_help = EXIT_CODES)]
     Check(CheckArgs),
     /// Flow meshes with conformalized mean curvature flow (Kazhdan, Solomon, Ben-Chen
@@ -133,7 +134,8 @@ impl CommonArgs {
 pub struct CheckArgs {
     #[command(flatten)]
     pub common: CommonArgs,
-    /// Skip the exact self-intersection test (self_intersections is then null).
+    /// Skip the exact self-intersection test (self_intersections and solid_volume are
+    /// then null).
     #[arg(long)]
     pub no_self_intersections: bool,
     /// For every self-intersecting mesh, write a PLY with intersecting faces red and a

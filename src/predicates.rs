@@ -466,6 +466,39 @@ fn scale2(p: &[f64; 2], s: (f64, f64)) -> [f64; 2] {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn perturbed_orientation_resolves_coplanar_points_consistently() {
+        let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let d = [0.3, 0.3, 0.0];
+        // Vertex 0 (`a`) moves first, along +z: det = −0.4 ε, so negative.
+        assert_eq!(
+            orient3d_perturbed([&a, &b, &c, &d], [0, 1, 2, 3]),
+            Orientation::Negative
+        );
+        // `d` first: it moves along +z, above the plane abc (normal +z).
+        assert_eq!(
+            orient3d_perturbed([&a, &b, &c, &d], [1, 2, 3, 0]),
+            Orientation::Positive
+        );
+        // Swapping two points flips the sign, as the determinant does.
+        assert_eq!(
+            orient3d_perturbed([&b, &a, &c, &d], [1, 0, 2, 3]),
+            Orientation::Positive
+        );
+        // A generic configuration keeps its exact sign; a repeated vertex stays zero.
+        let e = [0.3, 0.3, 1.0];
+        assert_eq!(
+            orient3d_perturbed([&a, &b, &c, &e], [0, 1, 2, 3]),
+            Orientation::Positive
+        );
+        assert_eq!(orient3d_perturbed([&a, &b, &c, &a], [0, 1, 2, 0]), Orientation::Zero);
+        // A vertical plane (normal ⊥ z): the z moves slide in the plane and the y moves
+        // decide.
+        let (p, q, r, s) =
+            ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.4, 0.0, 0.4]);
+        assert_ne!(orient3d_perturbed([&p, &q, &r, &s], [0, 1, 2, 3]), Orientation::Zero);
+    }
     use super::*;
 
     #[test]

@@ -70,6 +70,20 @@ fn fixtures_meshes_match_hand_derived_stats() {
         };
         close("area", s.area);
         close("signed_volume", s.signed_volume);
+        // solid_volume: a number is the exact solid volume (to 1e-12); null means
+        // undefined (open or inconsistently oriented), with the reason in the note.
+        match e.get("solid_volume") {
+            Some(Value::Null) => {
+                expected_got!(None, s.solid_volume, "{name}: solid_volume undefined");
+                let note = s.solid_volume_note.as_deref().unwrap_or("");
+                assert!(note.contains("not defined"), "{name}: note {note:?}");
+            }
+            Some(_) => {
+                close("solid_volume", s.solid_volume);
+                expected_got!(None, s.solid_volume_note.as_deref(), "{name}: no note");
+            }
+            None => {}
+        }
         let bb = &e["bbox"];
         for k in 0..3 {
             expected_got!(
@@ -435,8 +449,8 @@ fn a_fatal_error_prints_its_reason_once() {
     );
 }
 
-/// `--help` describes what exists: `check` diagnoses only, `flow` repairs with cMCF,
-/// and nothing promises the solid volume (the next milestone) yet.
+/// `--help` describes what exists: `check` diagnoses (the solid volume included),
+/// `flow` repairs with cMCF, and nothing promises the solid export yet.
 #[test]
 fn help_promises_only_what_exists() {
     let help = |args: &[&str]| {
@@ -454,8 +468,9 @@ fn help_promises_only_what_exists() {
     for word in ["--until-embedded", "--laplacian", "--out", "--time-step"] {
         assert!(flow.contains(word), "flow --help lacks '{word}':\n{flow}");
     }
+    assert!(check.contains("solid volume"), "check --help lacks the solid volume");
     for h in [&top, &check, &flow] {
-        assert!(!h.contains("solid volume"), "promises the solid volume:\n{h}");
+        assert!(!h.contains("export-solid"), "promises --export-solid:\n{h}");
     }
 }
 
@@ -700,4 +715,18 @@ fn the_report_never_overwrites_an_input() {
         assert!(String::from_utf8_lossy(&out.stderr).contains("overwrite"), "says why");
     }
     assert_eq!(before, std::fs::read(&mesh).unwrap(), "input untouched");
+}
+
+/// Coplanar overlapping faces are not handled by the solid volume yet: it is null, and
+/// the note says why (the union of `coplanar_boxes.off` is 12).
+#[test]
+fn solid_volume_of_coplanar_overlaps_is_null_with_the_reason() {
+    let out =
+        meshfix(&["check", "fixtures/meshes/coplanar_boxes.off", "--no-timings", "-q"]);
+    let r = report(&out);
+    let s = file(&r, "/coplanar_boxes.off").input.as_ref().expect("stats");
+    expected_got!(None, s.solid_volume, "solid_volume");
+    let note = s.solid_volume_note.as_deref().unwrap_or("");
+    assert!(note.contains("coplanar"), "note: {note:?}");
+    expected_got!(Some(16.0), s.signed_volume, "signed volume");
 }

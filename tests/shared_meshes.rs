@@ -109,6 +109,22 @@ fn shared_meshes_match_sources_and_volumes() {
             (want - got).abs() <= 1e-9 * want.abs(),
             "{name}: signed volume {want} vs {got}"
         );
+        // Issue #9: the solid volume agrees with libigl's exact self-union to 1e-9
+        // wherever both have one; meshfix's null is an open mesh or a coplanar overlap
+        // (not handled yet), never a wrong number.
+        let s = file(&r, &format!("/{name}")).input.as_ref().unwrap();
+        let note = s.solid_volume_note.as_deref().unwrap_or("");
+        match (row["solid volume"].parse::<f64>().ok(), s.solid_volume) {
+            (Some(want), Some(got)) => assert!(
+                (want - got).abs() <= 1e-9 * want.abs(),
+                "{name}: solid volume {want} (libigl) vs {got}"
+            ),
+            (_, None) => assert!(
+                note.contains("coplanar") || note.contains("not defined"),
+                "{name}: solid volume null: {note:?}"
+            ),
+            (None, Some(_)) => {}
+        }
     }
 }
 

@@ -212,6 +212,8 @@ pub struct MeshStats {
     pub solid_volume: Option<f64>,
     pub bbox: Bbox,
     pub self_intersections: Option<SelfIntersections>,
+    #[serde(default)]
+    pub solid_volume_note: Option<String>,
 }
 
 /// The file report whose path ends with `name`.

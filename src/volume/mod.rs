@@ -303,3 +303,151 @@ pub fn solid_volume(
         });
     Ok(SolidVolume::Value(volume.value() / 6.0))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::intersect::SelfIntersector;
+    use crate::mesh::{families, mesh_stats, weld};
+
+    /// The solid volume and the signed volume of `mesh` (welded first).
+    fn volumes(mesh: &TriMesh) -> (SolidVolume, f64) {
+        let welded = weld(mesh);
+        let m = &welded.mesh;
+        let c = Connectivity::new(m);
+        let si = SelfIntersector::with_connectivity(m, &c);
+        let none = Deadline::none();
+        let pairs = si.all_pairs(m, &none).unwrap();
+        let solid = solid_volume(m, &c, si.bvh(), &pairs, &none).unwrap();
+        (solid, mesh_stats(&welded, &c).signed_volume)
+    }
+
+    fn solid(mesh: &TriMesh) -> f64 {
+        match volumes(mesh).0 {
+            SolidVolume::Value(v) => v,
+            SolidVolume::Undefined(n) => panic!("no solid volume: {n}"),
+        }
+    }
+
+    fn intersecting_families() -> Vec<(&'static str, TriMesh)> {
+        vec![
+            ("interpenetrating_cubes", families::interpenetrating_cubes()),
+            ("two_overlapping_spheres", families::two_overlapping_spheres()),
+            ("concentric_spheres", families::concentric_spheres()),
+            ("poked_sphere", families::poked_sphere()),
+        ]
+    }
+
+    #[test]
+    fn union_of_two_unit_cubes_offset_by_a_half() {
+        // Overlap [0.5, 1]^3 = 1/8; the second cube's edges meet the first one's face
+        // diagonals exactly (touching contacts, settled by the perturbation).
+        let v = solid(&families::interpenetrating_cubes());
+        assert!((v - 1.875).abs() <= 1e-12 * 1.875, "{v}");
+    }
+
+    #[test]
+    fn embedded_outward_meshes_have_solid_equal_to_signed() {
+        for (name, mesh) in families::closed_manifold() {
+            let (s, signed) = volumes(&mesh);
+            let s = s.value().unwrap_or_else(|| panic!("{name}: {s:?}"));
+            assert!(
+                (s - signed).abs() <= 1e-12 * signed.abs(),
+                "{name}: {s} vs {signed}"
+            );
+        }
+        for (name, mesh) in [
+            ("zero_area_face", families::zero_area_face()),
+            ("needle_face", families::needle_face()),
+        ] {
+            let (s, signed) = volumes(&mesh);
+            assert_eq!(s.value(), Some(signed), "{name}");
+        }
+    }
+
+    #[test]
+    fn inside_out_meshes_enclose_what_was_negative() {
+        // Without inverted pockets (w ≥ 0 everywhere) the flipped mesh has w ≤ 0.
+        for (name, mesh) in families::closed_manifold().into_iter().chain([
+            ("interpenetrating_cubes", families::interpenetrating_cubes()),
+            ("two_overlapping_spheres", families::two_overlapping_spheres()),
+            ("concentric_spheres", families::concentric_spheres()),
+        ]) {
+            let mut flipped = mesh.clone();
+            for f in &mut flipped.faces {
+                f.swap(1, 2);
+            }
+            let v = solid(&flipped);
+            assert!(v.abs() <= 1e-12 * solid(&mesh).abs(), "{name}: {v}");
+        }
+        // The poked sphere's cap, pushed through, leaves a pocket of w = −1 (and no
+        // w = 2): signed = vol{w = 1} − vol{w = −1} = solid − solid of the flipped mesh.
+        let poked = families::poked_sphere();
+        let mut flipped = poked.clone();
+        for f in &mut flipped.faces {
+            f.swap(1, 2);
+        }
+        let (s, signed) = volumes(&poked);
+        let (s, pocket) = (s.value().unwrap(), solid(&flipped));
+        assert!(pocket > 0.0 && s > signed, "{s} {pocket} {signed}");
+        assert!(
+            (s - pocket - signed).abs() <= 1e-12 * signed,
+            "{s} − {pocket} vs {signed}"
+        );
+    }
+
+    #[test]
+    fn overlaps_count_once() {
+        for (name, mesh) in [
+            ("interpenetrating_cubes", families::interpenetrating_cubes()),
+            ("two_overlapping_spheres", families::two_overlapping_spheres()),
+            ("concentric_spheres", families::concentric_spheres()),
+        ] {
+            let (s, signed) = volumes(&mesh);
+            let s = s.value().unwrap_or_else(|| panic!("{name}: {s:?}"));
+            assert!(s > 0.0 && s < signed, "{name}: solid {s}, signed {signed}");
+        }
+        let one = solid(&families::icosphere(2));
+        let two = solid(&families::two_overlapping_spheres());
+        assert!(two > one && two < 2.0 * one, "{one} {two}");
+        // Two copies about one centre: the union is a little more than one sphere.
+        let both = solid(&families::concentric_spheres());
+        assert!(both > one && both < 1.1 * one, "{one} {both}");
+    }
+
+    #[test]
+    fn invariant_under_face_order_vertex_rotation_and_power_of_two_scaling() {
+        for (name, mesh) in intersecting_families() {
+            let v = solid(&mesh);
+            let mut reversed = mesh.clone();
+            reversed.faces.reverse();
+            let r = solid(&reversed);
+            assert!((r - v).abs() <= 1e-12 * v.abs(), "{name}: face order {v} vs {r}");
+            let mut rotated = mesh.clone();
+            for f in &mut rotated.faces {
+                f.rotate_left(1);
+            }
+            let r = solid(&rotated);
+            assert!((r - v).abs() <= 1e-12 * v.abs(), "{name}: rotation {v} vs {r}");
+            let mut scaled = mesh.clone();
+            for p in &mut scaled.positions {
+                for x in p.iter_mut() {
+                    *x *= 2.0;
+                }
+            }
+            assert_eq!(solid(&scaled), 8.0 * v, "{name}: scaled by 2");
+        }
+    }
+
+    #[test]
+    fn open_and_unbalanced_meshes_have_no_solid_volume() {
+        for (name, mesh) in families::with_boundary() {
+            let (s, _) = volumes(&mesh);
+            assert!(s.note().is_some_and(|n| n.contains("open mesh")), "{name}: {s:?}");
+        }
+        let mut flipped = families::cube();
+        flipped.faces[0].swap(1, 2);
+        let (s, _) = volumes(&flipped);
+        assert!(s.note().is_some_and(|n| n.contains("not defined")), "{s:?}");
+    }
+}
