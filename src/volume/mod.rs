@@ -41,7 +41,7 @@ use crate::deadline::{Deadline, TimedOut};
 use crate::geometry::{cross, dot, sub};
 use crate::intersect::Bvh;
 use crate::mesh::{Connectivity, TriMesh, NONE};
-use crate::predicates::is_degenerate_triangle;
+use crate::predicates::{projected_orientations, Orientation};
 use crate::sum::Sum;
 
 use cut::{Cut, NotTransversal};
@@ -108,7 +108,7 @@ pub fn solid_volume(
         .into_par_iter()
         .map(|f| {
             let [a, b, c] = mesh.triangle(f);
-            !is_degenerate_triangle(&a, &b, &c)
+            projected_orientations(&a, &b, &c).iter().any(|&o| o != Orientation::Zero)
         })
         .collect();
 
@@ -166,7 +166,8 @@ pub fn solid_volume(
     let cut_faces: Vec<u32> =
         (0..nf as u32).filter(|&f| start[f as usize + 1] > start[f as usize]).collect();
 
-    let winding = Winding::new(mesh, bvh, &solid);
+    let bounds = bounding_box(&mesh.positions);
+    let winding = Winding::new(mesh, bvh, &solid, bounds);
     let unsettled = || {
         SolidVolume::Undefined(
             "a winding number could not be certified (every ray and sample point met \
@@ -199,11 +200,101 @@ pub fn solid_volume(
     }
 
     // Faces no other face crosses: groups joined across their shared oriented edges.
+    // When every edge has two consistently oriented sides and no face is cut or of
+    // zero area, those groups are the connected components, already known.
     let mut is_cut = vec![false; nf];
     for &f in &cut_faces {
         is_cut[f as usize] = true;
     }
     let whole = |f: usize| solid[f] && !is_cut[f];
+    let all_whole = cut_faces.is_empty() && solid.iter().all(|&s| s);
+    let group: Vec<u32> = if all_whole
+        && topo.non_manifold_edges == 0
+        && topo.inconsistent_edges == 0
+        && connectivity.face_components.len() == nf
+    {
+        connectivity.face_components.clone()
+    } else {
+        whole_groups(connectivity, nf, &whole)
+    };
+    // The first faces of every group: the places to settle its label.
+    let groups = group.iter().filter(|&&g| g != NONE).map(|&g| g as usize + 1).max();
+    let mut tries: Vec<Vec<u32>> = vec![Vec::with_capacity(1); groups.unwrap_or(0)];
+    for (f, &g) in group.iter().enumerate() {
+        if g != NONE && tries[g as usize].len() < TRIES {
+            tries[g as usize].push(f as u32);
+        }
+    }
+    let labels: Vec<Option<i64>> = tries
+        .par_iter()
+        .map(|faces| {
+            if deadline.expired() {
+                return None;
+            }
+            faces.iter().find_map(|&f| {
+                let [a, b, c] = mesh.triangle(f as usize);
+                let p: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
+                winding.in_front_of(f, &p)
+            })
+        })
+        .collect();
+    deadline.check()?;
+    let Some(labels) = labels.into_iter().collect::<Option<Vec<i64>>>() else {
+        return Ok(unsettled());
+    };
+    let mut cut_slot = vec![NONE; nf];
+    for (i, &f) in cut_faces.iter().enumerate() {
+        cut_slot[f as usize] = i as u32;
+    }
+    // The fraction of face `f` whose front has winding number 0.
+    let fraction = |f: usize| -> f64 {
+        if cut_slot[f] != NONE {
+            let (pieces, l) =
+                cut_results[cut_slot[f] as usize].as_ref().expect("checked");
+            pieces.fraction_outside(*l)
+        } else if group[f] != NONE && labels[group[f] as usize] == 0 {
+            1.0
+        } else {
+            0.0
+        }
+    };
+
+    // Σ V_f · fraction, about the bounding box's centre as the signed volume is
+    // (the same value exactly, since the kept pieces form a closed surface), in fixed
+    // chunks merged in order: the same for any thread count.
+    let o: [f64; 3] = std::array::from_fn(|k| 0.5 * bounds.min[k] + 0.5 * bounds.max[k]);
+    let volume = (0..nf.div_ceil(4096))
+        .into_par_iter()
+        .map(|chunk| {
+            let mut s = Sum::new();
+            for f in chunk * 4096..((chunk + 1) * 4096).min(nf) {
+                let x = fraction(f);
+                if x != 0.0 {
+                    let [a, b, c] = mesh.triangle(f);
+                    let (a, b, c) = (sub(&a, &o), sub(&b, &o), sub(&c, &o));
+                    let v = dot(&a, &cross(&b, &c));
+                    s.add(if x == 1.0 { v } else { v * x });
+                }
+            }
+            s
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold(Sum::new(), |mut a, b| {
+            a.merge(b);
+            a
+        });
+    Ok(SolidVolume::Value(volume.value() / 6.0))
+}
+
+/// For every face, its group (`NONE` for faces that are not `whole`): whole faces
+/// joined across the edges where the connectivity makes them adjacent (two sides in
+/// opposite directions), numbered `0 ..` in order of each group's first face.
+fn whole_groups(
+    connectivity: &Connectivity,
+    nf: usize,
+    whole: &dyn Fn(usize) -> bool,
+) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..nf as u32).collect();
     fn root(parent: &mut [u32], mut x: u32) -> u32 {
         while parent[x as usize] != x {
@@ -226,82 +317,35 @@ pub fn solid_volume(
             }
         }
     }
-    // Each group's members in face order (the root is the least member).
-    let mut members: Vec<(u32, u32)> = (0..nf as u32)
-        .filter(|&f| whole(f as usize))
-        .map(|f| (root(&mut parent, f), f))
-        .collect();
-    members.sort_unstable();
-    let mut groups: Vec<&[(u32, u32)]> = members.chunk_by(|a, b| a.0 == b.0).collect();
-    groups.sort_by_key(|g| g[0].0);
-    let labels: Vec<Option<i64>> = groups
-        .par_iter()
-        .map(|group| {
-            if deadline.expired() {
-                return None;
+    let mut id = vec![NONE; nf];
+    let mut groups = 0u32;
+    (0..nf)
+        .map(|f| {
+            if !whole(f) {
+                return NONE;
             }
-            group.iter().take(TRIES).find_map(|&(_, f)| {
-                let [a, b, c] = mesh.triangle(f as usize);
-                let p: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
-                winding.in_front_of(f, &p)
-            })
+            let r = root(&mut parent, f as u32) as usize;
+            if id[r] == NONE {
+                id[r] = groups;
+                groups += 1;
+            }
+            id[r]
         })
-        .collect();
-    deadline.check()?;
-    if labels.iter().any(|l| l.is_none()) {
-        return Ok(unsettled());
-    }
-    let mut label = vec![0i64; nf];
-    for (group, l) in groups.iter().zip(&labels) {
-        for &(_, f) in group.iter() {
-            label[f as usize] = l.expect("checked above");
-        }
-    }
-    let mut fraction = vec![0.0f64; nf];
-    for f in 0..nf {
-        if whole(f) && label[f] == 0 {
-            fraction[f] = 1.0;
-        }
-    }
-    for (&f, r) in cut_faces.iter().zip(&cut_results) {
-        let (pieces, l) = r.as_ref().expect("checked above");
-        fraction[f as usize] = pieces.fraction_outside(*l);
-    }
+        .collect()
+}
 
-    // Σ V_f · fraction, about the bounding box's centre as the signed volume is
-    // (the same value exactly, since the kept pieces form a closed surface), in fixed
-    // chunks merged in order: the same for any thread count.
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in &mesh.positions {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let o: [f64; 3] = std::array::from_fn(|k| 0.5 * lo[k] + 0.5 * hi[k]);
-    let volume = (0..nf)
-        .collect::<Vec<_>>()
-        .par_chunks(4096)
-        .map(|chunk| {
-            let mut s = Sum::new();
-            for &f in chunk {
-                if fraction[f] != 0.0 {
-                    let [a, b, c] = mesh.triangle(f);
-                    let (a, b, c) = (sub(&a, &o), sub(&b, &o), sub(&c, &o));
-                    let v = dot(&a, &cross(&b, &c));
-                    s.add(if fraction[f] == 1.0 { v } else { v * fraction[f] });
-                }
+/// The bounding box of `points`.
+fn bounding_box(points: &[[f64; 3]]) -> crate::geometry::Aabb {
+    points
+        .par_chunks(8192)
+        .map(|c| {
+            let mut b = crate::geometry::Aabb::EMPTY;
+            for p in c {
+                b.grow(p);
             }
-            s
+            b
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .fold(Sum::new(), |mut a, b| {
-            a.merge(b);
-            a
-        });
-    Ok(SolidVolume::Value(volume.value() / 6.0))
+        .reduce(|| crate::geometry::Aabb::EMPTY, |a, b| a.merge(&b))
 }
 
 #[cfg(test)]

@@ -77,13 +77,16 @@ pub fn crossing(
 }
 
 impl<'a> Winding<'a> {
-    /// The winding numbers of `mesh` (closed; `bvh` built over its faces), skipping
-    /// the faces whose `solid` flag is false (zero area).
-    pub fn new(mesh: &'a TriMesh, bvh: &'a Bvh, solid: &'a [bool]) -> Winding<'a> {
-        let mut outside = Aabb::EMPTY;
-        for p in &mesh.positions {
-            outside.grow(p);
-        }
+    /// The winding numbers of `mesh` (closed; `bvh` built over its faces; `bounds`
+    /// its vertices' bounding box), skipping the faces whose `solid` flag is false
+    /// (zero area).
+    pub fn new(
+        mesh: &'a TriMesh,
+        bvh: &'a Bvh,
+        solid: &'a [bool],
+        bounds: Aabb,
+    ) -> Winding<'a> {
+        let mut outside = bounds;
         for k in 0..3 {
             outside.min[k] = beyond(outside.min[k], -1.0);
             outside.max[k] = beyond(outside.max[k], 1.0);
@@ -237,10 +240,18 @@ mod tests {
     use super::*;
     use crate::mesh::families;
 
+    fn bounds(mesh: &TriMesh) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for p in &mesh.positions {
+            b.grow(p);
+        }
+        b
+    }
+
     fn winding_of(mesh: &TriMesh, p: [f64; 3]) -> Option<i64> {
         let bvh = Bvh::new(mesh);
         let solid = vec![true; mesh.faces.len()];
-        Winding::new(mesh, &bvh, &solid).at(&p)
+        Winding::new(mesh, &bvh, &solid, bounds(mesh)).at(&p)
     }
 
     #[test]
@@ -291,7 +302,7 @@ mod tests {
         let cube = families::cube();
         let bvh = Bvh::new(&cube);
         let solid = vec![true; cube.faces.len()];
-        let w = Winding::new(&cube, &bvh, &solid);
+        let w = Winding::new(&cube, &bvh, &solid, bounds(&cube));
         for f in 0..cube.faces.len() {
             let [a, b, c] = cube.triangle(f);
             let p: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
