@@ -256,7 +256,9 @@ impl StderrProgress {
         StderrProgress { bar, multi, file_bars: Mutex::new(HashMap::new()), quiet }
     }
 
-    /// One line of totals, unless `--quiet`.
+    /// One line of totals, unless `--quiet`; then, for the inputs whose solid volume
+    /// differs from the signed volume by more than 1e-9 relative (overlaps counted
+    /// twice, inverted pockets subtracted), both side by side.
     pub fn summary(&self, report: &meshfix::report::Report) {
         if self.quiet {
             return;
@@ -268,6 +270,30 @@ impl StderrProgress {
              self-intersections{time}",
             s.files, s.ok, s.failed, s.intersecting, s.embedded
         );
+        const SHOWN: usize = 20;
+        let differ: Vec<(&str, f64, f64)> = report
+            .files
+            .iter()
+            .filter_map(|f| {
+                let i = f.input.as_ref()?;
+                let (signed, solid) = (i.signed_volume?, i.solid_volume?);
+                let scale = signed.abs().max(solid.abs());
+                ((signed - solid).abs() > 1e-9 * scale).then_some((
+                    f.path.as_str(),
+                    signed,
+                    solid,
+                ))
+            })
+            .collect();
+        for (path, signed, solid) in differ.iter().take(SHOWN) {
+            eprintln!("meshfix: {path}: signed volume {signed}, solid volume {solid}");
+        }
+        if differ.len() > SHOWN {
+            eprintln!(
+                "meshfix: … and {} more whose solid and signed volumes differ",
+                differ.len() - SHOWN
+            );
+        }
     }
 }
 

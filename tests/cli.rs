@@ -730,3 +730,23 @@ fn solid_volume_of_coplanar_overlaps_is_null_with_the_reason() {
     assert!(note.contains("coplanar"), "note: {note:?}");
     expected_got!(Some(16.0), s.signed_volume, "signed volume");
 }
+
+/// The summary on standard error shows the signed and the solid volume side by side
+/// where they differ (the overlap of two cubes counted once), and not where they agree.
+#[test]
+fn summary_shows_solid_and_signed_volumes_where_they_differ() {
+    let out = meshfix(&[
+        "check",
+        "fixtures/meshes/interpenetrating_cubes.obj",
+        "fixtures/meshes/cube.obj",
+        "--no-timings",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(
+            "interpenetrating_cubes.obj: signed volume 16, solid volume 13.375"
+        ),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("cube.obj: signed"), "{stderr}");
+}
