@@ -21,6 +21,7 @@ MESHES = os.path.join(ROOT, '..', 'shared', 'meshes')
 PEERS = os.path.join(ROOT, '..', 'shared', 'peers')
 MESHFIX = os.path.join(ROOT, 'target', 'release', 'meshfix')
 TIMING = os.path.join(ROOT, 'target', 'release', 'examples', 'intersect_timing')
+VOLUME_TIMING = os.path.join(ROOT, 'target', 'release', 'examples', 'volume_timing')
 
 
 def med(xs):
@@ -125,10 +126,54 @@ def bench_intersect(runs, names, cgal_max_faces):
             m('bvh_refit'), m('any_prebuilt_bvh')))
 
 
+def volume_refs():
+    """VOLUMES.md's libigl solid volumes by file name (None where libigl failed)."""
+    refs = {}
+    with open(os.path.join(MESHES, 'VOLUMES.md')) as f:
+        for line in f:
+            cells = [c.strip() for c in line.strip().strip('|').split('|')]
+            if len(cells) == 5 and cells[0] not in ('file', '') and not cells[0].startswith('-'):
+                try:
+                    refs[cells[0]] = float(cells[3])
+                except ValueError:
+                    refs[cells[0]] = None
+    return refs
+
+
+def bench_volume(runs, names):
+    print('\n### Solid volume: meshfix against libigl\'s exact self-union (seconds, medians of %d runs)\n' % runs)
+    print('meshfix: `examples/volume_timing` (in-process: the exact test\'s pairs, then the solid volume); '
+          'libigl: `volume_peers.py --methods igl_union` (in-process `mesh_boolean(V, F, [], [], "union")` '
+          'and the volume of the result). Ratios are libigl / meshfix (pairs + volume).\n')
+    print('| mesh | faces | pairs | meshfix pairs | meshfix solid volume | meshfix total | libigl self-union | libigl / meshfix | meshfix solid volume (or note) | libigl | relative difference |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|')
+    refs = volume_refs()
+    for name in names:
+        path = os.path.join(MESHES, name)
+        ours, igl = [], []
+        for _ in range(runs):
+            ours.append(run_json([VOLUME_TIMING, path, '3']))
+            r = run_json([sys.executable, os.path.join(PEERS, 'volume_peers.py'), path, '--methods', 'igl_union'])
+            igl.append(r['methods']['igl_union'])
+        m = lambda k: med([o['median_s'][k] for o in ours])
+        total = med([o['median_s']['pairs'] + o['median_s']['solid_volume'] for o in ours])
+        ok = [x for x in igl if 'volume' in x]
+        t_igl = med([x['seconds'] for x in ok]) if ok else None
+        v_igl = ok[0]['volume'] if ok else refs.get(name)
+        v = ours[0]['solid_volume']
+        shown = ('%.17g' % v) if v is not None else (ours[0].get('note') or '—')
+        diff = ('%.1e' % (abs(v - v_igl) / abs(v_igl))) if (v is not None and v_igl) else '—'
+        print('| %s | %d | %d | %.4f | %.4f | %.4f | %s | %s | %s | %s | %s |' % (
+            name, ours[0]['faces'], ours[0]['pairs'], m('pairs'), m('solid_volume'), total,
+            '—' if t_igl is None else '%.3f' % t_igl,
+            '—' if t_igl is None else '%.0f×' % (t_igl / total),
+            shown, '—' if v_igl is None else '%.17g' % v_igl, diff))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--runs', type=int, default=5)
-    ap.add_argument('--only', choices=['load', 'intersect', 'flow'])
+    ap.add_argument('--only', choices=['load', 'intersect', 'flow', 'volume'])
     ap.add_argument('--quick', action='store_true', help='fewer meshes')
     a = ap.parse_args()
     print('meshfix benchmarks, %s, %d cores; runs=%d' % (time.strftime('%Y-%m-%d'), os.cpu_count(), a.runs))
@@ -142,6 +187,14 @@ def main():
         names = ['c3d_igea.ply', 'vhacd_crank.off'] if a.quick else [
             'c3d_igea.ply', 'derived_igea_loop1.ply', 'vhacd_crank.off', 'vhacd_mannequin-devil.off', 'igltut_cow.off']
         bench_intersect(a.runs, names, cgal_max_faces=300000)
+    if a.only in (None, 'volume'):
+        names = ['c3d_igea.ply', 'vhacd_mannequin-devil.off'] if a.quick else [
+            'c3d_igea.ply', 'vhacd_mannequin-devil.off', 'vhacd_crank.off', 'vhacd_drum.off',
+            'vhacd_polygirl.off', 'vhacd_venus-original.off', 'vhacd_fish.off', 'vhacd_cow1.off',
+            'igltut_cow.off', 'vhacd_block.off', 'vhacd_camel.off', 'vhacd_cup.off', 'vhacd_sword.off',
+            'thingi10k_37621.stl', 'thingi10k_37863.stl', 'thingi10k_679615.stl', 'thingi10k_68246.stl',
+            'thingi10k_93068.stl']
+        bench_volume(a.runs, names)
 
 
 if __name__ == '__main__':
