@@ -17,7 +17,9 @@
 
 use crate::geometry::{cross, dot, sub};
 use crate::mesh::TriMesh;
-use crate::predicates::{orient3d, orient3d_perturbed, Orientation};
+use crate::predicates::{
+    orient2d, orient3d, orient3d_perturbed, project, Axis, Orientation,
+};
 
 /// How face `g` crosses face `f`, seen from `f`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,12 +49,18 @@ pub enum Cut {
         /// +1 when `f1` is in front of `g`.
         sigma: i8,
     },
+    /// `g` crosses `f` only along one of `f`'s own edges (a coplanar pair, in the
+    /// perturbed limit): no piece of `f` has positive area on the other side, but the
+    /// winding number in front of `f` differs in a strip along that edge, so `f`'s label
+    /// must not be carried across its edges.
+    Boundary,
 }
 
-/// Why a pair cannot be cut transversally.
+/// Why a pair cannot be cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NotTransversal {
-    /// The two faces are coplanar (overlapping).
+    /// The two faces are coplanar and share a vertex that the perturbation moves first,
+    /// or share an edge (not handled yet).
     Coplanar,
     /// A vertex of one lies in the other's plane without being shared.
     Touching,
@@ -73,9 +81,8 @@ pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal
     let (pf, pg) = (mesh.triangle(f as usize), mesh.triangle(g as usize));
     let shared_f: [bool; 3] = std::array::from_fn(|i| tg.contains(&tf[i]));
     let shared_g: [bool; 3] = std::array::from_fn(|j| tf.contains(&tg[j]));
-    if (0..3).all(|j| orient3d(&pf[0], &pf[1], &pf[2], &pg[j]) == Orientation::Zero) {
-        return Err(NotTransversal::Coplanar);
-    }
+    let coplanar =
+        (0..3).all(|j| orient3d(&pf[0], &pf[1], &pf[2], &pg[j]) == Orientation::Zero);
     let side = |plane: &[[f64; 3]; 3], ids: &[u32; 3], p: &[f64; 3], id: u32| {
         orient3d_perturbed(
             [&plane[0], &plane[1], &plane[2], p],
@@ -83,6 +90,9 @@ pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal
         )
     };
     let sf: [Orientation; 3] = std::array::from_fn(|i| side(&pg, &tg, &pf[i], tf[i]));
+    if coplanar {
+        return coplanar_cut(mesh, f, g, &sf, &shared_f);
+    }
     let sg: [Orientation; 3] = std::array::from_fn(|j| side(&pf, &tf, &pg[j], tg[j]));
     let corner = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
     // λ of the corners (f0's is taken from the edge the point lies on).
@@ -163,6 +173,132 @@ pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal
     }
     let sigma = if sf[0] == Orientation::Positive { 1 } else { -1 };
     Ok(Some(Cut::Chord { p: lo.1, q: hi.1, lp: lo.2, lq: hi.2, sigma }))
+}
+
+/// [`cut`] for coplanar faces `f` and `g` (`sf`: the perturbed sides of `f`'s
+/// vertices of `g`'s plane; `shared_f`: which of them `g` has).
+///
+/// In the perturbed mesh every vertex of the common plane `Π` is lifted off it by an
+/// infinitesimal height, the vertex of least index by far the most
+/// ([`orient3d_perturbed`]'s order: one leading axis for all of `Π`'s vertices). Let
+/// `u1` be the least-index vertex of the two faces, `A` its face and `B` the other.
+/// Over their overlap the height of `B` above `A` has the sign of `u1`'s lift (`u1`'s
+/// barycentric coordinate is positive inside both faces), except along `A`'s edge `E`
+/// opposite `u1`, where that coordinate vanishes and the next vertex `u2` decides. So
+/// the faces cross only in a strip along `E`, and do so exactly when `u2`'s lift
+/// pulls the other way, that is when `u2` belongs to `B` (unless `E` lies on `B`'s
+/// edge opposite `u2`, where `u2`'s coordinate vanishes too and the next one decides).
+/// In the limit the crossing is `E ∩ B`: a chord of `B`, and for `A` an edge of its own
+/// ([`Cut::Boundary`]). Faces sharing `u1`, or sharing an edge, are not handled yet.
+fn coplanar_cut(
+    mesh: &TriMesh,
+    f: u32,
+    g: u32,
+    sf: &[Orientation; 3],
+    shared_f: &[bool; 3],
+) -> Result<Option<Cut>, NotTransversal> {
+    let (tf, tg) = (mesh.faces[f as usize], mesh.faces[g as usize]);
+    if shared_f.iter().filter(|&&s| s).count() > 1 {
+        return Err(NotTransversal::Coplanar);
+    }
+    let mut ids: Vec<u32> = tf.iter().chain(tg.iter()).copied().collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let (in_f, in_g) = (|v: u32| tf.contains(&v), |v: u32| tg.contains(&v));
+    let u1 = ids[0];
+    if in_f(u1) && in_g(u1) {
+        return Err(NotTransversal::Coplanar);
+    }
+    let (a, b) = if in_f(u1) { (tf, tg) } else { (tg, tf) };
+    let k = a.iter().position(|&v| v == u1).expect("u1 is in its face");
+    let e = [a[(k + 1) % 3], a[(k + 2) % 3]];
+    let pos = |v: u32| mesh.positions[v as usize];
+    let plane = mesh.triangle(f as usize);
+    let n = cross(&sub(&plane[1], &plane[0]), &sub(&plane[2], &plane[0]));
+    let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2);
+    let axis = [Axis::X, Axis::Y, Axis::Z][drop];
+    let p2 = |v: u32| project(&pos(v), axis);
+    let mut crossing = None;
+    for &v in &ids[1..] {
+        match (a.contains(&v), b.contains(&v)) {
+            (true, true) => return Err(NotTransversal::Coplanar),
+            (true, false) => {
+                crossing = Some(false);
+                break;
+            }
+            (false, true) => {
+                let j = b.iter().position(|&w| w == v).expect("v is in B");
+                let (b1, b2) = (p2(b[(j + 1) % 3]), p2(b[(j + 2) % 3]));
+                let on_edge = orient2d(&b1, &b2, &p2(e[0])) == Orientation::Zero
+                    && orient2d(&b1, &b2, &p2(e[1])) == Orientation::Zero;
+                if !on_edge {
+                    crossing = Some(true);
+                    break;
+                }
+            }
+            (false, false) => unreachable!("ids are the two faces' vertices"),
+        }
+    }
+    if crossing != Some(true) {
+        return Ok(None);
+    }
+    if a == tf {
+        return Ok(Some(Cut::Boundary));
+    }
+    // f is B: clip E to f in the projection (float: the ends only move by rounding).
+    let (e0, e1) = (p2(e[0]), p2(e[1]));
+    let t = [p2(tf[0]), p2(tf[1]), p2(tf[2])];
+    let orientation = orient2d(&t[0], &t[1], &t[2]);
+    let sign = if orientation == Orientation::Positive { 1.0 } else { -1.0 };
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for i in 0..3 {
+        let (p, q) = (t[i], t[(i + 1) % 3]);
+        // Inside is left of p→q (for a counter-clockwise projection).
+        let side = |x: &[f64; 2]| {
+            sign * ((q[0] - p[0]) * (x[1] - p[1]) - (q[1] - p[1]) * (x[0] - p[0]))
+        };
+        let (s0, s1) = (side(&e0), side(&e1));
+        if s0 < 0.0 && s1 < 0.0 {
+            return Ok(None);
+        }
+        if s0 < 0.0 || s1 < 0.0 {
+            let at = s0 / (s0 - s1);
+            if s0 < 0.0 {
+                lo = lo.max(at);
+            } else {
+                hi = hi.min(at);
+            }
+        }
+    }
+    if !(lo < hi) {
+        return Ok(None);
+    }
+    let corner = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    let corner_lambda = [f64::NAN, 0.0, 1.0];
+    let to_beta = Beta::new(&mesh.triangle(f as usize));
+    let end = |t: f64, at: u32| -> ([f64; 2], f64) {
+        if let Some(c) = tf.iter().position(|&v| v == at).filter(|_| t == 0.0 || t == 1.0)
+        {
+            return (corner[c], corner_lambda[c]);
+        }
+        let (x0, x1) = (pos(e[0]), pos(e[1]));
+        let x: [f64; 3] = std::array::from_fn(|k| x0[k] + t * (x1[k] - x0[k]));
+        let beta = to_beta.of(&x);
+        (beta, lambda_of(&beta))
+    };
+    let (p, lp) = end(lo, if lo == 0.0 { e[0] } else { u32::MAX });
+    let (q, lq) = end(hi, if hi == 1.0 { e[1] } else { u32::MAX });
+    if shared_f[0] {
+        // E runs from f0 (the vertex f shares with A): a spoke.
+        let (other, l) = if p == corner[0] { (q, lq) } else { (p, lp) };
+        if other == corner[0] {
+            return Ok(None);
+        }
+        let sigma = if sf[1] == Orientation::Positive { 1 } else { -1 };
+        return Ok(Some(Cut::Spoke { lambda: l, sigma }));
+    }
+    let sigma = if sf[0] == Orientation::Positive { 1 } else { -1 };
+    Ok(Some(Cut::Chord { p, q, lp, lq, sigma }))
 }
 
 /// `λ = β2 / (β1 + β2)` of a β point other than `f0` (0 at `f0`).

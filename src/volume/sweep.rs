@@ -117,6 +117,7 @@ pub fn sweep(cuts: &[Cut]) -> Pieces {
                 }
             }
             Cut::Spoke { lambda, sigma } => spokes.push((lambda, sigma as i64)),
+            Cut::Boundary => {}
         }
     }
     spokes.sort_by(|a, b| a.0.total_cmp(&b.0));
