@@ -608,12 +608,29 @@ def build_meshes():
               "a cube with an inverted cube inside it (a cavity): signed and solid 26",
               area=60, signed=26, solid=26, bbox=((0, 0, 0), (3, 3, 3)), intersecting=False)
     # [0,2]^3 and [1,3]x[0,2]x[0,2]: faces on y = 0, y = 2, z = 0, z = 2 overlap
-    # coplanar; the union is 12. solid_volume is left out: coplanar overlaps are not
-    # handled yet (meshfix reports null with a note; tests/cli.rs checks that).
+    # coplanar (no shared vertex); the union is 12.
     two_boxes("coplanar_boxes.off", [(2, (0, 0, 0), False), (2, (1, 0, 0), False)],
               "cubes [0,2]^3 and [1,3]x[0,2]x[0,2]: four pairs of coplanar faces overlap",
-              "two cubes overlapping with coplanar faces (union volume 12)",
-              area=48, signed=16, solid="omit", bbox=((0, 0, 0), (3, 2, 2)), intersecting=True)
+              "two cubes overlapping with coplanar faces: signed 16, solid (union) 12",
+              area=48, signed=16, solid=12, bbox=((0, 0, 0), (3, 2, 2)), intersecting=True)
+    # [0,2]^3 and [0,1]^2 x [0,3]: three coplanar contacts that share the corner vertex
+    # (0,0,0) after welding. The union is 9; solid_volume is left out: coplanar faces
+    # sharing the vertex the perturbation moves first are not handled yet (null with a
+    # note; tests/cli.rs checks that).
+    data, nv, nt = box_off([(2, (0, 0, 0), False), (1, (0, 0, 0), False)],
+                           "cubes [0,2]^3 and [0,1]^2 x [0,3] (stretched below), sharing a corner")
+    # The second cube is the unit cube stretched to height 3: rewrite its top z.
+    text = data.decode("ascii").splitlines()
+    for i in range(3 + 12, 3 + 16):
+        x, y, z = text[i].split()
+        text[i] = " ".join([x, y, fmt(3.0) if float(z) == 1.0 else z])
+    data = ("\n".join(text) + "\n").encode("ascii")
+    add_mesh("shared_corner_boxes.off", data,
+             stats("two cubes overlapping with coplanar faces that share a corner vertex: "
+                   "signed 11, solid (union) 9",
+                   file_vertices=16, duplicate_vertices=1, vertices=15, faces=24, edges=36,
+                   components=2, non_manifold_vertices=1, area=24 + 14, signed_volume=11,
+                   bbox=((0, 0, 0), (2, 2, 3)), self_intersecting=True))
 
     # dented_box.off / dented_box_dirty.obj: what `flow --until-embedded` repairs -------
     # The box [0,2]^3 with its top face fanned around a centre vertex, and that vertex

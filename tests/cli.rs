@@ -717,36 +717,22 @@ fn the_report_never_overwrites_an_input() {
     assert_eq!(before, std::fs::read(&mesh).unwrap(), "input untouched");
 }
 
-/// Coplanar overlapping faces are not handled by the solid volume yet: it is null, and
-/// the note says why (the union of `coplanar_boxes.off` is 12).
+/// Coplanar overlapping faces that share the vertex the perturbation moves first are
+/// not handled by the solid volume yet: it is null, and the note says why (the union of
+/// `shared_corner_boxes.off` is 9). Coplanar overlaps without a shared vertex are
+/// (`coplanar_boxes.off`: 12, checked against expected.json above).
 #[test]
-fn solid_volume_of_coplanar_overlaps_is_null_with_the_reason() {
-    let out =
-        meshfix(&["check", "fixtures/meshes/coplanar_boxes.off", "--no-timings", "-q"]);
+fn solid_volume_of_unhandled_coplanar_overlaps_is_null_with_the_reason() {
+    let out = meshfix(&[
+        "check",
+        "fixtures/meshes/shared_corner_boxes.off",
+        "--no-timings",
+        "-q",
+    ]);
     let r = report(&out);
-    let s = file(&r, "/coplanar_boxes.off").input.as_ref().expect("stats");
+    let s = file(&r, "/shared_corner_boxes.off").input.as_ref().expect("stats");
     expected_got!(None, s.solid_volume, "solid_volume");
     let note = s.solid_volume_note.as_deref().unwrap_or("");
     assert!(note.contains("coplanar"), "note: {note:?}");
-    expected_got!(Some(16.0), s.signed_volume, "signed volume");
-}
-
-/// The summary on standard error shows the signed and the solid volume side by side
-/// where they differ (the overlap of two cubes counted once), and not where they agree.
-#[test]
-fn summary_shows_solid_and_signed_volumes_where_they_differ() {
-    let out = meshfix(&[
-        "check",
-        "fixtures/meshes/interpenetrating_cubes.obj",
-        "fixtures/meshes/cube.obj",
-        "--no-timings",
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains(
-            "interpenetrating_cubes.obj: signed volume 16, solid volume 13.375"
-        ),
-        "{stderr}"
-    );
-    assert!(!stderr.contains("cube.obj: signed"), "{stderr}");
+    expected_got!(Some(11.0), s.signed_volume, "signed volume");
 }

@@ -198,8 +198,12 @@ fn coplanar_cut(
     shared_f: &[bool; 3],
 ) -> Result<Option<Cut>, NotTransversal> {
     let (tf, tg) = (mesh.faces[f as usize], mesh.faces[g as usize]);
-    if shared_f.iter().filter(|&&s| s).count() > 1 {
-        return Err(NotTransversal::Coplanar);
+    let shared = shared_f.iter().filter(|&&s| s).count();
+    if shared >= 2 {
+        // Folded onto each other across a shared edge (three shared: duplicates, which
+        // the caller settles first): the shared vertices lift both faces alike, so in
+        // the limit they meet only along the shared edge, which is no crossing.
+        return Ok(None);
     }
     let mut ids: Vec<u32> = tf.iter().chain(tg.iter()).copied().collect();
     ids.sort_unstable();
@@ -207,6 +211,9 @@ fn coplanar_cut(
     let (in_f, in_g) = (|v: u32| tf.contains(&v), |v: u32| tg.contains(&v));
     let u1 = ids[0];
     if in_f(u1) && in_g(u1) {
+        // Both lift u1 alike: the leading term is the difference of its barycentric
+        // coordinates in the two faces, whose sign varies over the overlap. Not handled
+        // yet.
         return Err(NotTransversal::Coplanar);
     }
     let (a, b) = if in_f(u1) { (tf, tg) } else { (tg, tf) };
@@ -221,7 +228,19 @@ fn coplanar_cut(
     let mut crossing = None;
     for &v in &ids[1..] {
         match (a.contains(&v), b.contains(&v)) {
-            (true, true) => return Err(NotTransversal::Coplanar),
+            (true, true) => {
+                // The shared vertex w (an end of E): its term φ_B(w) − φ_A(w) is 0 at w
+                // and linear along E, with slope φ_B(w) at E's other end a' (a vertex
+                // of A): positive when a' is on w's side of B's edge opposite w.
+                let j = b.iter().position(|&x| x == v).expect("v is in B");
+                let (b1, b2) = (p2(b[(j + 1) % 3]), p2(b[(j + 2) % 3]));
+                let far = if e[0] == v { e[1] } else { e[0] };
+                let s_far = orient2d(&b1, &b2, &p2(far));
+                if s_far != Orientation::Zero {
+                    crossing = Some(s_far == orient2d(&b1, &b2, &p2(v)));
+                    break;
+                }
+            }
             (true, false) => {
                 crossing = Some(false);
                 break;

@@ -104,13 +104,23 @@ pub fn solid_volume(
         ));
     }
     let nf = mesh.faces.len();
-    let solid: Vec<bool> = (0..nf)
+    let mut solid: Vec<bool> = (0..nf)
         .into_par_iter()
         .map(|f| {
             let [a, b, c] = mesh.triangle(f);
             projected_orientations(&a, &b, &c).iter().any(|&o| o != Orientation::Zero)
         })
         .collect();
+    // Faces on the same three vertices coincide in every perturbation too: a copy in
+    // the opposite orientation cancels one (crossing both changes nothing), so of each
+    // set only the net orientation is kept, as one face; a net of two or more (a
+    // doubled layer, across which the winding number jumps by 2) is not handled yet.
+    if let Err(n) = keep_net_orientation(mesh, connectivity, &mut solid) {
+        return Ok(SolidVolume::Undefined(format!(
+            "not yet supported: {n} sets of faces repeated with the same orientation \
+             (a doubled layer)"
+        )));
+    }
 
     // Every pair between faces of non-zero area cuts both faces.
     let cuts: Vec<Result<[Option<Cut>; 2], NotTransversal>> = pairs
@@ -332,6 +342,58 @@ fn whole_groups(
             id[r]
         })
         .collect()
+}
+
+/// Clears `solid` for the faces of every set of faces on the same three vertices
+/// except one face of the net orientation (none when the orientations cancel); `Err`
+/// with the number of sets whose net orientation counts two or more.
+fn keep_net_orientation(
+    mesh: &TriMesh,
+    connectivity: &Connectivity,
+    solid: &mut [bool],
+) -> Result<(), usize> {
+    if connectivity.duplicate_faces.is_empty() {
+        return Ok(());
+    }
+    let key = |f: u32| {
+        let mut k = mesh.faces[f as usize];
+        k.sort_unstable();
+        k
+    };
+    let mut sets: std::collections::HashMap<[u32; 3], Vec<u32>> =
+        connectivity.duplicate_faces.iter().map(|&f| (key(f), Vec::new())).collect();
+    for f in 0..mesh.faces.len() as u32 {
+        if let Some(members) = sets.get_mut(&key(f)) {
+            members.push(f);
+        }
+    }
+    let mut doubled = 0;
+    let mut sets: Vec<Vec<u32>> = sets.into_values().collect();
+    sets.sort_unstable();
+    for members in sets {
+        let first = mesh.faces[members[0] as usize];
+        // Same orientation: a rotation of the first face's corners.
+        let same = |f: u32| {
+            let t = mesh.faces[f as usize];
+            (0..3).any(|r| (0..3).all(|i| t[(i + r) % 3] == first[i]))
+        };
+        let net: i64 = members.iter().map(|&f| if same(f) { 1 } else { -1 }).sum();
+        if net.abs() >= 2 {
+            doubled += 1;
+            continue;
+        }
+        let keep = members.iter().copied().find(|&f| (net > 0) == same(f) && net != 0);
+        for &f in &members {
+            if Some(f) != keep {
+                solid[f as usize] = false;
+            }
+        }
+    }
+    if doubled > 0 {
+        Err(doubled)
+    } else {
+        Ok(())
+    }
 }
 
 /// The bounding box of `points`.

@@ -20,7 +20,7 @@
 use crate::geometry::Aabb;
 use crate::intersect::Bvh;
 use crate::mesh::TriMesh;
-use crate::predicates::{orient3d, Orientation};
+use crate::predicates::{orient2d_projected, orient3d, Axis, Orientation};
 
 /// Exact winding numbers of one closed mesh.
 pub struct Winding<'a> {
@@ -184,20 +184,61 @@ impl<'a> Winding<'a> {
         }
         let mut query = Aabb { min: back, max: back };
         query.grow(&front);
-        // Any other face touching the tiny segment makes the point ambiguous.
+        // Another face touching the tiny segment makes the point ambiguous, unless it is
+        // coplanar with f and the segment passes strictly inside it: then the mesh's
+        // perturbation puts it above or below f there, and if above, the way down
+        // from p⁺ to f's front crosses it.
         let mut clear = true;
+        let mut above = 0i64;
         self.bvh.for_each_overlapping(&query, |g| {
-            if clear && g != f && self.solid[g as usize] {
-                let [a, b, c] = self.mesh.triangle(g as usize);
-                if touches(&a, &b, &c, &back, &front) {
-                    clear = false;
-                }
+            if !clear || g == f || !self.solid[g as usize] {
+                return;
+            }
+            let [ga, gb, gc] = self.mesh.triangle(g as usize);
+            if !touches(&ga, &gb, &gc, &back, &front) {
+                return;
+            }
+            let coplanar =
+                [ga, gb, gc].iter().all(|x| orient3d(&a, &b, &c, x) == Orientation::Zero);
+            match (coplanar, crossing(&ga, &gb, &gc, &back, &front)) {
+                (true, Crossing::Proper(s)) => match self.above(f, g) {
+                    Some(true) => above += s,
+                    Some(false) => {}
+                    None => clear = false,
+                },
+                _ => clear = false,
             }
         });
         if !clear {
             return None;
         }
-        self.at(&front)
+        self.at(&front).map(|w| w + above)
+    }
+
+    /// Whether the coplanar face `g` lies above `f` (towards `f`'s front) where they
+    /// overlap, in the mesh's symbolic perturbation ([`orient3d_perturbed`]), or `None`
+    /// when that is not constant over the overlap (they share their least-index vertex)
+    /// or they coincide (same vertices: neither, they move together).
+    ///
+    /// Every vertex of the common plane is lifted along the plane's normal by an
+    /// infinitesimal that is larger the smaller its index; inside the overlap the
+    /// barycentric coordinate of the least-index vertex `u1` is positive in its face, so
+    /// `u1`'s lift decides: `g` is above when `u1` is `g`'s and lifts towards `f`'s
+    /// front, or is `f`'s and lifts away from it. The lift's direction is the sign of
+    /// `f`'s normal on the first axis in the perturbation's order (z, y, x) along
+    /// which it is non-zero.
+    fn above(&self, f: u32, g: u32) -> Option<bool> {
+        let (tf, tg) = (self.mesh.faces[f as usize], self.mesh.faces[g as usize]);
+        let u1 = *tf.iter().chain(tg.iter()).min()?;
+        let (in_f, in_g) = (tf.contains(&u1), tg.contains(&u1));
+        let [a, b, c] = self.mesh.triangle(f as usize);
+        let lift = [Axis::Z, Axis::Y, Axis::X]
+            .into_iter()
+            .map(|axis| orient2d_projected(&a, &b, &c, axis))
+            .find(|&o| o != Orientation::Zero)?;
+        // A shared u1 lifts both alike: the sign then varies over the overlap (such
+        // pairs are refused by the cut, see `cut::coplanar_cut`).
+        (in_f != in_g).then_some(in_g == (lift == Orientation::Positive))
     }
 }
 
