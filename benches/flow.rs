@@ -76,7 +76,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| stiffness_matrix(&u, &mesh.faces, &pattern, Laplacian::Mollified))
         });
         g.bench_function("setup/symbolic", |b| {
-            b.iter(|| Solver::new(&pattern, SolverKind::Pcg).expect("symbolic"))
+            b.iter(|| Solver::new(&pattern, &u, SolverKind::Pcg).expect("symbolic"))
         });
         let l0 = stiffness_matrix(&u, &mesh.faces, &pattern, Laplacian::Mollified);
         for (kind, label) in [
@@ -84,7 +84,7 @@ fn bench(c: &mut Criterion) {
             (SolverKind::Pcg, "step/pcg"),
             (SolverKind::PcgF32, "step/pcg_f32"),
         ] {
-            let mut solver = Solver::new(&pattern, kind).expect("symbolic");
+            let mut solver = Solver::new(&pattern, &u, kind).expect("symbolic");
             let mut state = (u.clone(), None);
             // The first step factorizes for both.
             step(&mut solver, &l0, &mesh.faces, &mut state, 1e-3);

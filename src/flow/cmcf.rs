@@ -287,7 +287,7 @@ impl Context<'_> {
             return run;
         }
         let kind = if p.method == Method::Mcf { SolverKind::Refactor } else { p.solver };
-        let mut solver = match Solver::new(self.pattern, kind) {
+        let mut solver = match Solver::new(self.pattern, &u, kind) {
             Ok(s) => s,
             Err(_) => {
                 run.stop_reason = StopReason::NumericalFailure;

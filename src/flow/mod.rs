@@ -43,6 +43,7 @@ pub mod cmcf;
 pub mod components;
 pub mod mass;
 pub mod normalize;
+pub mod ordering;
 pub mod pattern;
 pub mod solve;
 pub mod stiffness;

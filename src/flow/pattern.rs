@@ -121,6 +121,21 @@ impl SparseSym {
             .collect()
     }
 
+    /// `y = self · x` into `y` (as [`SparseSym::mul`], without allocating).
+    pub fn mul_into(&self, x: &[[f64; 3]], y: &mut [[f64; 3]]) {
+        let p = &self.pattern;
+        y.par_iter_mut().with_min_len(4096).enumerate().for_each(|(i, yi)| {
+            let mut s = [0.0; 3];
+            for k in p.row_ptr[i]..p.row_ptr[i + 1] {
+                let (a, xj) = (self.values[k], &x[p.cols[k] as usize]);
+                for c in 0..3 {
+                    s[c] += a * xj[c];
+                }
+            }
+            *yi = s;
+        });
+    }
+
     /// Whether every stored value is finite.
     pub fn is_finite(&self) -> bool {
         self.values.iter().all(|v| v.is_finite())

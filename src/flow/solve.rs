@@ -1,10 +1,14 @@
 //! Solving `A X = B` for `A = M − h·L` (`#V×#V`, symmetric positive definite when `M`
 //! is positive and `L` negative semi-definite) and three right-hand sides (`#V×3`).
 //!
-//! faer's sparse Cholesky (`LLᵀ`): the symbolic analysis (AMD ordering, elimination
-//! tree, supernodes) is done once per mesh, since `A`'s pattern is the mesh's vertex
-//! adjacency; solves run with `Par::Seq` (DESIGN.md "Architecture": faer's parallel
-//! solve measured 15–20× slower here). In cMCF `A_t` changes only on its diagonal from
+//! faer's sparse Cholesky (`LLᵀ`): the symbolic analysis (fill-reducing ordering,
+//! elimination tree, supernodes) is done once per mesh, since `A`'s pattern is the
+//! mesh's vertex adjacency. The ordering is faer's AMD below [`ND_FROM`] vertices and
+//! the geometric nested dissection of [`nested_dissection`] from there on. Solves run
+//! with `Par::Seq` (DESIGN.md "Architecture": faer's parallel solve measured 15–20×
+//! slower here), and so do factorizations: `Par::rayon(2)` gave bitwise the same venus
+//! factor but no speed-up (faer parallelizes only inside supernodes, which are small
+//! here). In cMCF `A_t` changes only on its diagonal from
 //! step to step, so two strategies ([`SolverKind`]):
 //!
 //! * `refactor`: a numeric factorization of `A_t` every step, then two triangular
@@ -22,6 +26,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymmetricOrdering,
@@ -30,7 +35,16 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, Par, Side};
 use serde::Serialize;
 
+use super::ordering::nested_dissection;
 use super::pattern::{Pattern, SparseSym};
+
+/// From this many vertices on, the factor's ordering is [`nested_dissection`] instead
+/// of faer's AMD. Measured (factor entries; numeric f64 factorization; ordering and
+/// symbolic analysis, `examples/solver_lab.rs`): loop1, 537 k vertices: 44.8 M against
+/// 51.1 M entries, 0.96 s against 1.47 s, 0.52 s against 1.07 s; igea, 134 k: 9.7 M
+/// against 9.4 M, 0.174 s against 0.190 s, 0.12 s against 0.27 s; venus, 50 k: 3.2 M
+/// against 2.3 M, 52 ms against 40 ms (AMD is better below about 100 k vertices).
+pub const ND_FROM: usize = 100_000;
 
 /// How [`Solver::solve`] solves each step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -140,13 +154,31 @@ pub struct Solver {
     refresh: bool,
     /// Scratch of the numeric factorization and of the solves.
     scratch: MemBuffer,
+    /// The right-hand sides of the triangular solves (column-major), reused.
+    buf64: Mat<f64>,
+    buf32: Mat<f32>,
     /// Counters.
     pub stats: SolverStats,
 }
 
 impl Solver {
-    /// The symbolic analysis of `pattern`.
-    pub fn new(pattern: &Arc<Pattern>, kind: SolverKind) -> Result<Solver, SolveError> {
+    /// The symbolic analysis of `pattern`, whose vertices are at `positions` (for the
+    /// fill-reducing ordering).
+    pub fn new(
+        pattern: &Arc<Pattern>,
+        positions: &[[f64; 3]],
+        kind: SolverKind,
+    ) -> Result<Solver, SolveError> {
+        Solver::with_ordering(pattern, positions, kind, pattern.n() >= ND_FROM)
+    }
+
+    /// As [`Solver::new`], ordered by nested dissection if `nd`, else by AMD.
+    fn with_ordering(
+        pattern: &Arc<Pattern>,
+        positions: &[[f64; 3]],
+        kind: SolverKind,
+        nd: bool,
+    ) -> Result<Solver, SolveError> {
         let t = Instant::now();
         let n = pattern.n();
         let mut upper_col_ptr = Vec::with_capacity(n + 1);
@@ -162,10 +194,28 @@ impl Solver {
         }
         let sym =
             SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
+        let (fwd, inv) = if nd {
+            let fwd: Vec<usize> =
+                nested_dissection(positions, &pattern.row_ptr, &pattern.cols)
+                    .into_iter()
+                    .map(|v| v as usize)
+                    .collect();
+            let mut inv = vec![0; n];
+            for (k, &v) in fwd.iter().enumerate() {
+                inv[v] = k;
+            }
+            (fwd, inv)
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        let ordering = match nd {
+            true => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
+            false => SymmetricOrdering::Amd,
+        };
         let symbolic = factorize_symbolic_cholesky(
             sym,
             Side::Upper,
-            SymmetricOrdering::Amd,
+            ordering,
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
@@ -207,6 +257,8 @@ impl Solver {
             stale: true,
             refresh: false,
             scratch,
+            buf64: Mat::new(),
+            buf32: Mat::new(),
             stats,
         })
     }
@@ -314,28 +366,54 @@ impl Solver {
         }
     }
 
-    /// `rhs ← F⁻¹ rhs` with the current factor `F`.
-    fn apply_factor(&mut self, rhs: &mut Mat<f64>) {
+    /// `z ← F⁻¹ r` with the current factor `F`, through the reused column-major
+    /// buffer of the factor's precision (a fresh `#V×3` matrix per application cost
+    /// loop1 page faults and strided copies worth ≈ a fifth of a step).
+    fn apply_factor(&mut self, r: &[[f64; 3]], z: &mut [[f64; 3]]) {
+        let n = r.len();
         if self.single {
-            let mut r32 =
-                Mat::from_fn(rhs.nrows(), rhs.ncols(), |i, j| rhs[(i, j)] as f32);
+            if self.buf32.nrows() != n {
+                self.buf32 = Mat::zeros(n, 3);
+            }
+            for c in 0..3 {
+                for (d, s) in self.buf32.col_as_slice_mut(c).iter_mut().zip(r) {
+                    *d = s[c] as f32;
+                }
+            }
             let llt = LltRef::new(&self.symbolic, &self.factor32);
             llt.solve_in_place_with_conj(
                 Conj::No,
-                r32.as_mut(),
+                self.buf32.as_mut(),
                 Par::Seq,
                 MemStack::new(&mut self.scratch),
             );
-            *rhs = Mat::from_fn(rhs.nrows(), rhs.ncols(), |i, j| f64::from(r32[(i, j)]));
+            for c in 0..3 {
+                for (d, s) in z.iter_mut().zip(self.buf32.col_as_slice(c)) {
+                    d[c] = f64::from(*s);
+                }
+            }
             return;
+        }
+        if self.buf64.nrows() != n {
+            self.buf64 = Mat::zeros(n, 3);
+        }
+        for c in 0..3 {
+            for (d, s) in self.buf64.col_as_slice_mut(c).iter_mut().zip(r) {
+                *d = s[c];
+            }
         }
         let llt = LltRef::new(&self.symbolic, &self.factor);
         llt.solve_in_place_with_conj(
             Conj::No,
-            rhs.as_mut(),
+            self.buf64.as_mut(),
             Par::Seq,
             MemStack::new(&mut self.scratch),
         );
+        for c in 0..3 {
+            for (d, s) in z.iter_mut().zip(self.buf64.col_as_slice(c)) {
+                d[c] = *s;
+            }
+        }
     }
 
     /// Solves `A X = B` for the `#V×3` `rhs`, starting the conjugate gradient from
@@ -395,9 +473,9 @@ impl Solver {
     }
 
     fn direct(&mut self, rhs: &[[f64; 3]]) -> Vec<[f64; 3]> {
-        let mut b = to_mat(rhs);
-        self.apply_factor(&mut b);
-        from_mat(&b)
+        let mut x = vec![[0.0; 3]; rhs.len()];
+        self.apply_factor(rhs, &mut x);
+        x
     }
 
     /// The preconditioned conjugate gradient on the three columns at once; `None`
@@ -406,23 +484,23 @@ impl Solver {
     fn pcg(&mut self, b: &[[f64; 3]], guess: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
         let n = b.len();
         let mut x = guess.to_vec();
-        let ax = self.a.mul(&x);
+        let mut q = vec![[0.0; 3]; n];
+        self.a.mul_into(&x, &mut q);
         let mut r: Vec<[f64; 3]> =
-            (0..n).map(|i| std::array::from_fn(|c| b[i][c] - ax[i][c])).collect();
+            (0..n).map(|i| std::array::from_fn(|c| b[i][c] - q[i][c])).collect();
         let bnorm = dots(b, b).map(f64::sqrt);
         let mut active: [bool; 3] =
             std::array::from_fn(|c| dots(&r, &r)[c].sqrt() > PCG_TOLERANCE * bnorm[c]);
         if !active.iter().any(|&a| a) {
             return Some(x);
         }
-        let mut zm = to_mat(&r);
-        self.apply_factor(&mut zm);
-        let z = from_mat(&zm);
+        let mut z = vec![[0.0; 3]; n];
+        self.apply_factor(&r, &mut z);
         let mut p = z.clone();
         let mut rz = dots(&r, &z);
         for _ in 0..PCG_MAX_ITERS {
             self.stats.pcg_iterations += 1;
-            let q = self.a.mul(&p);
+            self.a.mul_into(&p, &mut q);
             let pq = dots(&p, &q);
             let alpha: [f64; 3] = std::array::from_fn(|c| {
                 if active[c] && pq[c] > 0.0 {
@@ -431,13 +509,15 @@ impl Solver {
                     0.0
                 }
             });
+            // x += αp and r −= αq, with ‖r‖² summed in index order on the way.
+            let mut rr = [0.0; 3];
             for i in 0..n {
                 for c in 0..3 {
                     x[i][c] += alpha[c] * p[i][c];
                     r[i][c] -= alpha[c] * q[i][c];
+                    rr[c] += r[i][c] * r[i][c];
                 }
             }
-            let rr = dots(&r, &r);
             for c in 0..3 {
                 if !rr[c].is_finite() {
                     return None;
@@ -453,15 +533,13 @@ impl Solver {
             if !active.iter().any(|&a| a) {
                 return Some(x);
             }
-            let mut zm = to_mat(&r);
-            self.apply_factor(&mut zm);
-            let z = from_mat(&zm);
+            self.apply_factor(&r, &mut z);
             let rz_new = dots(&r, &z);
             let beta: [f64; 3] =
                 std::array::from_fn(|c| if active[c] { rz_new[c] / rz[c] } else { 0.0 });
-            for i in 0..n {
+            for (pi, zi) in p.iter_mut().zip(&z) {
                 for c in 0..3 {
-                    p[i][c] = z[i][c] + beta[c] * p[i][c];
+                    pi[c] = zi[c] + beta[c] * pi[c];
                 }
             }
             rz = rz_new;
@@ -481,14 +559,6 @@ fn dots(a: &[[f64; 3]], b: &[[f64; 3]]) -> [f64; 3] {
     s
 }
 
-fn to_mat(x: &[[f64; 3]]) -> Mat<f64> {
-    Mat::from_fn(x.len(), 3, |i, j| x[i][j])
-}
-
-fn from_mat(m: &Mat<f64>) -> Vec<[f64; 3]> {
-    (0..m.nrows()).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -505,8 +575,9 @@ mod tests {
         let rhs: Vec<[f64; 3]> =
             m.positions.iter().zip(&mass).map(|(p, w)| p.map(|x| x * w)).collect();
         let mut out = Vec::new();
-        for kind in [SolverKind::Refactor, SolverKind::Pcg, SolverKind::PcgF32] {
-            let mut s = Solver::new(&pattern, kind).unwrap();
+        let kinds = [SolverKind::Refactor, SolverKind::Pcg, SolverKind::PcgF32];
+        for (kind, nd) in kinds.iter().flat_map(|&k| [(k, false), (k, true)]) {
+            let mut s = Solver::with_ordering(&pattern, &m.positions, kind, nd).unwrap();
             s.set_matrix(&l, &mass, 1e-2);
             s.solve(&rhs, &m.positions).unwrap();
             // A different diagonal: PCG reuses the old factor.
@@ -516,14 +587,16 @@ mod tests {
             let ax = s.matrix().mul(&x);
             for (y, b) in ax.iter().zip(&rhs) {
                 for c in 0..3 {
-                    assert!((y[c] - b[c]).abs() < 1e-9, "{kind:?}");
+                    assert!((y[c] - b[c]).abs() < 1e-9, "{kind:?} {nd}");
                 }
             }
             out.push(x);
         }
-        for (a, b) in out[0].iter().zip(&out[1]) {
-            for c in 0..3 {
-                assert!((a[c] - b[c]).abs() < 1e-8);
+        for o in &out[1..] {
+            for (a, b) in out[0].iter().zip(o) {
+                for c in 0..3 {
+                    assert!((a[c] - b[c]).abs() < 1e-8);
+                }
             }
         }
     }

@@ -1,0 +1,197 @@
+//! A fill-reducing ordering of a mesh's vertices for the Cholesky factor of `M − hL`:
+//! geometric nested dissection.
+//!
+//! A part is split at the median of its vertices along an axis; the vertices of one
+//! half with an edge to the other form the separator, numbered after both halves,
+//! which are ordered recursively; parts of at most [`LEAF`] vertices are ordered by
+//! faer's AMD on the graph they induce.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::amd;
+use faer::sparse::SymbolicSparseColMatRef;
+
+/// Parts at most this large are ordered by AMD instead of being split: on loop1
+/// (537 k vertices) leaves of 64, 256 and 1000 vertices gave 45.0 M, 44.9 M and 44.8 M
+/// factor entries and the same factorization time; larger leaves cost less to order.
+pub const LEAF: usize = 1000;
+
+/// The nested-dissection order of the `positions.len()` vertices, `order[k]` = the
+/// vertex eliminated `k`-th; the graph is the compressed rows `row_ptr`/`cols`
+/// (diagonal entries are ignored).
+pub fn nested_dissection(
+    positions: &[[f64; 3]],
+    row_ptr: &[usize],
+    cols: &[u32],
+) -> Vec<u32> {
+    let n = positions.len();
+    let mut order = Vec::with_capacity(n);
+    let mut ctx = Ctx {
+        positions,
+        row_ptr,
+        cols,
+        mark: vec![0; n],
+        local: vec![0; n],
+        next_label: 0,
+    };
+    let mut verts: Vec<u32> = (0..n as u32).collect();
+    ctx.dissect(&mut verts, &mut order);
+    debug_assert_eq!(order.len(), n);
+    order
+}
+
+struct Ctx<'a> {
+    positions: &'a [[f64; 3]],
+    row_ptr: &'a [usize],
+    cols: &'a [u32],
+    /// The label of the part (or half) each vertex is in; labels are never reused,
+    /// so a stale label means "outside the current part".
+    mark: Vec<u32>,
+    /// Index of a vertex within its leaf.
+    local: Vec<u32>,
+    next_label: u32,
+}
+
+impl Ctx<'_> {
+    fn label(&mut self) -> u32 {
+        self.next_label += 1;
+        self.next_label
+    }
+
+    fn neighbours(&self, v: u32) -> &[u32] {
+        let v = v as usize;
+        &self.cols[self.row_ptr[v]..self.row_ptr[v + 1]]
+    }
+
+    /// Reorders the part `v` (sorted) by AMD on the graph it induces.
+    fn amd_leaf(&mut self, v: &mut [u32]) {
+        let lab = self.label();
+        for (k, &x) in v.iter().enumerate() {
+            self.mark[x as usize] = lab;
+            self.local[x as usize] = k as u32;
+        }
+        let m = v.len();
+        let mut col_ptr = Vec::with_capacity(m + 1);
+        let mut rows: Vec<usize> = Vec::new();
+        col_ptr.push(0usize);
+        for &x in v.iter() {
+            for &w in self.neighbours(x) {
+                if self.mark[w as usize] == lab {
+                    rows.push(self.local[w as usize] as usize);
+                }
+            }
+            col_ptr.push(rows.len());
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(m, m, &col_ptr, None, &rows);
+        let mut perm = vec![0usize; m];
+        let mut inv = vec![0usize; m];
+        let mut mem = MemBuffer::new(amd::order_scratch::<usize>(m, rows.len()));
+        let r = amd::order(
+            &mut perm,
+            &mut inv,
+            sym,
+            Default::default(),
+            MemStack::new(&mut mem),
+        );
+        if r.is_ok() {
+            let old = v.to_vec();
+            for (k, &p) in perm.iter().enumerate() {
+                v[k] = old[p];
+            }
+        }
+    }
+
+    /// Splits `verts` at the median along `axis` (reordering it: the first half is the
+    /// low side) and labels the halves; returns whether the low half's boundary is the
+    /// smaller (the separator) and the two labels.
+    fn split(&mut self, verts: &mut [u32], axis: usize) -> (bool, u32, u32) {
+        let mid = verts.len() / 2;
+        let pos = self.positions;
+        verts.select_nth_unstable_by(mid, |&a, &b| {
+            pos[a as usize][axis].total_cmp(&pos[b as usize][axis]).then(a.cmp(&b))
+        });
+        let (lab_l, lab_r) = (self.label(), self.label());
+        for (k, &v) in verts.iter().enumerate() {
+            self.mark[v as usize] = if k < mid { lab_l } else { lab_r };
+        }
+        let crosses = |ctx: &Ctx, v: u32, other: u32| {
+            ctx.neighbours(v).iter().any(|&w| ctx.mark[w as usize] == other)
+        };
+        let bl = verts[..mid].iter().filter(|&&v| crosses(self, v, lab_r)).count();
+        let br = verts[mid..].iter().filter(|&&v| crosses(self, v, lab_l)).count();
+        (bl <= br, lab_l, lab_r)
+    }
+
+    /// Appends the order of `verts` (consumed) to `order`.
+    fn dissect(&mut self, verts: &mut [u32], order: &mut Vec<u32>) {
+        if verts.len() <= LEAF {
+            verts.sort_unstable();
+            if verts.len() > 2 {
+                self.amd_leaf(verts);
+            }
+            order.extend_from_slice(verts);
+            return;
+        }
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for &v in verts.iter() {
+            let p = self.positions[v as usize];
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        // The longest axis: trying all three and keeping the smallest separator gave
+        // loop1 3 % fewer factor entries for twice the ordering time.
+        let axis = (0..3)
+            .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])).then(b.cmp(&a)))
+            .unwrap_or(0);
+        let (low_side, lab_l, lab_r) = self.split(verts, axis);
+        let mid = verts.len() / 2;
+        let (sep_lab, other) = if low_side { (lab_l, lab_r) } else { (lab_r, lab_l) };
+        let mut sep = Vec::new();
+        let mut a = Vec::with_capacity(mid);
+        let mut b = Vec::with_capacity(verts.len() - mid);
+        for (k, &v) in verts.iter().enumerate() {
+            let m = self.mark[v as usize];
+            if m == sep_lab
+                && self.neighbours(v).iter().any(|&w| self.mark[w as usize] == other)
+            {
+                sep.push(v);
+            } else if k < mid {
+                a.push(v);
+            } else {
+                b.push(v);
+            }
+        }
+        // Separator vertices leave both halves.
+        let lab_s = self.label();
+        for &v in &sep {
+            self.mark[v as usize] = lab_s;
+        }
+        self.dissect(&mut a, order);
+        self.dissect(&mut b, order);
+        sep.sort_unstable();
+        order.extend_from_slice(&sep);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flow::{families, Pattern};
+
+    #[test]
+    fn is_a_permutation() {
+        let mut meshes = families::flow_families();
+        // Beyond one leaf: split recursively.
+        meshes.push(("icosphere 5", families::icosphere(5)));
+        meshes.push(("torus", families::torus(120, 40)));
+        for (name, m) in meshes {
+            assert!(m.positions.len() > LEAF || name != "icosphere 5");
+            let p = Pattern::new(m.positions.len(), &m.faces);
+            let mut o = nested_dissection(&m.positions, &p.row_ptr, &p.cols);
+            o.sort_unstable();
+            assert!(o.iter().enumerate().all(|(k, &v)| v as usize == k), "{name}");
+        }
+    }
+}
