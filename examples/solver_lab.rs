@@ -174,6 +174,31 @@ fn main() {
                 MemStack::new(&mut scratch),
             );
             ts32.push(t.elapsed().as_secs_f64());
+            for k in [1usize, 2] {
+                let mut y32 = Mat::from_fn(n, k, |i, j| b[(i, j)] as f32);
+                let t = Instant::now();
+                LltRef::new(&symbolic, &factor32).solve_in_place_with_conj(
+                    Conj::No,
+                    y32.as_mut(),
+                    Par::Seq,
+                    MemStack::new(&mut scratch),
+                );
+                let e = t.elapsed().as_secs_f64();
+                let mut y = Mat::from_fn(n, k, |i, j| b[(i, j)]);
+                let t = Instant::now();
+                LltRef::new(&symbolic, &factor).solve_in_place_with_conj(
+                    Conj::No,
+                    y.as_mut(),
+                    Par::Seq,
+                    MemStack::new(&mut scratch),
+                );
+                let e64 = t.elapsed().as_secs_f64();
+                let same = (0..n)
+                    .all(|i| (0..k).all(|j| y[(i, j)].to_bits() == x[(i, j)].to_bits()));
+                eprintln!(
+                    "  {k} rhs: f32 {e:.4}s f64 {e64:.4}s bitwise-equal-to-3rhs {same}"
+                );
+            }
         }
         let bits: u64 = factor.iter().fold(0u64, |h, x| h.rotate_left(5) ^ x.to_bits());
         let bits32: u64 =

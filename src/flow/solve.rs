@@ -54,7 +54,7 @@ pub enum SolverKind {
     Refactor,
     /// `"pcg"`: conjugate gradient preconditioned by the last factor.
     Pcg,
-    /// `"pcg_f32"` {default}: as `pcg`, with the factor computed and applied in single
+    /// `"pcg_f32"`: as `pcg`, with the factor computed and applied in single
     /// precision (half the memory traffic of the triangular solves, which dominate on
     /// large meshes); the iteration itself is in double precision, so the solution
     /// meets the same residual tolerance. Falls back to `pcg` if the single-precision
@@ -63,14 +63,16 @@ pub enum SolverKind {
     /// `"auto"` {default}: [`SolverKind::Refactor`] below [`REFACTOR_BELOW`] vertices,
     /// where a fresh factor per step is cheaper than the conjugate-gradient iterations
     /// a stale one needs (venus, 50 k vertices: 77 ms against 112 ms per step), and
-    /// [`SolverKind::PcgF32`] above (loop1, 537 k vertices: 1.27 s against ≈2.6 s).
+    /// [`SolverKind::PcgF32`] from there on (igea, 134 k vertices: 0.235 s against
+    /// 0.264 s; loop1, 537 k vertices: 1.1 s against ≈2.6 s).
     Auto,
 }
 
-/// Below this many vertices [`SolverKind::Auto`] refactorizes every step. Between the
-/// two measured sizes (50 k and 537 k vertices) the crossover was not measured; the
-/// threshold sits where the factor's fill (≈ n log n) starts to dominate a step.
-pub const REFACTOR_BELOW: usize = 200_000;
+/// Below this many vertices [`SolverKind::Auto`] refactorizes every step: refactor
+/// won on venus (50 k vertices) and lost on igea (134 k; numbers at
+/// [`SolverKind::Auto`]), so the crossover lies between; it is where the ordering
+/// switches too ([`ND_FROM`]).
+pub const REFACTOR_BELOW: usize = 100_000;
 
 impl SolverKind {
     /// The solver `Auto` stands for on a system of `n` unknowns (others: themselves).
@@ -97,7 +99,12 @@ impl SolverKind {
 pub const PCG_MAX_ITERS: usize = 30;
 /// After a conjugate-gradient solve that needed more than this many iterations, the
 /// next solve refactorizes first (the preconditioner has drifted too far from `A`).
-pub const PCG_REFRESH_ITERS: u32 = 8;
+/// A fresh single-precision factor needs 2 iterations, one a step old 7 on loop1's
+/// first steps (the lumped masses change by 5–13 % RMS per step there), and its
+/// factorization costs about 5 iterations; loop1 per step (5 steps, pcg_f32):
+/// 1.31 s with 8 (one factorization), 1.10–1.15 s with 4, 5 or 6 (three), 1.24–1.29 s
+/// with 1 (five).
+pub const PCG_REFRESH_ITERS: u32 = 5;
 /// Relative residual `‖b − Ax‖₂ / ‖b‖₂` at which a column of the conjugate gradient
 /// counts as solved. The position error it leaves (about as relative) is far below
 /// the flow's own time-discretization error; 1e-10 cost loop1 0.6 s more per step.
