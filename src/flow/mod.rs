@@ -221,8 +221,11 @@ pub struct FlowParams {
     /// How `A_t` is solved {auto}. Measured per step (mass + solve + normalize,
     /// benches/flow.rs, 2 shared cores, CG tolerance 1e-8): venus 100 k faces:
     /// refactor 77 ms, pcg 149 ms, pcg_f32 112 ms; igea loop1 1.07 M faces (51 M
-    /// factor entries): refactor ≈ 2.6 s, pcg 1.82 s, pcg_f32 1.27 s. The default,
-    /// `auto`, takes each side where it wins ([`SolverKind::Auto`]).
+    /// factor entries under AMD): refactor ≈ 2.6 s, pcg 1.82 s, pcg_f32 1.27 s; with
+    /// the nested-dissection ordering (44.8 M entries) and the refresh after 5
+    /// iterations, pcg_f32 1.14 s (`flow --max-iters 5`, mass + factorizations +
+    /// solve + normalize). The default, `auto`, takes each side where it wins
+    /// ([`SolverKind::Auto`]).
     pub solver: SolverKind,
     /// Convergence: the flow is `converged` when the M-weighted RMS displacement of the
     /// unit-area iterate per unit flow time, `sqrt(Σ M_i |U_i − U'_i|²) / h` (Σ M = 1),
