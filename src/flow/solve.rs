@@ -41,9 +41,9 @@ use super::pattern::{Pattern, SparseSym};
 /// From this many vertices on, the factor's ordering is [`nested_dissection`] instead
 /// of faer's AMD. Measured (factor entries; numeric f64 factorization; ordering and
 /// symbolic analysis, `examples/solver_lab.rs`): loop1, 537 k vertices: 44.8 M against
-/// 51.1 M entries, 0.96 s against 1.47 s, 0.52 s against 1.07 s; igea, 134 k: 9.7 M
-/// against 9.4 M, 0.174 s against 0.190 s, 0.12 s against 0.27 s; venus, 50 k: 3.2 M
-/// against 2.3 M, 52 ms against 40 ms (AMD is better below about 100 k vertices).
+/// 51.1 M entries, 0.96 s against 1.47 s, 0.52 s against 1.07 s; igea, 134 k: 9.6 M
+/// against 9.4 M, 0.169 s against 0.213 s, 0.13 s against 0.16 s; venus, 50 k: 3.2 M
+/// against 2.3 M, 50–57 ms against 42 ms (AMD is better below about 100 k vertices).
 pub const ND_FROM: usize = 100_000;
 
 /// How [`Solver::solve`] solves each step.
