@@ -18,7 +18,8 @@
 use crate::geometry::{cross, dot, sub};
 use crate::mesh::TriMesh;
 use crate::predicates::{
-    orient2d, orient3d, orient3d_perturbed, project, Axis, Orientation,
+    orient2d, orient2d_projected, orient3d, orient3d_perturbed, project, Axis,
+    Orientation,
 };
 
 /// How face `g` crosses face `f`, seen from `f`.
@@ -107,9 +108,7 @@ pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal
         if shared_f[i] {
             on_f.push((pf[i], corner[i], corner_lambda[i]));
         } else if !shared_f[j] && sf[i] != sf[j] {
-            let (di, dj) =
-                (dot(&sub(&pf[i], &pg[0]), &ng), dot(&sub(&pf[j], &pg[0]), &ng));
-            let t = crossing_ratio(di, dj);
+            let t = edge_ratio(&pg, &tg, &ng, (&pf[i], tf[i]), (&pf[j], tf[j]));
             let beta = lerp2(&corner[i], &corner[j], t);
             let lambda = match i {
                 0 => 0.0,
@@ -130,9 +129,8 @@ pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal
             on_g.push((pg[i], corner[k], corner_lambda[k]));
         } else if !shared_g[j] && sg[i] != sg[j] {
             let (i, j) = if tg[i] < tg[j] { (i, j) } else { (j, i) };
-            let (di, dj) =
-                (dot(&sub(&pg[i], &pf[0]), &nf), dot(&sub(&pg[j], &pf[0]), &nf));
-            let x = lerp3(&pg[i], &pg[j], crossing_ratio(di, dj));
+            let t = edge_ratio(&pf, &tf, &nf, (&pg[i], tg[i]), (&pg[j], tg[j]));
+            let x = lerp3(&pg[i], &pg[j], t);
             let beta = to_beta.of(&x);
             on_g.push((x, beta, lambda_of(&beta)));
         }
@@ -211,10 +209,7 @@ fn coplanar_cut(
     let (in_f, in_g) = (|v: u32| tf.contains(&v), |v: u32| tg.contains(&v));
     let u1 = ids[0];
     if in_f(u1) && in_g(u1) {
-        // Both lift u1 alike: the leading term is the difference of its barycentric
-        // coordinates in the two faces, whose sign varies over the overlap. Not handled
-        // yet.
-        return Err(NotTransversal::Coplanar);
+        return shared_leading_cut(mesh, f, g, sf, shared_f, u1);
     }
     let (a, b) = if in_f(u1) { (tf, tg) } else { (tg, tf) };
     let k = a.iter().position(|&v| v == u1).expect("u1 is in its face");
@@ -320,6 +315,71 @@ fn coplanar_cut(
     Ok(Some(Cut::Chord { p, q, lp, lq, sigma }))
 }
 
+/// [`coplanar_cut`] when the least-index vertex `u1` is the one vertex the coplanar
+/// faces `f = (u1, a1, a2)` and `g = (u1, b1, b2)` share. Both lift `u1` alike, so the
+/// leading term of `g`'s height above `f` is `(φ_g − φ_f)(x)`, the difference of
+/// `u1`'s barycentric coordinates in the two faces: zero on the line through `u1` and
+/// `X = line(a1 a2) ∩ line(b1 b2)` (where both coordinates vanish). When `X` lies
+/// strictly inside both opposite edges (decided by exact orientations), that line
+/// enters the overlap at `u1` and leaves it at `X`, the height changes sign across it,
+/// and the faces cross along `u1 X`; otherwise the sign is the same over the whole
+/// overlap and they do not cross.
+fn shared_leading_cut(
+    mesh: &TriMesh,
+    f: u32,
+    g: u32,
+    sf: &[Orientation; 3],
+    shared_f: &[bool; 3],
+    u1: u32,
+) -> Result<Option<Cut>, NotTransversal> {
+    let (tf, tg) = (mesh.faces[f as usize], mesh.faces[g as usize]);
+    let opposite = |t: [u32; 3]| {
+        let k = t.iter().position(|&v| v == u1).expect("u1 is shared");
+        (k, [t[(k + 1) % 3], t[(k + 2) % 3]])
+    };
+    let ((kf, ef), (_, eg)) = (opposite(tf), opposite(tg));
+    let plane = mesh.triangle(f as usize);
+    let n = cross(&sub(&plane[1], &plane[0]), &sub(&plane[2], &plane[0]));
+    let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2);
+    let axis = [Axis::X, Axis::Y, Axis::Z][drop];
+    let p2 = |v: u32| project(&mesh.positions[v as usize], axis);
+    let strictly_apart = |line: [u32; 2], pts: [u32; 2]| {
+        let s0 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[0]));
+        let s1 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[1]));
+        s0 != Orientation::Zero && s1 != Orientation::Zero && s0 != s1
+    };
+    if !(strictly_apart(eg, ef) && strictly_apart(ef, eg)) {
+        return Ok(None);
+    }
+    // X on f's opposite edge, at the ratio of the signed distances of its ends from
+    // g's opposite edge line (2-D, float: the end point moves by rounding only).
+    let (x0, x1) = (p2(ef[0]), p2(ef[1]));
+    let (l0, l1) = (p2(eg[0]), p2(eg[1]));
+    let dist = |p: &[f64; 2]| {
+        (l1[0] - l0[0]) * (p[1] - l0[1]) - (l1[1] - l0[1]) * (p[0] - l0[0])
+    };
+    let (d0, d1) = (dist(&x0), dist(&x1));
+    let t = crossing_ratio(d0, d1);
+    // In β: f's corners; the edge opposite u1 runs from corner kf+1 to corner kf+2.
+    let corner = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    let (c0, c1) = ((kf + 1) % 3, (kf + 2) % 3);
+    let x = lerp2(&corner[c0], &corner[c1], t);
+    if kf == 0 {
+        // From f0: a spoke towards X on the far edge.
+        let sigma = if sf[1] == Orientation::Positive { 1 } else { -1 };
+        return Ok(Some(Cut::Spoke { lambda: lambda_of(&x), sigma }));
+    }
+    debug_assert!(!shared_f[0], "only u1 is shared");
+    let lx = match (c0, c1) {
+        (0, 1) | (1, 0) => 0.0,
+        (2, 0) | (0, 2) => 1.0,
+        _ => lambda_of(&x),
+    };
+    let lu = if kf == 1 { 0.0 } else { 1.0 };
+    let sigma = if sf[0] == Orientation::Positive { 1 } else { -1 };
+    Ok(Some(Cut::Chord { p: corner[kf], q: x, lp: lu, lq: lx, sigma }))
+}
+
 /// `λ = β2 / (β1 + β2)` of a β point other than `f0` (0 at `f0`).
 #[inline]
 pub fn lambda_of(p: &[f64; 2]) -> f64 {
@@ -329,6 +389,75 @@ pub fn lambda_of(p: &[f64; 2]) -> f64 {
     } else {
         0.0
     }
+}
+
+/// Where the edge from vertex `xi` to vertex `xj` (ids given), whose ends the
+/// perturbation puts on opposite sides of the plane of `plane` (ids `ids`, normal `n`),
+/// crosses that plane, as a fraction of the way from `xi`, in the limit of the
+/// perturbation ([`orient3d_perturbed`]).
+///
+/// An end lying exactly in the plane is the crossing itself (its distance is
+/// infinitesimal, the other's finite). When both lie in it, each distance is a sum of
+/// infinitesimals with coefficients that are derivatives of the orientation
+/// determinant (see [`orient3d_perturbed`]), and the crossing is at the ratio of the
+/// first pair of coefficients, in the perturbation's order, that is not zero: a
+/// fixed point of the edge (not, as a float ratio of two zeros would give, its middle).
+fn edge_ratio(
+    plane: &[[f64; 3]; 3],
+    ids: &[u32; 3],
+    n: &[f64; 3],
+    (xi, idi): (&[f64; 3], u32),
+    (xj, idj): (&[f64; 3], u32),
+) -> f64 {
+    let on =
+        |x: &[f64; 3]| orient3d(&plane[0], &plane[1], &plane[2], x) == Orientation::Zero;
+    match (on(xi), on(xj)) {
+        (true, false) => return 0.0,
+        (false, true) => return 1.0,
+        (false, false) => {
+            let (di, dj) = (dot(&sub(xi, &plane[0]), n), dot(&sub(xj, &plane[0]), n));
+            return crossing_ratio(di, dj);
+        }
+        (true, true) => {}
+    }
+    // Coefficient of the infinitesimal of vertex `v` on `axis` in the distance of `x`
+    // (which is vertex `id`): moving x itself changes it by n[axis]; moving plane
+    // vertex m, by minus the normal of the triangle with x in m's place.
+    // Which coefficients vanish is decided exactly (a projected orientation); their
+    // values, used only for the ratio, in float.
+    let axes = [Axis::X, Axis::Y, Axis::Z];
+    let component = |t: &[[f64; 3]; 3], axis: usize| -> f64 {
+        if orient2d_projected(&t[0], &t[1], &t[2], axes[axis]) == Orientation::Zero {
+            0.0
+        } else {
+            cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]))[axis]
+        }
+    };
+    let coefficient = |v: u32, axis: usize, x: &[f64; 3], id: u32| -> f64 {
+        if v == id {
+            return component(plane, axis);
+        }
+        match ids.iter().position(|&w| w == v) {
+            Some(m) => {
+                let mut t = *plane;
+                t[m] = *x;
+                -component(&t, axis)
+            }
+            None => 0.0,
+        }
+    };
+    let mut order = vec![ids[0], ids[1], ids[2], idi, idj];
+    order.sort_unstable();
+    order.dedup();
+    for axis in [2, 1, 0] {
+        for &v in &order {
+            let (ci, cj) = (coefficient(v, axis, xi, idi), coefficient(v, axis, xj, idj));
+            if ci != cj {
+                return (ci / (ci - cj)).clamp(0.0, 1.0);
+            }
+        }
+    }
+    0.5
 }
 
 /// Where the segment from a point at signed distance `di` to one at `dj` (opposite

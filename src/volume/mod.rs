@@ -193,6 +193,11 @@ pub fn solid_volume(
             if deadline.expired() {
                 return None;
             }
+            let __cuts =
+                &by_face[start[f as usize] as usize..start[f as usize + 1] as usize];
+            if std::env::var_os("VDUMP").is_some() && f == 10 {
+                eprintln!("face {f} {:?} cuts {:?}", mesh.faces[f as usize], __cuts);
+            }
             let pieces = sweep::sweep(
                 &by_face[start[f as usize] as usize..start[f as usize + 1] as usize],
             );
@@ -201,6 +206,9 @@ pub fn solid_volume(
                 let p = cut::point(&t, &piece.inside);
                 winding.in_front_of(f, &p).map(|w| w - piece.offset)
             })?;
+            if std::env::var_os("VDUMP").is_some() && f == 10 {
+                eprintln!("face {f} pieces {:?} label {label}", pieces);
+            }
             Some((pieces, label))
         })
         .collect();

@@ -236,9 +236,66 @@ impl<'a> Winding<'a> {
             .into_iter()
             .map(|axis| orient2d_projected(&a, &b, &c, axis))
             .find(|&o| o != Orientation::Zero)?;
-        // A shared u1 lifts both alike: the sign then varies over the overlap (such
-        // pairs are refused by the cut, see `cut::coplanar_cut`).
-        (in_f != in_g).then_some(in_g == (lift == Orientation::Positive))
+        if in_f != in_g {
+            return Some(in_g == (lift == Orientation::Positive));
+        }
+        // u1 shared: both lift it alike and the leading term is the difference of its
+        // barycentric coordinates, D = φ_g − φ_f. Along a ray from u1 inside the
+        // overlap D has the sign of r_g − r_f, where the ray leaves g and f through
+        // their edges opposite u1; D is zero on the line from u1 through X, where those
+        // edges' lines meet. When X lies strictly inside both edges the faces cross
+        // along u1 X and D changes sign: not decided here. Otherwise one face's edge is
+        // the nearer in every direction of the overlap, which a vertex of that edge
+        // inside the other face's angle at u1 tells exactly.
+        let n = crate::geometry::cross(
+            &crate::geometry::sub(&b, &a),
+            &crate::geometry::sub(&c, &a),
+        );
+        let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))?;
+        let axis = [Axis::X, Axis::Y, Axis::Z][drop];
+        let p =
+            |x: u32| crate::predicates::project(&self.mesh.positions[x as usize], axis);
+        let o2 =
+            |x: u32, y: u32, z: u32| crate::predicates::orient2d(&p(x), &p(y), &p(z));
+        let opposite = |t: [u32; 3]| -> Option<[u32; 2]> {
+            let k = t.iter().position(|&x| x == u1)?;
+            Some([t[(k + 1) % 3], t[(k + 2) % 3]])
+        };
+        let (ef, eg) = (opposite(tf)?, opposite(tg)?);
+        let apart = |line: [u32; 2], pts: [u32; 2]| {
+            let (s0, s1) = (o2(line[0], line[1], pts[0]), o2(line[0], line[1], pts[1]));
+            s0 != Orientation::Zero && s1 != Orientation::Zero && s0 != s1
+        };
+        if apart(eg, ef) && apart(ef, eg) {
+            return None;
+        }
+        // Whether vertex x lies in the closed angle at u1 of the face with edge `e`.
+        let in_angle = |e: [u32; 2], x: u32| {
+            let (s1, t1) = (o2(u1, e[0], x), o2(u1, e[0], e[1]));
+            let (s2, t2) = (o2(u1, e[1], x), o2(u1, e[1], e[0]));
+            (s1 == t1 || s1 == Orientation::Zero)
+                && (s2 == t2 || s2 == Orientation::Zero)
+                && !(s1 == Orientation::Zero && s2 == Orientation::Zero)
+        };
+        // +1: f's edge nearer (D > 0); −1: g's edge nearer.
+        let mut d_sign = None;
+        for (edge, other, sign) in [(ef, eg, 1), (eg, ef, -1)] {
+            for &x in &edge {
+                if d_sign.is_some() || !in_angle(other, x) {
+                    continue;
+                }
+                let (sx, su) = (o2(other[0], other[1], x), o2(other[0], other[1], u1));
+                if sx != Orientation::Zero {
+                    d_sign = Some(if sx == su { sign } else { -sign });
+                }
+            }
+        }
+        let (sa, su) = match d_sign? {
+            1 => (Orientation::Positive, Orientation::Positive),
+            _ => (Orientation::Positive, Orientation::Negative),
+        };
+        // g above f where φ_g − φ_f and u1's lift (along f's normal) agree in sign.
+        Some((sa == su) == (lift == Orientation::Positive))
     }
 }
 
