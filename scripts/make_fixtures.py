@@ -614,9 +614,8 @@ def build_meshes():
               "two cubes overlapping with coplanar faces: signed 16, solid (union) 12",
               area=48, signed=16, solid=12, bbox=((0, 0, 0), (3, 2, 2)), intersecting=True)
     # [0,2]^3 and [0,1]^2 x [0,3]: three coplanar contacts that share the corner vertex
-    # (0,0,0) after welding. The union is 9; solid_volume is left out: coplanar faces
-    # sharing the vertex the perturbation moves first are not handled yet (null with a
-    # note; tests/cli.rs checks that).
+    # (0,0,0) after welding (the vertex the perturbation moves first), and edges of one
+    # lying in the other's face planes. The union is 9.
     data, nv, nt = box_off([(2, (0, 0, 0), False), (1, (0, 0, 0), False)],
                            "cubes [0,2]^3 and [0,1]^2 x [0,3] (stretched below), sharing a corner")
     # The second cube is the unit cube stretched to height 3: rewrite its top z.
@@ -630,7 +629,7 @@ def build_meshes():
                    "signed 11, solid (union) 9",
                    file_vertices=16, duplicate_vertices=1, vertices=15, faces=24, edges=36,
                    components=2, non_manifold_vertices=1, area=24 + 14, signed_volume=11,
-                   bbox=((0, 0, 0), (2, 2, 3)), self_intersecting=True))
+                   bbox=((0, 0, 0), (2, 2, 3)), self_intersecting=True, solid_volume=9))
 
     # dented_box.off / dented_box_dirty.obj: what `flow --until-embedded` repairs -------
     # The box [0,2]^3 with its top face fanned around a centre vertex, and that vertex

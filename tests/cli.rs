@@ -716,23 +716,3 @@ fn the_report_never_overwrites_an_input() {
     }
     assert_eq!(before, std::fs::read(&mesh).unwrap(), "input untouched");
 }
-
-/// Coplanar overlapping faces that share the vertex the perturbation moves first are
-/// not handled by the solid volume yet: it is null, and the note says why (the union of
-/// `shared_corner_boxes.off` is 9). Coplanar overlaps without a shared vertex are
-/// (`coplanar_boxes.off`: 12, checked against expected.json above).
-#[test]
-fn solid_volume_of_unhandled_coplanar_overlaps_is_null_with_the_reason() {
-    let out = meshfix(&[
-        "check",
-        "fixtures/meshes/shared_corner_boxes.off",
-        "--no-timings",
-        "-q",
-    ]);
-    let r = report(&out);
-    let s = file(&r, "/shared_corner_boxes.off").input.as_ref().expect("stats");
-    expected_got!(None, s.solid_volume, "solid_volume");
-    let note = s.solid_volume_note.as_deref().unwrap_or("");
-    assert!(note.contains("coplanar"), "note: {note:?}");
-    expected_got!(Some(11.0), s.signed_volume, "signed volume");
-}

@@ -553,6 +553,92 @@ mod tests {
         }
     }
 
+    /// An axis-aligned box `[lo, hi]`, outward, each side split along one diagonal or
+    /// the other.
+    fn aabox(lo: [f64; 3], hi: [f64; 3], other_diagonal: bool) -> TriMesh {
+        let c = families::cube();
+        let positions = c
+            .positions
+            .iter()
+            .map(|p| std::array::from_fn(|k| lo[k] + (hi[k] - lo[k]) * p[k]))
+            .collect();
+        let mut m = TriMesh::new(positions, c.faces.clone());
+        if other_diagonal {
+            // Re-split every side quad (a, b, c), (a, c, d) as (a, b, d), (b, c, d).
+            m.faces = c
+                .faces
+                .chunks(2)
+                .flat_map(|q| {
+                    let ([a, b, cc], d) = (q[0], q[1][2]);
+                    [[a, b, d], [b, cc, d]]
+                })
+                .collect();
+        }
+        m
+    }
+
+    #[test]
+    fn boxes_in_coplanar_and_touching_contact() {
+        // Unions of two boxes whose faces overlap in common planes, share a corner
+        // vertex, touch along edges or meet face to face: the perturbation's limit
+        // must give the union exactly (or, where no sample point can be certified,
+        // no number at all, never a wrong one).
+        let o = [0.0, 0.0, 0.0];
+        let cases: [(&str, [f64; 3], [f64; 3], bool, f64); 9] = [
+            ("shared corner", [0.0, 0.0, 0.0], [1.0, 1.0, 3.0], false, 9.0),
+            (
+                "shared corner, other diagonals",
+                [0.0, 0.0, 0.0],
+                [1.0, 1.0, 3.0],
+                true,
+                9.0,
+            ),
+            (
+                "slab through the top and bottom",
+                [0.5, 0.5, 0.0],
+                [1.5, 1.5, 3.0],
+                false,
+                9.0,
+            ),
+            ("bar along an edge", [0.0, 0.0, 0.0], [3.0, 1.0, 1.0], false, 9.0),
+            ("inner box in a corner", [0.0, 0.0, 0.0], [1.0, 1.0, 1.0], false, 8.0),
+            ("inner box, other diagonals", [0.0, 0.0, 0.0], [1.0, 1.0, 1.0], true, 8.0),
+            ("face contact", [2.0, 0.0, 0.0], [3.0, 1.0, 1.0], false, 9.0),
+            ("full face contact", [2.0, 0.0, 0.0], [3.0, 2.0, 2.0], false, 12.0),
+            (
+                "overlap with coplanar sides",
+                [1.0, 0.0, 0.0],
+                [3.0, 2.0, 2.0],
+                false,
+                12.0,
+            ),
+        ];
+        let mut settled = 0;
+        for (name, lo, hi, diagonals, want) in cases {
+            let a = aabox(o, [2.0, 2.0, 2.0], false);
+            let mesh =
+                families::translated_union(&a, &aabox(lo, hi, diagonals), [0.0; 3]);
+            match volumes(&mesh).0 {
+                SolidVolume::Value(v) => {
+                    assert!((v - want).abs() <= 1e-12 * want, "{name}: {v} vs {want}");
+                    settled += 1;
+                }
+                SolidVolume::Undefined(n) => {
+                    assert!(n.contains("could not be certified"), "{name}: {n}")
+                }
+            }
+        }
+        assert!(settled >= 8, "{settled} of 9 settled");
+        // A box with an inverted box in its corner: a cavity touching the outside.
+        let a = aabox(o, [2.0, 2.0, 2.0], false);
+        let mut inner = aabox(o, [1.0, 1.0, 1.0], false);
+        for f in &mut inner.faces {
+            f.swap(1, 2);
+        }
+        let v = solid(&families::translated_union(&a, &inner, [0.0; 3]));
+        assert!((v - 7.0).abs() <= 1e-12 * 7.0, "cavity in a corner: {v}");
+    }
+
     #[test]
     fn open_and_unbalanced_meshes_have_no_solid_volume() {
         for (name, mesh) in families::with_boundary() {
