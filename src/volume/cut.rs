@@ -284,7 +284,7 @@ fn coplanar_cut(
             }
         }
     }
-    if !(lo < hi) {
+    if lo >= hi || lo.is_nan() || hi.is_nan() {
         return Ok(None);
     }
     let corner = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];

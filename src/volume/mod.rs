@@ -584,7 +584,8 @@ mod tests {
         // must give the union exactly (or, where no sample point can be certified,
         // no number at all, never a wrong one).
         let o = [0.0, 0.0, 0.0];
-        let cases: [(&str, [f64; 3], [f64; 3], bool, f64); 9] = [
+        type Case = (&'static str, [f64; 3], [f64; 3], bool, f64);
+        let cases: [Case; 9] = [
             ("shared corner", [0.0, 0.0, 0.0], [1.0, 1.0, 3.0], false, 9.0),
             (
                 "shared corner, other diagonals",

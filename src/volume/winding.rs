@@ -307,8 +307,8 @@ fn touches(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], p: &[f64; 3], q: &[f64; 3])
         return false;
     }
     let e = [orient3d(p, q, a, b), orient3d(p, q, b, c), orient3d(p, q, c, a)];
-    let positive = e.iter().any(|&s| s == Orientation::Positive);
-    let negative = e.iter().any(|&s| s == Orientation::Negative);
+    let positive = e.contains(&Orientation::Positive);
+    let negative = e.contains(&Orientation::Negative);
     // Coplanar segment and triangle (all zero) are reported as touching: conservative.
     !(positive && negative)
 }
