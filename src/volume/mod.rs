@@ -23,13 +23,19 @@
 //!   number in front of each piece is the face's label plus exact ±1 steps, and the
 //!   label comes from one exact winding number at the face's largest piece.
 //!
-//! Decisions are exact (orientation signs); constructed points (the ends of the
-//! intersection segments) are `f64`, so the pieces' areas, and through them the
-//! volume, carry rounding errors (relative 1e-12 or better on the shared meshes,
-//! against libigl's exact arrangement). Not yet handled, and reported as such with
-//! `solid_volume: null`: coplanar overlapping faces, and vertices lying exactly in a
-//! crossing face's plane (touching contacts); open meshes and meshes whose edges are
-//! not balanced have no winding number at all.
+//! Decisions are exact (orientation signs). Degenerate contacts — a vertex exactly in
+//! another face's plane, an edge lying in it, coplanar overlapping faces — are decided
+//! under one symbolic perturbation of the vertices
+//! ([`crate::predicates::orient3d_perturbed`], Simulation of Simplicity), and the
+//! segments are constructed at the perturbation's limit; the solid volume is continuous
+//! in the vertex positions, so that limit is the volume of the mesh as given (a stack of
+//! coplanar faces counts once). Constructed points (the ends of the intersection
+//! segments) are `f64`, so the pieces' areas, and through them the volume, carry
+//! rounding errors (relative 4e-14 or better on the shared meshes, against libigl's
+//! exact arrangement). Not handled, and reported as such with `solid_volume: null`:
+//! faces repeated with the same orientation (a doubled layer), and a winding number
+//! that no sample point certifies; open meshes and meshes whose edges are not balanced
+//! have no winding number at all.
 
 pub mod cut;
 pub mod sweep;
