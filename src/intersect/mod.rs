@@ -48,56 +48,72 @@ pub struct SelfIntersector {
     subtrees: OnceLock<Vec<bool>>,
     rings: star::Rings,
     patches: patch::Patches,
-    /// `#F`: the connected component of every face (to count pairs between them).
-    components: Vec<u32>,
+    /// `#F`: the connected component of every face (to count pairs between them),
+    /// from the connectivity when given, else made on the first count.
+    components: OnceLock<Vec<u32>>,
 }
 
 impl SelfIntersector {
     /// Builds the broad phase for `mesh` (welded: distinct indices must have distinct
-    /// positions for the shared-vertex rules to hold), and the mesh's connectivity
-    /// with it. Use [`SelfIntersector::with_connectivity`] when that exists already.
+    /// positions for the shared-vertex rules to hold), beside only the topology the
+    /// certificates read: the corners at each vertex and the face adjacency
+    /// ([`crate::mesh::Connectivity`]'s arrays, without its edge pass). The components
+    /// that [`SelfIntersector::count`] needs are made on its first call. Use
+    /// [`SelfIntersector::with_connectivity`] when the connectivity exists already.
     pub fn new(mesh: &TriMesh) -> Self {
-        let ((bvh, masks), (connectivity, rings)) = rayon::join(
+        let ((mut bvh, masks), (rings, adjacency)) = rayon::join(
             || Bvh::with_fold(mesh, &OrientationMasks),
             || {
-                let c = Connectivity::new(mesh);
-                let rings = star::Rings::new(mesh, &c);
-                (c, rings)
+                let (start, corners, ends) = crate::mesh::sort_corners_with_ends(
+                    &mesh.faces,
+                    mesh.positions.len(),
+                );
+                rayon::join(
+                    || star::Rings::from_corner_ends(mesh, &start, &ends),
+                    || {
+                        crate::mesh::face_adjacency_from_corners(
+                            &mesh.faces,
+                            &start,
+                            &corners,
+                            &ends,
+                        )
+                    },
+                )
             },
         );
-        Self::with_rings(mesh, bvh, masks, rings, &connectivity)
-    }
-
-    /// [`SelfIntersector::new`] with the `connectivity` of `mesh` already built
-    /// ([`Connectivity::new`]): `check` builds it once for the statistics and the
-    /// intersection test.
-    pub fn with_connectivity(mesh: &TriMesh, connectivity: &Connectivity) -> Self {
-        let ((bvh, masks), rings) = rayon::join(
-            || Bvh::with_fold(mesh, &OrientationMasks),
-            || star::Rings::new(mesh, connectivity),
-        );
-        Self::with_rings(mesh, bvh, masks, rings, connectivity)
-    }
-
-    fn with_rings(
-        mesh: &TriMesh,
-        mut bvh: Bvh,
-        masks: Vec<u8>,
-        rings: star::Rings,
-        connectivity: &Connectivity,
-    ) -> Self {
         if rings.max_valence() > HIGH_VALENCE {
             bvh.record_shared_vertices(mesh);
         }
-        let patches = patch::Patches::new(&bvh, connectivity);
-        let components = connectivity.face_components.clone();
+        let patches = patch::Patches::from_adjacency(&bvh, &adjacency);
         SelfIntersector {
             bvh,
             masks,
             subtrees: OnceLock::new(),
             rings,
             patches,
-            components,
+            components: OnceLock::new(),
+        }
+    }
+
+    /// [`SelfIntersector::new`] with the `connectivity` of `mesh` already built
+    /// ([`Connectivity::new`]): `check` builds it once for the statistics and the
+    /// intersection test.
+    pub fn with_connectivity(mesh: &TriMesh, connectivity: &Connectivity) -> Self {
+        let ((mut bvh, masks), rings) = rayon::join(
+            || Bvh::with_fold(mesh, &OrientationMasks),
+            || star::Rings::new(mesh, connectivity),
+        );
+        if rings.max_valence() > HIGH_VALENCE {
+            bvh.record_shared_vertices(mesh);
+        }
+        let patches = patch::Patches::new(&bvh, connectivity);
+        SelfIntersector {
+            bvh,
+            masks,
+            subtrees: OnceLock::new(),
+            rings,
+            patches,
+            components: OnceLock::from(connectivity.face_components.clone()),
         }
     }
 
@@ -154,8 +170,9 @@ impl SelfIntersector {
     ) -> Result<SelfIntersectionCounts, TimedOut> {
         let marks: Vec<AtomicBool> =
             (0..mesh.faces.len()).map(|_| AtomicBool::new(false)).collect();
-        let groups =
-            (self.components.len() == mesh.faces.len()).then_some(&self.components);
+        let components =
+            self.components.get_or_init(|| Connectivity::new(mesh).face_components);
+        let groups = (components.len() == mesh.faces.len()).then_some(components);
         let counted = self.with_certificates(mesh, |skip, test| {
             self.bvh.count_pairs(test, skip, &marks, groups.map(|g| &g[..]), deadline)
         })?;

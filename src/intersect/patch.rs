@@ -122,8 +122,13 @@ impl Patches {
     /// The face adjacency of `connectivity` renumbered into `bvh`'s leaf order (both
     /// built from the same mesh).
     pub fn new(bvh: &Bvh, connectivity: &Connectivity) -> Patches {
+        Patches::from_adjacency(bvh, &connectivity.face_adjacency)
+    }
+
+    /// [`Patches::new`] from the face adjacency alone
+    /// ([`Connectivity::face_adjacency`]'s array).
+    pub fn from_adjacency(bvh: &Bvh, adjacency: &[[u32; 3]]) -> Patches {
         let order = bvh.leaf_order();
-        let adjacency = &connectivity.face_adjacency;
         if adjacency.len() != order.len() {
             return Patches::default();
         }

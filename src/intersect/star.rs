@@ -50,9 +50,30 @@ impl Rings {
     /// The fans of `mesh`'s vertices (topology only), from the corners at each vertex
     /// in `connectivity` (built from `mesh`).
     pub fn new(mesh: &TriMesh, connectivity: &Connectivity) -> Rings {
-        let nv = mesh.positions.len();
         let start = &connectivity.vertex_corners_start;
-        let corners = &connectivity.vertex_corners;
+        let ends: Vec<[u32; 2]> = connectivity
+            .vertex_corners
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&h| {
+                let (f, k) = ((h / 3) as usize, (h % 3) as usize);
+                let t = mesh.faces[f];
+                [t[(k + 1) % 3], t[(k + 2) % 3]]
+            })
+            .collect();
+        Rings::from_corner_ends(mesh, start, &ends)
+    }
+
+    /// [`Rings::new`] from the other two vertices `[b, c]` of every corner at each vertex
+    /// (at vertex `a` of face `(a, b, c)`; `start`: `#V+1` offsets into `ends`, grouped
+    /// as [`Connectivity::vertex_corners`]).
+    pub(crate) fn from_corner_ends(
+        mesh: &TriMesh,
+        start: &[u32],
+        ends: &[[u32; 2]],
+    ) -> Rings {
+        let nv = mesh.positions.len();
+        let corners = ends;
         // Walk each vertex's ring edges into one cycle, in place: the ring has as many
         // entries as the vertex has corners, so it reuses the same offsets. Vertices go
         // in parallel chunks, each owning its slice of the array.
@@ -79,11 +100,7 @@ impl Rings {
             for v in v0..v1 {
                 let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
                 edges.clear();
-                edges.extend(corners[lo..hi].iter().map(|&h| {
-                    let (f, k) = ((h / 3) as usize, (h % 3) as usize);
-                    let t = mesh.faces[f];
-                    (t[(k + 1) % 3], t[(k + 2) % 3])
-                }));
+                edges.extend(corners[lo..hi].iter().map(|&[b, c]| (b, c)));
                 let slot = &mut out[lo - base..hi - base];
                 out_closed[v - v0] = fan_cycle(v as u32, &edges, slot);
                 if !out_closed[v - v0] {
@@ -93,7 +110,7 @@ impl Rings {
                 }
             }
         });
-        Rings { offset: start.clone(), ring, closed }
+        Rings { offset: start.to_vec(), ring, closed }
     }
 
     /// The most faces at one vertex.

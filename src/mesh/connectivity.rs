@@ -324,7 +324,7 @@ fn sort_sides(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<Side>, Vec<u32>) 
 
 /// The corners `3f + k` bucketed at their vertex (a counting sort over the faces, so
 /// each bucket is increasing): the `#V+1` offsets and the corners.
-fn sort_corners(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>) {
+pub(crate) fn sort_corners(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>) {
     let mut start = vec![0u32; nv + 1];
     for f in faces {
         for &u in f {
@@ -344,6 +344,86 @@ fn sort_corners(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>) {
         }
     }
     (start, corners)
+}
+
+/// [`sort_corners`], with each corner's two other vertices `[b, c]` (at vertex `a` of
+/// face `(a, b, c)`) stored beside it, so that scans of a vertex's corners read one
+/// contiguous slice instead of the faces.
+pub(crate) fn sort_corners_with_ends(
+    faces: &[[u32; 3]],
+    nv: usize,
+) -> (Vec<u32>, Vec<u32>, Vec<[u32; 2]>) {
+    let mut start = vec![0u32; nv + 1];
+    for f in faces {
+        for &u in f {
+            start[u as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut corners = vec![0u32; start[nv] as usize];
+    let mut ends = vec![[0u32; 2]; start[nv] as usize];
+    for (fi, f) in faces.iter().enumerate() {
+        for (k, &u) in f.iter().enumerate() {
+            let slot = &mut fill[u as usize];
+            corners[*slot as usize] = 3 * fi as u32 + k as u32;
+            ends[*slot as usize] = [f[(k + 1) % 3], f[(k + 2) % 3]];
+            *slot += 1;
+        }
+    }
+    (start, corners, ends)
+}
+
+/// [`Connectivity::face_adjacency`] from the corners at each vertex alone (offsets
+/// `start`, corners `corners`, as [`sort_corners`] makes them), each face in parallel:
+/// the sides of edge `{u, v}` are the sides between `u` and `v` of the faces at `u`
+/// (each seen from exactly one of its corners at `u`), so a scan of `u`'s corners
+/// finds them. For the intersection test, which needs no edge numbering: a fraction
+/// of [`Connectivity::new`]'s work.
+pub(crate) fn face_adjacency_from_corners(
+    faces: &[[u32; 3]],
+    start: &[u32],
+    corners: &[u32],
+    ends: &[[u32; 2]],
+) -> Vec<[u32; 3]> {
+    faces
+        .par_iter()
+        .enumerate()
+        .with_min_len(4096)
+        .map(|(f, t)| {
+            std::array::from_fn(|k| {
+                let (u, v) = (t[k], t[(k + 1) % 3]);
+                if u == v {
+                    return NONE;
+                }
+                let (lo, hi) =
+                    (start[u as usize] as usize, start[u as usize + 1] as usize);
+                // The sides between u and v: how many, and the last one that is not
+                // this one (its face, and whether it runs v → u).
+                let (mut sides, mut other, mut opposite) = (0u32, NONE, false);
+                for s in lo..hi {
+                    let [b, c] = ends[s];
+                    if b == v {
+                        sides += 1;
+                        if corners[s] != 3 * f as u32 + k as u32 {
+                            (other, opposite) = (corners[s] / 3, false);
+                        }
+                    }
+                    if c == v {
+                        sides += 1;
+                        (other, opposite) = (corners[s] / 3, true);
+                    }
+                }
+                if sides == 2 && opposite {
+                    other
+                } else {
+                    NONE
+                }
+            })
+        })
+        .collect()
 }
 
 /// What the sequential pass over the edges finds (see [`EdgePass::run`]).
@@ -629,6 +709,25 @@ mod tests {
                 let t = mesh.faces[f as usize];
                 assert!(t[0] == t[1] || t[1] == t[2] || t[0] == t[2], "{name}");
             }
+        }
+    }
+
+    #[test]
+    fn adjacency_from_corners_equals_the_connectivity_s() {
+        let mut meshes = families::all();
+        meshes.extend(families::flow_families());
+        for (name, mesh) in meshes {
+            let c = Connectivity::new(&mesh);
+            let (start, corners, ends) =
+                sort_corners_with_ends(&mesh.faces, mesh.positions.len());
+            let adjacency =
+                face_adjacency_from_corners(&mesh.faces, &start, &corners, &ends);
+            assert_eq!(adjacency, c.face_adjacency, "{name}");
+            assert_eq!(
+                (start, corners),
+                (c.vertex_corners_start, c.vertex_corners),
+                "{name}"
+            );
         }
     }
 

@@ -12,6 +12,7 @@ pub mod families;
 mod stats;
 mod weld;
 
+pub(crate) use connectivity::{face_adjacency_from_corners, sort_corners_with_ends};
 pub use connectivity::{Connectivity, Topology, NONE};
 pub use stats::{mesh_stats, MeshStats};
 pub use weld::{weld, Welded};

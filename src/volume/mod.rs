@@ -83,7 +83,7 @@ impl SolidVolume {
 
 /// How many faces of a group, or pieces of a face, are tried before a label is given
 /// up as uncertifiable.
-const TRIES: usize = 8;
+const TRIES: usize = 16;
 
 /// The solid volume of the welded `mesh` (with its `connectivity`, the `bvh` over its
 /// faces and every intersecting pair of faces `pairs`, as

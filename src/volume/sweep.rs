@@ -42,7 +42,7 @@ pub struct Pieces {
 }
 
 /// How many of the largest pieces are kept as places to settle the label.
-pub const SEEDS: usize = 4;
+pub const SEEDS: usize = 8;
 
 impl Pieces {
     /// The fraction of the face where the winding number in front is `label + offset`
