@@ -11,6 +11,11 @@ use crate::mesh::{mesh_stats, weld, Connectivity, Welded};
 use crate::report::{MeshStats, SelfIntersections, Timings};
 use crate::volume;
 
+/// The most intersecting pairs kept in memory for the solid volume (about 100 bytes
+/// each with their cuts: 200 MB at most); a mesh with more (thousands of coincident
+/// faces, say) gets its counts, and no solid volume.
+pub const PAIRS_FOR_VOLUME: usize = 2_000_000;
+
 /// A loaded and diagnosed mesh.
 pub struct Diagnosis {
     /// The welded mesh every statistic describes.
@@ -55,19 +60,25 @@ pub fn diagnose(
         let si = SelfIntersector::with_connectivity(mesh, &connectivity);
         let topo = &connectivity.topology;
         // A closed mesh has a winding number, and its solid volume needs every pair:
-        // find them once and count them; otherwise count without storing them.
-        let c = if topo.boundary_edges == 0 && topo.balanced {
-            let p = si.all_pairs(mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?;
-            let c = SelfIntersectionCounts::from_pairs(
-                &p,
+        // find them once and count them (up to PAIRS_FOR_VOLUME; beyond, as for other
+        // meshes, count without storing them).
+        let closed = topo.boundary_edges == 0 && topo.balanced;
+        let found = if closed {
+            si.all_pairs_capped(mesh, &ctx.deadline, PAIRS_FOR_VOLUME)
+                .map_err(|e| ctx.timed_out(e))?
+        } else {
+            None
+        };
+        let c = match &found {
+            Some(p) => SelfIntersectionCounts::from_pairs(
+                p,
                 &connectivity.face_components,
                 mesh.faces.len(),
-            );
-            pairs = Some(p);
-            c
-        } else {
-            si.count(mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?
+            ),
+            None => si.count(mesh, &ctx.deadline).map_err(|e| ctx.timed_out(e))?,
         };
+        let too_many = closed && found.is_none();
+        pairs = found;
         stats.self_intersections = Some(SelfIntersections {
             pairs: c.pairs as usize,
             faces: c.faces(),
@@ -77,14 +88,20 @@ pub fn diagnose(
         ctx.check()?;
 
         let t = Instant::now();
-        let solid = volume::solid_volume(
-            mesh,
-            &connectivity,
-            si.bvh(),
-            pairs.as_deref().unwrap_or(&[]),
-            &ctx.deadline,
-        )
-        .map_err(|e| ctx.timed_out(e))?;
+        let solid = if too_many {
+            volume::SolidVolume::Undefined(format!(
+                "not computed: more than {PAIRS_FOR_VOLUME} intersecting pairs"
+            ))
+        } else {
+            volume::solid_volume(
+                mesh,
+                &connectivity,
+                si.bvh(),
+                pairs.as_deref().unwrap_or(&[]),
+                &ctx.deadline,
+            )
+            .map_err(|e| ctx.timed_out(e))?
+        };
         stats.solid_volume = solid.value().filter(|v| v.is_finite());
         stats.solid_volume_note = solid.note().map(str::to_string);
         timings.solid_volume = Some(t.elapsed().as_secs_f64());

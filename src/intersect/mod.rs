@@ -160,6 +160,26 @@ impl SelfIntersector {
         })
     }
 
+    /// [`SelfIntersector::all_pairs`], or `None` once more than `cap` pairs intersect
+    /// (memory stays O(cap); a mesh of n coincident faces has n²/2 pairs): the pairs
+    /// found after the cap are tested but not stored.
+    pub fn all_pairs_capped(
+        &self,
+        mesh: &TriMesh,
+        deadline: &Deadline,
+        cap: usize,
+    ) -> Result<Option<Vec<[u32; 2]>>, TimedOut> {
+        let found = std::sync::atomic::AtomicUsize::new(0);
+        let pairs = self.with_certificates(mesh, |skip, test| {
+            let capped = |f: u32, g: u32| {
+                test(f, g)
+                    && found.fetch_add(1, std::sync::atomic::Ordering::Relaxed) < cap
+            };
+            self.bvh.self_pairs(capped, skip, false, deadline)
+        })?;
+        Ok((found.into_inner() <= cap).then_some(pairs))
+    }
+
     /// How many pairs intersect, how many of them lie in different components, and
     /// which faces are in one, without storing the pairs (memory O(F) even for a mesh
     /// of n coincident faces, which has n²/2 pairs). One traversal.
@@ -277,4 +297,26 @@ pub fn intersecting_faces(pairs: &[[u32; 2]]) -> Vec<u32> {
     faces.sort_unstable();
     faces.dedup();
     faces
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::families;
+
+    #[test]
+    fn capped_pairs_are_all_pairs_or_none() {
+        let m = families::interpenetrating_cubes();
+        let si = SelfIntersector::new(&m);
+        let none = Deadline::none();
+        let all = si.all_pairs(&m, &none).unwrap();
+        assert!(!all.is_empty());
+        assert_eq!(si.all_pairs_capped(&m, &none, all.len()).unwrap(), Some(all.clone()));
+        assert_eq!(si.all_pairs_capped(&m, &none, all.len() - 1).unwrap(), None);
+        // The standalone build counts between components like the shared one.
+        let c = Connectivity::new(&m);
+        let shared = SelfIntersector::with_connectivity(&m, &c).count(&m, &none).unwrap();
+        assert_eq!(si.count(&m, &none).unwrap(), shared);
+        assert_eq!(shared.between_components, all.len() as u64);
+    }
 }
