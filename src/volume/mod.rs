@@ -81,6 +81,11 @@ impl SolidVolume {
     }
 }
 
+/// The most cuts one face may have: its sweep costs O(cuts²) crossings and
+/// O(cuts) per wedge, so a face crossed by many thousands of others (a ground plane
+/// under a dense scan, say) would take minutes.
+const MAX_CUTS: usize = 4000;
+
 /// How many faces of a group, or pieces of a face, are tried before a label is given
 /// up as uncertifiable.
 const TRIES: usize = 16;
@@ -179,6 +184,12 @@ pub fn solid_volume(
         }
     }
     drop((cuts, fill));
+    let most = (0..nf).map(|f| start[f + 1] - start[f]).max().unwrap_or(0);
+    if most as usize > MAX_CUTS {
+        return Ok(SolidVolume::Undefined(format!(
+            "not computed: a face is crossed {most} times (more than {MAX_CUTS})"
+        )));
+    }
     let cut_faces: Vec<u32> =
         (0..nf as u32).filter(|&f| start[f as usize + 1] > start[f as usize]).collect();
 
@@ -199,22 +210,15 @@ pub fn solid_volume(
             if deadline.expired() {
                 return None;
             }
-            let __cuts =
-                &by_face[start[f as usize] as usize..start[f as usize + 1] as usize];
-            if std::env::var_os("VDUMP").is_some() && f == 10 {
-                eprintln!("face {f} {:?} cuts {:?}", mesh.faces[f as usize], __cuts);
-            }
             let pieces = sweep::sweep(
                 &by_face[start[f as usize] as usize..start[f as usize + 1] as usize],
-            );
+                deadline,
+            )?;
             let t = mesh.triangle(f as usize);
             let label = pieces.largest.iter().take(TRIES).find_map(|piece| {
                 let p = cut::point(&t, &piece.inside);
                 winding.in_front_of(f, &p).map(|w| w - piece.offset)
             })?;
-            if std::env::var_os("VDUMP").is_some() && f == 10 {
-                eprintln!("face {f} pieces {:?} label {label}", pieces);
-            }
             Some((pieces, label))
         })
         .collect();
@@ -308,7 +312,14 @@ pub fn solid_volume(
             a.merge(b);
             a
         });
-    Ok(SolidVolume::Value(volume.value() / 6.0))
+    let v = volume.value() / 6.0;
+    if !v.is_finite() {
+        return Ok(SolidVolume::Undefined(
+            "not computed: the volume overflowed or a piece's area was not finite"
+                .to_string(),
+        ));
+    }
+    Ok(SolidVolume::Value(v))
 }
 
 /// For every face, its group (`NONE` for faces that are not `whole`): whole faces

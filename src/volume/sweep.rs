@@ -20,6 +20,7 @@
 //! thin as that rounding.
 
 use super::cut::{lambda_of, Cut};
+use crate::deadline::Deadline;
 
 /// One piece of a face.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,8 +96,8 @@ impl Chord {
     }
 }
 
-/// The pieces of a face cut by `cuts`.
-pub fn sweep(cuts: &[Cut]) -> Pieces {
+/// The pieces of a face cut by `cuts`, or `None` when `deadline` passes first.
+pub fn sweep(cuts: &[Cut], deadline: &Deadline) -> Option<Pieces> {
     let mut chords = Vec::new();
     let mut spokes = Vec::new();
     for c in cuts {
@@ -138,7 +139,10 @@ pub fn sweep(cuts: &[Cut]) -> Pieces {
     let mut spoke = 0;
     let mut near = 0i64;
     let mut active: Vec<(f64, f64, f64, i64)> = Vec::new();
-    for w in events.windows(2) {
+    for (i, w) in events.windows(2).enumerate() {
+        if i % 1024 == 1023 && deadline.expired() {
+            return None;
+        }
         let (la, lb) = (w[0], w[1]);
         while spoke < spokes.len() && spokes[spoke].0 <= la {
             near += spokes[spoke].1;
@@ -171,7 +175,7 @@ pub fn sweep(cuts: &[Cut]) -> Pieces {
             (ra0, rb0) = (ra, rb);
         }
     }
-    pieces
+    Some(pieces)
 }
 
 /// `λ` where chords `a` and `b` cross strictly inside both, if they do.
@@ -205,20 +209,18 @@ mod tests {
 
     #[test]
     fn an_uncut_face_is_one_piece() {
-        let p = sweep(&[]);
+        let p = sweep(&[], &Deadline::none()).unwrap();
         assert_eq!(p.by_offset, vec![(0, 1.0)]);
     }
 
     #[test]
     fn a_chord_parallel_to_the_far_edge_splits_by_its_square() {
         // The chord β1 + β2 = 1/2: the piece near f0 has a quarter of the area.
-        let p = sweep(&[Cut::Chord {
-            p: [0.5, 0.0],
-            q: [0.0, 0.5],
-            lp: 0.0,
-            lq: 1.0,
-            sigma: 1,
-        }]);
+        let p = sweep(
+            &[Cut::Chord { p: [0.5, 0.0], q: [0.0, 0.5], lp: 0.0, lq: 1.0, sigma: 1 }],
+            &Deadline::none(),
+        )
+        .unwrap();
         assert!((total(&p) - 1.0).abs() < 1e-15);
         assert!((p.fraction_outside(0) - 0.25).abs() < 1e-15);
         assert!((p.fraction_outside(-1) - 0.75).abs() < 1e-15);
@@ -231,7 +233,7 @@ mod tests {
             Cut::Chord { p: [0.1, 0.0], q: [0.5, 0.5], lp: 0.0, lq: 0.5, sigma: -1 },
             Cut::Spoke { lambda: 0.3, sigma: 1 },
         ];
-        let p = sweep(&cuts);
+        let p = sweep(&cuts, &Deadline::none()).unwrap();
         assert!((total(&p) - 1.0).abs() < 1e-14, "{p:?}");
         assert!(p.largest.len() <= SEEDS && !p.largest.is_empty());
         assert!(p.largest.windows(2).all(|w| w[0].fraction >= w[1].fraction));
