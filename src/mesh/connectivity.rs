@@ -388,41 +388,50 @@ pub(crate) fn face_adjacency_from_corners(
     corners: &[u32],
     ends: &[[u32; 2]],
 ) -> Vec<[u32; 3]> {
-    faces
-        .par_iter()
-        .enumerate()
-        .with_min_len(4096)
-        .map(|(f, t)| {
-            std::array::from_fn(|k| {
-                let (u, v) = (t[k], t[(k + 1) % 3]);
-                if u == v {
-                    return NONE;
+    use std::sync::atomic::{AtomicU32, Ordering};
+    let nv = start.len() - 1;
+    let adjacency: Vec<AtomicU32> =
+        (0..3 * faces.len()).map(|_| AtomicU32::new(NONE)).collect();
+    // Each edge {u, v} is settled once, from its smaller end u, which writes the
+    // entries of both its sides (no other vertex writes them).
+    (0..nv).into_par_iter().with_min_len(1024).for_each(|u| {
+        let (lo, hi) = (start[u] as usize, start[u + 1] as usize);
+        let u = u as u32;
+        for s in lo..hi {
+            let v = ends[s][0];
+            if v <= u {
+                continue;
+            }
+            // The sides between u and v: count them and remember a forward (u → v) and
+            // a backward (v → u) one, as half-edges.
+            let (mut sides, mut forward, mut backward) = (0u32, NONE, NONE);
+            for t in lo..hi {
+                let [b, c] = ends[t];
+                let (g, j) = (corners[t] / 3, corners[t] % 3);
+                if b == v {
+                    sides += 1;
+                    forward = 3 * g + j;
                 }
-                let (lo, hi) =
-                    (start[u as usize] as usize, start[u as usize + 1] as usize);
-                // The sides between u and v: how many, and the last one that is not
-                // this one (its face, and whether it runs v → u).
-                let (mut sides, mut other, mut opposite) = (0u32, NONE, false);
-                for s in lo..hi {
-                    let [b, c] = ends[s];
-                    if b == v {
-                        sides += 1;
-                        if corners[s] != 3 * f as u32 + k as u32 {
-                            (other, opposite) = (corners[s] / 3, false);
-                        }
-                    }
-                    if c == v {
-                        sides += 1;
-                        (other, opposite) = (corners[s] / 3, true);
-                    }
+                if c == v {
+                    sides += 1;
+                    backward = 3 * g + (j + 2) % 3;
                 }
-                if sides == 2 && opposite {
-                    other
-                } else {
-                    NONE
-                }
-            })
-        })
+            }
+            // Settled at the first forward side of the edge only.
+            if sides == 2
+                && forward != NONE
+                && backward != NONE
+                && corners[s] / 3 == forward / 3
+                && corners[s] % 3 == forward % 3
+            {
+                adjacency[forward as usize].store(backward / 3, Ordering::Relaxed);
+                adjacency[backward as usize].store(forward / 3, Ordering::Relaxed);
+            }
+        }
+    });
+    adjacency
+        .chunks(3)
+        .map(|c| std::array::from_fn(|k| c[k].load(Ordering::Relaxed)))
         .collect()
 }
 
