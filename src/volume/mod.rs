@@ -81,6 +81,15 @@ impl SolidVolume {
     }
 }
 
+/// Barycentric weights of the points of an uncut face tried in turn for its group's
+/// label.
+const SAMPLES: [[f64; 3]; 4] = [
+    [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+    [0.5, 0.3125, 0.1875],
+    [0.1875, 0.5, 0.3125],
+    [0.3125, 0.1875, 0.5],
+];
+
 /// The most cuts one face may have: its sweep costs O(cuts²) crossings and
 /// O(cuts) per wedge, so a face crossed by many thousands of others (a ground plane
 /// under a dense scan, say) would take minutes.
@@ -261,8 +270,13 @@ pub fn solid_volume(
             }
             faces.iter().find_map(|&f| {
                 let [a, b, c] = mesh.triangle(f as usize);
-                let p: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
-                winding.in_front_of(f, &p)
+                // The centroid, then points off the medians (a centroid can lie exactly
+                // on another face's edge: a diagonal of a coplanar quad, say).
+                SAMPLES.iter().find_map(|w| {
+                    let p: [f64; 3] =
+                        std::array::from_fn(|k| w[0] * a[k] + w[1] * b[k] + w[2] * c[k]);
+                    winding.in_front_of(f, &p)
+                })
             })
         })
         .collect();
@@ -598,8 +612,7 @@ mod tests {
     fn boxes_in_coplanar_and_touching_contact() {
         // Unions of two boxes whose faces overlap in common planes, share a corner
         // vertex, touch along edges or meet face to face: the perturbation's limit
-        // must give the union exactly (or, where no sample point can be certified,
-        // no number at all, never a wrong one).
+        // must give the union exactly.
         let o = [0.0, 0.0, 0.0];
         type Case = (&'static str, [f64; 3], [f64; 3], bool, f64);
         let cases: [Case; 9] = [
@@ -641,12 +654,10 @@ mod tests {
                     assert!((v - want).abs() <= 1e-12 * want, "{name}: {v} vs {want}");
                     settled += 1;
                 }
-                SolidVolume::Undefined(n) => {
-                    assert!(n.contains("could not be certified"), "{name}: {n}")
-                }
+                SolidVolume::Undefined(n) => panic!("{name}: {n}"),
             }
         }
-        assert!(settled >= 8, "{settled} of 9 settled");
+        assert_eq!(settled, 9);
         // A box with an inverted box in its corner: a cavity touching the outside.
         let a = aabox(o, [2.0, 2.0, 2.0], false);
         let mut inner = aabox(o, [1.0, 1.0, 1.0], false);

@@ -201,7 +201,7 @@ impl<'a> Winding<'a> {
             let coplanar =
                 [ga, gb, gc].iter().all(|x| orient3d(&a, &b, &c, x) == Orientation::Zero);
             match (coplanar, crossing(&ga, &gb, &gc, &back, &front)) {
-                (true, Crossing::Proper(s)) => match self.above(f, g) {
+                (true, Crossing::Proper(s)) => match self.above(f, g, p) {
                     Some(true) => above += s,
                     Some(false) => {}
                     None => clear = false,
@@ -227,7 +227,7 @@ impl<'a> Winding<'a> {
     /// front, or is `f`'s and lifts away from it. The lift's direction is the sign of
     /// `f`'s normal on the first axis in the perturbation's order (z, y, x) along
     /// which it is non-zero.
-    fn above(&self, f: u32, g: u32) -> Option<bool> {
+    fn above(&self, f: u32, g: u32, at: &[f64; 3]) -> Option<bool> {
         let (tf, tg) = (self.mesh.faces[f as usize], self.mesh.faces[g as usize]);
         let u1 = *tf.iter().chain(tg.iter()).min()?;
         let (in_f, in_g) = (tf.contains(&u1), tg.contains(&u1));
@@ -267,7 +267,15 @@ impl<'a> Winding<'a> {
             s0 != Orientation::Zero && s1 != Orientation::Zero && s0 != s1
         };
         if apart(eg, ef) && apart(ef, eg) {
-            return None;
+            // D changes sign inside the overlap: its sign at the sample point itself,
+            // where a floating-point filter can certify it.
+            let d = crossing_difference(
+                &p(u1),
+                [&p(ef[0]), &p(ef[1])],
+                [&p(eg[0]), &p(eg[1])],
+                &crate::predicates::project(at, axis),
+            )?;
+            return Some((d > 0) == (lift == Orientation::Positive));
         }
         // Whether vertex x lies in the closed angle at u1 of the face with edge `e`.
         let in_angle = |e: [u32; 2], x: u32| {
@@ -297,6 +305,49 @@ impl<'a> Winding<'a> {
         // g above f where φ_g − φ_f and u1's lift (along f's normal) agree in sign.
         Some((sa == su) == (lift == Orientation::Positive))
     }
+}
+
+/// The sign (±1) of `D(x) = φ_g(x) − φ_f(x)`, the difference of vertex `u`'s
+/// barycentric coordinates at 2-D point `x` in the triangles `(u, f0, f1)` and
+/// `(u, g0, g1)`, when a floating-point filter certifies it; `None` otherwise.
+///
+/// `D = (A_g T_f − A_f T_g) / (T_f T_g)` with `A_t = det(x, t0, t1)` and
+/// `T_t = det(u, t0, t1)`; each 2×2 determinant is within `(3 + 16ε)ε` of its
+/// permanent (Shewchuk's `ccwerrboundA`), and the bound is carried through the two
+/// products and the difference, doubled. A sign is returned only when the computed
+/// value exceeds it, so it is exact whenever there is one.
+fn crossing_difference(
+    u: &[f64; 2],
+    f: [&[f64; 2]; 2],
+    g: [&[f64; 2]; 2],
+    x: &[f64; 2],
+) -> Option<i64> {
+    const EPS: f64 = f64::EPSILON * 0.5;
+    let bound2 = (3.0 + 16.0 * EPS) * EPS;
+    let det = |a: &[f64; 2], b: &[f64; 2], c: &[f64; 2]| {
+        let (l, r) = ((b[0] - a[0]) * (c[1] - a[1]), (b[1] - a[1]) * (c[0] - a[0]));
+        (l - r, bound2 * (l.abs() + r.abs()))
+    };
+    let (af, daf) = det(x, f[0], f[1]);
+    let (ag, dag) = det(x, g[0], g[1]);
+    let (tf, dtf) = det(u, f[0], f[1]);
+    let (tg, dtg) = det(u, g[0], g[1]);
+    let sign_tf = crate::predicates::orient2d(u, f[0], f[1]);
+    let sign_tg = crate::predicates::orient2d(u, g[0], g[1]);
+    if sign_tf == Orientation::Zero || sign_tg == Orientation::Zero {
+        return None;
+    }
+    let e = ag * tf - af * tg;
+    let err = dag * (tf.abs() + dtf)
+        + dtf * ag.abs()
+        + daf * (tg.abs() + dtg)
+        + dtg * af.abs()
+        + 4.0 * EPS * ((ag * tf).abs() + (af * tg).abs());
+    if !e.is_finite() || e.abs() <= 2.0 * err {
+        return None;
+    }
+    let s = if e > 0.0 { 1 } else { -1 };
+    Some(if sign_tf == sign_tg { s } else { -s })
 }
 
 /// Whether segment `pq` and triangle `abc` may share a point (exact; `true` also for
