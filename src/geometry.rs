@@ -32,6 +32,16 @@ pub fn norm(a: &[f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// The normal `(b−a)×(c−a)` of triangle `t` and the coordinate axis (0, 1, 2) along
+/// which it is largest in magnitude: the coordinate plane that drops that axis takes the
+/// triangle's largest shadow.
+#[inline]
+pub fn normal_and_axis(t: &[[f64; 3]; 3]) -> ([f64; 3], usize) {
+    let n = cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]));
+    let k = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2);
+    (n, k)
+}
+
 /// Whether every coordinate of `p` is finite (no NaN, no ±∞).
 #[inline]
 pub fn is_finite_point(p: &[f64; 3]) -> bool {

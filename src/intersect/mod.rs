@@ -61,7 +61,7 @@ impl SelfIntersector {
     /// that [`SelfIntersector::count`] needs are made on its first call. Use
     /// [`SelfIntersector::with_connectivity`] when the connectivity exists already.
     pub fn new(mesh: &TriMesh) -> Self {
-        let ((mut bvh, masks), (rings, adjacency)) = rayon::join(
+        let ((bvh, masks), (rings, adjacency)) = rayon::join(
             || Bvh::with_fold(mesh, &OrientationMasks),
             || {
                 let (start, corners, ends) = crate::mesh::sort_corners_with_ends(
@@ -81,39 +81,43 @@ impl SelfIntersector {
                 )
             },
         );
-        if rings.max_valence() > HIGH_VALENCE {
-            bvh.record_shared_vertices(mesh);
-        }
         let patches = patch::Patches::from_adjacency(&bvh, &adjacency);
-        SelfIntersector {
-            bvh,
-            masks,
-            subtrees: OnceLock::new(),
-            rings,
-            patches,
-            components: OnceLock::new(),
-        }
+        Self::assemble(mesh, bvh, masks, rings, patches, OnceLock::new())
     }
 
     /// [`SelfIntersector::new`] with the `connectivity` of `mesh` already built
     /// ([`Connectivity::new`]): `check` builds it once for the statistics and the
     /// intersection test.
     pub fn with_connectivity(mesh: &TriMesh, connectivity: &Connectivity) -> Self {
-        let ((mut bvh, masks), rings) = rayon::join(
+        let ((bvh, masks), rings) = rayon::join(
             || Bvh::with_fold(mesh, &OrientationMasks),
             || star::Rings::new(mesh, connectivity),
         );
+        let patches = patch::Patches::new(&bvh, connectivity);
+        let components = OnceLock::from(connectivity.face_components.clone());
+        Self::assemble(mesh, bvh, masks, rings, patches, components)
+    }
+
+    /// The intersector from its parts; a tree over a mesh with a high-valence vertex
+    /// records its subtrees' shared vertices.
+    fn assemble(
+        mesh: &TriMesh,
+        mut bvh: Bvh,
+        masks: Vec<u8>,
+        rings: star::Rings,
+        patches: patch::Patches,
+        components: OnceLock<Vec<u32>>,
+    ) -> Self {
         if rings.max_valence() > HIGH_VALENCE {
             bvh.record_shared_vertices(mesh);
         }
-        let patches = patch::Patches::new(&bvh, connectivity);
         SelfIntersector {
             bvh,
             masks,
             subtrees: OnceLock::new(),
             rings,
             patches,
-            components: OnceLock::from(connectivity.face_components.clone()),
+            components,
         }
     }
 

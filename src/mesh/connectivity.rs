@@ -325,24 +325,7 @@ fn sort_sides(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<Side>, Vec<u32>) 
 /// The corners `3f + k` bucketed at their vertex (a counting sort over the faces, so
 /// each bucket is increasing): the `#V+1` offsets and the corners.
 pub(crate) fn sort_corners(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>) {
-    let mut start = vec![0u32; nv + 1];
-    for f in faces {
-        for &u in f {
-            start[u as usize + 1] += 1;
-        }
-    }
-    for i in 0..nv {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut corners = vec![0u32; start[nv] as usize];
-    for (fi, f) in faces.iter().enumerate() {
-        for (k, &u) in f.iter().enumerate() {
-            let slot = &mut fill[u as usize];
-            corners[*slot as usize] = 3 * fi as u32 + k as u32;
-            *slot += 1;
-        }
-    }
+    let (start, corners, _) = corner_sort(faces, nv, false);
     (start, corners)
 }
 
@@ -352,6 +335,16 @@ pub(crate) fn sort_corners(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>
 pub(crate) fn sort_corners_with_ends(
     faces: &[[u32; 3]],
     nv: usize,
+) -> (Vec<u32>, Vec<u32>, Vec<[u32; 2]>) {
+    corner_sort(faces, nv, true)
+}
+
+/// The counting sort of [`sort_corners`], filling the corners' ends too when `ends`
+/// (else that array is empty).
+fn corner_sort(
+    faces: &[[u32; 3]],
+    nv: usize,
+    ends: bool,
 ) -> (Vec<u32>, Vec<u32>, Vec<[u32; 2]>) {
     let mut start = vec![0u32; nv + 1];
     for f in faces {
@@ -364,16 +357,18 @@ pub(crate) fn sort_corners_with_ends(
     }
     let mut fill = start.clone();
     let mut corners = vec![0u32; start[nv] as usize];
-    let mut ends = vec![[0u32; 2]; start[nv] as usize];
+    let mut corner_ends = vec![[0u32; 2]; if ends { start[nv] as usize } else { 0 }];
     for (fi, f) in faces.iter().enumerate() {
         for (k, &u) in f.iter().enumerate() {
             let slot = &mut fill[u as usize];
             corners[*slot as usize] = 3 * fi as u32 + k as u32;
-            ends[*slot as usize] = [f[(k + 1) % 3], f[(k + 2) % 3]];
+            if ends {
+                corner_ends[*slot as usize] = [f[(k + 1) % 3], f[(k + 2) % 3]];
+            }
             *slot += 1;
         }
     }
-    (start, corners, ends)
+    (start, corners, corner_ends)
 }
 
 /// [`Connectivity::face_adjacency`] from the corners at each vertex alone (offsets

@@ -15,7 +15,7 @@
 //! parts) is put on one side by a symbolic perturbation; a pair of coplanar faces is
 //! reported as such (not yet handled).
 
-use crate::geometry::{cross, dot, sub};
+use crate::geometry::{cross, dot, normal_and_axis, sub};
 use crate::mesh::TriMesh;
 use crate::predicates::{
     orient2d, orient2d_projected, orient3d, orient3d_perturbed, project, Axis,
@@ -60,8 +60,9 @@ pub enum Cut {
 /// Why a pair cannot be cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NotTransversal {
-    /// The two faces are coplanar and share a vertex that the perturbation moves first,
-    /// or share an edge (not handled yet).
+    /// The two faces are coplanar and cannot be cut (not produced at present: every
+    /// coplanar configuration is settled in the perturbed limit; counted, should a
+    /// future case be refused).
     Coplanar,
     /// A vertex of one lies in the other's plane without being shared.
     Touching,
@@ -187,7 +188,8 @@ pub fn cut(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Cut>, NotTransversal
 /// pulls the other way, that is when `u2` belongs to `B` (unless `E` lies on `B`'s
 /// edge opposite `u2`, where `u2`'s coordinate vanishes too and the next one decides).
 /// In the limit the crossing is `E ∩ B`: a chord of `B`, and for `A` an edge of its own
-/// ([`Cut::Boundary`]). Faces sharing `u1`, or sharing an edge, are not handled yet.
+/// ([`Cut::Boundary`]). Faces sharing `u1` go to [`shared_leading_cut`]; faces
+/// sharing an edge lift it alike and meet only along it (no crossing).
 fn coplanar_cut(
     mesh: &TriMesh,
     f: u32,
@@ -215,10 +217,7 @@ fn coplanar_cut(
     let k = a.iter().position(|&v| v == u1).expect("u1 is in its face");
     let e = [a[(k + 1) % 3], a[(k + 2) % 3]];
     let pos = |v: u32| mesh.positions[v as usize];
-    let plane = mesh.triangle(f as usize);
-    let n = cross(&sub(&plane[1], &plane[0]), &sub(&plane[2], &plane[0]));
-    let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2);
-    let axis = [Axis::X, Axis::Y, Axis::Z][drop];
+    let axis = Axis::ALL[normal_and_axis(&mesh.triangle(f as usize)).1];
     let p2 = |v: u32| project(&pos(v), axis);
     let mut crossing = None;
     for &v in &ids[1..] {
@@ -338,10 +337,7 @@ fn shared_leading_cut(
         (k, [t[(k + 1) % 3], t[(k + 2) % 3]])
     };
     let ((kf, ef), (_, eg)) = (opposite(tf), opposite(tg));
-    let plane = mesh.triangle(f as usize);
-    let n = cross(&sub(&plane[1], &plane[0]), &sub(&plane[2], &plane[0]));
-    let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2);
-    let axis = [Axis::X, Axis::Y, Axis::Z][drop];
+    let axis = Axis::ALL[normal_and_axis(&mesh.triangle(f as usize)).1];
     let p2 = |v: u32| project(&mesh.positions[v as usize], axis);
     let strictly_apart = |line: [u32; 2], pts: [u32; 2]| {
         let s0 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[0]));
@@ -425,9 +421,8 @@ fn edge_ratio(
     // vertex m, by minus the normal of the triangle with x in m's place.
     // Which coefficients vanish is decided exactly (a projected orientation); their
     // values, used only for the ratio, in float.
-    let axes = [Axis::X, Axis::Y, Axis::Z];
     let component = |t: &[[f64; 3]; 3], axis: usize| -> f64 {
-        if orient2d_projected(&t[0], &t[1], &t[2], axes[axis]) == Orientation::Zero {
+        if orient2d_projected(&t[0], &t[1], &t[2], Axis::ALL[axis]) == Orientation::Zero {
             0.0
         } else {
             cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]))[axis]
@@ -495,8 +490,7 @@ pub struct Beta {
 impl Beta {
     /// The coordinates of triangle `t` (non-zero area).
     pub fn new(t: &[[f64; 3]; 3]) -> Beta {
-        let n = cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]));
-        let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2);
+        let drop = normal_and_axis(t).1;
         let proj = |p: &[f64; 3]| -> [f64; 2] {
             match drop {
                 0 => [p[1], p[2]],

@@ -467,6 +467,15 @@ mod tests {
         (solid, mesh_stats(&welded, &c).signed_volume)
     }
 
+    /// `mesh` with every face's orientation reversed.
+    fn flipped(mesh: &TriMesh) -> TriMesh {
+        let mut m = mesh.clone();
+        for f in &mut m.faces {
+            f.swap(1, 2);
+        }
+        m
+    }
+
     fn solid(mesh: &TriMesh) -> f64 {
         match volumes(mesh).0 {
             SolidVolume::Value(v) => v,
@@ -518,22 +527,14 @@ mod tests {
             ("two_overlapping_spheres", families::two_overlapping_spheres()),
             ("concentric_spheres", families::concentric_spheres()),
         ]) {
-            let mut flipped = mesh.clone();
-            for f in &mut flipped.faces {
-                f.swap(1, 2);
-            }
-            let v = solid(&flipped);
+            let v = solid(&flipped(&mesh));
             assert!(v.abs() <= 1e-12 * solid(&mesh).abs(), "{name}: {v}");
         }
         // The poked sphere's cap, pushed through, leaves a pocket of w = −1 (and no
         // w = 2): signed = vol{w = 1} − vol{w = −1} = solid − solid of the flipped mesh.
         let poked = families::poked_sphere();
-        let mut flipped = poked.clone();
-        for f in &mut flipped.faces {
-            f.swap(1, 2);
-        }
         let (s, signed) = volumes(&poked);
-        let (s, pocket) = (s.value().unwrap(), solid(&flipped));
+        let (s, pocket) = (s.value().unwrap(), solid(&flipped(&poked)));
         assert!(pocket > 0.0 && s > signed, "{s} {pocket} {signed}");
         assert!(
             (s - pocket - signed).abs() <= 1e-12 * signed,
@@ -660,10 +661,7 @@ mod tests {
         assert_eq!(settled, 9);
         // A box with an inverted box in its corner: a cavity touching the outside.
         let a = aabox(o, [2.0, 2.0, 2.0], false);
-        let mut inner = aabox(o, [1.0, 1.0, 1.0], false);
-        for f in &mut inner.faces {
-            f.swap(1, 2);
-        }
+        let inner = flipped(&aabox(o, [1.0, 1.0, 1.0], false));
         let v = solid(&families::translated_union(&a, &inner, [0.0; 3]));
         assert!((v - 7.0).abs() <= 1e-12 * 7.0, "cavity in a corner: {v}");
     }

@@ -17,7 +17,7 @@
 //! (six axis-parallel rays, which keep the broad phase's query box thin). Zero-area
 //! faces are skipped: their solid angle is zero everywhere, so they never change `w`.
 
-use crate::geometry::Aabb;
+use crate::geometry::{normal_and_axis, Aabb};
 use crate::intersect::Bvh;
 use crate::mesh::TriMesh;
 use crate::predicates::{orient2d_projected, orient3d, Axis, Orientation};
@@ -150,11 +150,7 @@ impl<'a> Winding<'a> {
     /// although the point of `f` itself is not representable.
     pub fn in_front_of(&self, f: u32, p: &[f64; 3]) -> Option<i64> {
         let [a, b, c] = self.mesh.triangle(f as usize);
-        let n = crate::geometry::cross(
-            &crate::geometry::sub(&b, &a),
-            &crate::geometry::sub(&c, &a),
-        );
-        let k = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))?;
+        let (n, k) = normal_and_axis(&[a, b, c]);
         let toward_front = if n[k] > 0.0 { 1.0 } else { -1.0 };
         let side = orient3d(&a, &b, &c, p);
         let nudge = |dir: f64| -> Option<[f64; 3]> {
@@ -216,9 +212,10 @@ impl<'a> Winding<'a> {
     }
 
     /// Whether the coplanar face `g` lies above `f` (towards `f`'s front) where they
-    /// overlap, in the mesh's symbolic perturbation ([`orient3d_perturbed`]), or `None`
-    /// when that is not constant over the overlap (they share their least-index vertex)
-    /// or they coincide (same vertices: neither, they move together).
+    /// overlap at the sample point `at`, in the mesh's symbolic perturbation
+    /// ([`orient3d_perturbed`]), or `None` when that cannot be decided: the faces share
+    /// their least-index vertex and cross near `at` beyond what the float filter
+    /// certifies, or they coincide (same vertices: neither, they move together).
     ///
     /// Every vertex of the common plane is lifted along the plane's normal by an
     /// infinitesimal that is larger the smaller its index; inside the overlap the
@@ -244,15 +241,10 @@ impl<'a> Winding<'a> {
         // overlap D has the sign of r_g − r_f, where the ray leaves g and f through
         // their edges opposite u1; D is zero on the line from u1 through X, where those
         // edges' lines meet. When X lies strictly inside both edges the faces cross
-        // along u1 X and D changes sign: not decided here. Otherwise one face's edge is
+        // along u1 X and D changes sign: decided at the sample point. Otherwise one face's edge is
         // the nearer in every direction of the overlap, which a vertex of that edge
         // inside the other face's angle at u1 tells exactly.
-        let n = crate::geometry::cross(
-            &crate::geometry::sub(&b, &a),
-            &crate::geometry::sub(&c, &a),
-        );
-        let drop = (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))?;
-        let axis = [Axis::X, Axis::Y, Axis::Z][drop];
+        let axis = Axis::ALL[normal_and_axis(&[a, b, c]).1];
         let p =
             |x: u32| crate::predicates::project(&self.mesh.positions[x as usize], axis);
         let o2 =
