@@ -8,7 +8,9 @@
 //! with `Par::Seq` (DESIGN.md "Architecture": faer's parallel solve measured 15–20×
 //! slower here), and so do factorizations: `Par::rayon(2)` gave bitwise the same venus
 //! factor but no speed-up (faer parallelizes only inside supernodes, which are small
-//! here). In cMCF `A_t` changes only on its diagonal from
+//! here). The three columns of a solve run as two tasks, the first two and the third
+//! ([`solve_split`]): on loop1 the conjugate gradient's solves took 2.7 s instead of
+//! 3.0 s over five steps on the 2 cores. In cMCF `A_t` changes only on its diagonal from
 //! step to step, so two strategies ([`SolverKind`]):
 //!
 //! * `refactor`: a numeric factorization of `A_t` every step, then two triangular
@@ -159,8 +161,10 @@ pub struct Solver {
     stale: bool,
     /// Set when the next conjugate-gradient solve should refactorize first.
     refresh: bool,
-    /// Scratch of the numeric factorization and of the solves.
+    /// Scratch of the numeric factorization and of the solves, and of the third
+    /// column's solve ([`solve_split`]).
     scratch: MemBuffer,
+    scratch2: MemBuffer,
     /// The right-hand sides of the triangular solves (column-major), reused.
     buf64: Mat<f64>,
     buf32: Mat<f32>,
@@ -233,6 +237,11 @@ impl Solver {
                 .factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
             .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
         let scratch = MemBuffer::new(req);
+        let scratch2 = MemBuffer::new(
+            symbolic
+                .solve_in_place_scratch::<f64>(1, Par::Seq)
+                .or(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq)),
+        );
         let kind = kind.resolve(n);
         let single = kind == SolverKind::PcgF32;
         let (factor, factor32) = if single {
@@ -264,6 +273,7 @@ impl Solver {
             stale: true,
             refresh: false,
             scratch,
+            scratch2,
             buf64: Mat::new(),
             buf32: Mat::new(),
             stats,
@@ -388,12 +398,7 @@ impl Solver {
                 }
             }
             let llt = LltRef::new(&self.symbolic, &self.factor32);
-            llt.solve_in_place_with_conj(
-                Conj::No,
-                self.buf32.as_mut(),
-                Par::Seq,
-                MemStack::new(&mut self.scratch),
-            );
+            solve_split(llt, self.buf32.as_mut(), &mut self.scratch, &mut self.scratch2);
             for c in 0..3 {
                 for (d, s) in z.iter_mut().zip(self.buf32.col_as_slice(c)) {
                     d[c] = f64::from(*s);
@@ -410,12 +415,7 @@ impl Solver {
             }
         }
         let llt = LltRef::new(&self.symbolic, &self.factor);
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            self.buf64.as_mut(),
-            Par::Seq,
-            MemStack::new(&mut self.scratch),
-        );
+        solve_split(llt, self.buf64.as_mut(), &mut self.scratch, &mut self.scratch2);
         for c in 0..3 {
             for (d, s) in z.iter_mut().zip(self.buf64.col_as_slice(c)) {
                 d[c] = *s;
@@ -553,6 +553,23 @@ impl Solver {
         }
         None
     }
+}
+
+/// `X ← F⁻¹ X` for the three columns of `x`: the first two and the third as two
+/// tasks (`rayon::join`), so that the second core works on one large mesh's solve.
+/// The split is the same whether or not the tasks run in parallel, so the result does
+/// not depend on the thread count.
+fn solve_split<T: faer::traits::ComplexField>(
+    llt: LltRef<'_, usize, T>,
+    x: faer::MatMut<'_, T>,
+    scratch: &mut MemBuffer,
+    scratch2: &mut MemBuffer,
+) {
+    let (a, b) = x.split_at_col_mut(2);
+    rayon::join(
+        || llt.solve_in_place_with_conj(Conj::No, a, Par::Seq, MemStack::new(scratch)),
+        || llt.solve_in_place_with_conj(Conj::No, b, Par::Seq, MemStack::new(scratch2)),
+    );
 }
 
 /// Column-wise dot products, summed in index order.

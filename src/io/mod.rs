@@ -12,6 +12,7 @@ pub mod export;
 pub mod obj;
 pub mod off;
 pub mod ply;
+pub mod scene;
 pub mod stl;
 mod text;
 
