@@ -11,12 +11,13 @@ use std::sync::Mutex;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use meshfix::config::{
-    parse_shard, CheckConfig, CommandConfig, ConfigError, FlowConfig, OutputFormat,
-    ReportTarget,
+    parse_shard, CheckConfig, CommandConfig, ConfigError, FlowConfig, MessageFormat,
+    OutputFormat, ReportTarget,
 };
 use meshfix::flow::{FlowParams, Laplacian, Mass, Method};
 use meshfix::io::display_path;
 use meshfix::pipeline::{InputFile, Progress};
+use meshfix::policy::{find, Policy};
 use meshfix::report::{FileReport, Status};
 use meshfix::{Config, FailOn};
 
@@ -52,6 +53,49 @@ pub enum Command {
     /// self-intersection. Writes the flowed meshes under --out and a JSON report.
     #[command(after_help = EXIT_CODES)]
     Flow(FlowArgs),
+    /// List the finding codes with their default severity and meaning.
+    Codes(CodesArgs),
+}
+
+/// `meshfix codes`.
+#[derive(clap::Args, Debug)]
+pub struct CodesArgs {
+    /// As a JSON array of {code, severity, meaning, fix}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl CodesArgs {
+    /// The list, as text or JSON.
+    pub fn render(&self) -> String {
+        use meshfix::report::findings::CODES;
+        if self.json {
+            let list: Vec<serde_json::Value> = CODES
+                .iter()
+                .map(|c| {
+                    serde_json::json!({
+                        "code": c.code.as_str(),
+                        "severity": c.severity.as_str(),
+                        "meaning": c.meaning,
+                        "fix": c.fix,
+                    })
+                })
+                .collect();
+            return serde_json::to_string_pretty(&list).unwrap_or_default() + "\n";
+        }
+        let mut s = String::new();
+        for c in CODES {
+            s.push_str(&format!(
+                "{:<26} {:<8} {}\n{:<35} fix: {}\n",
+                c.code.as_str(),
+                c.severity.as_str(),
+                c.meaning,
+                "",
+                c.fix
+            ));
+        }
+        s
+    }
 }
 
 impl Command {
@@ -69,6 +113,7 @@ impl Command {
                 let common = a.common;
                 (common, CommandConfig::Flow(a.flow.into_config()?))
             }
+            Command::Codes(_) => anyhow::bail!("meshfix codes takes no mesh inputs"),
         };
         common.into_config(command)
     }
@@ -89,10 +134,35 @@ pub struct CommonArgs {
     /// Write one JSON object per file, as each finishes, instead of one report.
     #[arg(long)]
     pub jsonl: bool,
-    /// Findings that make the exit code 1: comma-separated from error, intersecting,
-    /// open, non-manifold, degenerate; or none.
-    #[arg(long, value_name = "LIST", default_value = "error,intersecting")]
-    pub fail_on: String,
+    /// Findings that make the exit code 1, comma-separated: finding codes
+    /// (SELF_INTERSECTION; `meshfix codes` lists them), severity:error|warning|info
+    /// (that severity or above), the groups error (a file or export failed),
+    /// intersecting, open, non-manifold, degenerate; or none [default: meshfix.toml's
+    /// fail-on, else error,intersecting].
+    #[arg(long, value_name = "LIST")]
+    pub fail_on: Option<String>,
+    /// Also write JUnit XML here: one testcase per file, failing on --fail-on.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Also write a SARIF 2.1.0 log here: one result per finding (GitHub code
+    /// scanning).
+    #[arg(long, value_name = "FILE")]
+    pub sarif: Option<PathBuf>,
+    /// Annotations on standard error: github (workflow commands) or none [default:
+    /// github when GITHUB_ACTIONS=true].
+    #[arg(long, value_name = "KIND", value_parser = ["github", "none"])]
+    pub annotations: Option<String>,
+    /// The report on standard output: json, or human (one line per finding)
+    /// [default: human on a terminal, else json].
+    #[arg(long, value_name = "FORMAT", value_parser = ["json", "human"])]
+    pub message_format: Option<String>,
+    /// Read severities and ignores from this meshfix.toml [default: meshfix.toml in
+    /// the working directory or the nearest folder above].
+    #[arg(long, value_name = "FILE", conflicts_with = "no_config")]
+    pub config: Option<PathBuf>,
+    /// Use no meshfix.toml.
+    #[arg(long)]
+    pub no_config: bool,
     /// Per-file time limit in seconds; a file over it fails with kind "timeout".
     #[arg(long, value_name = "SECS")]
     pub timeout: Option<f64>,
@@ -120,7 +190,33 @@ impl CommonArgs {
             p => ReportTarget::File(PathBuf::from(p)),
         };
         config.jsonl = self.jsonl;
-        config.fail_on = FailOn::parse(&self.fail_on)?;
+        config.policy = match (&self.config, self.no_config) {
+            (_, true) => Policy::default(),
+            (Some(p), false) => Policy::load(p)?,
+            (None, false) => match std::env::current_dir().ok().and_then(|d| find(&d)) {
+                Some(p) => Policy::load(&p)?,
+                None => Policy::default(),
+            },
+        };
+        let fail_on = self.fail_on.as_deref().or(config.policy.fail_on.as_deref());
+        config.fail_on = fail_on.map(FailOn::parse).transpose()?.unwrap_or_default();
+        config.junit = self.junit;
+        config.sarif = self.sarif;
+        config.annotations = match self.annotations.as_deref() {
+            Some(a) => a == "github",
+            None => std::env::var("GITHUB_ACTIONS").is_ok_and(|v| v == "true"),
+        };
+        config.message_format = match self.message_format.as_deref() {
+            Some("human") => MessageFormat::Human,
+            Some(_) => MessageFormat::Json,
+            None if config.report == ReportTarget::Stdout
+                && !config.jsonl
+                && std::io::stdout().is_terminal() =>
+            {
+                MessageFormat::Human
+            }
+            None => MessageFormat::Json,
+        };
         config.timeout_s = self.timeout;
         config.shard = self.shard.as_deref().map(parse_shard).transpose()?;
         config.no_timings = self.no_timings;

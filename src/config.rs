@@ -19,88 +19,127 @@ use serde::Serialize;
 
 use crate::flow::FlowParams;
 use crate::io::{display_path, Format};
-use crate::report::{FileReport, Status};
+use crate::report::{Code, FileReport, Finding, Severity};
 
-/// Findings that can make the exit code 1 (`--fail-on`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Findings that can make the exit code 1 (`--fail-on`): codes, severities and the
+/// group names that came before codes (each a set of codes).
+///
+/// | item | selects |
+/// |---|---|
+/// | `error` | a failed file or export: `IO_ERROR`, `PARSE_ERROR`, `INVALID_MESH`, `TIMEOUT`, `NUMERICAL_FAILURE`, `INTERNAL_ERROR`, `EXPORT_FAILED` |
+/// | `intersecting` | `SELF_INTERSECTION`, `COMPONENTS_INTERSECT` |
+/// | `open` | `OPEN_BOUNDARY` |
+/// | `non-manifold` | `NON_MANIFOLD_EDGE`, `NON_MANIFOLD_VERTEX` |
+/// | `degenerate` | `DEGENERATE_FACE` |
+/// | a code (`DUPLICATE_FACE`) | that code |
+/// | `severity:error`, `severity:warning`, `severity:info` | every finding at or above that severity (after `meshfix.toml`) |
+/// | `none` | nothing |
+///
+/// A finding that `meshfix.toml` ignores is not in the report and trips nothing.
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FailOn {
-    /// A file failed, or one of its exports could not be written (`error`).
-    pub error: bool,
-    /// A mesh self-intersects (`intersecting`).
-    pub intersecting: bool,
-    /// A mesh has boundary edges (`open`).
-    pub open: bool,
-    /// A mesh is not manifold (`non-manifold`).
-    pub non_manifold: bool,
-    /// A mesh has zero-area faces (`degenerate`).
-    pub degenerate: bool,
+    /// The codes selected by name or group.
+    pub codes: std::collections::BTreeSet<Code>,
+    /// Every finding at or above this severity is selected.
+    pub severity: Option<Severity>,
+    /// The items as given (normalized, in order, without repeats), for `settings`.
+    items: Vec<String>,
 }
+
+/// The `--fail-on` groups and the codes each stands for.
+const FAIL_ON_GROUPS: &[(&str, &[Code])] = &[
+    (
+        "error",
+        &[
+            Code::IoError,
+            Code::ParseError,
+            Code::InvalidMesh,
+            Code::Timeout,
+            Code::NumericalFailure,
+            Code::InternalError,
+            Code::ExportFailed,
+        ],
+    ),
+    ("intersecting", &[Code::SelfIntersection, Code::ComponentsIntersect]),
+    ("open", &[Code::OpenBoundary]),
+    ("non-manifold", &[Code::NonManifoldEdge, Code::NonManifoldVertex]),
+    ("degenerate", &[Code::DegenerateFace]),
+];
 
 impl Default for FailOn {
     /// `error,intersecting`.
     fn default() -> Self {
-        FailOn { error: true, intersecting: true, ..FailOn::none() }
+        FailOn::parse("error,intersecting").expect("valid")
     }
 }
 
 impl FailOn {
     /// Nothing selected (`--fail-on none`).
     pub fn none() -> Self {
-        FailOn {
-            error: false,
-            intersecting: false,
-            open: false,
-            non_manifold: false,
-            degenerate: false,
-        }
+        FailOn { codes: Default::default(), severity: None, items: Vec::new() }
     }
 
-    /// Parses a comma-separated list (`"error,open"`); `"none"` or an empty list selects
-    /// nothing.
+    /// Parses a comma-separated list (`"error,open"`, `"DUPLICATE_FACE"`,
+    /// `"severity:warning"`); `"none"` or an empty list selects nothing.
     pub fn parse(list: &str) -> Result<FailOn, ConfigError> {
         let mut f = FailOn::none();
         for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            match item {
-                "error" => f.error = true,
-                "intersecting" => f.intersecting = true,
-                "open" => f.open = true,
-                "non-manifold" => f.non_manifold = true,
-                "degenerate" => f.degenerate = true,
-                "none" => {}
-                other => return Err(ConfigError::UnknownFailOn(other.to_string())),
+            if item == "none" {
+                continue;
+            }
+            if let Some((_, codes)) = FAIL_ON_GROUPS.iter().find(|(n, _)| *n == item) {
+                f.codes.extend(codes.iter().copied());
+            } else if let Some(code) = Code::from_name(item) {
+                f.codes.insert(code);
+            } else if let Some(level) =
+                item.strip_prefix("severity:").and_then(Severity::from_name)
+            {
+                f.severity = Some(f.severity.map_or(level, |s| s.min(level)));
+            } else {
+                return Err(ConfigError::UnknownFailOn(item.to_string()));
+            }
+            if !f.items.iter().any(|i| i == item) {
+                f.items.push(item.to_string());
             }
         }
         Ok(f)
     }
 
-    /// The selected items, in a fixed order.
-    pub fn names(&self) -> Vec<&'static str> {
-        let all = [
-            (self.error, "error"),
-            (self.intersecting, "intersecting"),
-            (self.open, "open"),
-            (self.non_manifold, "non-manifold"),
-            (self.degenerate, "degenerate"),
-        ];
-        all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()
+    /// The selected items as given, in order.
+    pub fn names(&self) -> Vec<String> {
+        self.items.clone()
     }
 
-    /// Whether `file` shows something selected. A failed file and a file with an
-    /// `export_error` count as `error`. The mesh findings are read from the mesh the
-    /// command leaves behind ([`FileReport::result_stats`]: the output when there is
-    /// one, else the input).
+    /// Whether `finding` is selected.
+    pub fn selects(&self, finding: &Finding) -> bool {
+        self.codes.contains(&finding.code)
+            || self.severity.is_some_and(|s| finding.severity >= s)
+    }
+
+    /// Whether `file` has a selected finding (its `findings`: of the mesh the command
+    /// leaves behind, the output when there is one, or its error).
     pub fn triggered_by(&self, file: &FileReport) -> bool {
-        if file.status == Status::Failed {
-            return self.error;
+        file.findings.iter().any(|f| self.selects(f))
+    }
+}
+
+/// How the report on standard output is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MessageFormat {
+    /// The JSON report (JSON Lines with `--jsonl`).
+    Json,
+    /// Linter-style lines, one per finding ([`crate::report::export::text`]); the
+    /// binary's default when standard output is a terminal.
+    Human,
+}
+
+impl MessageFormat {
+    /// `"json"` or `"human"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MessageFormat::Json => "json",
+            MessageFormat::Human => "human",
         }
-        if self.error && file.export_error.is_some() {
-            return true;
-        }
-        let Some(s) = file.result_stats() else { return false };
-        (self.intersecting && s.self_intersections.is_some_and(|x| x.pairs > 0))
-            || (self.open && !s.closed)
-            || (self.non_manifold && !s.manifold)
-            || (self.degenerate && s.degenerate_faces > 0)
     }
 }
 
@@ -220,8 +259,18 @@ pub struct Config {
     pub report: ReportTarget,
     /// One JSON object per file, written as each finishes, instead of one report.
     pub jsonl: bool,
+    /// How a report on standard output is written {json}.
+    pub message_format: MessageFormat,
+    /// Also write JUnit XML here (`--junit`) {none}.
+    pub junit: Option<PathBuf>,
+    /// Also write a SARIF 2.1.0 log here (`--sarif`) {none}.
+    pub sarif: Option<PathBuf>,
+    /// GitHub Actions annotations on standard error (`--annotations github`) {off}.
+    pub annotations: bool,
     /// What makes the exit code 1 {`error,intersecting`}.
     pub fail_on: FailOn,
+    /// Severity changes and ignores per path (`meshfix.toml`) {none}.
+    pub policy: crate::policy::Policy,
     /// Per-file time limit in seconds (finite and > 0) {none}.
     pub timeout_s: Option<f64>,
     /// Process only slice `k` (1-based) of `n` (`1 ≤ k ≤ n`) {none}.
@@ -240,7 +289,12 @@ impl Config {
             jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
             report: ReportTarget::Stdout,
             jsonl: false,
+            message_format: MessageFormat::Json,
+            junit: None,
+            sarif: None,
+            annotations: false,
             fail_on: FailOn::default(),
+            policy: Default::default(),
             timeout_s: None,
             shard: None,
             no_timings: false,
@@ -269,6 +323,21 @@ impl Config {
         if let Some((k, n)) = self.shard {
             if n == 0 || k == 0 || k > n {
                 return Err(ConfigError::BadShard { k, n });
+            }
+        }
+        let mut outputs: Vec<(&str, &Path)> = Vec::new();
+        if let ReportTarget::File(p) = &self.report {
+            outputs.push(("--report", p));
+        }
+        outputs.extend(self.junit.as_deref().map(|p| ("--junit", p)));
+        outputs.extend(self.sarif.as_deref().map(|p| ("--sarif", p)));
+        for (i, (a, p)) in outputs.iter().enumerate() {
+            if let Some((b, _)) = outputs[..i].iter().find(|(_, q)| q == p) {
+                return Err(ConfigError::SameOutput {
+                    first: b.to_string(),
+                    second: a.to_string(),
+                    path: display_path(p),
+                });
             }
         }
         match &self.command {
@@ -347,7 +416,13 @@ impl Config {
                 ReportTarget::File(p) => display_path(p),
             },
             jsonl: self.jsonl,
+            message_format: self.message_format.as_str(),
+            junit: self.junit.as_deref().map(display_path),
+            sarif: self.sarif.as_deref().map(display_path),
+            annotations: if self.annotations { "github" } else { "none" },
             fail_on: self.fail_on.names(),
+            config: self.policy.source.as_deref().map(display_path),
+            severity_rules: self.policy.settings(),
             timeout_s: self.timeout_s,
             shard: self.shard.map(|(k, n)| format!("{k}/{n}")),
             no_timings: self.no_timings,
@@ -369,8 +444,20 @@ pub struct Settings {
     pub report: String,
     /// `--jsonl`.
     pub jsonl: bool,
+    /// `--message-format`: `"json"` or `"human"`.
+    pub message_format: &'static str,
+    /// `--junit`.
+    pub junit: Option<String>,
+    /// `--sarif`.
+    pub sarif: Option<String>,
+    /// `--annotations`: `"github"` or `"none"`.
+    pub annotations: &'static str,
     /// `--fail-on`, as a list.
-    pub fail_on: Vec<&'static str>,
+    pub fail_on: Vec<String>,
+    /// The `meshfix.toml` in effect (`null`: none).
+    pub config: Option<String>,
+    /// Its rules, `[severity]` first (empty without one).
+    pub severity_rules: Vec<crate::policy::RuleSettings>,
     /// `--timeout`, in seconds.
     pub timeout_s: Option<f64>,
     /// `--shard`, as `"K/N"`.
@@ -474,9 +561,28 @@ pub enum ConfigError {
     /// An unknown `--fail-on` item. Use a comma-separated list of the items named.
     #[error(
         "unknown --fail-on item '{0}' (expected error, intersecting, open, \
-         non-manifold, degenerate or none)"
+         non-manifold, degenerate, a finding code such as OPEN_BOUNDARY (meshfix \
+         codes lists them), severity:error, severity:warning, severity:info or none)"
     )]
     UnknownFailOn(String),
+    /// Two outputs name the same file. Give each its own path.
+    #[error("{first} and {second} both name {path}")]
+    SameOutput {
+        /// The first flag.
+        first: String,
+        /// The second flag.
+        second: String,
+        /// The path.
+        path: String,
+    },
+    /// A `meshfix.toml` that cannot be used. Fix the file at the line named.
+    #[error("{path}: {message}")]
+    Policy {
+        /// The file.
+        path: String,
+        /// What is wrong, with the line where known.
+        message: String,
+    },
     /// Intersections cannot be exported without the self-intersection test. Drop
     /// `--no-self-intersections`, or `--export-intersections`.
     #[error(
@@ -599,13 +705,19 @@ mod tests {
         assert_eq!(
             keys,
             [
+                "annotations",
+                "config",
                 "export_intersections",
                 "fail_on",
                 "inputs",
                 "jsonl",
+                "junit",
+                "message_format",
                 "no_timings",
                 "report",
+                "sarif",
                 "self_intersections",
+                "severity_rules",
                 "shard",
                 "timeout_s"
             ]

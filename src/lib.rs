@@ -30,6 +30,7 @@ pub mod intersect;
 pub mod io;
 pub mod mesh;
 pub mod pipeline;
+pub mod policy;
 pub mod predicates;
 pub mod report;
 pub mod sum;

@@ -25,7 +25,13 @@ fn main() -> ExitCode {
 }
 
 fn run() -> anyhow::Result<u8> {
-    let (config, quiet) = cli::Args::parse().command.into_config()?;
+    let command = cli::Args::parse().command;
+    if let cli::Command::Codes(c) = &command {
+        use std::io::Write;
+        std::io::stdout().write_all(c.render().as_bytes())?;
+        return Ok(0);
+    }
+    let (config, quiet) = command.into_config()?;
     let progress = cli::StderrProgress::new(quiet);
     let outcome = meshfix::pipeline::run_batch(&config, &progress)?;
     progress.summary(&outcome.report);

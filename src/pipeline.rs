@@ -23,6 +23,7 @@ use crate::deadline::Deadline;
 use crate::error::{Error, Result};
 use crate::io::{display_path, export::is_own_output, Format};
 use crate::report::export::ExportManager;
+use crate::report::findings::findings_of;
 use crate::report::{ErrorReport, FileReport, Report, Status, Summary, Timings, Tool};
 
 pub use crate::config::{Config, FailOn, ReportTarget};
@@ -186,8 +187,10 @@ fn run_step(
     let result = catch_internal(&file.path, || step.process(&ctx, &mut timings));
     let mut report = FileReport {
         path: display_path(&file.path),
+        object: None,
         status: Status::Ok,
         error: None,
+        findings: Vec::new(),
         input: None,
         flow: None,
         output: None,
@@ -209,6 +212,7 @@ fn run_step(
             report.error = Some(ErrorReport::from(&e));
         }
     }
+    report.findings = config.policy.apply(&file.path, findings_of(&report));
     report
 }
 
@@ -496,6 +500,7 @@ mod tests {
             format: "ply".into(),
             stats: out,
         });
+        repaired.findings = findings_of(&repaired);
         assert!(!config.fail_on.triggered_by(&repaired));
         let s = summarize(&[r, repaired]);
         assert_eq!((s.intersecting, s.embedded), (1, 1));

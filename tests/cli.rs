@@ -716,3 +716,210 @@ fn the_report_never_overwrites_an_input() {
     }
     assert_eq!(before, std::fs::read(&mesh).unwrap(), "input untouched");
 }
+
+// ---------------------------------------------------------------------------------
+// Findings, meshfix.toml and the CI formats (asset-pipeline issue).
+
+#[test]
+fn findings_have_codes_and_fail_on_takes_codes_and_severities() {
+    let out = meshfix(&["check", "fixtures/meshes/open_box.stl", "-q", "--no-timings"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let findings = &v["files"][0]["findings"];
+    let codes: Vec<&str> = findings
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["code"].as_str().unwrap())
+        .collect();
+    expected_got!(vec!["OPEN_BOUNDARY", "DUPLICATE_VERTEX"], codes, "open box findings");
+    expected_got!(4, findings[0]["count"].as_u64().unwrap(), "boundary edges");
+    expected_got!("warning", findings[0]["severity"].as_str().unwrap(), "severity");
+    let open = "fixtures/meshes/open_box.stl";
+    for (fail_on, want) in [
+        ("OPEN_BOUNDARY", 1),
+        ("DUPLICATE_FACE", 0),
+        ("severity:warning", 1),
+        ("severity:error", 0),
+        ("severity:info", 1),
+    ] {
+        let got = code(&meshfix(&["check", open, "-q", "--fail-on", fail_on]));
+        expected_got!(want, got, "--fail-on {fail_on}");
+    }
+    // A failed file's finding is its error's code, at severity error.
+    let out = meshfix(&["check", "fixtures/bad/garbage.obj", "-q", "--no-timings"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = &v["files"][0]["findings"][0];
+    expected_got!("PARSE_ERROR", f["code"].as_str().unwrap(), "garbage");
+    expected_got!(
+        1,
+        code(&meshfix(&[
+            "check",
+            "fixtures/bad/garbage.obj",
+            "-q",
+            "--fail-on",
+            "severity:error"
+        ])),
+        "severity:error trips on a failed file"
+    );
+    let bad = meshfix(&["check", open, "-q", "--fail-on", "OPEN_BOUNDRY"]);
+    expected_got!(2, code(&bad), "misspelt code");
+    let codes = meshfix(&["codes", "--json"]);
+    let list: serde_json::Value = serde_json::from_slice(&codes.stdout).unwrap();
+    assert!(list.as_array().unwrap().iter().any(|c| c["code"] == "SELF_INTERSECTION"));
+}
+
+#[test]
+fn meshfix_toml_changes_severities_per_path() {
+    let dir = tempdir();
+    let assets = dir.path().join("assets");
+    std::fs::create_dir_all(assets.join("legacy")).unwrap();
+    for to in ["assets/legacy/open.stl", "assets/open.stl"] {
+        std::fs::copy(fixture("meshes/open_box.stl"), dir.path().join(to)).unwrap();
+    }
+    let toml = dir.path().join("meshfix.toml");
+    std::fs::write(
+        &toml,
+        "fail-on = \"severity:warning\"\n[severity]\nDUPLICATE_VERTEX = \"ignore\"\n\
+         [[override]]\npaths = [\"assets/legacy/**\"]\nseverity = { OPEN_BOUNDARY = \"info\" }\n",
+    )
+    .unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_meshfix"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap()
+    };
+    let legacy = run(&["check", "assets/legacy", "-q", "--no-timings"]);
+    expected_got!(0, code(&legacy), "legacy open boxes are info: no warning trips");
+    let v: serde_json::Value = serde_json::from_slice(&legacy.stdout).unwrap();
+    expected_got!(
+        "info",
+        v["files"][0]["findings"][0]["severity"].as_str().unwrap(),
+        "info"
+    );
+    expected_got!(1, v["files"][0]["findings"].as_array().unwrap().len(), "ignored");
+    assert!(v["settings"]["config"].as_str().unwrap().ends_with("meshfix.toml"));
+    let all = run(&["check", "assets", "-q", "--no-timings"]);
+    expected_got!(
+        1,
+        code(&all),
+        "the other open box is a warning: fail-on from the toml"
+    );
+    expected_got!(
+        0,
+        code(&run(&["check", "assets", "-q", "--fail-on", "error"])),
+        "flag wins"
+    );
+    expected_got!(
+        1,
+        code(&run(&[
+            "check",
+            "assets/legacy",
+            "-q",
+            "--no-config",
+            "--fail-on",
+            "severity:warning"
+        ])),
+        "none"
+    );
+    std::fs::write(&toml, "[severity]\nOPEN_BOUNDARY = \"loud\"\n").unwrap();
+    let bad = run(&["check", "assets", "-q"]);
+    expected_got!(2, code(&bad), "a bad meshfix.toml is a usage error");
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("meshfix.toml") && err.contains("line 2"), "{err}");
+}
+
+#[test]
+fn junit_sarif_and_annotations_are_written() {
+    let dir = tempdir();
+    let (j, s) = (dir.path().join("r.xml"), dir.path().join("r.sarif"));
+    let out = meshfix_command()
+        .args([
+            "check",
+            "fixtures/meshes",
+            "fixtures/bad/garbage.obj",
+            "-q",
+            "--no-timings",
+        ])
+        .arg("--junit")
+        .arg(&j)
+        .arg("--sarif")
+        .arg(&s)
+        .args(["--annotations", "github"])
+        .output()
+        .unwrap();
+    expected_got!(1, code(&out), "intersecting fixtures and a failed file");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let files = report["files"].as_array().unwrap();
+    let xml = std::fs::read_to_string(&j).unwrap();
+    expected_got!(
+        files.len(),
+        xml.matches("<testcase ").count(),
+        "one testcase per file"
+    );
+    let tripping =
+        files
+            .iter()
+            .filter(|f| {
+                f["findings"].as_array().unwrap().iter().any(|x| {
+                    x["severity"] == "error" || x["code"] == "COMPONENTS_INTERSECT"
+                })
+            })
+            .count();
+    expected_got!(
+        tripping,
+        xml.matches("<failure ").count(),
+        "failures where fail-on trips"
+    );
+    assert!(xml.contains("type=\"PARSE_ERROR\""), "{xml}");
+    assert!(xml.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>"));
+    let sarif = read_json(&s);
+    expected_got!("2.1.0", sarif["version"].as_str().unwrap(), "version");
+    let results = sarif["runs"][0]["results"].as_array().unwrap();
+    let findings: usize =
+        files.iter().map(|f| f["findings"].as_array().unwrap().len()).sum();
+    expected_got!(findings, results.len(), "one result per finding");
+    let parse = results.iter().find(|r| r["ruleId"] == "PARSE_ERROR").unwrap();
+    let loc = &parse["locations"][0]["physicalLocation"];
+    expected_got!(
+        "fixtures/bad/garbage.obj",
+        loc["artifactLocation"]["uri"].as_str().unwrap(),
+        "uri"
+    );
+    assert!(loc["region"].is_object(), "a parse error is located: {loc}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.starts_with("::error file=fixtures/bad/garbage.obj,line=")),
+        "{stderr}"
+    );
+    // Two outputs on one file are refused before any work.
+    let same = meshfix_command()
+        .args(["check", "fixtures/meshes/cube.obj", "--junit"])
+        .arg(&j)
+        .arg("--sarif")
+        .arg(&j)
+        .output()
+        .unwrap();
+    expected_got!(2, code(&same), "--junit and --sarif on one file");
+}
+
+#[test]
+fn human_lines_on_request() {
+    let out = meshfix(&[
+        "check",
+        "fixtures/meshes/open_box.stl",
+        "-q",
+        "--message-format",
+        "human",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with(
+            "fixtures/meshes/open_box.stl: warning[OPEN_BOUNDARY] 4 boundary edges"
+        ),
+        "{text}"
+    );
+}

@@ -9,7 +9,7 @@
 //! slower here), and so do factorizations: `Par::rayon(2)` gave bitwise the same venus
 //! factor but no speed-up (faer parallelizes only inside supernodes, which are small
 //! here). The three columns of a solve run as two tasks, the first two and the third
-//! ([`solve_split`]): on loop1 the conjugate gradient's solves took 2.7 s instead of
+//! (`solve_split`): on loop1 the conjugate gradient's solves took 2.7 s instead of
 //! 3.0 s over five steps on the 2 cores. In cMCF `A_t` changes only on its diagonal from
 //! step to step, so two strategies ([`SolverKind`]):
 //!

@@ -7,6 +7,7 @@
 //! byte-identical from run to run and for any `--jobs`.
 
 pub mod export;
+pub mod findings;
 pub mod flow;
 mod mesh_stats;
 
@@ -15,6 +16,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::error::{Error, ErrorKind};
+pub use findings::{Code, Finding, Severity};
 pub use flow::FlowStats;
 
 /// The report's schema version.
@@ -91,13 +93,20 @@ pub enum Status {
 /// The report of one input file.
 #[derive(Clone, Debug, Serialize)]
 pub struct FileReport {
-    /// The path as found (relative paths stay relative), with `/` separators.
+    /// The path as found (relative paths stay relative), with `/` separators; for an
+    /// object of a scene file, `FILE#OBJECT`.
     pub path: String,
+    /// The object's name, for an object of a scene file (glTF, 3MF).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object: Option<String>,
     /// Whether the file was processed.
     pub status: Status,
     /// What went wrong; only when `status` is `"failed"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<ErrorReport>,
+    /// What the report shows, as stable codes with a severity ([`findings`]): of the
+    /// mesh the command leaves behind, or the failed file's error.
+    pub findings: Vec<Finding>,
     /// Statistics of the input mesh (after welding); absent when loading failed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub input: Option<MeshStats>,
@@ -124,6 +133,21 @@ pub struct FileReport {
 }
 
 impl FileReport {
+    /// The file's path and, for an object of a scene file, the object's name.
+    pub fn file_and_object(&self) -> (&str, Option<&str>) {
+        match &self.object {
+            Some(o) => {
+                let file = self
+                    .path
+                    .strip_suffix(o.as_str())
+                    .and_then(|p| p.strip_suffix('#'))
+                    .unwrap_or(&self.path);
+                (file, Some(o))
+            }
+            None => (&self.path, None),
+        }
+    }
+
     /// The statistics of the mesh the command leaves behind: the `output` when there is
     /// one, else the `input`. The summary's `intersecting`/`embedded` and `--fail-on`
     /// read these.

@@ -12,10 +12,14 @@
 //! reported at once through [`ExportManager::closed`], so the runner can stop
 //! scheduling files.
 
+pub mod github;
 pub mod json;
 pub mod jsonl;
+pub mod junit;
+pub mod sarif;
+pub mod text;
 
-use crate::config::{Config, ReportTarget};
+use crate::config::{Config, MessageFormat, ReportTarget};
 use crate::error::{Error, Result};
 use crate::io::refuse_input;
 use crate::report::{FileReport, Report};
@@ -62,7 +66,14 @@ impl ExportManager {
         if let ReportTarget::File(p) = &config.report {
             refuse_input(p, &config.inputs)?;
         }
+        for p in config.junit.iter().chain(&config.sarif) {
+            refuse_input(p, &config.inputs)?;
+        }
+        let human = config.message_format == MessageFormat::Human;
         let exporter: Box<dyn Exporter> = match (&config.report, config.jsonl) {
+            (ReportTarget::Stdout, false) if human => {
+                Box::new(text::TextExporter::stdout())
+            }
             (ReportTarget::Stdout, true) => Box::new(jsonl::JsonlExporter::stdout()),
             (ReportTarget::File(p), true) => Box::new(jsonl::JsonlExporter::create(p)?),
             (ReportTarget::Stdout, false) => Box::new(json::JsonExporter::stdout()),
@@ -71,6 +82,15 @@ impl ExportManager {
             }
         };
         manager.add(exporter);
+        if let Some(p) = &config.junit {
+            manager.add(Box::new(junit::JunitExporter::new(p, config.fail_on.clone())));
+        }
+        if let Some(p) = &config.sarif {
+            manager.add(Box::new(sarif::SarifExporter::new(p)));
+        }
+        if config.annotations {
+            manager.add(Box::new(github::GithubExporter::stderr()));
+        }
         Ok(manager)
     }
 

@@ -1,0 +1,443 @@
+//! Findings: what a file's report shows, as stable codes with a severity (the
+//! Khronos glTF-Validator's issue codes, ruff's and eslint's rule codes).
+//!
+//! Every [`FileReport`] carries `findings: [{code, severity, count, message}]`, made
+//! from the rest of its report by [`findings_of`]: a failed file from its error, an
+//! ok file from the statistics of the mesh the command leaves behind (the output when
+//! `flow` wrote one, else the input: [`FileReport::result_stats`]). The codes are a
+//! contract: a code keeps its name and meaning once released; new ones may be added.
+//! `meshfix codes` and the README list them ([`CODES`]).
+//!
+//! `--fail-on` selects findings by code, by severity or by the older group names
+//! ([`crate::config::FailOn`]); `meshfix.toml` changes a code's severity or ignores it
+//! per path ([`crate::config::Policy`]), which is why the severity is stored with
+//! each finding rather than looked up from the code.
+
+use serde::{Deserialize, Serialize};
+
+use super::{FileReport, Status};
+use crate::error::ErrorKind;
+
+/// How serious a finding is; ordered `Info < Warning < Error`.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    /// Worth knowing; not a defect for most uses.
+    Info,
+    /// A defect for some uses (printing, booleans, volume).
+    Warning,
+    /// The file could not be processed, or the mesh self-intersects.
+    Error,
+}
+
+impl Severity {
+    /// `"error"`, `"warning"` or `"info"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Info => "info",
+            Severity::Warning => "warning",
+            Severity::Error => "error",
+        }
+    }
+
+    /// The severity named `name` (lower case).
+    pub fn from_name(name: &str) -> Option<Severity> {
+        match name {
+            "info" => Some(Severity::Info),
+            "warning" => Some(Severity::Warning),
+            "error" => Some(Severity::Error),
+            _ => None,
+        }
+    }
+}
+
+/// A finding's code. Serialized as its upper-case name (`"SELF_INTERSECTION"`).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum Code {
+    /// The file could not be read (missing, unreadable, a folder).
+    IoError,
+    /// The file is malformed.
+    ParseError,
+    /// The file is well-formed but describes no usable mesh.
+    InvalidMesh,
+    /// The per-file time limit (`--timeout`) was reached.
+    Timeout,
+    /// The computation failed numerically.
+    NumericalFailure,
+    /// A bug in meshfix (a caught panic); please report it.
+    InternalError,
+    /// An export beside the report could not be written.
+    ExportFailed,
+    /// Faces of the same connected component intersect.
+    SelfIntersection,
+    /// Faces of different connected components intersect (interpenetrating parts).
+    ComponentsIntersect,
+    /// Edges used by one face only: the surface has holes.
+    OpenBoundary,
+    /// Edges used by more than two faces.
+    NonManifoldEdge,
+    /// Vertices whose faces form more than one fan, or on a non-manifold edge.
+    NonManifoldVertex,
+    /// Faces of exactly zero area.
+    DegenerateFace,
+    /// Faces on the same three vertices as an earlier face.
+    DuplicateFace,
+    /// Edges traversed in the same direction by their two faces.
+    InconsistentOrientation,
+    /// A closed, oriented mesh whose faces point inwards (negative signed volume).
+    Inverted,
+    /// Vertices of the file that no face uses.
+    UnreferencedVertex,
+    /// Vertices of the file at bit-identical positions, merged by welding.
+    DuplicateVertex,
+}
+
+/// What [`CODES`] says about a code.
+#[derive(Clone, Copy, Debug)]
+pub struct CodeInfo {
+    /// The code.
+    pub code: Code,
+    /// Its severity unless configured otherwise.
+    pub severity: Severity,
+    /// One line: what it means.
+    pub meaning: &'static str,
+    /// What to do about it.
+    pub fix: &'static str,
+}
+
+/// Every code with its default severity, meaning and remedy, in a fixed order.
+pub const CODES: &[CodeInfo] = &[
+    CodeInfo {
+        code: Code::IoError,
+        severity: Severity::Error,
+        meaning: "the file could not be read (missing, unreadable, a folder)",
+        fix: "check the path and its permissions",
+    },
+    CodeInfo {
+        code: Code::ParseError,
+        severity: Severity::Error,
+        meaning: "the file is malformed (the message gives the line or byte offset)",
+        fix: "re-export the mesh from its source",
+    },
+    CodeInfo {
+        code: Code::InvalidMesh,
+        severity: Severity::Error,
+        meaning: "the file is well-formed but holds no usable mesh (no faces, \
+                  non-finite coordinates, indices out of range)",
+        fix: "re-export the mesh from its source",
+    },
+    CodeInfo {
+        code: Code::Timeout,
+        severity: Severity::Error,
+        meaning: "the per-file time limit (--timeout) was reached",
+        fix: "raise --timeout",
+    },
+    CodeInfo {
+        code: Code::NumericalFailure,
+        severity: Severity::Error,
+        meaning: "the computation failed numerically",
+        fix: "see the message; for flow, try --laplacian mollified",
+    },
+    CodeInfo {
+        code: Code::InternalError,
+        severity: Severity::Error,
+        meaning: "a bug in meshfix (a caught panic)",
+        fix: "please report it with the file",
+    },
+    CodeInfo {
+        code: Code::ExportFailed,
+        severity: Severity::Error,
+        meaning: "an export beside the report could not be written",
+        fix: "check the export folder",
+    },
+    CodeInfo {
+        code: Code::SelfIntersection,
+        severity: Severity::Error,
+        meaning: "faces of the same connected component intersect (exact test)",
+        fix: "meshfix flow --until-embedded, or --export-intersections to see where",
+    },
+    CodeInfo {
+        code: Code::ComponentsIntersect,
+        severity: Severity::Warning,
+        meaning: "faces of different connected components intersect \
+                  (interpenetrating parts of an assembly)",
+        fix: "separate or unite the parts; solid_volume gives the union's volume",
+    },
+    CodeInfo {
+        code: Code::OpenBoundary,
+        severity: Severity::Warning,
+        meaning: "edges used by one face only: the surface has holes",
+        fix: "close the holes if the mesh must bound a solid",
+    },
+    CodeInfo {
+        code: Code::NonManifoldEdge,
+        severity: Severity::Warning,
+        meaning: "edges used by more than two faces",
+        fix: "split the edges or remove the extra faces",
+    },
+    CodeInfo {
+        code: Code::NonManifoldVertex,
+        severity: Severity::Warning,
+        meaning: "vertices whose faces form more than one fan (or on a non-manifold \
+                  edge)",
+        fix: "split the vertices",
+    },
+    CodeInfo {
+        code: Code::DegenerateFace,
+        severity: Severity::Warning,
+        meaning: "faces of exactly zero area (collinear or repeated corners)",
+        fix: "remove or collapse them",
+    },
+    CodeInfo {
+        code: Code::DuplicateFace,
+        severity: Severity::Warning,
+        meaning: "faces on the same three vertices as an earlier face",
+        fix: "remove the copies",
+    },
+    CodeInfo {
+        code: Code::InconsistentOrientation,
+        severity: Severity::Warning,
+        meaning: "edges traversed in the same direction by both their faces",
+        fix: "reorient the faces consistently",
+    },
+    CodeInfo {
+        code: Code::Inverted,
+        severity: Severity::Warning,
+        meaning: "a closed, oriented mesh whose faces point inwards \
+                  (negative signed volume)",
+        fix: "flip every face",
+    },
+    CodeInfo {
+        code: Code::UnreferencedVertex,
+        severity: Severity::Info,
+        meaning: "vertices of the file that no face uses (dropped)",
+        fix: "none needed",
+    },
+    CodeInfo {
+        code: Code::DuplicateVertex,
+        severity: Severity::Info,
+        meaning: "vertices of the file at bit-identical positions (merged by welding; \
+                  usual in STL)",
+        fix: "none needed",
+    },
+];
+
+impl CodeInfo {
+    /// Whether the code is a failed file's error (located by the error's line or
+    /// offset, not by the mesh).
+    pub fn is_file_error(&self) -> bool {
+        matches!(
+            self.code,
+            Code::IoError
+                | Code::ParseError
+                | Code::InvalidMesh
+                | Code::Timeout
+                | Code::NumericalFailure
+                | Code::InternalError
+        )
+    }
+}
+
+impl Code {
+    /// The code's name, as serialized (`"SELF_INTERSECTION"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Code::IoError => "IO_ERROR",
+            Code::ParseError => "PARSE_ERROR",
+            Code::InvalidMesh => "INVALID_MESH",
+            Code::Timeout => "TIMEOUT",
+            Code::NumericalFailure => "NUMERICAL_FAILURE",
+            Code::InternalError => "INTERNAL_ERROR",
+            Code::ExportFailed => "EXPORT_FAILED",
+            Code::SelfIntersection => "SELF_INTERSECTION",
+            Code::ComponentsIntersect => "COMPONENTS_INTERSECT",
+            Code::OpenBoundary => "OPEN_BOUNDARY",
+            Code::NonManifoldEdge => "NON_MANIFOLD_EDGE",
+            Code::NonManifoldVertex => "NON_MANIFOLD_VERTEX",
+            Code::DegenerateFace => "DEGENERATE_FACE",
+            Code::DuplicateFace => "DUPLICATE_FACE",
+            Code::InconsistentOrientation => "INCONSISTENT_ORIENTATION",
+            Code::Inverted => "INVERTED",
+            Code::UnreferencedVertex => "UNREFERENCED_VERTEX",
+            Code::DuplicateVertex => "DUPLICATE_VERTEX",
+        }
+    }
+
+    /// The code named `name` (exactly as [`Code::as_str`] spells it).
+    pub fn from_name(name: &str) -> Option<Code> {
+        CODES.iter().map(|c| c.code).find(|c| c.as_str() == name)
+    }
+
+    /// What [`CODES`] says about this code.
+    pub fn info(self) -> &'static CodeInfo {
+        CODES.iter().find(|c| c.code == self).expect("every code is listed in CODES")
+    }
+
+    /// The code of a failed file's error kind.
+    pub fn of_error(kind: ErrorKind) -> Code {
+        match kind {
+            ErrorKind::Io => Code::IoError,
+            ErrorKind::Parse => Code::ParseError,
+            ErrorKind::InvalidMesh => Code::InvalidMesh,
+            ErrorKind::Numerical => Code::NumericalFailure,
+            ErrorKind::Timeout => Code::Timeout,
+            // Usage errors are fatal for the run and never a file's error.
+            ErrorKind::Internal | ErrorKind::Usage => Code::InternalError,
+        }
+    }
+}
+
+/// One finding of a file.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Finding {
+    /// Its stable code.
+    pub code: Code,
+    /// Its severity (the code's default unless `meshfix.toml` changes it).
+    pub severity: Severity,
+    /// How many: faces, edges, vertices or pairs, as the message says (1 for a
+    /// failed file).
+    pub count: u64,
+    /// What was found, in words (a failed file: its error message).
+    pub message: String,
+}
+
+impl Finding {
+    fn new(code: Code, count: u64, message: String) -> Finding {
+        Finding { code, severity: code.info().severity, count, message }
+    }
+}
+
+/// The findings of `file` at their default severities, in [`CODES`] order: a failed
+/// file's error, an export's failure, and what the statistics of the mesh left
+/// behind show ([`FileReport::result_stats`]).
+pub fn findings_of(file: &FileReport) -> Vec<Finding> {
+    let mut out = Vec::new();
+    if file.status == Status::Failed {
+        if let Some(e) = &file.error {
+            out.push(Finding::new(Code::of_error(e.kind), 1, e.message.clone()));
+        }
+        return out;
+    }
+    if let Some(e) = &file.export_error {
+        out.push(Finding::new(Code::ExportFailed, 1, e.message.clone()));
+    }
+    let Some(s) = file.result_stats() else { return out };
+    let which = if file.output.is_some() { "the mesh as written" } else { "the mesh" };
+    if let Some(x) = s.self_intersections {
+        let within = x.pairs.saturating_sub(x.between_components);
+        if within > 0 {
+            out.push(Finding::new(
+                Code::SelfIntersection,
+                within as u64,
+                format!(
+                    "{within} pairs of faces of {which} intersect within a connected \
+                     component ({} faces in some intersecting pair)",
+                    x.faces
+                ),
+            ));
+        }
+        if x.between_components > 0 {
+            out.push(Finding::new(
+                Code::ComponentsIntersect,
+                x.between_components as u64,
+                format!(
+                    "{} pairs of faces in different connected components of {which} \
+                     intersect ({} components)",
+                    x.between_components, s.components
+                ),
+            ));
+        }
+    }
+    let mut push = |code, count: usize, message: String| {
+        if count > 0 {
+            out.push(Finding::new(code, count as u64, message));
+        }
+    };
+    push(
+        Code::OpenBoundary,
+        s.boundary_edges,
+        format!("{} boundary edges in {} loops", s.boundary_edges, s.boundary_loops),
+    );
+    push(
+        Code::NonManifoldEdge,
+        s.non_manifold_edges,
+        format!("{} edges are used by more than two faces", s.non_manifold_edges),
+    );
+    push(
+        Code::NonManifoldVertex,
+        s.non_manifold_vertices,
+        format!("{} vertices are not manifold", s.non_manifold_vertices),
+    );
+    push(
+        Code::DegenerateFace,
+        s.degenerate_faces,
+        format!("{} faces have zero area", s.degenerate_faces),
+    );
+    push(
+        Code::DuplicateFace,
+        s.duplicate_faces,
+        format!("{} faces repeat an earlier face's vertices", s.duplicate_faces),
+    );
+    push(
+        Code::InconsistentOrientation,
+        s.inconsistent_edges,
+        format!(
+            "{} edges are traversed in the same direction by both their faces",
+            s.inconsistent_edges
+        ),
+    );
+    let inverted = s.closed
+        && s.oriented
+        && s.manifold
+        && s.signed_volume.is_some_and(|v| v < 0.0)
+        // A self-intersecting mesh's signed volume mixes regions: only call it
+        // inverted when nothing of it lies outside (solid volume 0).
+        && s.solid_volume.map_or(true, |v| v == 0.0);
+    push(
+        Code::Inverted,
+        usize::from(inverted),
+        format!(
+            "the faces point inwards: signed volume {}",
+            s.signed_volume.map_or("null".into(), |v| format!("{v}"))
+        ),
+    );
+    push(
+        Code::UnreferencedVertex,
+        s.unreferenced_vertices,
+        format!("{} vertices are used by no face", s.unreferenced_vertices),
+    );
+    push(
+        Code::DuplicateVertex,
+        s.duplicate_vertices,
+        format!(
+            "{} vertices repeat an earlier vertex's position (merged)",
+            s.duplicate_vertices
+        ),
+    );
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_code_is_listed_once_and_round_trips() {
+        let mut seen = std::collections::HashSet::new();
+        for c in CODES {
+            assert!(seen.insert(c.code), "{:?} twice", c.code);
+            assert_eq!(Code::from_name(c.code.as_str()), Some(c.code));
+            let json = serde_json::to_string(&c.code).unwrap();
+            assert_eq!(json, format!("\"{}\"", c.code.as_str()));
+        }
+        assert_eq!(seen.len(), 18);
+        assert!(
+            Severity::Info < Severity::Warning && Severity::Warning < Severity::Error
+        );
+    }
+}
