@@ -10,7 +10,7 @@
 //!
 //! `--fail-on` selects findings by code, by severity or by the older group names
 //! ([`crate::config::FailOn`]); `meshfix.toml` changes a code's severity or ignores it
-//! per path ([`crate::config::Policy`]), which is why the severity is stored with
+//! per path ([`crate::policy::Policy`]), which is why the severity is stored with
 //! each finding rather than looked up from the code.
 
 use serde::{Deserialize, Serialize};
