@@ -23,6 +23,7 @@ use crate::deadline::Deadline;
 use crate::error::{Error, Result};
 use crate::io::{display_path, export::is_own_output, Format};
 use crate::report::export::ExportManager;
+use crate::io::scene::SceneObject;
 use crate::report::findings::findings_of;
 use crate::report::{ErrorReport, FileReport, Report, Status, Summary, Timings, Tool};
 
@@ -117,9 +118,7 @@ fn walk(root: &Path, dir: &Path, skip: &[PathBuf], out: &mut Vec<InputFile>) {
             if !is_output {
                 walk(root, &path, skip, out);
             }
-        } else if kind.is_file()
-            && Format::from_path(&path).is_some()
-            && !is_own_output(&path)
+        } else if kind.is_file() && crate::io::is_input(&path) && !is_own_output(&path)
         {
             out.push(InputFile { relative: relative_to(root, &path), path });
         }
@@ -163,31 +162,56 @@ fn catch_internal<T>(path: &Path, work: impl FnOnce() -> Result<T>) -> Result<T>
     })
 }
 
-/// Processes one file with the step of `config`'s command. Never panics: a panic
-/// inside becomes a `failed` entry of kind `internal`.
-pub fn process_file(file: &InputFile, config: &Config) -> FileReport {
-    run_step(step_for(config).as_ref(), file, config, &NoProgress)
+/// Processes one file with the step of `config`'s command: one report, or one per
+/// object of a scene file. Never panics: a panic inside becomes a `failed` entry of
+/// kind `internal`.
+pub fn process_file(file: &InputFile, config: &Config) -> Vec<FileReport> {
+    process_input(step_for(config).as_ref(), file, config, &NoProgress)
 }
 
-/// Processes one file with `step`: the per-file deadline, timings, the caught panic.
-fn run_step(
+/// One file's reports: a mesh file's one, or a scene file's one per object (each
+/// `FILE#OBJECT`, processed in parallel, sorted later with the rest), or a scene that
+/// could not be read as one `failed` entry.
+fn process_input(
     step: &dyn Step,
     file: &InputFile,
     config: &Config,
     progress: &dyn Progress,
-) -> FileReport {
-    let start = Instant::now();
-    let mut timings = Timings::default();
-    let ctx = FileContext {
-        file,
-        deadline: Deadline::after(config.timeout()),
-        timeout_s: config.timeout_s,
-        progress,
+) -> Vec<FileReport> {
+    let Some(format) = crate::io::SceneFormat::from_path(&file.path) else {
+        return vec![run_step(step, file, None, None, config, progress)];
     };
-    let result = catch_internal(&file.path, || step.process(&ctx, &mut timings));
-    let mut report = FileReport {
-        path: display_path(&file.path),
-        object: None,
+    let start = Instant::now();
+    let objects = catch_internal(&file.path, || crate::io::read_scene(&file.path, format));
+    let load = seconds(start);
+    match objects {
+        Ok(objects) => objects
+            .par_iter()
+            .map(|o| run_step(step, file, Some(o), Some(load), config, progress))
+            .collect(),
+        Err(e) => {
+            let mut r = empty_report(file, None, config);
+            r.status = Status::Failed;
+            r.error = Some(ErrorReport::from(&e));
+            r.elapsed_s = (!config.no_timings).then_some(load);
+            if let Some(t) = &mut r.timings_s {
+                t.load = Some(load);
+            }
+            r.findings = config.policy.apply(&file.path, findings_of(&r));
+            vec![r]
+        }
+    }
+}
+
+/// The report of `file` (or of its `object`) before any result.
+fn empty_report(file: &InputFile, object: Option<&SceneObject>, config: &Config) -> FileReport {
+    let path = display_path(&file.path);
+    FileReport {
+        path: match object {
+            Some(o) => format!("{path}#{}", o.name),
+            None => path,
+        },
+        object: object.map(|o| o.name.clone()),
         status: Status::Ok,
         error: None,
         findings: Vec::new(),
@@ -196,9 +220,34 @@ fn run_step(
         output: None,
         exports: Vec::new(),
         export_error: None,
-        elapsed_s: (!config.no_timings).then(|| seconds(start)),
-        timings_s: (!config.no_timings).then_some(timings),
+        elapsed_s: None,
+        timings_s: (!config.no_timings).then(Timings::default),
+    }
+}
+
+/// Processes one file (or one `object` of a scene file, read in `load` seconds) with
+/// `step`: the per-file deadline, timings, the caught panic.
+fn run_step(
+    step: &dyn Step,
+    file: &InputFile,
+    object: Option<&SceneObject>,
+    load: Option<f64>,
+    config: &Config,
+    progress: &dyn Progress,
+) -> FileReport {
+    let start = Instant::now();
+    let mut timings = Timings { load, ..Timings::default() };
+    let ctx = FileContext {
+        file,
+        deadline: Deadline::after(config.timeout()),
+        timeout_s: config.timeout_s,
+        progress,
+        object,
     };
+    let result = catch_internal(&file.path, || step.process(&ctx, &mut timings));
+    let mut report = empty_report(file, object, config);
+    report.elapsed_s = (!config.no_timings).then(|| seconds(start));
+    report.timings_s = (!config.no_timings).then_some(timings);
     match result {
         Ok(outcome) => {
             report.input = outcome.input;
@@ -263,21 +312,23 @@ fn run_files(
     let reports: Vec<FileReport> = pool.install(|| {
         files
             .par_iter()
-            .filter_map(|f| {
+            .flat_map_iter(|f| {
                 if stop.load(Ordering::Relaxed) {
-                    return None;
+                    return Vec::new();
                 }
-                let r = run_step(step.as_ref(), f, config, progress);
-                if let Ok(mut guard) = sink.lock() {
-                    let (exporters, done) = &mut *guard;
-                    done.push(r.clone());
-                    exporters.file_done(&r, &|| assemble(config, done.clone(), None));
-                    if exporters.closed() {
-                        stop.store(true, Ordering::Relaxed);
+                let reports = process_input(step.as_ref(), f, config, progress);
+                for r in &reports {
+                    if let Ok(mut guard) = sink.lock() {
+                        let (exporters, done) = &mut *guard;
+                        done.push(r.clone());
+                        exporters.file_done(r, &|| assemble(config, done.clone(), None));
+                        if exporters.closed() {
+                            stop.store(true, Ordering::Relaxed);
+                        }
                     }
+                    progress.file_done(r);
                 }
-                progress.file_done(&r);
-                Some(r)
+                reports
             })
             .collect()
     });
@@ -484,7 +535,7 @@ mod tests {
     #[test]
     fn summary_and_fail_on_read_the_output_when_there_is_one() {
         let config = Config::check(vec![fixtures("meshes/interpenetrating_cubes.obj")]);
-        let r = process_file(&collect_files(&config.inputs, &[])[0], &config);
+        let r = process_file(&collect_files(&config.inputs, &[])[0], &config).remove(0);
         let input = r.input.clone().expect("stats");
         assert!(input.self_intersections.unwrap().pairs > 0);
         assert!(config.fail_on.triggered_by(&r));

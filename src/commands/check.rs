@@ -55,7 +55,7 @@ impl Step for Check {
                     &welded.mesh,
                     found,
                     dir,
-                    &file.relative,
+                    &ctx.output_stem(),
                     &self.inputs,
                 ) {
                     Ok(paths) => outcome.exports = paths,

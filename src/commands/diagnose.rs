@@ -6,7 +6,6 @@ use std::time::Instant;
 use super::FileContext;
 use crate::error::Result;
 use crate::intersect::{SelfIntersectionCounts, SelfIntersector};
-use crate::io;
 use crate::mesh::{mesh_stats, weld, Connectivity, Welded};
 use crate::report::{MeshStats, SelfIntersections, Timings};
 use crate::volume;
@@ -41,8 +40,11 @@ pub fn diagnose(
     self_intersections: bool,
 ) -> Result<Diagnosis> {
     let t = Instant::now();
-    let raw = io::read(&ctx.file.path)?;
-    timings.load = Some(t.elapsed().as_secs_f64());
+    let raw = ctx.load()?;
+    if ctx.object.is_none() {
+        // A scene object's load time is its scene's, set by the runner.
+        timings.load = Some(t.elapsed().as_secs_f64());
+    }
     ctx.check()?;
 
     let t = Instant::now();

@@ -38,11 +38,13 @@ impl Step for Flow {
         let file = ctx.file;
         let input = diagnose(ctx, timings, true)?;
         let format = match self.config.format {
+            // A scene object is written as binary PLY (double coordinates: lossless).
+            OutputFormat::Same if ctx.object.is_some() => Format::Ply,
             OutputFormat::Same => Format::from_path(&file.path)
                 .ok_or_else(|| Error::UnsupportedFormat { path: file.path.clone() })?,
             OutputFormat::Format(f) => f,
         };
-        let out_path = output_path(&self.config.out, &file.relative, format);
+        let out_path = output_path(&self.config.out, &ctx.output_stem(), format);
         // Refuse before flowing: an hour of flow must not end in "would overwrite".
         refuse_input(&out_path, &self.inputs)?;
 
@@ -104,9 +106,13 @@ impl Step for Flow {
     }
 }
 
-/// `out/<relative>` with the extension of `format` (lower case).
-fn output_path(out: &Path, relative: &Path, format: Format) -> PathBuf {
-    out.join(relative).with_extension(format.extension())
+/// `out/<stem>.<ext>`, `stem` the input's path relative to its input argument without
+/// extension ([`FileContext::output_stem`]), `ext` `format`'s (lower case).
+fn output_path(out: &Path, stem: &Path, format: Format) -> PathBuf {
+    let mut name = stem.as_os_str().to_os_string();
+    name.push(".");
+    name.push(format.extension());
+    out.join(PathBuf::from(name))
 }
 
 /// `<out folder>/<stem>.steps/` for `--save-steps`.
@@ -130,7 +136,8 @@ fn diagnose_file(ctx: &FileContext<'_>, path: &Path) -> Result<crate::report::Me
         path: path.to_path_buf(),
         relative: PathBuf::from(path.file_name().unwrap_or_default()),
     };
-    let out_ctx = FileContext { file: &file, ..ctx.clone() };
+    // The written file itself, not the scene object the flow started from.
+    let out_ctx = FileContext { file: &file, object: None, ..ctx.clone() };
     let mut scratch = Timings::default();
     Ok(diagnose(&out_ctx, &mut scratch, true)?.stats)
 }
@@ -212,8 +219,11 @@ mod tests {
 
     #[test]
     fn outputs_mirror_the_relative_path_with_the_format_extension() {
-        let p = output_path(Path::new("out"), Path::new("a/b/mesh.OBJ"), Format::Ply);
+        let p = output_path(Path::new("out"), Path::new("a/b/mesh"), Format::Ply);
         assert_eq!(p, Path::new("out/a/b/mesh.ply"));
+        // A scene object's stem keeps its dots.
+        let o = output_path(Path::new("out"), Path::new("car.glb.Body"), Format::Obj);
+        assert_eq!(o, Path::new("out/car.glb.Body.obj"));
         let s = steps_folder(&p);
         assert_eq!(s, Path::new("out/a/b/mesh.steps"));
     }

@@ -11,7 +11,11 @@ pub mod flow;
 
 use crate::config::{CommandConfig, Config};
 use crate::deadline::{Deadline, TimedOut};
+use std::path::PathBuf;
+
 use crate::error::{Error, Result};
+use crate::io::scene::SceneObject;
+use crate::mesh::TriMesh;
 use crate::pipeline::{InputFile, Progress};
 use crate::report::{ErrorReport, FlowStats, MeshStats, OutputStats, Timings};
 
@@ -26,9 +30,35 @@ pub struct FileContext<'a> {
     pub timeout_s: Option<f64>,
     /// Where a long step reports how far it got (a progress bar per big mesh).
     pub progress: &'a dyn Progress,
+    /// The object of a scene file this context is about, read already (`None`: the
+    /// file is one mesh, read by the step).
+    pub object: Option<&'a SceneObject>,
 }
 
 impl FileContext<'_> {
+    /// The mesh as the file has it: the scene object's, or the file read now.
+    pub fn load(&self) -> Result<std::borrow::Cow<'_, TriMesh>> {
+        match self.object {
+            Some(o) => Ok(std::borrow::Cow::Borrowed(&o.mesh)),
+            None => crate::io::read(&self.file.path).map(std::borrow::Cow::Owned),
+        }
+    }
+
+    /// Where this input's outputs go, relative to an output folder and without an
+    /// extension: `sub/car` for `sub/car.obj`, `sub/car.glb.Body` for the object
+    /// `Body` of `sub/car.glb` (the source extension is kept so that `car.glb` and
+    /// `car.3mf` do not collide).
+    pub fn output_stem(&self) -> PathBuf {
+        let rel = &self.file.relative;
+        match self.object {
+            Some(o) => {
+                let name = rel.file_name().map(|n| n.to_string_lossy().into_owned());
+                rel.with_file_name(format!("{}.{}", name.unwrap_or_default(), o.name))
+            }
+            None => rel.with_extension(""),
+        }
+    }
+
     /// The [`Error::Timeout`] of this file (map a [`TimedOut`] with it).
     pub fn timed_out(&self, _: TimedOut) -> Error {
         Error::Timeout {

@@ -4,7 +4,13 @@
 //! A part is split at the median of its vertices along an axis; the vertices of one
 //! half with an edge to the other form the separator, numbered after both halves,
 //! which are ordered recursively; parts of at most [`LEAF`] vertices are ordered by
-//! faer's AMD on the graph they induce.
+//! faer's AMD on the graph they induce. The two halves of a part above
+//! [`PARALLEL_FROM`] vertices are ordered in parallel (loop1: 0.49 s on one core); the
+//! order does not depend on the thread count, since a part's vertices are told apart
+//! only by labels that no other part uses.
+
+use std::sync::atomic::AtomicU32;
+use std::sync::atomic::Ordering::Relaxed;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
@@ -14,6 +20,9 @@ use faer::sparse::SymbolicSparseColMatRef;
 /// (537 k vertices) leaves of 64, 256 and 1000 vertices gave 45.0 M, 44.9 M and 44.8 M
 /// factor entries and the same factorization time; larger leaves cost less to order.
 pub const LEAF: usize = 1000;
+
+/// Parts above this many vertices order their halves as two rayon tasks.
+pub const PARALLEL_FROM: usize = 20_000;
 
 /// The nested-dissection order of the `positions.len()` vertices, `order[k]` = the
 /// vertex eliminated `k`-th; the graph is the compressed rows `row_ptr`/`cols`
@@ -25,13 +34,13 @@ pub fn nested_dissection(
 ) -> Vec<u32> {
     let n = positions.len();
     let mut order = Vec::with_capacity(n);
-    let mut ctx = Ctx {
+    let ctx = Ctx {
         positions,
         row_ptr,
         cols,
-        mark: vec![0; n],
-        local: vec![0; n],
-        next_label: 0,
+        mark: (0..n).map(|_| AtomicU32::new(0)).collect(),
+        local: (0..n).map(|_| AtomicU32::new(0)).collect(),
+        next_label: AtomicU32::new(0),
     };
     let mut verts: Vec<u32> = (0..n as u32).collect();
     ctx.dissect(&mut verts, &mut order);
@@ -44,17 +53,26 @@ struct Ctx<'a> {
     row_ptr: &'a [usize],
     cols: &'a [u32],
     /// The label of the part (or half) each vertex is in; labels are never reused,
-    /// so a stale label means "outside the current part".
-    mark: Vec<u32>,
+    /// so a stale label means "outside the current part". Parts ordered in parallel
+    /// write only their own vertices' entries (and read their neighbours', which
+    /// never hold one of their labels), so relaxed atomics suffice.
+    mark: Vec<AtomicU32>,
     /// Index of a vertex within its leaf.
-    local: Vec<u32>,
-    next_label: u32,
+    local: Vec<AtomicU32>,
+    next_label: AtomicU32,
 }
 
 impl Ctx<'_> {
-    fn label(&mut self) -> u32 {
-        self.next_label += 1;
-        self.next_label
+    fn label(&self) -> u32 {
+        self.next_label.fetch_add(1, Relaxed) + 1
+    }
+
+    fn mark_of(&self, v: u32) -> u32 {
+        self.mark[v as usize].load(Relaxed)
+    }
+
+    fn set_mark(&self, v: u32, label: u32) {
+        self.mark[v as usize].store(label, Relaxed);
     }
 
     fn neighbours(&self, v: u32) -> &[u32] {
@@ -63,11 +81,11 @@ impl Ctx<'_> {
     }
 
     /// Reorders the part `v` (sorted) by AMD on the graph it induces.
-    fn amd_leaf(&mut self, v: &mut [u32]) {
+    fn amd_leaf(&self, v: &mut [u32]) {
         let lab = self.label();
         for (k, &x) in v.iter().enumerate() {
-            self.mark[x as usize] = lab;
-            self.local[x as usize] = k as u32;
+            self.set_mark(x, lab);
+            self.local[x as usize].store(k as u32, Relaxed);
         }
         let m = v.len();
         let mut col_ptr = Vec::with_capacity(m + 1);
@@ -75,8 +93,8 @@ impl Ctx<'_> {
         col_ptr.push(0usize);
         for &x in v.iter() {
             for &w in self.neighbours(x) {
-                if self.mark[w as usize] == lab {
-                    rows.push(self.local[w as usize] as usize);
+                if self.mark_of(w) == lab {
+                    rows.push(self.local[w as usize].load(Relaxed) as usize);
                 }
             }
             col_ptr.push(rows.len());
@@ -103,7 +121,7 @@ impl Ctx<'_> {
     /// Splits `verts` at the median along `axis` (reordering it: the first half is the
     /// low side) and labels the halves; returns whether the low half's boundary is the
     /// smaller (the separator) and the two labels.
-    fn split(&mut self, verts: &mut [u32], axis: usize) -> (bool, u32, u32) {
+    fn split(&self, verts: &mut [u32], axis: usize) -> (bool, u32, u32) {
         let mid = verts.len() / 2;
         let pos = self.positions;
         verts.select_nth_unstable_by(mid, |&a, &b| {
@@ -111,10 +129,10 @@ impl Ctx<'_> {
         });
         let (lab_l, lab_r) = (self.label(), self.label());
         for (k, &v) in verts.iter().enumerate() {
-            self.mark[v as usize] = if k < mid { lab_l } else { lab_r };
+            self.set_mark(v, if k < mid { lab_l } else { lab_r });
         }
         let crosses = |ctx: &Ctx, v: u32, other: u32| {
-            ctx.neighbours(v).iter().any(|&w| ctx.mark[w as usize] == other)
+            ctx.neighbours(v).iter().any(|&w| ctx.mark_of(w) == other)
         };
         let bl = verts[..mid].iter().filter(|&&v| crosses(self, v, lab_r)).count();
         let br = verts[mid..].iter().filter(|&&v| crosses(self, v, lab_l)).count();
@@ -122,7 +140,7 @@ impl Ctx<'_> {
     }
 
     /// Appends the order of `verts` (consumed) to `order`.
-    fn dissect(&mut self, verts: &mut [u32], order: &mut Vec<u32>) {
+    fn dissect(&self, verts: &mut [u32], order: &mut Vec<u32>) {
         if verts.len() <= LEAF {
             verts.sort_unstable();
             if verts.len() > 2 {
@@ -152,9 +170,8 @@ impl Ctx<'_> {
         let mut a = Vec::with_capacity(mid);
         let mut b = Vec::with_capacity(verts.len() - mid);
         for (k, &v) in verts.iter().enumerate() {
-            let m = self.mark[v as usize];
-            if m == sep_lab
-                && self.neighbours(v).iter().any(|&w| self.mark[w as usize] == other)
+            let m = self.mark_of(v);
+            if m == sep_lab && self.neighbours(v).iter().any(|&w| self.mark_of(w) == other)
             {
                 sep.push(v);
             } else if k < mid {
@@ -166,10 +183,16 @@ impl Ctx<'_> {
         // Separator vertices leave both halves.
         let lab_s = self.label();
         for &v in &sep {
-            self.mark[v as usize] = lab_s;
+            self.set_mark(v, lab_s);
         }
-        self.dissect(&mut a, order);
-        self.dissect(&mut b, order);
+        if verts.len() > PARALLEL_FROM {
+            let mut order_b = Vec::with_capacity(b.len());
+            rayon::join(|| self.dissect(&mut a, order), || self.dissect(&mut b, &mut order_b));
+            order.append(&mut order_b);
+        } else {
+            self.dissect(&mut a, order);
+            self.dissect(&mut b, order);
+        }
         sep.sort_unstable();
         order.extend_from_slice(&sep);
     }

@@ -44,7 +44,9 @@ pub struct Intersections<'a> {
     pub pairs: Option<&'a [[u32; 2]]>,
 }
 
-/// Writes, under `dir` at the input's `relative` path, `<stem>.intersections.ply` (the
+/// Writes, under `dir` at `stem_path` (the input's path relative to its input argument,
+/// without extension: `sub/mesh`, or `sub/car.glb.Body` for a scene object),
+/// `<stem>.intersections.ply` (the
 /// welded `mesh` with intersecting faces red, the rest grey: open it in MeshLab or
 /// Blender) and `<stem>.intersections.json` (the face pairs, or only their number when
 /// there were too many to list). Returns the paths written. Refuses to write over any
@@ -53,12 +55,12 @@ pub fn write_intersections(
     mesh: &TriMesh,
     found: Intersections<'_>,
     dir: &Path,
-    relative: &Path,
+    stem_path: &Path,
     inputs: &[PathBuf],
 ) -> Result<Vec<String>> {
-    let base = dir.join(relative);
+    let base = dir.join(stem_path);
     let stem =
-        base.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        base.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let folder = base.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
     std::fs::create_dir_all(&folder).map_err(|e| Error::io(&folder, e))?;
     let ply = folder.join(format!("{stem}.intersections.ply"));

@@ -1,4 +1,5 @@
-//! Reading and writing meshes: OBJ, PLY, STL and OFF.
+//! Reading and writing meshes: OBJ, PLY, STL and OFF; reading the objects of scene
+//! files: glTF 2.0 and 3MF ([`read_scene`]).
 //!
 //! Every reader takes the whole file as bytes and returns the mesh exactly as the file
 //! has it (polygons fan-triangulated, no welding), or a [`FormatError`] with the line
@@ -68,6 +69,68 @@ impl Format {
     }
 }
 
+/// A scene format: a file of several mesh objects ([`scene::SceneObject`]), read by
+/// [`read_scene`] and reported one entry per object. meshfix does not write them
+/// (`flow` writes each object as PLY unless `--format` says otherwise).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SceneFormat {
+    /// glTF 2.0, JSON (`.gltf`) or binary (`.glb`).
+    Gltf,
+    /// 3D Manufacturing Format (`.3mf`).
+    ThreeMf,
+}
+
+impl SceneFormat {
+    /// The scene format of a path, from its extension (case-insensitive).
+    pub fn from_path(path: &Path) -> Option<SceneFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "gltf" | "glb" => Some(SceneFormat::Gltf),
+            "3mf" => Some(SceneFormat::ThreeMf),
+            _ => None,
+        }
+    }
+}
+
+/// Whether the directory walk picks `path` up: a mesh or a scene extension.
+pub fn is_input(path: &Path) -> bool {
+    Format::from_path(path).is_some() || SceneFormat::from_path(path).is_some()
+}
+
+/// Reads every object of the scene file at `path` ([`SceneFormat`]). A glTF file's
+/// external buffers are read only from inside its own folder ([`gltf::read`]).
+pub fn read_scene(path: &Path, format: SceneFormat) -> Result<Vec<scene::SceneObject>> {
+    let bytes = read_file(path)?;
+    if bytes.is_empty() {
+        return Err(Error::format(path, FormatError::parse("the file is empty")));
+    }
+    let objects = match format {
+        SceneFormat::Gltf => gltf::read(&bytes, path.parent()),
+        SceneFormat::ThreeMf => threemf::read(&bytes),
+    };
+    objects.map_err(|e| Error::format(path, e))
+}
+
+/// The bytes of the regular file at `path` ([`Error::Io`] for a folder or anything
+/// unreadable).
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(folder_error(path));
+    }
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+/// The [`Error::Io`] of a folder given where a file was expected: why it could not be
+/// listed (the walk reports unreadable folders so), or that it is a folder.
+fn folder_error(path: &Path) -> Error {
+    let reason = match std::fs::read_dir(path) {
+        Err(e) => e,
+        Ok(_) => std::io::Error::other("is a folder, not a mesh file"),
+    };
+    Error::io(path, reason)
+}
+
 /// `p` with `/` separators, as the report shows paths.
 pub fn display_path(p: &Path) -> String {
     let s = p.to_string_lossy();
@@ -104,11 +167,7 @@ pub fn refuse_input(out: &Path, inputs: &[PathBuf]) -> Result<()> {
 pub fn read(path: &Path) -> Result<TriMesh> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
-        let reason = match std::fs::read_dir(path) {
-            Err(e) => e,
-            Ok(_) => std::io::Error::other("is a folder, not a mesh file"),
-        };
-        return Err(Error::io(path, reason));
+        return Err(folder_error(path));
     }
     let format = Format::from_path(path)
         .ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
