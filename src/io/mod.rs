@@ -9,6 +9,7 @@
 
 mod atomic;
 pub mod export;
+pub mod gltf;
 pub mod obj;
 pub mod off;
 pub mod ply;

@@ -1,0 +1,1282 @@
+//! glTF 2.0 reader (`.gltf` JSON and `.glb` binary): every mesh instance of the
+//! default scene as one [`SceneObject`].
+//!
+//! # Crate choice
+//!
+//! The JSON is parsed with `serde_json` (already a dependency) into the minimal serde
+//! structs below, not with the `gltf` crate. We need only nodes, meshes, accessors,
+//! buffer views and buffers; every count, offset and index in them is untrusted and
+//! is checked here against the bytes that exist, with checked arithmetic, so a
+//! validating wrapper would not save us any of that work. The `gltf` crate's buffer
+//! and accessor helpers (`Reader`, `util::accessor`) index slices directly and assume
+//! a validated document; its validation is a separate pass whose coverage we would
+//! have to audit; and its `import` feature opens files itself, which we must control.
+//! With our own structs, the whole attack surface is this file plus `serde_json`
+//! (whose nesting limit of 128 levels prevents a stack overflow on deep JSON).
+//!
+//! # Shapes and conventions
+//!
+//! glTF is right-handed, +Y up, in metres; meshfix keeps the coordinates as the file
+//! gives them (no axis swap, no unit change), with every node transform applied in
+//! `f64`. Each object's mesh is the triangles of all the triangle primitives of that
+//! node's mesh, one after the other (each primitive's vertices appended, its indices
+//! offset), not welded. Faces keep the file's winding (counter-clockwise is the
+//! front), except under a node whose world transform has a negative determinant
+//! (a mirror): the spec then reads the triangles as clockwise, so we reverse them to
+//! keep outward faces counter-clockwise, as [`TriMesh`] expects.
+//!
+//! # What is read
+//!
+//! - The default scene: `scene`, else scene 0, else (no `scenes`) every root node.
+//!   The node hierarchy is walked with `matrix` or `translation`/`rotation`/`scale`
+//!   (`T·R·S`; the quaternion is normalized) composed parent·child; a mesh used by
+//!   three nodes gives three objects. The name is the node's name, else the mesh's,
+//!   else `node{index}`, made unique by [`unique_name`].
+//! - Primitive modes 4 (triangles, the default), 5 (strip, alternate triangles
+//!   reversed as the spec says; strip triangles that repeat a vertex index, the usual
+//!   stitches between strips, are dropped) and 6 (fan). Points and lines primitives
+//!   are skipped; a scene with no triangle at all is an error.
+//! - Indexed (u8, u16, u32) and non-indexed primitives. `POSITION` as `f32` `VEC3`
+//!   (the spec's type), or as (normalized) `i8`/`u8`/`i16`/`u16` (`KHR_mesh_quantization`).
+//!   `byteStride`, accessor and buffer-view offsets, and sparse accessors (for
+//!   `POSITION` and indices; an accessor without `bufferView` starts as zeros).
+//! - Buffers: the GLB `BIN` chunk (buffer 0 when its `uri` is absent); data URIs
+//!   `data:application/octet-stream;base64,…` and `data:application/gltf-buffer;base64,…`;
+//!   relative external files, only when a `base` folder is given (see [`read`]).
+//!
+//! Morph targets, skins, `EXT_mesh_gpu_instancing` and everything about materials and
+//! textures are ignored (images are never opened). Required extensions other than
+//! `KHR_mesh_quantization` and those that only change materials, textures or lights
+//! (Draco and meshopt compression among them) are refused.
+//!
+//! # Safety
+//!
+//! Nothing is allocated from an untrusted count before the bytes it describes are
+//! known to exist (an accessor without a buffer view may not have more elements than
+//! the file has bytes); a node with two parents, a cycle, or a scene root that is a
+//! child is an error; the walk is iterative and depth-limited; the scene may not
+//! expand to more than [`MAX_SCENE_TRIANGLES`] triangles (nor three times as many
+//! vertices); every coordinate must be finite after the transform.
+
+use std::borrow::Cow;
+use std::collections::{BTreeMap, HashSet};
+use std::io::Read;
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::scene::{unique_name, SceneObject, MAX_SCENE_TRIANGLES};
+use super::text::show;
+use crate::error::FormatError;
+use crate::mesh::TriMesh;
+
+/// GLB magic, `glTF` read as a little-endian u32.
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+/// GLB chunk type of the JSON chunk (`JSON`).
+const CHUNK_JSON: u32 = 0x4E4F_534A;
+/// GLB chunk type of the binary chunk (`BIN\0`).
+const CHUNK_BIN: u32 = 0x004E_4942;
+/// The deepest node hierarchy accepted (real files stay far below; the walk is
+/// iterative, so this is a sanity limit, not a stack guard).
+const MAX_DEPTH: usize = 4096;
+/// The most vertices a scene may expand to: a triangle soup of the largest scene.
+const MAX_SCENE_VERTICES: usize = 3 * MAX_SCENE_TRIANGLES;
+/// The most accessor elements (positions, indices, sparse values) decoded for one
+/// file: twice what the largest scene needs, so that a small file cannot make the
+/// reader decode the same bytes over and over.
+const DECODE_BUDGET: u64 =
+    2 * (MAX_SCENE_VERTICES as u64 + 3 * MAX_SCENE_TRIANGLES as u64);
+
+/// Extensions that a file may require without changing its geometry (exact names).
+const HARMLESS_EXTENSIONS: &[&str] = &[
+    "KHR_mesh_quantization",
+    "KHR_lights_punctual",
+    "KHR_texture_transform",
+    "KHR_texture_basisu",
+    "EXT_texture_webp",
+    "EXT_texture_avif",
+];
+
+/// Every mesh instance of a glTF 2.0 scene. `bytes` is the whole `.gltf` (JSON) or
+/// `.glb` file; `base` is the folder of that file, from which relative external buffer
+/// URIs may be read (None: external buffers are refused).
+///
+/// A file starting with the GLB magic `glTF` is read as GLB, anything else as JSON.
+/// An external buffer is read only if its URI, percent-decoded, is a relative path
+/// without a scheme, `..` component, backslash or query, and it resolves (after
+/// following links) to a regular file inside `base` (after following links) that is
+/// at least `byteLength` long; only `byteLength` bytes are read.
+pub fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<SceneObject>, FormatError> {
+    if bytes.is_empty() {
+        return Err(FormatError::parse("the file is empty"));
+    }
+    let (root, bin) = if bytes.starts_with(GLB_MAGIC) {
+        let glb = split_glb(bytes)?;
+        let root = parse_json(glb.json).map_err(|e| {
+            FormatError { message: format!("GLB JSON chunk: {}", e.message), ..e }
+                .at_offset(glb.json_offset)
+        })?;
+        (root, glb.bin)
+    } else {
+        (parse_json(bytes)?, None)
+    };
+    check_header(&root)?;
+    let mut buffers =
+        Buffers { slots: (0..root.buffers.len()).map(|_| None).collect(), bin, base };
+    Scene {
+        root: &root,
+        buffers: &mut buffers,
+        file_len: bytes.len(),
+        budget: DECODE_BUDGET,
+    }
+    .objects()
+}
+
+// ---------------------------------------------------------------------------------------
+// JSON structs: only what the reader uses; unknown fields are ignored.
+// ---------------------------------------------------------------------------------------
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Root {
+    asset: Option<Asset>,
+    scene: Option<usize>,
+    #[serde(default)]
+    scenes: Vec<SceneDef>,
+    #[serde(default)]
+    nodes: Vec<Node>,
+    #[serde(default)]
+    meshes: Vec<Mesh>,
+    #[serde(default)]
+    accessors: Vec<Accessor>,
+    #[serde(default)]
+    buffer_views: Vec<BufferView>,
+    #[serde(default)]
+    buffers: Vec<Buffer>,
+    #[serde(default)]
+    extensions_required: Vec<String>,
+}
+
+#[derive(Deserialize)]
+struct Asset {
+    version: Option<String>,
+}
+
+#[derive(Deserialize)]
+struct SceneDef {
+    #[serde(default)]
+    nodes: Vec<usize>,
+}
+
+#[derive(Deserialize)]
+struct Node {
+    name: Option<String>,
+    mesh: Option<usize>,
+    #[serde(default)]
+    children: Vec<usize>,
+    matrix: Option<[f64; 16]>,
+    translation: Option<[f64; 3]>,
+    rotation: Option<[f64; 4]>,
+    scale: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+struct Mesh {
+    name: Option<String>,
+    #[serde(default)]
+    primitives: Vec<Primitive>,
+}
+
+#[derive(Deserialize)]
+struct Primitive {
+    #[serde(default)]
+    attributes: BTreeMap<String, usize>,
+    indices: Option<usize>,
+    mode: Option<u32>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Accessor {
+    buffer_view: Option<usize>,
+    #[serde(default)]
+    byte_offset: u64,
+    component_type: u32,
+    #[serde(default)]
+    normalized: bool,
+    count: u64,
+    #[serde(rename = "type")]
+    kind: String,
+    sparse: Option<Sparse>,
+}
+
+#[derive(Deserialize)]
+struct Sparse {
+    count: u64,
+    indices: SparseIndices,
+    values: SparseValues,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct SparseIndices {
+    buffer_view: usize,
+    #[serde(default)]
+    byte_offset: u64,
+    component_type: u32,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct SparseValues {
+    buffer_view: usize,
+    #[serde(default)]
+    byte_offset: u64,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct BufferView {
+    buffer: usize,
+    #[serde(default)]
+    byte_offset: u64,
+    byte_length: u64,
+    byte_stride: Option<u64>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Buffer {
+    uri: Option<String>,
+    byte_length: u64,
+}
+
+fn parse_json(bytes: &[u8]) -> Result<Root, FormatError> {
+    // GLB JSON chunks are padded with spaces; some writers pad with NULs.
+    let end = bytes.iter().rposition(|&b| b != 0 && b != b' ').map_or(0, |i| i + 1);
+    serde_json::from_slice(&bytes[..end]).map_err(|e| {
+        let line = e.line() as u64;
+        let message =
+            if bytes.first().is_some_and(|&b| b == b'{' || b.is_ascii_whitespace()) {
+                format!("not valid glTF JSON: {e}")
+            } else {
+                format!("not a glTF file (neither GLB nor JSON): {e}")
+            };
+        let err = FormatError::parse(message);
+        if line > 0 {
+            err.at_line(line)
+        } else {
+            err
+        }
+    })
+}
+
+fn check_header(root: &Root) -> Result<(), FormatError> {
+    let version = root.asset.as_ref().and_then(|a| a.version.as_deref());
+    match version {
+        Some(v) if v.starts_with("2.") => {}
+        Some(v) => {
+            return Err(FormatError::parse(format!(
+                "glTF version '{}' is not supported (only 2.x)",
+                show(v.as_bytes())
+            )))
+        }
+        None => return Err(FormatError::parse("not a glTF 2.0 file: no asset.version")),
+    }
+    for ext in &root.extensions_required {
+        let harmless = HARMLESS_EXTENSIONS.contains(&ext.as_str())
+            || ext.starts_with("KHR_materials_");
+        if !harmless {
+            return Err(FormatError::parse(format!(
+                "the file requires the extension {}, which meshfix does not support",
+                show(ext.as_bytes())
+            )));
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// GLB container
+// ---------------------------------------------------------------------------------------
+
+struct Glb<'a> {
+    json: &'a [u8],
+    json_offset: u64,
+    /// The BIN chunk's data and its offset in the file.
+    bin: Option<(&'a [u8], u64)>,
+}
+
+fn u32_at(bytes: &[u8], at: usize) -> Option<u32> {
+    let b: [u8; 4] = bytes.get(at..at.checked_add(4)?)?.try_into().ok()?;
+    Some(u32::from_le_bytes(b))
+}
+
+/// Splits a GLB file into its JSON and BIN chunks, checking the header and every chunk
+/// against the real length.
+fn split_glb(bytes: &[u8]) -> Result<Glb<'_>, FormatError> {
+    let (Some(version), Some(length)) = (u32_at(bytes, 4), u32_at(bytes, 8)) else {
+        return Err(FormatError::parse(format!(
+            "GLB file truncated: {} bytes, shorter than the 12-byte header",
+            bytes.len()
+        )));
+    };
+    if version != 2 {
+        return Err(FormatError::parse(format!(
+            "GLB version {version} is not supported (only 2)"
+        ))
+        .at_offset(4));
+    }
+    if length as u64 != bytes.len() as u64 {
+        let what =
+            if (length as u64) > bytes.len() as u64 { "truncated" } else { "too long" };
+        return Err(FormatError::parse(format!(
+            "GLB file {what}: the header says {length} bytes but the file has {}",
+            bytes.len()
+        ))
+        .at_offset(8));
+    }
+    let mut at = 12usize;
+    let mut json = None;
+    let mut bin = None;
+    let mut index = 0usize;
+    while at < bytes.len() {
+        let (Some(len), Some(kind)) = (u32_at(bytes, at), u32_at(bytes, at + 4)) else {
+            return Err(FormatError::parse(format!(
+                "GLB chunk {index}: header truncated ({} bytes left, 8 needed)",
+                bytes.len() - at
+            ))
+            .at_offset(at as u64));
+        };
+        let start = at + 8;
+        let end = start
+            .checked_add(len as usize)
+            .filter(|&e| e <= bytes.len())
+            .ok_or_else(|| {
+                FormatError::parse(format!(
+                    "GLB chunk {index}: length {len} runs past the end of the file ({} \
+                     bytes left)",
+                    bytes.len() - start
+                ))
+                .at_offset(at as u64)
+            })?;
+        if len % 4 != 0 {
+            return Err(FormatError::parse(format!(
+                "GLB chunk {index}: length {len} is not a multiple of 4 (chunks must be \
+                 4-byte aligned)"
+            ))
+            .at_offset(at as u64));
+        }
+        let data = &bytes[start..end];
+        match (index, kind) {
+            (0, CHUNK_JSON) => json = Some((data, start as u64)),
+            (0, _) => {
+                return Err(FormatError::parse(format!(
+                    "GLB chunk 0 has type 0x{kind:08x}, not JSON"
+                ))
+                .at_offset(at as u64 + 4))
+            }
+            (_, CHUNK_JSON) => {
+                return Err(FormatError::parse("GLB has a second JSON chunk")
+                    .at_offset(at as u64 + 4))
+            }
+            (_, CHUNK_BIN) if bin.is_some() => {
+                return Err(FormatError::parse("GLB has a second BIN chunk")
+                    .at_offset(at as u64 + 4))
+            }
+            (_, CHUNK_BIN) => bin = Some((data, start as u64)),
+            _ => {} // Unknown chunk types must be ignored.
+        }
+        at = end;
+        index += 1;
+    }
+    let Some((json, json_offset)) = json else {
+        return Err(FormatError::parse("GLB has no JSON chunk").at_offset(12));
+    };
+    Ok(Glb { json, json_offset, bin })
+}
+
+// ---------------------------------------------------------------------------------------
+// Buffers
+// ---------------------------------------------------------------------------------------
+
+struct Buffers<'a, 'p> {
+    /// Resolved data of each buffer, exactly `byteLength` bytes, and its offset in the
+    /// file (GLB BIN only); `None` until first used.
+    slots: Vec<Option<(Cow<'a, [u8]>, Option<u64>)>>,
+    bin: Option<(&'a [u8], u64)>,
+    base: Option<&'p Path>,
+}
+
+impl<'a> Buffers<'a, '_> {
+    /// Resolves buffer `i` (once).
+    fn load(&mut self, root: &Root, i: usize) -> Result<(), FormatError> {
+        let Some(def) = root.buffers.get(i) else {
+            return Err(FormatError::parse(format!(
+                "buffer {i} does not exist ({} buffers)",
+                root.buffers.len()
+            )));
+        };
+        if self.slots[i].is_some() {
+            return Ok(());
+        }
+        let want = def.byte_length;
+        let ctx = format!("buffer {i}");
+        let slot = match def.uri.as_deref() {
+            None => match (i, self.bin) {
+                (0, Some((data, offset))) => {
+                    // The chunk may have up to 3 bytes of padding past byteLength.
+                    if (data.len() as u64) < want {
+                        return Err(FormatError::parse(format!(
+                            "{ctx}: byteLength {want} but the GLB BIN chunk has only {} \
+                             bytes",
+                            data.len()
+                        ))
+                        .at_offset(offset.saturating_sub(8)));
+                    }
+                    (Cow::Borrowed(&data[..want as usize]), Some(offset))
+                }
+                (0, None) => {
+                    return Err(FormatError::parse(format!(
+                        "{ctx} has no uri and the file has no GLB BIN chunk"
+                    )))
+                }
+                _ => {
+                    return Err(FormatError::parse(format!(
+                        "{ctx} has no uri (only buffer 0 of a GLB may use the BIN chunk)"
+                    )))
+                }
+            },
+            Some(uri) if uri.starts_with("data:") => {
+                (Cow::Owned(decode_data_uri(uri, want, &ctx)?), None)
+            }
+            Some(uri) => (Cow::Owned(read_external(uri, want, self.base, &ctx)?), None),
+        };
+        self.slots[i] = Some(slot);
+        Ok(())
+    }
+
+    /// Buffer `i`, which [`Buffers::load`] resolved.
+    fn get(&self, i: usize) -> (&[u8], Option<u64>) {
+        match self.slots.get(i) {
+            Some(Some((data, offset))) => (data, *offset),
+            _ => (&[], None),
+        }
+    }
+}
+
+/// Decodes a base64 data URI of one of the two buffer MIME types, at least `want`
+/// bytes long (the first `want` are kept).
+fn decode_data_uri(uri: &str, want: u64, ctx: &str) -> Result<Vec<u8>, FormatError> {
+    let payload =
+        ["data:application/octet-stream;base64,", "data:application/gltf-buffer;base64,"]
+            .iter()
+            .find_map(|p| uri.strip_prefix(p))
+            .ok_or_else(|| {
+                let head: String = uri.chars().take(48).collect();
+                FormatError::parse(format!(
+                    "{ctx}: unsupported data URI '{}' (expected \
+                 data:application/octet-stream;base64, or \
+                 data:application/gltf-buffer;base64,)",
+                    show(head.as_bytes())
+                ))
+            })?;
+    let body = payload.trim_end_matches('=');
+    // Each 4 characters carry 3 bytes; a last group of 2 or 3 carries 1 or 2.
+    let decoded_len = body.len() / 4 * 3 + (body.len() % 4).saturating_sub(1);
+    if (decoded_len as u64) < want {
+        return Err(FormatError::parse(format!(
+            "{ctx}: byteLength {want} but its data URI holds only {decoded_len} bytes"
+        )));
+    }
+    let mut out = base64_decode(body).ok_or_else(|| {
+        FormatError::parse(format!("{ctx}: the data URI is not valid base64"))
+    })?;
+    out.truncate(want as usize);
+    Ok(out)
+}
+
+/// Standard base64 (padding already removed); `None` on any other character or a
+/// dangling last character.
+fn base64_decode(s: &str) -> Option<Vec<u8>> {
+    fn value(c: u8) -> Option<u32> {
+        Some(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => return None,
+        } as u32)
+    }
+    let bytes = s.as_bytes();
+    if bytes.len() % 4 == 1 {
+        return None;
+    }
+    let mut out = Vec::with_capacity(bytes.len() / 4 * 3 + 2);
+    for group in bytes.chunks(4) {
+        let mut acc = 0u32;
+        for &c in group {
+            acc = acc << 6 | value(c)?;
+        }
+        acc <<= 6 * (4 - group.len() as u32);
+        let three = [(acc >> 16) as u8, (acc >> 8) as u8, acc as u8];
+        out.extend_from_slice(&three[..group.len() - 1]);
+    }
+    Some(out)
+}
+
+/// `%XX` escapes decoded; `None` on a malformed escape or non-UTF-8 result.
+fn percent_decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// Reads exactly `want` bytes of the external buffer `uri` under `base`, with the
+/// checks of [`read`].
+fn read_external(
+    uri: &str,
+    want: u64,
+    base: Option<&Path>,
+    ctx: &str,
+) -> Result<Vec<u8>, FormatError> {
+    let shown = show(uri.as_bytes());
+    let refuse = |why: &str| {
+        FormatError::parse(format!("{ctx}: external buffer '{shown}' refused: {why}"))
+    };
+    let Some(base) = base else {
+        return Err(refuse("external buffers are not read here"));
+    };
+    if uri.contains(['?', '#']) {
+        return Err(refuse("a URI with a query or fragment is not a file"));
+    }
+    let path = percent_decode(uri).ok_or_else(|| refuse("malformed percent-escape"))?;
+    if path.is_empty() || path.contains(['\0', '\\', ':']) {
+        return Err(refuse("not a relative file path (a scheme, drive or backslash)"));
+    }
+    if path.starts_with('/') {
+        return Err(refuse("an absolute path"));
+    }
+    if path.split('/').any(|c| c == "..") {
+        return Err(refuse("a '..' component"));
+    }
+    let base = base
+        .canonicalize()
+        .map_err(|e| refuse(&format!("cannot resolve the base folder: {e}")))?;
+    let full = base
+        .join(&path)
+        .canonicalize()
+        .map_err(|e| refuse(&format!("cannot open it: {e}")))?;
+    if !full.starts_with(&base) {
+        return Err(refuse("it resolves outside the file's folder"));
+    }
+    let meta =
+        std::fs::metadata(&full).map_err(|e| refuse(&format!("cannot open it: {e}")))?;
+    if !meta.is_file() {
+        return Err(refuse("not a regular file"));
+    }
+    if meta.len() < want {
+        return Err(refuse(&format!(
+            "byteLength {want} but the file has only {} bytes",
+            meta.len()
+        )));
+    }
+    let file = std::fs::File::open(&full)
+        .map_err(|e| refuse(&format!("cannot open it: {e}")))?;
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Err(refuse("not a regular file"));
+    }
+    let mut out = Vec::new();
+    file.take(want)
+        .read_to_end(&mut out)
+        .map_err(|e| refuse(&format!("cannot read it: {e}")))?;
+    if (out.len() as u64) < want {
+        return Err(refuse(&format!(
+            "byteLength {want} but only {} bytes could be read",
+            out.len()
+        )));
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------------------
+// Accessors
+// ---------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, PartialEq)]
+enum Component {
+    I8,
+    U8,
+    I16,
+    U16,
+    U32,
+    F32,
+}
+
+impl Component {
+    fn from_code(code: u32) -> Option<Component> {
+        Some(match code {
+            5120 => Component::I8,
+            5121 => Component::U8,
+            5122 => Component::I16,
+            5123 => Component::U16,
+            5125 => Component::U32,
+            5126 => Component::F32,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Component::I8 | Component::U8 => 1,
+            Component::I16 | Component::U16 => 2,
+            Component::U32 | Component::F32 => 4,
+        }
+    }
+
+    /// The component at the start of `b` (at least `size()` bytes) as f64, with the
+    /// spec's normalization of integer types when `normalized`.
+    fn read(self, b: &[u8], normalized: bool) -> f64 {
+        let v = match self {
+            Component::I8 => b[0] as i8 as f64,
+            Component::U8 => b[0] as f64,
+            Component::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
+            Component::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
+            Component::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+            Component::F32 => return f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+        };
+        if !normalized {
+            return v;
+        }
+        match self {
+            Component::I8 => (v / 127.0).max(-1.0),
+            Component::U8 => v / 255.0,
+            Component::I16 => (v / 32767.0).max(-1.0),
+            Component::U16 => v / 65535.0,
+            Component::U32 => v / u32::MAX as f64,
+            Component::F32 => v,
+        }
+    }
+
+    /// An index component (u8, u16 or u32) at the start of `b`.
+    fn read_index(self, b: &[u8]) -> u32 {
+        match self {
+            Component::U8 => b[0] as u32,
+            Component::U16 => u16::from_le_bytes([b[0], b[1]]) as u32,
+            _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+        }
+    }
+}
+
+/// The bytes of buffer view `bv` (its buffer loaded first), and their file offset.
+fn view_bytes<'b>(
+    root: &Root,
+    buffers: &'b Buffers<'_, '_>,
+    bv: usize,
+) -> Result<(&'b [u8], Option<u64>), FormatError> {
+    let view = &root.buffer_views[bv];
+    let (data, offset) = buffers.get(view.buffer);
+    let end = view.byte_offset.checked_add(view.byte_length);
+    match end {
+        Some(end) if end <= data.len() as u64 => Ok((
+            &data[view.byte_offset as usize..end as usize],
+            offset.map(|o| o + view.byte_offset),
+        )),
+        _ => Err(FormatError::parse(format!(
+            "buffer view {bv}: byteOffset {} + byteLength {} runs past the end of buffer \
+             {} ({} bytes)",
+            view.byte_offset,
+            view.byte_length,
+            view.buffer,
+            data.len()
+        ))),
+    }
+}
+
+/// Checks buffer view `bv` exists and loads its buffer.
+fn load_view(root: &Root, buffers: &mut Buffers, bv: usize) -> Result<(), FormatError> {
+    let view = root.buffer_views.get(bv).ok_or_else(|| {
+        FormatError::parse(format!(
+            "buffer view {bv} does not exist ({} buffer views)",
+            root.buffer_views.len()
+        ))
+    })?;
+    buffers.load(root, view.buffer)
+}
+
+/// `count` elements of `elem` bytes every `stride` bytes from `offset`, within `len`
+/// bytes: `Some(())` when they fit (checked arithmetic).
+fn fits(offset: u64, stride: u64, elem: u64, count: u64, len: u64) -> bool {
+    let Some(last) = count.checked_sub(1) else { return offset <= len };
+    last.checked_mul(stride)
+        .and_then(|s| s.checked_add(offset))
+        .and_then(|s| s.checked_add(elem))
+        .is_some_and(|end| end <= len)
+}
+
+impl Scene<'_, '_, '_, '_> {
+    /// Reads accessor `ai` as `count` elements of `elem` bytes, each decoded by `decode`
+    /// (sparse substitutions applied). `ctx` names the accessor for errors.
+    fn read_accessor<T: Copy>(
+        &mut self,
+        ai: usize,
+        ctx: &str,
+        elem: usize,
+        zero: T,
+        decode: &dyn Fn(&[u8]) -> T,
+    ) -> Result<Vec<T>, FormatError> {
+        let (root, file_len) = (self.root, self.file_len);
+        let acc = &root.accessors[ai];
+        let err = |m: String| FormatError::parse(format!("{ctx}: {m}"));
+        if acc.count == 0 {
+            return Err(err("count is 0 (must be at least 1)".into()));
+        }
+        let count = acc.count;
+        // Decoding work is bounded by the scene's size, however often the file refers to
+        // the same bytes.
+        self.budget = self.budget.checked_sub(count).ok_or_else(|| {
+            FormatError::invalid(format!(
+                "{ctx}: the accessors the scene uses hold more than {} elements",
+                DECODE_BUDGET
+            ))
+        })?;
+        if let Some(bv) = acc.buffer_view {
+            load_view(root, self.buffers, bv).map_err(|e| err(e.message))?;
+        }
+        if let Some(s) = &acc.sparse {
+            load_view(root, self.buffers, s.indices.buffer_view)
+                .map_err(|e| err(e.message))?;
+            load_view(root, self.buffers, s.values.buffer_view)
+                .map_err(|e| err(e.message))?;
+        }
+        let buffers = &*self.buffers;
+        let mut out: Vec<T> = match acc.buffer_view {
+            Some(bv) => {
+                let (data, file_offset) =
+                    view_bytes(root, buffers, bv).map_err(|e| err(e.message))?;
+                let stride = root.buffer_views[bv].byte_stride.unwrap_or(elem as u64);
+                if stride < elem as u64 {
+                    return Err(err(format!(
+                    "buffer view {bv} byteStride {stride} is smaller than the {elem}-byte \
+                     element"
+                )));
+                }
+                if !fits(acc.byte_offset, stride, elem as u64, count, data.len() as u64) {
+                    let e = err(format!(
+                    "{count} elements of {elem} bytes (stride {stride}) from byteOffset {} \
+                     overrun buffer view {bv} ({} bytes)",
+                    acc.byte_offset,
+                    data.len()
+                ));
+                    return Err(match file_offset {
+                        Some(o) => e.at_offset(o.saturating_add(acc.byte_offset)),
+                        None => e,
+                    });
+                }
+                // Now count × stride ≤ the view's length: the allocation is backed by bytes.
+                let (start, stride) = (acc.byte_offset as usize, stride as usize);
+                (0..count as usize)
+                    .map(|k| decode(&data[start + k * stride..start + k * stride + elem]))
+                    .collect()
+            }
+            None => {
+                if acc.sparse.is_none() {
+                    return Err(err("has neither a bufferView nor sparse values".into()));
+                }
+                if count > file_len as u64 {
+                    return Err(err(format!(
+                    "count {count} without a bufferView is more than the file's {file_len} \
+                     bytes could describe"
+                )));
+                }
+                vec![zero; count as usize]
+            }
+        };
+        if let Some(s) = &acc.sparse {
+            if s.count == 0 || s.count > count {
+                return Err(err(format!(
+                    "sparse count {} is not in 1..={count}",
+                    s.count
+                )));
+            }
+            let ic = Component::from_code(s.indices.component_type)
+                .filter(|c| matches!(c, Component::U8 | Component::U16 | Component::U32))
+                .ok_or_else(|| {
+                    err(format!(
+                        "sparse indices componentType {} is not 5121, 5123 or 5125",
+                        s.indices.component_type
+                    ))
+                })?;
+            let isz = ic.size();
+            let (idata, _) = view_bytes(root, buffers, s.indices.buffer_view)
+                .map_err(|e| err(e.message))?;
+            let (vdata, _) = view_bytes(root, buffers, s.values.buffer_view)
+                .map_err(|e| err(e.message))?;
+            let n = s.count;
+            if !fits(s.indices.byte_offset, isz as u64, isz as u64, n, idata.len() as u64)
+            {
+                return Err(err(format!(
+                    "{n} sparse indices overrun buffer view {}",
+                    s.indices.buffer_view
+                )));
+            }
+            if !fits(
+                s.values.byte_offset,
+                elem as u64,
+                elem as u64,
+                n,
+                vdata.len() as u64,
+            ) {
+                return Err(err(format!(
+                    "{n} sparse values overrun buffer view {}",
+                    s.values.buffer_view
+                )));
+            }
+            let (io, vo) =
+                (s.indices.byte_offset as usize, s.values.byte_offset as usize);
+            for k in 0..n as usize {
+                let at = io + k * isz;
+                let target = ic.read_index(&idata[at..at + isz]) as usize;
+                let slot = out.get_mut(target).ok_or_else(|| {
+                    err(format!("sparse index {target} is out of range (count {count})"))
+                })?;
+                let at = vo + k * elem;
+                *slot = decode(&vdata[at..at + elem]);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Accessor `ai` as positions (`VEC3`, float or (normalized) 8/16-bit integers).
+    fn read_positions(
+        &mut self,
+        ai: usize,
+        ctx: &str,
+    ) -> Result<Vec<[f64; 3]>, FormatError> {
+        let root = self.root;
+        let acc = root.accessors.get(ai).ok_or_else(|| {
+            FormatError::parse(format!(
+                "{ctx}: accessor {ai} does not exist ({} accessors)",
+                root.accessors.len()
+            ))
+        })?;
+        let ctx = format!("{ctx}: accessor {ai} (POSITION)");
+        if acc.kind != "VEC3" {
+            return Err(FormatError::parse(format!(
+                "{ctx}: type is '{}', not VEC3",
+                show(acc.kind.as_bytes())
+            )));
+        }
+        let c = Component::from_code(acc.component_type)
+            .filter(|&c| c != Component::U32)
+            .ok_or_else(|| {
+                FormatError::parse(format!(
+                "{ctx}: componentType {} is not allowed for POSITION (5126 float; 5120, \
+                 5121, 5122, 5123 with KHR_mesh_quantization)",
+                acc.component_type
+            ))
+            })?;
+        let (size, norm) = (c.size(), acc.normalized);
+        let positions =
+            self.read_accessor(ai, &ctx, 3 * size, [0.0; 3], &|b: &[u8]| {
+                [c.read(b, norm), c.read(&b[size..], norm), c.read(&b[2 * size..], norm)]
+            })?;
+        if let Some(k) =
+            positions.iter().position(|p| !crate::geometry::is_finite_point(p))
+        {
+            return Err(FormatError::invalid(format!(
+                "{ctx}: element {k} has a non-finite coordinate"
+            )));
+        }
+        Ok(positions)
+    }
+
+    /// Accessor `ai` as vertex indices (`SCALAR` u8, u16 or u32).
+    fn read_indices(&mut self, ai: usize, ctx: &str) -> Result<Vec<u32>, FormatError> {
+        let root = self.root;
+        let acc = root.accessors.get(ai).ok_or_else(|| {
+            FormatError::parse(format!(
+                "{ctx}: accessor {ai} does not exist ({} accessors)",
+                root.accessors.len()
+            ))
+        })?;
+        let ctx = format!("{ctx}: accessor {ai} (indices)");
+        if acc.kind != "SCALAR" {
+            return Err(FormatError::parse(format!(
+                "{ctx}: type is '{}', not SCALAR",
+                show(acc.kind.as_bytes())
+            )));
+        }
+        let c = Component::from_code(acc.component_type)
+            .filter(|c| matches!(c, Component::U8 | Component::U16 | Component::U32))
+            .ok_or_else(|| {
+                FormatError::parse(format!(
+                    "{ctx}: componentType {} is not 5121, 5123 or 5125",
+                    acc.component_type
+                ))
+            })?;
+        self.read_accessor(ai, &ctx, c.size(), 0u32, &|b: &[u8]| c.read_index(b))
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Meshes and the scene
+// ---------------------------------------------------------------------------------------
+
+/// A column-major 4×4 matrix, as glTF stores them: element (row r, column c) is
+/// `m[4c + r]`.
+type Mat4 = [f64; 16];
+
+const IDENTITY: Mat4 =
+    [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+
+fn mul(a: &Mat4, b: &Mat4) -> Mat4 {
+    let mut m = [0.0; 16];
+    for c in 0..4 {
+        for r in 0..4 {
+            m[4 * c + r] = (0..4).map(|k| a[4 * k + r] * b[4 * c + k]).sum();
+        }
+    }
+    m
+}
+
+fn apply(m: &Mat4, p: &[f64; 3]) -> [f64; 3] {
+    let [x, y, z] = *p;
+    [
+        m[0] * x + m[4] * y + m[8] * z + m[12],
+        m[1] * x + m[5] * y + m[9] * z + m[13],
+        m[2] * x + m[6] * y + m[10] * z + m[14],
+    ]
+}
+
+/// The determinant of the linear (upper-left 3×3) part.
+fn det3(m: &Mat4) -> f64 {
+    m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2])
+        + m[8] * (m[1] * m[6] - m[5] * m[2])
+}
+
+/// The local transform of node `i`: its `matrix`, or `T·R·S`.
+fn local_transform(i: usize, node: &Node) -> Result<Mat4, FormatError> {
+    let ctx = || node_ctx(i, node);
+    if let Some(m) = node.matrix {
+        if node.translation.is_some() || node.rotation.is_some() || node.scale.is_some() {
+            return Err(FormatError::parse(format!(
+                "{}: has both a matrix and translation/rotation/scale",
+                ctx()
+            )));
+        }
+        let last_row = [m[3], m[7], m[11], m[15] - 1.0];
+        if last_row.iter().any(|v| !(v.abs() <= 1e-6)) {
+            return Err(FormatError::parse(format!(
+                "{}: matrix is not affine (its last row is not 0 0 0 1)",
+                ctx()
+            )));
+        }
+        return Ok(m);
+    }
+    let [tx, ty, tz] = node.translation.unwrap_or([0.0; 3]);
+    let [sx, sy, sz] = node.scale.unwrap_or([1.0; 3]);
+    let [x, y, z, w] = node.rotation.unwrap_or([0.0, 0.0, 0.0, 1.0]);
+    let norm = (x * x + y * y + z * z + w * w).sqrt();
+    if !(norm > 0.0 && norm.is_finite()) {
+        return Err(FormatError::parse(format!(
+            "{}: rotation quaternion has length {norm}",
+            ctx()
+        )));
+    }
+    let (x, y, z, w) = (x / norm, y / norm, z / norm, w / norm);
+    // Columns of R, each scaled by its scale factor.
+    let r = [
+        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + z * w), 2.0 * (x * z - y * w)],
+        [2.0 * (x * y - z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + x * w)],
+        [2.0 * (x * z + y * w), 2.0 * (y * z - x * w), 1.0 - 2.0 * (x * x + y * y)],
+    ];
+    let s = [sx, sy, sz];
+    let mut m = IDENTITY;
+    for c in 0..3 {
+        for row in 0..3 {
+            m[4 * c + row] = r[c][row] * s[c];
+        }
+    }
+    m[12] = tx;
+    m[13] = ty;
+    m[14] = tz;
+    Ok(m)
+}
+
+fn node_ctx(i: usize, node: &Node) -> String {
+    match &node.name {
+        Some(n) => format!("node {i} ({})", show(n.as_bytes())),
+        None => format!("node {i}"),
+    }
+}
+
+fn mesh_ctx(i: usize, mesh: &Mesh) -> String {
+    match &mesh.name {
+        Some(n) => format!("mesh {i} ({})", show(n.as_bytes())),
+        None => format!("mesh {i}"),
+    }
+}
+
+/// The triangles of `vertices` (a primitive's vertex indices, in order) in `mode`.
+fn triangles(mode: u32, v: &[u32], ctx: &str) -> Result<Vec<[u32; 3]>, FormatError> {
+    match mode {
+        4 => {
+            if v.len() % 3 != 0 {
+                return Err(FormatError::invalid(format!(
+                    "{ctx}: {} vertices is not a multiple of 3 (mode TRIANGLES)",
+                    v.len()
+                )));
+            }
+            Ok(v.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
+        }
+        5 => Ok((0..v.len().saturating_sub(2))
+            .map(|i| {
+                if i % 2 == 0 {
+                    [v[i], v[i + 1], v[i + 2]]
+                } else {
+                    [v[i], v[i + 2], v[i + 1]]
+                }
+            })
+            .filter(|&[a, b, c]| a != b && b != c && a != c)
+            .collect()),
+        6 => Ok((0..v.len().saturating_sub(2))
+            .map(|i| [v[i + 1], v[i + 2], v[0]])
+            .collect()),
+        _ => Ok(Vec::new()),
+    }
+}
+
+struct Scene<'r, 'b, 'a, 'p> {
+    root: &'r Root,
+    buffers: &'b mut Buffers<'a, 'p>,
+    /// The input's length: the most elements an accessor without bytes may have.
+    file_len: usize,
+    /// Accessor elements that may still be decoded (starts at [`DECODE_BUDGET`]).
+    budget: u64,
+}
+
+impl Scene<'_, '_, '_, '_> {
+    /// Mesh `mi` in its own coordinates: all its triangle primitives together.
+    fn mesh(&mut self, mi: usize) -> Result<TriMesh, FormatError> {
+        let root = self.root;
+        let mesh = &root.meshes[mi];
+        let mut out = TriMesh::default();
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            let ctx = format!("{} primitive {pi}", mesh_ctx(mi, mesh));
+            let mode = prim.mode.unwrap_or(4);
+            if mode > 6 {
+                return Err(FormatError::parse(format!("{ctx}: unknown mode {mode}")));
+            }
+            if mode < 4 {
+                continue; // Points and lines: no triangles.
+            }
+            let Some(&pa) = prim.attributes.get("POSITION") else {
+                return Err(FormatError::parse(format!(
+                    "{ctx}: has no POSITION attribute"
+                )));
+            };
+            let positions = self.read_positions(pa, &ctx)?;
+            let n = positions.len();
+            let faces = match prim.indices {
+                Some(ia) => {
+                    let idx = self.read_indices(ia, &ctx)?;
+                    if let Some((k, &v)) =
+                        idx.iter().enumerate().find(|(_, &v)| v as usize >= n)
+                    {
+                        return Err(FormatError::invalid(format!(
+                            "{ctx}: index {k} of accessor {ia} is {v}, out of range of the \
+                             {n} positions of accessor {pa}"
+                        )));
+                    }
+                    triangles(mode, &idx, &ctx)?
+                }
+                None => {
+                    let Ok(n32) = u32::try_from(n) else {
+                        return Err(FormatError::invalid(format!(
+                            "{ctx}: {n} vertices is too many for 32-bit indices"
+                        )));
+                    };
+                    let seq: Vec<u32> = (0..n32).collect();
+                    triangles(mode, &seq, &ctx)?
+                }
+            };
+            let first = out.positions.len();
+            let addressable = first.checked_add(n).is_some_and(|t| t <= 1 << 32);
+            let Some(offset) = u32::try_from(first).ok().filter(|_| addressable) else {
+                return Err(FormatError::invalid(format!(
+                    "{}: more vertices than 32-bit indices can address",
+                    mesh_ctx(mi, mesh)
+                )));
+            };
+            out.positions.extend_from_slice(&positions);
+            out.faces.extend(faces.iter().map(|f| f.map(|v| v + offset)));
+        }
+        Ok(out)
+    }
+
+    /// Every mesh instance of the default scene, in walk order.
+    fn objects(mut self) -> Result<Vec<SceneObject>, FormatError> {
+        let root = self.root;
+        let nodes = &root.nodes;
+        // Parents: each node at most one, every child index valid.
+        let mut parent: Vec<Option<usize>> = vec![None; nodes.len()];
+        for (i, node) in nodes.iter().enumerate() {
+            for &c in &node.children {
+                let Some(slot) = parent.get_mut(c) else {
+                    return Err(FormatError::parse(format!(
+                        "{}: child {c} does not exist ({} nodes)",
+                        node_ctx(i, node),
+                        nodes.len()
+                    )));
+                };
+                if let Some(p) = *slot {
+                    return Err(FormatError::parse(format!(
+                        "node {c} has two parents (nodes {p} and {i}); a node may have \
+                         only one"
+                    )));
+                }
+                *slot = Some(i);
+            }
+        }
+        // With one parent each, a node that no parentless node reaches is on a cycle.
+        let mut reached = vec![false; nodes.len()];
+        let mut stack: Vec<usize> =
+            (0..nodes.len()).filter(|&i| parent[i].is_none()).collect();
+        while let Some(i) = stack.pop() {
+            if !std::mem::replace(&mut reached[i], true) {
+                stack.extend(&nodes[i].children);
+            }
+        }
+        if let Some(i) = reached.iter().position(|r| !r) {
+            return Err(FormatError::parse(format!(
+                "{} is on a cycle of the node hierarchy",
+                node_ctx(i, &nodes[i])
+            )));
+        }
+        let roots: Vec<usize> = match (root.scene, root.scenes.is_empty()) {
+            (Some(s), _) => root
+                .scenes
+                .get(s)
+                .ok_or_else(|| {
+                    FormatError::parse(format!(
+                        "scene {s} does not exist ({} scenes)",
+                        root.scenes.len()
+                    ))
+                })?
+                .nodes
+                .clone(),
+            (None, false) => root.scenes[0].nodes.clone(),
+            (None, true) => (0..nodes.len()).filter(|&i| parent[i].is_none()).collect(),
+        };
+        for &r in &roots {
+            match parent.get(r) {
+                None => {
+                    return Err(FormatError::parse(format!(
+                        "scene root node {r} does not exist ({} nodes)",
+                        nodes.len()
+                    )))
+                }
+                Some(Some(p)) => {
+                    return Err(FormatError::parse(format!(
+                        "scene root node {r} is a child of node {p}"
+                    )))
+                }
+                Some(None) => {}
+            }
+        }
+        let mut cache: Vec<Option<TriMesh>> = vec![None; root.meshes.len()];
+        let mut visited = vec![false; nodes.len()];
+        let mut taken = HashSet::new();
+        let mut objects = Vec::new();
+        let (mut triangles, mut vertices) = (0usize, 0usize);
+        // Depth-first, children in order: push them reversed.
+        let mut stack: Vec<(usize, Mat4, usize)> =
+            roots.iter().rev().map(|&r| (r, IDENTITY, 0)).collect();
+        while let Some((i, parent_m, depth)) = stack.pop() {
+            let node = &nodes[i];
+            if std::mem::replace(&mut visited[i], true) {
+                return Err(FormatError::parse(format!(
+                    "{} is listed twice as a scene root",
+                    node_ctx(i, node)
+                )));
+            }
+            if depth > MAX_DEPTH {
+                return Err(FormatError::parse(format!(
+                    "{}: the node hierarchy is deeper than {MAX_DEPTH}",
+                    node_ctx(i, node)
+                )));
+            }
+            let world = mul(&parent_m, &local_transform(i, node)?);
+            for &c in node.children.iter().rev() {
+                stack.push((c, world, depth + 1));
+            }
+            let Some(mi) = node.mesh else { continue };
+            let Some(mesh_def) = root.meshes.get(mi) else {
+                return Err(FormatError::parse(format!(
+                    "{}: mesh {mi} does not exist ({} meshes)",
+                    node_ctx(i, node),
+                    root.meshes.len()
+                )));
+            };
+            if cache[mi].is_none() {
+                cache[mi] = Some(self.mesh(mi)?);
+            }
+            let Some(local) = cache[mi].as_ref() else { continue };
+            if local.faces.is_empty() {
+                continue;
+            }
+            triangles = triangles.saturating_add(local.faces.len());
+            vertices = vertices.saturating_add(local.positions.len());
+            if triangles > MAX_SCENE_TRIANGLES || vertices > MAX_SCENE_VERTICES {
+                return Err(FormatError::invalid(format!(
+                    "the scene expands to more than {MAX_SCENE_TRIANGLES} triangles or \
+                     {MAX_SCENE_VERTICES} vertices (at {})",
+                    node_ctx(i, node)
+                )));
+            }
+            let positions: Vec<[f64; 3]> =
+                local.positions.iter().map(|p| apply(&world, p)).collect();
+            if let Some(k) =
+                positions.iter().position(|p| !crate::geometry::is_finite_point(p))
+            {
+                return Err(FormatError::invalid(format!(
+                    "{}: vertex {k} of {} is not finite after the node transform",
+                    node_ctx(i, node),
+                    mesh_ctx(mi, mesh_def)
+                )));
+            }
+            let faces = if det3(&world) < 0.0 {
+                local.faces.iter().map(|&[a, b, c]| [a, c, b]).collect()
+            } else {
+                local.faces.clone()
+            };
+            let name = [node.name.as_deref(), mesh_def.name.as_deref()]
+                .into_iter()
+                .flatten()
+                .find(|n| !n.is_empty());
+            let name = unique_name(name, &format!("node{i}"), &mut taken);
+            objects.push(SceneObject { name, mesh: TriMesh { positions, faces } });
+        }
+        if objects.is_empty() {
+            return Err(FormatError::invalid(format!(
+                "the scene has no triangles ({} nodes, {} meshes)",
+                nodes.len(),
+                root.meshes.len()
+            )));
+        }
+        Ok(objects)
+    }
+}
