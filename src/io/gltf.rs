@@ -400,10 +400,13 @@ fn split_glb(bytes: &[u8]) -> Result<Glb<'_>, FormatError> {
 // Buffers
 // ---------------------------------------------------------------------------------------
 
+/// A buffer's bytes and, for the GLB BIN chunk, their offset in the file.
+type Resolved<'a> = (Cow<'a, [u8]>, Option<u64>);
+
 struct Buffers<'a, 'p> {
     /// Resolved data of each buffer, exactly `byteLength` bytes, and its offset in the
     /// file (GLB BIN only); `None` until first used.
-    slots: Vec<Option<(Cow<'a, [u8]>, Option<u64>)>>,
+    slots: Vec<Option<Resolved<'a>>>,
     bin: Option<(&'a [u8], u64)>,
     base: Option<&'p Path>,
 }
@@ -718,6 +721,17 @@ fn load_view(root: &Root, buffers: &mut Buffers, bv: usize) -> Result<(), Format
 
 /// `count` elements of `elem` bytes every `stride` bytes from `offset`, within `len`
 /// bytes: `Some(())` when they fit (checked arithmetic).
+/// Takes `count` elements from the decoding budget: the work is bounded by the scene's
+/// size, however often the file refers to the same bytes.
+fn spend(budget: &mut u64, count: u64, ctx: &str) -> Result<(), FormatError> {
+    *budget = budget.checked_sub(count).ok_or_else(|| {
+        FormatError::invalid(format!(
+            "{ctx}: the accessors the scene uses hold more than {DECODE_BUDGET} elements"
+        ))
+    })?;
+    Ok(())
+}
+
 fn fits(offset: u64, stride: u64, elem: u64, count: u64, len: u64) -> bool {
     let Some(last) = count.checked_sub(1) else { return offset <= len };
     last.checked_mul(stride)
@@ -744,14 +758,7 @@ impl Scene<'_, '_, '_, '_> {
             return Err(err("count is 0 (must be at least 1)".into()));
         }
         let count = acc.count;
-        // Decoding work is bounded by the scene's size, however often the file refers to
-        // the same bytes.
-        self.budget = self.budget.checked_sub(count).ok_or_else(|| {
-            FormatError::invalid(format!(
-                "{ctx}: the accessors the scene uses hold more than {} elements",
-                DECODE_BUDGET
-            ))
-        })?;
+
         if let Some(bv) = acc.buffer_view {
             load_view(root, self.buffers, bv).map_err(|e| err(e.message))?;
         }
@@ -786,6 +793,7 @@ impl Scene<'_, '_, '_, '_> {
                     });
                 }
                 // Now count × stride ≤ the view's length: the allocation is backed by bytes.
+                spend(&mut self.budget, count, ctx)?;
                 let (start, stride) = (acc.byte_offset as usize, stride as usize);
                 (0..count as usize)
                     .map(|k| decode(&data[start + k * stride..start + k * stride + elem]))
@@ -801,6 +809,7 @@ impl Scene<'_, '_, '_, '_> {
                      bytes could describe"
                 )));
                 }
+                spend(&mut self.budget, count, ctx)?;
                 vec![zero; count as usize]
             }
         };
@@ -844,6 +853,7 @@ impl Scene<'_, '_, '_, '_> {
                     s.values.buffer_view
                 )));
             }
+            spend(&mut self.budget, n, ctx)?;
             let (io, vo) =
                 (s.indices.byte_offset as usize, s.values.byte_offset as usize);
             for k in 0..n as usize {
@@ -978,7 +988,7 @@ fn local_transform(i: usize, node: &Node) -> Result<Mat4, FormatError> {
             )));
         }
         let last_row = [m[3], m[7], m[11], m[15] - 1.0];
-        if last_row.iter().any(|v| !(v.abs() <= 1e-6)) {
+        if last_row.iter().any(|v| v.is_nan() || v.abs() > 1e-6) {
             return Err(FormatError::parse(format!(
                 "{}: matrix is not affine (its last row is not 0 0 0 1)",
                 ctx()
@@ -1278,5 +1288,656 @@ impl Scene<'_, '_, '_, '_> {
             )));
         }
         Ok(objects)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::{json, Value};
+
+    /// Unit cube `[0,1]³`, 12 triangles counter-clockwise seen from outside.
+    const CUBE_V: [[f32; 3]; 8] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 1.0],
+    ];
+    const CUBE_F: [u16; 36] = [
+        0, 3, 2, 0, 2, 1, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 2, 3, 7, 2, 7, 6, 0, 4, 7,
+        0, 7, 3, 1, 2, 6, 1, 6, 5,
+    ];
+
+    /// Assembles a binary buffer with its views and accessors.
+    #[derive(Default)]
+    struct Builder {
+        bin: Vec<u8>,
+        views: Vec<Value>,
+        accessors: Vec<Value>,
+    }
+
+    impl Builder {
+        /// Appends `bytes` (4-aligned) as a new buffer view; its index.
+        fn view(&mut self, bytes: &[u8], stride: Option<u64>) -> usize {
+            while self.bin.len() % 4 != 0 {
+                self.bin.push(0);
+            }
+            let mut v = json!({"buffer": 0, "byteOffset": self.bin.len(),
+                               "byteLength": bytes.len()});
+            if let Some(s) = stride {
+                v["byteStride"] = json!(s);
+            }
+            self.bin.extend_from_slice(bytes);
+            self.views.push(v);
+            self.views.len() - 1
+        }
+
+        fn accessor(&mut self, a: Value) -> usize {
+            self.accessors.push(a);
+            self.accessors.len() - 1
+        }
+
+        fn positions(&mut self, p: &[[f32; 3]]) -> usize {
+            let bytes: Vec<u8> =
+                p.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+            let bv = self.view(&bytes, None);
+            self.accessor(json!({"bufferView": bv, "componentType": 5126,
+                                 "count": p.len(), "type": "VEC3"}))
+        }
+
+        fn indices_u16(&mut self, i: &[u16]) -> usize {
+            let bytes: Vec<u8> = i.iter().flat_map(|c| c.to_le_bytes()).collect();
+            let bv = self.view(&bytes, None);
+            self.accessor(json!({"bufferView": bv, "componentType": 5123,
+                                 "count": i.len(), "type": "SCALAR"}))
+        }
+
+        fn cube(&mut self) -> Value {
+            let p = self.positions(&CUBE_V);
+            let i = self.indices_u16(&CUBE_F);
+            json!({"attributes": {"POSITION": p}, "indices": i})
+        }
+
+        /// The glTF JSON with `rest` (meshes, nodes, scenes, …) merged in; buffer 0
+        /// without a uri.
+        fn json(&self, rest: Value) -> Value {
+            let mut doc = json!({
+                "asset": {"version": "2.0"},
+                "buffers": [{"byteLength": self.bin.len()}],
+                "bufferViews": self.views,
+                "accessors": self.accessors,
+            });
+            for (k, v) in rest.as_object().expect("object") {
+                doc[k] = v.clone();
+            }
+            doc
+        }
+
+        fn glb(&self, rest: Value) -> Vec<u8> {
+            glb(&self.json(rest), &self.bin)
+        }
+
+        /// A `.gltf` with the buffer as a base64 data URI.
+        fn gltf(&self, rest: Value) -> Vec<u8> {
+            let mut doc = self.json(rest);
+            doc["buffers"][0]["uri"] =
+                json!(format!("data:application/octet-stream;base64,{}", b64(&self.bin)));
+            serde_json::to_vec_pretty(&doc).expect("json")
+        }
+    }
+
+    fn b64(data: &[u8]) -> String {
+        const A: &[u8; 64] =
+            b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut s = String::new();
+        for c in data.chunks(3) {
+            let n = c
+                .iter()
+                .enumerate()
+                .fold(0u32, |n, (i, &b)| n | (b as u32) << (16 - 8 * i));
+            for k in 0..4 {
+                if k <= c.len() {
+                    s.push(A[(n >> (18 - 6 * k)) as usize & 63] as char);
+                } else {
+                    s.push('=');
+                }
+            }
+        }
+        s
+    }
+
+    fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
+        let mut j = serde_json::to_vec(doc).expect("json");
+        while j.len() % 4 != 0 {
+            j.push(b' ');
+        }
+        let mut b = bin.to_vec();
+        while b.len() % 4 != 0 {
+            b.push(0);
+        }
+        let total = 12 + 8 + j.len() + if b.is_empty() { 0 } else { 8 + b.len() };
+        let mut out = b"glTF".to_vec();
+        out.extend(2u32.to_le_bytes());
+        out.extend((total as u32).to_le_bytes());
+        out.extend((j.len() as u32).to_le_bytes());
+        out.extend(CHUNK_JSON.to_le_bytes());
+        out.extend(j);
+        if !b.is_empty() {
+            out.extend((b.len() as u32).to_le_bytes());
+            out.extend(CHUNK_BIN.to_le_bytes());
+            out.extend(b);
+        }
+        out
+    }
+
+    fn signed_volume(m: &TriMesh) -> f64 {
+        (0..m.faces.len())
+            .map(|f| {
+                let [a, b, c] = m.triangle(f);
+                (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                    + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                    / 6.0
+            })
+            .sum()
+    }
+
+    fn close(a: [f64; 3], b: [f64; 3]) -> bool {
+        a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12)
+    }
+
+    fn err(bytes: &[u8]) -> FormatError {
+        read(bytes, None).expect_err("must fail")
+    }
+
+    fn two_boxes() -> Vec<u8> {
+        let mut b = Builder::default();
+        let prim = b.cube();
+        b.glb(json!({
+            "meshes": [{"name": "Box", "primitives": [prim]}],
+            "nodes": [{"name": "Body", "mesh": 0},
+                      {"name": "Lid", "mesh": 0, "translation": [0.0, 2.0, 0.0]}],
+            "scenes": [{"nodes": [0, 1]}],
+            "scene": 0,
+        }))
+    }
+
+    #[test]
+    fn two_boxes_glb() {
+        let objects = read(&two_boxes(), None).expect("read");
+        let names: Vec<_> = objects.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["Body", "Lid"]);
+        for o in &objects {
+            assert_eq!((o.mesh.positions.len(), o.mesh.faces.len()), (8, 12));
+            assert!((signed_volume(&o.mesh) - 1.0).abs() < 1e-12);
+        }
+        for (a, b) in objects[0].mesh.positions.iter().zip(&objects[1].mesh.positions) {
+            assert_eq!(*b, [a[0], a[1] + 2.0, a[2]]);
+        }
+    }
+
+    #[test]
+    fn same_scene_as_gltf_with_data_uri() {
+        let mut b = Builder::default();
+        let prim = b.cube();
+        let rest = json!({"meshes": [{"primitives": [prim]}], "nodes": [{"mesh": 0}]});
+        let from_gltf = read(&b.gltf(rest.clone()), None).expect("gltf");
+        let from_glb = read(&b.glb(rest), None).expect("glb");
+        assert_eq!(from_gltf, from_glb);
+        // No scenes: every root node; no names: `node{index}`.
+        assert_eq!(from_gltf[0].name, "node0");
+    }
+
+    #[test]
+    fn instancing_names_and_hierarchy() {
+        let mut b = Builder::default();
+        let prim = b.cube();
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let bytes = b.glb(json!({
+            "meshes": [{"name": "Box", "primitives": [prim]}],
+            "nodes": [
+                {"children": [1, 2, 3], "scale": [2.0, 2.0, 2.0]},
+                {"mesh": 0},
+                // 90° about z, then moved by (1, 0, 0) in the parent's frame.
+                {"mesh": 0, "rotation": [0.0, 0.0, s, s], "translation": [1.0, 0.0, 0.0]},
+                {"name": "M", "mesh": 0,
+                 "matrix": [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+                            0.0, 0.0, 5.0, 1.0]},
+                {"mesh": 0, "name": "unused"},
+            ],
+            "scenes": [{"nodes": [4]}, {"nodes": [0]}],
+            "scene": 1,
+        }));
+        let objects = read(&bytes, None).expect("read");
+        let names: Vec<_> = objects.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["Box", "Box-2", "M"]);
+        // Vertex 1 (1,0,0) → rotated (0,1,0) → translated (1,1,0) → scaled (2,2,0).
+        assert!(close(objects[1].mesh.positions[1], [2.0, 2.0, 0.0]));
+        assert!(close(objects[1].mesh.positions[6], [0.0, 2.0, 2.0]));
+        assert_eq!(objects[2].mesh.positions[6], [2.0, 2.0, 12.0]);
+        for o in &objects {
+            assert!((signed_volume(&o.mesh) - 8.0).abs() < 1e-12, "{}", o.name);
+        }
+    }
+
+    #[test]
+    fn a_mirror_keeps_faces_outward() {
+        let mut b = Builder::default();
+        let prim = b.cube();
+        let bytes = b.glb(json!({
+            "meshes": [{"primitives": [prim]}],
+            "nodes": [{"mesh": 0, "scale": [-1.0, 1.0, 1.0]}],
+        }));
+        let o = &read(&bytes, None).expect("read")[0];
+        assert_eq!(o.mesh.positions[1], [-1.0, 0.0, 0.0]);
+        assert!((signed_volume(&o.mesh) - 1.0).abs() < 1e-12);
+        assert_eq!(o.mesh.faces[0], [0, 2, 3]);
+    }
+
+    #[test]
+    fn strips_fans_points_and_primitives_together() {
+        let mut b = Builder::default();
+        let quad = b.positions(&[
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [2.0, 1.0, 0.0],
+        ]);
+        // Strip 0 1 2 3 3 4 4 ...: the stitch triangles repeating 3 and 4 are dropped.
+        let strip = b.indices_u16(&[0, 1, 2, 3, 3, 4]);
+        let bytes = b.gltf(json!({
+            "meshes": [{"primitives": [
+                {"attributes": {"POSITION": quad}, "mode": 5},
+                {"attributes": {"POSITION": quad}, "mode": 6},
+                {"attributes": {"POSITION": quad}, "mode": 0},
+                {"attributes": {"POSITION": quad}, "mode": 1},
+                {"attributes": {"POSITION": quad}, "mode": 5, "indices": strip},
+            ]}],
+            "nodes": [{"mesh": 0, "name": "S"}],
+        }));
+        let o = &read(&bytes, None).expect("read")[0];
+        assert_eq!(o.mesh.positions.len(), 15);
+        assert_eq!(
+            o.mesh.faces,
+            [
+                // strip: (0 1 2), (1 3 2), (2 3 4)
+                [0, 1, 2],
+                [1, 3, 2],
+                [2, 3, 4],
+                // fan: (1 2 0), (2 3 0), (3 4 0), offset 5
+                [6, 7, 5],
+                [7, 8, 5],
+                [8, 9, 5],
+                // indexed strip, offset 10: (0 1 2), (1 3 2); (2 3 3) (3 3 4) dropped
+                [10, 11, 12],
+                [11, 13, 12],
+            ]
+        );
+    }
+
+    #[test]
+    fn strides_offsets_and_index_types() {
+        let mut b = Builder::default();
+        // Interleaved: position then a 3-float normal, stride 24, and a 4-byte prefix.
+        let mut bytes = vec![0xEEu8; 4];
+        for p in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+            bytes.extend(p.iter().flat_map(|c| c.to_le_bytes()));
+            bytes.extend([0u8; 12]);
+        }
+        let bv = b.view(&bytes, Some(24));
+        let pos = b.accessor(json!({"bufferView": bv, "byteOffset": 4,
+                                    "componentType": 5126, "count": 3, "type": "VEC3"}));
+        let u8v = b.view(&[9, 0, 1, 2], None);
+        let i8a = b.accessor(json!({"bufferView": u8v, "byteOffset": 1,
+                                    "componentType": 5121, "count": 3, "type": "SCALAR"}));
+        let u32v = b.view(&[2u32, 1, 0].map(u32::to_le_bytes).concat(), None);
+        let i32a = b.accessor(json!({"bufferView": u32v, "componentType": 5125,
+                                     "count": 3, "type": "SCALAR"}));
+        let glb = b.glb(json!({
+            "meshes": [{"primitives": [
+                {"attributes": {"POSITION": pos}, "indices": i8a},
+                {"attributes": {"POSITION": pos}, "indices": i32a, "mode": 4},
+                {"attributes": {"POSITION": pos}},
+            ]}],
+            "nodes": [{"mesh": 0}],
+        }));
+        let o = &read(&glb, None).expect("read")[0];
+        assert_eq!(o.mesh.faces, [[0, 1, 2], [5, 4, 3], [6, 7, 8]]);
+        assert_eq!(o.mesh.positions[1], [1.0, 0.0, 0.0]);
+        assert_eq!(o.mesh.positions[8], [0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn sparse_positions_and_indices() {
+        let mut b = Builder::default();
+        let base = b.positions(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+        let si = b.view(&[2u16.to_le_bytes(), [0, 0]].concat(), None);
+        let sv = b.view(&[5.0f32, 6.0, 7.0].map(f32::to_le_bytes).concat(), None);
+        b.accessors[base]["sparse"] = json!({"count": 1,
+            "indices": {"bufferView": si, "componentType": 5123},
+            "values": {"bufferView": sv}});
+        // Zeros without a bufferView, two substituted.
+        let idx_si = b.view(&[1u8, 2, 0, 0], None);
+        let idx_sv = b.view(&[1u8, 2, 0, 0], None);
+        let idx = b.accessor(json!({"componentType": 5121, "count": 3, "type": "SCALAR",
+            "sparse": {"count": 2,
+                       "indices": {"bufferView": idx_si, "componentType": 5121},
+                       "values": {"bufferView": idx_sv}}}));
+        let bytes = b.glb(json!({
+            "meshes": [{"primitives": [{"attributes": {"POSITION": base}, "indices": idx}]}],
+            "nodes": [{"mesh": 0}],
+        }));
+        let o = &read(&bytes, None).expect("read")[0];
+        assert_eq!(o.mesh.positions[2], [5.0, 6.0, 7.0]);
+        assert_eq!(o.mesh.positions[1], [1.0, 0.0, 0.0]);
+        assert_eq!(o.mesh.faces, [[0, 1, 2]]);
+    }
+
+    #[test]
+    fn quantized_positions() {
+        let mut b = Builder::default();
+        let bv = b.view(&[0u8, 0, 0, 0, 255, 0, 0, 0, 0, 0, 255, 0], Some(4));
+        let pos = b.accessor(json!({"bufferView": bv, "componentType": 5121,
+            "normalized": true, "count": 3, "type": "VEC3"}));
+        let bytes = b.glb(json!({
+            "meshes": [{"primitives": [{"attributes": {"POSITION": pos}}]}],
+            "nodes": [{"mesh": 0}],
+            "extensionsRequired": ["KHR_mesh_quantization"],
+        }));
+        let o = &read(&bytes, None).expect("read")[0];
+        assert_eq!(o.mesh.positions, [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
+    }
+
+    /// A cube scene with `change` applied to its JSON.
+    fn cube_with(change: impl FnOnce(&mut Value)) -> Vec<u8> {
+        let mut b = Builder::default();
+        let prim = b.cube();
+        let mut doc = b.json(json!({
+            "meshes": [{"name": "Body", "primitives": [prim]}],
+            "nodes": [{"mesh": 0}],
+        }));
+        change(&mut doc);
+        glb(&doc, &b.bin)
+    }
+
+    fn assert_err(bytes: &[u8], kind: crate::ErrorKind, words: &[&str]) -> FormatError {
+        let e = err(bytes);
+        assert_eq!(e.kind, kind, "{e}");
+        for w in words {
+            assert!(e.message.contains(w), "{w:?} not in {e}");
+        }
+        e
+    }
+
+    #[test]
+    fn bad_accessors_name_the_primitive() {
+        use crate::ErrorKind::{InvalidMesh, Parse};
+        let e = cube_with(|d| d["accessors"][0]["count"] = json!(9));
+        assert_err(
+            &e,
+            Parse,
+            &["mesh 0 (Body) primitive 0: accessor 0 (POSITION)", "overrun"],
+        );
+        let e = cube_with(|d| d["accessors"][1]["byteOffset"] = json!(2));
+        assert_err(&e, Parse, &["accessor 1 (indices)", "overrun"]);
+        let e = cube_with(|d| d["accessors"][0]["count"] = json!(1u64 << 60));
+        assert_err(&e, Parse, &["overrun"]);
+        let e = cube_with(|d| d["accessors"][0]["count"] = json!(u64::MAX));
+        assert!(read(&e, None).is_err());
+        let e = cube_with(|d| d["accessors"][0]["count"] = json!(7));
+        assert_err(&e, InvalidMesh, &["primitive 0", "out of range"]);
+        let e = cube_with(|d| d["accessors"][0]["componentType"] = json!(5125));
+        assert_err(&e, Parse, &["componentType 5125"]);
+        let e = cube_with(|d| d["accessors"][0]["type"] = json!("VEC2"));
+        assert_err(&e, Parse, &["not VEC3"]);
+        let e = cube_with(|d| d["bufferViews"][0]["byteLength"] = json!(1000));
+        assert_err(&e, Parse, &["buffer view 0", "past the end of buffer 0"]);
+        let e = cube_with(|d| d["bufferViews"][0]["byteStride"] = json!(8));
+        assert_err(&e, Parse, &["byteStride 8"]);
+        let e = cube_with(|d| d["accessors"][1]["count"] = json!(35));
+        assert_err(&e, InvalidMesh, &["multiple of 3"]);
+        let e = cube_with(|d| d["meshes"][0]["primitives"][0]["indices"] = json!(5));
+        assert_err(&e, Parse, &["accessor 5 does not exist"]);
+        let e = cube_with(|d| {
+            d["accessors"][0]["sparse"] = json!({"count": 1,
+                "indices": {"bufferView": 1, "componentType": 5123},
+                "values": {"bufferView": 0}});
+            d["accessors"][0]["bufferView"] = Value::Null;
+            d["accessors"][0]["count"] = json!(1u64 << 40);
+        });
+        assert_err(&e, Parse, &["without a bufferView"]);
+        let e = cube_with(|d| {
+            d["nodes"] = json!([{"scale": [1e300, 1.0, 1.0], "children": [1]},
+                                {"mesh": 0, "scale": [1e300, 1.0, 1.0]}])
+        });
+        assert_err(&e, InvalidMesh, &["not finite"]);
+    }
+
+    #[test]
+    fn bad_graphs_are_errors() {
+        use crate::ErrorKind::{InvalidMesh, Parse};
+        let e = cube_with(|d| {
+            d["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}])
+        });
+        assert_err(&e, Parse, &["cycle"]);
+        let e = cube_with(|d| d["nodes"] = json!([{"mesh": 0, "children": [0]}]));
+        assert_err(&e, Parse, &["cycle"]);
+        let e = cube_with(|d| {
+            d["nodes"] = json!([{"children": [2]}, {"children": [2]}, {"mesh": 0}])
+        });
+        assert_err(&e, Parse, &["node 2 has two parents"]);
+        let e = cube_with(|d| {
+            d["nodes"] = json!([{"children": [1]}, {"mesh": 0}]);
+            d["scenes"] = json!([{"nodes": [0, 1]}]);
+        });
+        assert_err(&e, Parse, &["is a child of node 0"]);
+        let e = cube_with(|d| d["scenes"] = json!([{"nodes": [0, 0]}]));
+        assert_err(&e, Parse, &["twice"]);
+        let e = cube_with(|d| d["scene"] = json!(3));
+        assert_err(&e, Parse, &["scene 3 does not exist"]);
+        let e = cube_with(|d| d["nodes"][0]["children"] = json!([9]));
+        assert_err(&e, Parse, &["child 9 does not exist"]);
+        // A chain deeper than the limit: an error, no stack overflow.
+        let deep = cube_with(|d| {
+            let n = MAX_DEPTH + 10;
+            let mut nodes: Vec<Value> =
+                (0..n).map(|i| json!({"children": [i + 1]})).collect();
+            nodes.push(json!({"mesh": 0}));
+            d["nodes"] = Value::Array(nodes);
+        });
+        assert_err(&deep, Parse, &["deeper than"]);
+        let e = cube_with(|d| d["meshes"][0]["primitives"][0]["mode"] = json!(1));
+        assert_err(&e, InvalidMesh, &["no triangles"]);
+        let e = cube_with(|d| d["nodes"] = json!([]));
+        assert_err(&e, InvalidMesh, &["no triangles"]);
+        let e = cube_with(|d| {
+            d["nodes"][0]["matrix"] =
+                json!([1, 0, 0, 1, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1])
+        });
+        assert_err(&e, Parse, &["not affine"]);
+        let e = cube_with(|d| d["nodes"][0]["rotation"] = json!([0, 0, 0, 0]));
+        assert_err(&e, Parse, &["quaternion"]);
+    }
+
+    #[test]
+    fn bad_files_are_errors() {
+        let good = two_boxes();
+        let e = err(&good[..good.len() - 4]);
+        assert!(e.message.contains("truncated") && e.offset == Some(8), "{e}");
+        let e = err(&good[..10]);
+        assert!(e.message.contains("12-byte header"), "{e}");
+        // JSON chunk length past the end (the header length patched to match).
+        let mut bad = good.clone();
+        bad[12..16].copy_from_slice(&(good.len() as u32).to_le_bytes());
+        let e = err(&bad);
+        assert!(e.message.contains("runs past the end") && e.offset == Some(12), "{e}");
+        // A misaligned JSON chunk length.
+        let mut bad = good.clone();
+        let json_len = u32_at(&good, 12).expect("len");
+        bad[12..16].copy_from_slice(&(json_len - 1).to_le_bytes());
+        assert!(err(&bad).message.contains("multiple of 4"));
+        let mut bad = good.clone();
+        bad[4] = 1;
+        assert!(err(&bad).message.contains("GLB version 1"));
+        // A BIN chunk shorter than the buffer's byteLength.
+        let e = cube_with(|d| d["buffers"][0]["byteLength"] = json!(4096));
+        assert!(err(&e).message.contains("BIN chunk has only"), "{}", err(&e));
+        let e = err(b"solid cube\n");
+        assert!(e.message.contains("not a glTF file"), "{e}");
+        let e = err(br#"{"asset": {"version": "1.0"}}"#);
+        assert!(e.message.contains("version '1.0'"), "{e}");
+        let e = err(br#"{"asset": {"version": "2.0"}, "nodes": [{"mesh": -1}]}"#);
+        assert_eq!(e.line, Some(1));
+        let e = cube_with(|d| {
+            d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])
+        });
+        assert!(err(&e).message.contains("KHR_draco_mesh_compression"));
+        // Deep JSON nesting in an ignored field: serde_json's limit, no overflow.
+        let deep = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "extras": {}{}}}"#,
+            "[".repeat(100_000),
+            "]".repeat(100_000)
+        );
+        assert!(read(deep.as_bytes(), None).is_err());
+    }
+
+    #[test]
+    fn data_uris() {
+        let mut b = Builder::default();
+        let prim = b.cube();
+        let rest = json!({"meshes": [{"primitives": [prim]}], "nodes": [{"mesh": 0}]});
+        let mut doc = b.json(rest);
+        let good = format!("data:application/gltf-buffer;base64,{}", b64(&b.bin));
+        doc["buffers"][0]["uri"] = json!(good);
+        assert!(read(&serde_json::to_vec(&doc).expect("json"), None).is_ok());
+        doc["buffers"][0]["byteLength"] = json!(b.bin.len() + 1);
+        let e = err(&serde_json::to_vec(&doc).expect("json"));
+        assert!(e.message.contains("holds only"), "{e}");
+        doc["buffers"][0]["byteLength"] = json!(b.bin.len());
+        doc["buffers"][0]["uri"] = json!(good.replace("gltf-buffer", "png"));
+        assert!(err(&serde_json::to_vec(&doc).expect("json"))
+            .message
+            .contains("unsupported data URI"));
+        doc["buffers"][0]["uri"] = json!(good.replacen('A', "*", 1));
+        assert!(err(&serde_json::to_vec(&doc).expect("json")).message.contains("base64"));
+        assert_eq!(base64_decode("TWFu").as_deref(), Some(&b"Man"[..]));
+        assert_eq!(base64_decode("TWE").as_deref(), Some(&b"Ma"[..]));
+        assert_eq!(base64_decode("TQ").as_deref(), Some(&b"M"[..]));
+        assert_eq!(base64_decode("T"), None);
+        assert_eq!(b64(b"Ma"), "TWE=");
+    }
+
+    #[test]
+    fn external_buffers_stay_in_the_folder() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let inner = dir.path().join("scene");
+        std::fs::create_dir_all(inner.join("sub")).expect("mkdir");
+        let mut b = Builder::default();
+        let prim = b.cube();
+        std::fs::write(inner.join("sub/box data.bin"), &b.bin).expect("write");
+        std::fs::write(dir.path().join("outside.bin"), &b.bin).expect("write");
+        let with_uri = |uri: &str, len: usize| {
+            let mut doc = b.json(json!({"meshes": [{"primitives": [prim.clone()]}],
+                                        "nodes": [{"mesh": 0}]}));
+            doc["buffers"][0]["uri"] = json!(uri);
+            doc["buffers"][0]["byteLength"] = json!(len);
+            serde_json::to_vec(&doc).expect("json")
+        };
+        let n = b.bin.len();
+        let ok = with_uri("sub/box%20data.bin", n);
+        let objects = read(&ok, Some(&inner)).expect("external");
+        assert_eq!(objects[0].mesh.faces.len(), 12);
+        assert!(read(&ok, None).unwrap_err().message.contains("not read here"));
+        // Shorter byteLength: only that much is read, and it is enough here.
+        let e = read(&with_uri("sub/box%20data.bin", n + 1), Some(&inner)).unwrap_err();
+        assert!(e.message.contains("the file has only"), "{e}");
+        let outside = dir.path().join("outside.bin");
+        let refused = [
+            ("../outside.bin", "'..'"),
+            ("sub/../../outside.bin", "'..'"),
+            ("%2E%2E/outside.bin", "'..'"),
+            (outside.to_str().expect("utf-8"), "absolute"),
+            ("file:///etc/passwd", "scheme"),
+            ("http://example.com/x.bin", "scheme"),
+            ("sub\\..\\..\\outside.bin", "backslash"),
+            ("sub", "not a regular file"),
+            ("missing.bin", "cannot open"),
+            ("sub/box%2", "percent"),
+        ];
+        for (uri, why) in refused {
+            let e = read(&with_uri(uri, n), Some(&inner)).unwrap_err();
+            assert!(
+                e.message.contains("refused") && e.message.contains(why),
+                "{uri}: {e}"
+            );
+        }
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(&outside, inner.join("link.bin"))
+                .expect("symlink");
+            let e = read(&with_uri("link.bin", n), Some(&inner)).unwrap_err();
+            assert!(e.message.contains("outside the file's folder"), "{e}");
+        }
+    }
+
+    /// All objects of a read in one mesh, for the shared robustness check.
+    fn read_as_one(bytes: &[u8]) -> Result<TriMesh, FormatError> {
+        let mut out = TriMesh::default();
+        for o in read(bytes, None)? {
+            let offset = out.positions.len() as u32;
+            out.positions.extend(o.mesh.positions);
+            out.faces.extend(o.mesh.faces.iter().map(|f| f.map(|v| v + offset)));
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn mutations_never_panic() {
+        crate::io::test_util::assert_robust(read_as_one, &two_boxes());
+        let mut b = Builder::default();
+        let prim = b.cube();
+        let text = b.gltf(json!({"meshes": [{"primitives": [prim]}],
+                                 "nodes": [{"mesh": 0, "children": [1]}, {"mesh": 0}]}));
+        crate::io::test_util::assert_robust(read_as_one, &text);
+    }
+
+    /// The committed fixtures (scripts/make_gltf_fixtures.py) read as documented.
+    #[test]
+    fn fixtures_read_as_expected() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/scenes"));
+        let get = |name: &str| {
+            let bytes = std::fs::read(dir.join(name)).expect(name);
+            read(&bytes, Some(dir))
+        };
+        let two = get("two_boxes.glb").expect("two_boxes");
+        let names: Vec<_> = two.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["Body", "Lid"]);
+        assert_eq!(two[1].mesh.positions[6], [1.0, 3.0, 1.0]);
+        for name in ["box_external.gltf", "strip_fan.gltf", "sparse.gltf"] {
+            let objects = get(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(!objects.is_empty());
+        }
+        let ext = get("box_external.gltf").expect("external");
+        assert_eq!(ext[0].mesh.faces.len(), 12);
+        assert!((signed_volume(&ext[0].mesh) - 1.0).abs() < 1e-12);
+        let sf = get("strip_fan.gltf").expect("strip_fan");
+        assert_eq!(sf.iter().map(|o| o.mesh.faces.len()).collect::<Vec<_>>(), [2, 3]);
+        let sp = get("sparse.gltf").expect("sparse");
+        assert_eq!(sp[0].mesh.positions[6], [1.0, 1.0, 2.0]);
+        let bad = dir.join("bad");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&bad).expect("bad dir").flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.ends_with(".gltf") || name.ends_with(".glb") {
+                let bytes = std::fs::read(entry.path()).expect("read");
+                assert!(read(&bytes, Some(&bad)).is_err(), "{name} must fail");
+                n += 1;
+            }
+        }
+        assert!(n >= 9, "{n} bad fixtures");
     }
 }
