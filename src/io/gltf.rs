@@ -1928,16 +1928,27 @@ mod tests {
         assert_eq!(sf.iter().map(|o| o.mesh.faces.len()).collect::<Vec<_>>(), [2, 3]);
         let sp = get("sparse.gltf").expect("sparse");
         assert_eq!(sp[0].mesh.positions[6], [1.0, 1.0, 2.0]);
+        // Every bad file fails as expected.json says, and every one is listed there.
         let bad = dir.join("bad");
-        let mut n = 0;
+        let expected: Value = serde_json::from_slice(
+            &std::fs::read(dir.join("expected.json")).expect("expected.json"),
+        )
+        .expect("json");
+        let expected = expected["bad"].as_object().expect("bad");
+        let mut listed = 0;
         for entry in std::fs::read_dir(&bad).expect("bad dir").flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
-            if name.ends_with(".gltf") || name.ends_with(".glb") {
-                let bytes = std::fs::read(entry.path()).expect("read");
-                assert!(read(&bytes, Some(&bad)).is_err(), "{name} must fail");
-                n += 1;
+            if !(name.ends_with(".gltf") || name.ends_with(".glb")) {
+                continue;
             }
+            let bytes = std::fs::read(entry.path()).expect("read");
+            let e = read(&bytes, Some(&bad)).expect_err(&name);
+            let want = &expected[&name];
+            assert_eq!(e.kind.as_str(), want["kind"], "{name}: {e}");
+            let phrase = want["message_contains"].as_str().expect("phrase");
+            assert!(e.message.contains(phrase), "{name}: {phrase:?} not in {e}");
+            listed += 1;
         }
-        assert!(n >= 9, "{n} bad fixtures");
+        assert_eq!(listed, expected.len());
     }
 }
