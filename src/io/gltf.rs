@@ -113,8 +113,9 @@ pub fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<SceneObject>, Forma
     let (root, bin) = if bytes.starts_with(GLB_MAGIC) {
         let glb = split_glb(bytes)?;
         let root = parse_json(glb.json).map_err(|e| {
-            FormatError { message: format!("GLB JSON chunk: {}", e.message), ..e }
-                .at_offset(glb.json_offset)
+            // serde_json's message has the line and column within the chunk.
+            let message = format!("GLB JSON chunk: {}", e.message);
+            FormatError { message, line: None, ..e }.at_offset(glb.json_offset)
         })?;
         (root, glb.bin)
     } else {
@@ -536,8 +537,9 @@ fn percent_decode(s: &str) -> Option<String> {
     let mut i = 0;
     while i < b.len() {
         if b[i] == b'%' {
-            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
+            let hex =
+                b.get(i + 1..i + 3).filter(|h| h.iter().all(u8::is_ascii_hexdigit))?;
+            out.push(u8::from_str_radix(std::str::from_utf8(hex).ok()?, 16).ok()?);
             i += 3;
         } else {
             out.push(b[i]);
@@ -801,7 +803,11 @@ impl Scene<'_, '_, '_, '_> {
             }
             None => {
                 if acc.sparse.is_none() {
-                    return Err(err("has neither a bufferView nor sparse values".into()));
+                    return Err(err(
+                        "has neither a bufferView nor sparse values (compressed \
+                                 data, e.g. Draco, is not supported)"
+                            .into(),
+                    ));
                 }
                 if count > file_len as u64 {
                     return Err(err(format!(
@@ -1903,6 +1909,88 @@ mod tests {
         let text = b.gltf(json!({"meshes": [{"primitives": [prim]}],
                                  "nodes": [{"mesh": 0, "children": [1]}, {"mesh": 0}]}));
         crate::io::test_util::assert_robust(read_as_one, &text);
+    }
+
+    /// The JSON pointers of every number in `v`.
+    fn numbers(v: &Value, at: String, out: &mut Vec<String>) {
+        match v {
+            Value::Number(_) => out.push(at),
+            Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .for_each(|(i, x)| numbers(x, format!("{at}/{i}"), out)),
+            Value::Object(o) => {
+                o.iter().for_each(|(k, x)| numbers(x, format!("{at}/{k}"), out))
+            }
+            _ => {}
+        }
+    }
+
+    /// Byte mutations mostly break the JSON syntax; this replaces numbers of a valid
+    /// document (counts, offsets, strides, indices, types, transforms) by awkward values
+    /// instead, which reach the arithmetic.
+    #[test]
+    fn json_number_mutations_never_panic() {
+        let mut b = Builder::default();
+        let prim = b.cube();
+        let si = b.view(&[6u16.to_le_bytes(), [0, 0]].concat(), None);
+        let sv = b.view(&[1.0f32, 1.0, 2.0].map(f32::to_le_bytes).concat(), None);
+        b.accessors[0]["sparse"] = json!({"count": 1,
+            "indices": {"bufferView": si, "componentType": 5123},
+            "values": {"bufferView": sv}});
+        b.views[0]["byteStride"] = json!(12);
+        let doc = b.json(json!({
+            "meshes": [{"name": "Box", "primitives": [prim, {"attributes": {"POSITION": 0},
+                                                            "mode": 5}]}],
+            "nodes": [{"children": [1], "translation": [1.0, 2.0, 3.0]},
+                      {"mesh": 0, "rotation": [0.0, 0.0, 0.6, 0.8]}, {"mesh": 0}],
+            "scenes": [{"nodes": [0, 2]}],
+            "scene": 0,
+        }));
+        let awkward: [Value; 16] = [
+            json!(0),
+            json!(1),
+            json!(2),
+            json!(3),
+            json!(4),
+            json!(6),
+            json!(255),
+            json!(5121),
+            json!(5126),
+            json!(65535),
+            json!(1u64 << 31),
+            json!(u32::MAX),
+            json!(1u64 << 32),
+            json!(u64::MAX),
+            json!(-1),
+            json!(1e300),
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut nums = Vec::new();
+        numbers(&doc, String::new(), &mut nums);
+        let mut ok = 0;
+        for _ in 0..3000 {
+            let mut d = doc.clone();
+            for _ in 0..(1 + next() % 3) {
+                let k = (next() % nums.len() as u64) as usize;
+                let v = awkward[(next() % awkward.len() as u64) as usize].clone();
+                *d.pointer_mut(&nums[k]).expect("pointer") = v;
+            }
+            if let Ok(objects) = read(&glb(&d, &b.bin), None) {
+                ok += 1;
+                for o in objects {
+                    crate::io::test_util::assert_usable(&o.mesh);
+                }
+            }
+        }
+        // Both outcomes are exercised.
+        assert!((100..2900).contains(&ok), "{ok} of 3000 read");
     }
 
     /// The committed fixtures (scripts/make_gltf_fixtures.py) read as documented.
