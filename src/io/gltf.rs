@@ -79,13 +79,14 @@ const CHUNK_BIN: u32 = 0x004E_4942;
 /// The deepest node hierarchy accepted (real files stay far below; the walk is
 /// iterative, so this is a sanity limit, not a stack guard).
 const MAX_DEPTH: usize = 4096;
-/// The most vertices a scene may expand to: a triangle soup of the largest scene.
-const MAX_SCENE_VERTICES: usize = 3 * MAX_SCENE_TRIANGLES;
+
 /// The most accessor elements (positions, indices, sparse values) decoded for one
-/// file: twice what the largest scene needs, so that a small file cannot make the
-/// reader decode the same bytes over and over.
-const DECODE_BUDGET: u64 =
-    2 * (MAX_SCENE_VERTICES as u64 + 3 * MAX_SCENE_TRIANGLES as u64);
+/// file of at most `max_triangles` triangles (and `3 × max_triangles` vertices, a
+/// triangle soup): twice what the largest such scene needs, so that a small file
+/// cannot make the reader decode the same bytes over and over.
+fn decode_budget(max_triangles: usize) -> u64 {
+    12 * max_triangles as u64
+}
 
 /// Extensions that a file may require without changing its geometry (exact names).
 const HARMLESS_EXTENSIONS: &[&str] = &[
@@ -107,6 +108,15 @@ const HARMLESS_EXTENSIONS: &[&str] = &[
 /// following links) to a regular file inside `base` (after following links) that is
 /// at least `byteLength` long; only `byteLength` bytes are read.
 pub fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<SceneObject>, FormatError> {
+    read_limited(bytes, base, MAX_SCENE_TRIANGLES)
+}
+
+/// [`read`] with the scene's triangle limit as a parameter (tests use a small one).
+fn read_limited(
+    bytes: &[u8],
+    base: Option<&Path>,
+    max_triangles: usize,
+) -> Result<Vec<SceneObject>, FormatError> {
     if bytes.is_empty() {
         return Err(FormatError::parse("the file is empty"));
     }
@@ -128,7 +138,8 @@ pub fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<SceneObject>, Forma
         root: &root,
         buffers: &mut buffers,
         file_len: bytes.len(),
-        budget: DECODE_BUDGET,
+        max_triangles,
+        budget: decode_budget(max_triangles),
     }
     .objects()
 }
@@ -728,7 +739,9 @@ fn load_view(root: &Root, buffers: &mut Buffers, bv: usize) -> Result<(), Format
 fn spend(budget: &mut u64, count: u64, ctx: &str) -> Result<(), FormatError> {
     *budget = budget.checked_sub(count).ok_or_else(|| {
         FormatError::invalid(format!(
-            "{ctx}: the accessors the scene uses hold more than {DECODE_BUDGET} elements"
+            "{ctx}: the accessors the scene uses hold more elements than the largest \
+             scene read ({} triangles) needs",
+            MAX_SCENE_TRIANGLES
         ))
     })?;
     Ok(())
@@ -1080,7 +1093,10 @@ struct Scene<'r, 'b, 'a, 'p> {
     buffers: &'b mut Buffers<'a, 'p>,
     /// The input's length: the most elements an accessor without bytes may have.
     file_len: usize,
-    /// Accessor elements that may still be decoded (starts at [`DECODE_BUDGET`]).
+    /// The most triangles of the scene ([`MAX_SCENE_TRIANGLES`]), and three times as
+    /// many vertices.
+    max_triangles: usize,
+    /// Accessor elements that may still be decoded (starts at [`decode_budget`]).
     budget: u64,
 }
 
@@ -1256,10 +1272,12 @@ impl Scene<'_, '_, '_, '_> {
             }
             triangles = triangles.saturating_add(local.faces.len());
             vertices = vertices.saturating_add(local.positions.len());
-            if triangles > MAX_SCENE_TRIANGLES || vertices > MAX_SCENE_VERTICES {
+            let max_vertices = self.max_triangles.saturating_mul(3);
+            if triangles > self.max_triangles || vertices > max_vertices {
                 return Err(FormatError::invalid(format!(
-                    "the scene expands to more than {MAX_SCENE_TRIANGLES} triangles or \
-                     {MAX_SCENE_VERTICES} vertices (at {})",
+                    "the scene expands to more than {} triangles or {max_vertices} \
+                     vertices (at {})",
+                    self.max_triangles,
                     node_ctx(i, node)
                 )));
             }
