@@ -15,6 +15,7 @@ pub mod ply;
 pub mod scene;
 pub mod stl;
 mod text;
+pub mod threemf;
 
 pub use atomic::write_atomic;
 
