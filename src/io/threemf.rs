@@ -970,3 +970,566 @@ fn vertex(
     }
     Ok(p)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::ErrorKind;
+    use std::io::Write;
+    use zip::write::SimpleFileOptions;
+    use zip::CompressionMethod;
+
+    const REL: &str = "<Relationships xmlns=\"http://schemas.openxmlformats.org/package/\
+        2006/relationships\"><Relationship Target=\"/3D/3dmodel.model\" Id=\"r0\" \
+        Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/>\
+        </Relationships>";
+
+    /// A zip of `entries` (name, bytes), deflated or stored.
+    fn zip_of(entries: &[(&str, &[u8])], method: CompressionMethod) -> Vec<u8> {
+        let mut w = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        for (name, data) in entries {
+            let options = SimpleFileOptions::default().compression_method(method);
+            w.start_file(*name, options).expect("start_file");
+            w.write_all(data).expect("write");
+        }
+        w.finish().expect("finish").into_inner()
+    }
+
+    /// A package whose root model part is `model` (with the usual `_rels/.rels`).
+    fn package(model: &str) -> Vec<u8> {
+        zip_of(
+            &[("_rels/.rels", REL.as_bytes()), ("3D/3dmodel.model", model.as_bytes())],
+            CompressionMethod::Deflated,
+        )
+    }
+
+    /// A model part: `resources` and `build` inside the usual `<model>`.
+    fn model(resources: &str, build: &str) -> String {
+        format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<model unit=\"millimeter\" \
+             xmlns=\"{}\" xmlns:p=\"{}\"><resources>{resources}</resources>\
+             <build>{build}</build></model>",
+            std::str::from_utf8(CORE_NS).unwrap(),
+            std::str::from_utf8(PRODUCTION_NS).unwrap()
+        )
+    }
+
+    /// `<mesh>` of the given vertices and triangles.
+    fn mesh(v: &[[f64; 3]], t: &[[u32; 3]]) -> String {
+        let mut s = String::from("<mesh><vertices>");
+        for p in v {
+            s += &format!("<vertex x=\"{}\" y=\"{}\" z=\"{}\"/>", p[0], p[1], p[2]);
+        }
+        s += "</vertices><triangles>";
+        for f in t {
+            s += &format!("<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"/>", f[0], f[1], f[2]);
+        }
+        s + "</triangles></mesh>"
+    }
+
+    const TET_V: [[f64; 3]; 4] =
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    const TET_T: [[u32; 3]; 4] = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+
+    fn tet() -> String {
+        mesh(&TET_V, &TET_T)
+    }
+
+    fn err(bytes: &[u8]) -> FormatError {
+        read(bytes).expect_err("must be an error")
+    }
+
+    fn fixture(name: &str) -> Vec<u8> {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/scenes/");
+        std::fs::read(format!("{path}{name}")).unwrap_or_else(|e| panic!("{name}: {e}"))
+    }
+
+    fn assert_usable(objects: &[SceneObject]) {
+        for o in objects {
+            crate::io::test_util::assert_usable(&o.mesh);
+        }
+    }
+
+    #[test]
+    fn two_parts_fixture() {
+        let objects = read(&fixture("two_parts.3mf")).expect("valid");
+        let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["Base", "Peg"]);
+        for o in &objects {
+            assert_eq!(
+                (o.mesh.positions.len(), o.mesh.faces.len()),
+                (8, 12),
+                "{}",
+                o.name
+            );
+        }
+        // Base has no transform: coordinates as written.
+        assert_eq!(objects[0].mesh.positions[6], [4.0, 4.0, 1.0]);
+        // Peg: the unit cube, z scaled by 2 and moved by (1.5, 1.5, 0) by its component,
+        // then by (0, 0, 1) by its item.
+        let peg = &objects[1].mesh;
+        assert_eq!(peg.positions[0], [1.5, 1.5, 1.0]);
+        assert_eq!(peg.positions[6], [2.5, 2.5, 3.0]);
+        assert_eq!(peg.faces[0], [0, 2, 1]);
+        assert_usable(&objects);
+    }
+
+    #[test]
+    fn rotated_box_fixture_uses_row_vectors() {
+        let objects = read(&fixture("rotated_box.3mf")).expect("valid");
+        assert_eq!(objects.len(), 1);
+        assert_eq!(objects[0].name, "Box-7");
+        let m = &objects[0].mesh;
+        assert_eq!(m.faces.len(), 12);
+        // (x, y, z) -> (10 - y, 20 + x, 30 + z): a 90° turn about z, then a move.
+        let corners =
+            [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        for (k, p) in
+            corners.iter().chain(&corners.map(|c| [c[0], c[1], 1.0])).enumerate()
+        {
+            assert_eq!(m.positions[k], [10.0 - p[1], 20.0 + p[0], 30.0 + p[2]], "{k}");
+        }
+        assert_eq!(m.positions[6], [9.0, 22.0, 31.0]);
+    }
+
+    #[test]
+    fn production_path_fixture() {
+        let objects = read(&fixture("production_path.3mf")).expect("valid");
+        let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["Tet", "Peg"]);
+        assert_eq!(objects[0].mesh.faces.len(), 4);
+        assert_eq!(objects[1].mesh.faces.len(), 12);
+        assert_eq!(objects[1].mesh.positions[6], [6.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn bad_fixtures() {
+        let cases = [
+            ("not_a_zip.3mf", ErrorKind::Parse, "not a readable zip"),
+            ("truncated.3mf", ErrorKind::Parse, "not a readable zip"),
+            ("missing_model.3mf", ErrorKind::Parse, "/3D/3dmodel.model is missing"),
+            ("index_out_of_range.3mf", ErrorKind::InvalidMesh, "triangle 3: v3 = 4"),
+            ("component_cycle.3mf", ErrorKind::InvalidMesh, "cycle: object 1 -> 2 -> 1"),
+            (
+                "unknown_objectid.3mf",
+                ErrorKind::InvalidMesh,
+                "objectid 9 names no object",
+            ),
+            ("nan_coordinate.3mf", ErrorKind::InvalidMesh, "non-finite"),
+            ("doctype_entities.3mf", ErrorKind::Parse, "DOCTYPE"),
+            ("zip_bomb.3mf", ErrorKind::Parse, "expands to more than 33554432 bytes"),
+        ];
+        for (name, kind, contains) in cases {
+            let e = read(&fixture(&format!("bad/{name}"))).expect_err(name);
+            assert_eq!(e.kind, kind, "{name}: {e}");
+            assert!(e.message.contains(contains), "{name}: {e}");
+        }
+        let e = read(&fixture("bad/index_out_of_range.3mf")).expect_err("index");
+        assert!(e.message.starts_with("/3D/3dmodel.model, byte "), "{e}");
+    }
+
+    #[test]
+    fn zip_bomb_fails_at_the_limit_not_after() {
+        let zeros = vec![0u8; 4 << 20];
+        let bytes = zip_of(
+            &[("_rels/.rels", REL.as_bytes()), ("3D/3dmodel.model", &zeros)],
+            CompressionMethod::Deflated,
+        );
+        assert!(bytes.len() < 64 << 10, "{}", bytes.len());
+        let small =
+            Limits { max_part: 1 << 30, min_part: 1 << 20, max_ratio: 10, ..LIMITS };
+        let e = read_with(&bytes, &small).expect_err("bomb");
+        assert!(e.message.contains("expands to more than 1048576 bytes"), "{e}");
+        // Under the real limits 4 MiB is allowed: it then fails as XML, not as a bomb.
+        let e = err(&bytes);
+        assert!(!e.message.contains("expands"), "{e}");
+        // The absolute cap wins over the ratio.
+        let capped =
+            Limits { max_part: 1000, min_part: 1 << 20, max_ratio: 1000, ..LIMITS };
+        let e = read_with(&bytes, &capped).expect_err("cap");
+        assert!(e.message.contains("more than 1000 bytes"), "{e}");
+        assert_eq!(LIMITS.part(1), 32 << 20);
+        assert_eq!(LIMITS.part(1 << 20), 100 << 20);
+        assert_eq!(LIMITS.part(u64::MAX), 2 << 30);
+    }
+
+    #[test]
+    fn nested_components_compose_child_first() {
+        // Object 1: a tetrahedron. Object 2: object 1 moved by (1, 0, 0). Object 3:
+        // object 2 turned 90° about z ((x, y, z) -> (-y, x, z)). Item: object 3
+        // scaled by 2 in z, then moved by (0, 0, 5).
+        let res = format!(
+            "<object id=\"1\">{}</object>\
+             <object id=\"2\"><components><component objectid=\"1\" \
+             transform=\"1 0 0 0 1 0 0 0 1 1 0 0\"/></components></object>\
+             <object id=\"3\" name=\"Turned\"><components><component objectid=\"2\" \
+             transform=\"0 1 0 -1 0 0 0 0 1 0 0 0\"/></components></object>",
+            tet()
+        );
+        let item = "<item objectid=\"3\" transform=\"1 0 0 0 1 0 0 0 2 0 0 5\"/>";
+        let objects = read(&package(&model(&res, item))).expect("valid");
+        assert_eq!(objects.len(), 1);
+        let m = &objects[0].mesh;
+        assert_eq!(objects[0].name, "Turned");
+        let expect = |p: [f64; 3]| {
+            let q = [p[0] + 1.0, p[1], p[2]]; // object 2
+            let r = [-q[1], q[0], q[2]]; // object 3
+            [r[0], r[1], 2.0 * r[2] + 5.0] // item
+        };
+        for (k, &p) in TET_V.iter().enumerate() {
+            assert_eq!(m.positions[k], expect(p), "{k}");
+        }
+        assert_eq!(m.positions[1], [0.0, 2.0, 5.0]);
+        assert_eq!(m.positions[3], [0.0, 1.0, 7.0]);
+        assert_eq!(m.faces, TET_T.to_vec());
+    }
+
+    #[test]
+    fn several_components_offset_their_indices() {
+        let res = format!(
+            "<object id=\"1\">{}</object><object id=\"2\"><components>\
+             <component objectid=\"1\"/><component objectid=\"1\" \
+             transform=\"1 0 0 0 1 0 0 0 1 3 0 0\"/></components></object>",
+            tet()
+        );
+        let objects = read(&package(&model(&res, "<item objectid=\"2\"/>"))).expect("ok");
+        let m = &objects[0].mesh;
+        assert_eq!((m.positions.len(), m.faces.len()), (8, 8));
+        assert_eq!(m.faces[4], [4, 6, 5]);
+        assert_eq!(m.positions[5], [4.0, 0.0, 0.0]);
+        assert_eq!(objects[0].name, "object2");
+    }
+
+    #[test]
+    fn names_fall_back_and_stay_unique() {
+        let res = format!(
+            "<object id=\"1\" name=\"a b/c\">{t}</object><object id=\"4\">{t}</object>",
+            t = tet()
+        );
+        let build = "<item objectid=\"1\"/><item objectid=\"1\" partnumber=\"ignored\"/>\
+            <item objectid=\"4\"/><item objectid=\"4\" partnumber=\"P-1\"/>";
+        let objects = read(&package(&model(&res, build))).expect("valid");
+        let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["a_b_c", "a_b_c-2", "object4", "P-1"]);
+    }
+
+    #[test]
+    fn all_object_types_are_read_and_units_kept() {
+        let mut res = String::new();
+        let mut build = String::new();
+        for (i, ty) in
+            ["model", "solidsupport", "support", "surface", "other"].iter().enumerate()
+        {
+            res += &format!(
+                "<object id=\"{}\" type=\"{ty}\" name=\"{ty}\">{}</object>",
+                i + 1,
+                tet()
+            );
+            build += &format!("<item objectid=\"{}\"/>", i + 1);
+        }
+        let xml = model(&res, &build).replace("millimeter", "inch");
+        let objects = read(&package(&xml)).expect("valid");
+        assert_eq!(objects.len(), 5);
+        assert_eq!(objects[2].name, "support");
+        assert_eq!(objects[4].mesh.positions, TET_V.to_vec());
+    }
+
+    #[test]
+    fn cycles_depth_and_blowups_fail_fast() {
+        // A self-reference and a longer cycle.
+        let res = "<object id=\"1\"><components><component objectid=\"1\"/></components></object>";
+        let e = err(&package(&model(res, "<item objectid=\"1\"/>")));
+        assert!(e.message.contains("cycle: object 1 -> 1"), "{e}");
+        // A chain deeper than the limit.
+        let mut res = format!("<object id=\"1\">{}</object>", tet());
+        for id in 2..=40 {
+            res += &format!(
+                "<object id=\"{id}\"><components><component objectid=\"{}\"/>\
+                 </components></object>",
+                id - 1
+            );
+        }
+        let e = err(&package(&model(&res, "<item objectid=\"40\"/>")));
+        assert!(e.message.contains("deeper than 32"), "{e}");
+        assert_eq!(e.kind, ErrorKind::InvalidMesh);
+        // 2^30 instances of a tetrahedron: counted (memoized), refused, never built.
+        let doubling = |leaf: &str| {
+            let mut res = format!("<object id=\"1\">{leaf}</object>");
+            for id in 2..=31 {
+                res += &format!(
+                    "<object id=\"{id}\"><components><component objectid=\"{p}\"/>\
+                     <component objectid=\"{p}\"/></components></object>",
+                    p = id - 1
+                );
+            }
+            package(&model(&res, "<item objectid=\"31\"/>"))
+        };
+        let e = err(&doubling(&tet()));
+        assert!(e.message.contains("4294967296 triangles"), "{e}");
+        // The same with an empty mesh: no triangles, but still a billion instances.
+        let e = err(&doubling(&format!("{}<!-- -->", mesh(&TET_V, &[]))));
+        assert!(e.message.contains("no triangles"), "{e}");
+        let res = format!("<object id=\"1\">{}</object>", mesh(&[], &[]))
+            + &(2..=31)
+                .map(|id| {
+                    format!(
+                        "<object id=\"{id}\"><components><component objectid=\"{p}\"/>\
+                     <component objectid=\"{p}\"/></components></object>",
+                        p = id - 1
+                    )
+                })
+                .collect::<String>()
+            + &format!("<object id=\"99\">{}</object>", tet())
+            + "<object id=\"100\"><components><component objectid=\"31\"/>\
+               <component objectid=\"99\"/></components></object>";
+        let e = err(&package(&model(&res, "<item objectid=\"100\"/>")));
+        assert!(e.message.contains("object instances"), "{e}");
+    }
+
+    #[test]
+    fn scene_triangle_cap() {
+        let res = format!("<object id=\"1\">{}</object>", tet());
+        let build = "<item objectid=\"1\"/>".repeat(3);
+        let bytes = package(&model(&res, &build));
+        assert_eq!(read(&bytes).expect("fits").len(), 3);
+        let small = Limits { max_triangles: 11, ..LIMITS };
+        let e = read_with(&bytes, &small).expect_err("12 > 11");
+        assert!(e.message.contains("12 triangles, more than the 11"), "{e}");
+    }
+
+    #[test]
+    fn root_part_from_rels_or_default() {
+        let xml = model(
+            &format!("<object id=\"1\">{}</object>", tet()),
+            "<item objectid=\"1\"/>",
+        );
+        // A Target with another name, matched case-insensitively and percent-decoded.
+        let rels = REL.replace("/3D/3dmodel.model", "/3D/My%20Model.MODEL");
+        let bytes = zip_of(
+            &[("_rels/.rels", rels.as_bytes()), ("3D/my model.model", xml.as_bytes())],
+            CompressionMethod::Stored,
+        );
+        assert_eq!(read(&bytes).expect("valid").len(), 1);
+        // No _rels/.rels, or one without a model relationship: 3D/3dmodel.model.
+        let bytes =
+            zip_of(&[("3D/3dmodel.model", xml.as_bytes())], CompressionMethod::Stored);
+        assert_eq!(read(&bytes).expect("valid").len(), 1);
+        let other = REL.replace("2013/01/3dmodel", "2013/01/thumbnail");
+        let bytes = zip_of(
+            &[("_rels/.rels", other.as_bytes()), ("3D/3dmodel.model", xml.as_bytes())],
+            CompressionMethod::Deflated,
+        );
+        assert_eq!(read(&bytes).expect("valid").len(), 1);
+        // A target that climbs out of the package is refused, never looked for.
+        let up = REL.replace("/3D/3dmodel.model", "/../../etc/passwd");
+        let bytes = zip_of(&[("_rels/.rels", up.as_bytes())], CompressionMethod::Stored);
+        let e = err(&bytes);
+        assert!(e.message.contains("not a valid part name"), "{e}");
+        // A DOCTYPE in the relationships part is refused too.
+        let dtd = format!("<!DOCTYPE r [<!ENTITY x SYSTEM \"/etc/passwd\">]>{REL}");
+        let bytes = zip_of(&[("_rels/.rels", dtd.as_bytes())], CompressionMethod::Stored);
+        assert!(err(&bytes).message.contains("DOCTYPE"));
+    }
+
+    #[test]
+    fn production_paths_stay_inside_the_package() {
+        let item = |path: &str| format!("<item objectid=\"1\" p:path=\"{path}\"/>");
+        for (path, contains) in [
+            ("/../outside.model", "not a valid part name"),
+            ("/3D/none.model", "p:path names the part /3D/none.model, which is not in"),
+            ("/3D/3dmodel.model", "objectid 1 names no object"),
+        ] {
+            let e = err(&package(&model("", &item(path))));
+            assert!(e.message.contains(contains), "{path}: {e}");
+        }
+        // A path back to the root part itself is fine (read once).
+        let res = format!("<object id=\"1\">{}</object>", tet());
+        let objects =
+            read(&package(&model(&res, &item("/3D/3dmodel.model")))).expect("ok");
+        assert_eq!(objects.len(), 1);
+    }
+
+    #[test]
+    fn required_extensions() {
+        let res = format!("<object id=\"1\">{}</object>", tet());
+        let xml = model(&res, "<item objectid=\"1\"/>");
+        let ok = xml.replace("xmlns:p=", "requiredextensions=\"p\" xmlns:p=");
+        assert!(read(&package(&ok)).is_ok());
+        let beam = xml.replace(
+            "xmlns:p=",
+            "requiredextensions=\"b\" xmlns:b=\"http://schemas.microsoft.com/\
+             3dmanufacturing/beamlattice/2017/02\" xmlns:p=",
+        );
+        let e = err(&package(&beam));
+        assert!(
+            e.message.contains("beamlattice/2017/02 ('b'), which meshfix does not"),
+            "{e}"
+        );
+        let undeclared = xml.replace("xmlns:p=", "requiredextensions=\"q\" xmlns:p=");
+        assert!(err(&package(&undeclared)).message.contains("undeclared prefix 'q'"));
+    }
+
+    #[test]
+    fn malformed_xml_and_attributes() {
+        let t = tet();
+        let core = std::str::from_utf8(CORE_NS).unwrap();
+        let one = |body: &str| format!("<object id=\"1\">{body}</object>");
+        let item = "<item objectid=\"1\"/>";
+        let with_item =
+            |attrs: &str| model(&one(&t), &format!("<item objectid=\"1\" {attrs}/>"));
+        let vertex = |v: &str| one(&format!("<mesh><vertices>{v}</vertices></mesh>"));
+        let cases = [
+            (
+                format!(
+                    "<model xmlns=\"{core}\"><resources><object id=\"1\"></resources>"
+                ),
+                "malformed XML",
+            ),
+            ("<solid/>".to_string(), "root element is <solid>"),
+            (String::new(), "no <model> element"),
+            (model(&format!("<object>{t}</object>"), ""), "<object> has no 'id'"),
+            (
+                model(&format!("<object id=\"x\">{t}</object>"), ""),
+                "id='x' is not a resource id",
+            ),
+            (model(&one(&t), "<item/>"), "<item> has no 'objectid'"),
+            (model(&vertex("<vertex x=\"0\" y=\"0\"/>"), ""), "<vertex> has no 'z'"),
+            (
+                model(&vertex("<vertex x=\"0\" y=\"1,5\" z=\"0\"/>"), ""),
+                "y='1,5' is not a number",
+            ),
+            (
+                model(&vertex("<vertex x=\"0\" y=\"0\" z=\"-inf\"/>"), ""),
+                "non-finite coordinate z='-inf'",
+            ),
+            (
+                model(&one(&t.replace("v1=\"0\"", "v1=\"-1\"")), item),
+                "v1='-1' is not a vertex index",
+            ),
+            (with_item("transform=\"1 0 0\""), "has 3 numbers, expected 12"),
+            (
+                with_item("transform=\"1 0 0 0 1 0 0 0 1 0 0 inf\""),
+                "non-finite number 'inf'",
+            ),
+            (with_item("transform=\"1 0 0 0 1 0 0 0 1 0 0 x\""), "'x' is not a number"),
+            (model(&format!("{}{}", one(&t), one(&t)), ""), "object id 1 is repeated"),
+            (model("<object id=\"1\"/>", item), "neither a <mesh> nor <components>"),
+            (model(&one(&t), ""), "<build> has no items"),
+            (
+                model(&format!("<object id=\"1\" name=\"&bogus;\">{t}</object>"), ""),
+                "bad attribute value",
+            ),
+            (model(&one(&format!("{t}{t}")), item), "more than one <mesh>/<components>"),
+        ];
+        for (xml, contains) in cases {
+            let e = err(&package(&xml));
+            assert!(e.message.contains(contains), "{contains}: {e}");
+            assert!(e.message.starts_with("/3D/3dmodel.model"), "{e}");
+        }
+        // The byte offset is within the decompressed part.
+        let bad_end = format!("<model xmlns=\"{core}\">\n</b>");
+        let e = err(&package(&bad_end));
+        let at = bad_end.find("</b>").expect("end tag");
+        let start = format!("/3D/3dmodel.model, byte {at}: malformed XML");
+        assert!(e.message.starts_with(&start), "{e}");
+        let e = err(&package(&model(&one(&mesh(&TET_V, &[[0, 1, 9]])), item)));
+        let at =
+            model(&one(&mesh(&TET_V, &[]).replace("<triangles>", "<triangles>#")), item);
+        let at = at.find('#').expect("marker");
+        assert!(e.message.contains(&format!("byte {at}: object 1, triangle 0")), "{e}");
+    }
+
+    #[test]
+    fn character_references_and_prefixed_core_elements() {
+        // Character references in values; the core namespace under a prefix; an
+        // element of another namespace named like a core one is skipped.
+        let xml = format!(
+            "<c:model xmlns:c=\"{}\" xmlns:x=\"urn:other\"><c:resources>\
+             <c:object id=\"&#49;\" name=\"A&amp;B\"><c:mesh><c:vertices>\
+             <c:vertex x=\"0\" y=\"0\" z=\"0\"/><c:vertex x=\"1\" y=\"0\" z=\"0\"/>\
+             <c:vertex x=\"0\" y=\"1\" z=\"0\"/><x:vertex x=\"9\" y=\"9\" z=\"9\"/>\
+             </c:vertices><c:triangles><c:triangle v1=\"0\" v2=\"1\" v3=\"2\"/>\
+             </c:triangles></c:mesh></c:object></c:resources><c:build>\
+             <c:item objectid=\"1\"/></c:build></c:model>",
+            std::str::from_utf8(CORE_NS).unwrap()
+        );
+        let objects = read(&package(&xml)).expect("valid");
+        assert_eq!(objects[0].name, "A_B");
+        assert_eq!(objects[0].mesh.positions.len(), 3);
+    }
+
+    #[test]
+    fn unreadable_entries() {
+        let xml = model(
+            &format!("<object id=\"1\">{}</object>", tet()),
+            "<item objectid=\"1\"/>",
+        );
+        let mut bytes =
+            zip_of(&[("3D/3dmodel.model", xml.as_bytes())], CompressionMethod::Stored);
+        // Corrupt one byte of the stored model: the CRC check fails.
+        let at = bytes.windows(6).position(|w| w == b"<model").expect("stored");
+        bytes[at + 1] = b'M';
+        let e = err(&bytes);
+        assert!(e.message.contains("/3D/3dmodel.model: the part cannot be read"), "{e}");
+        let e = err(b"");
+        assert_eq!(e.kind, ErrorKind::Parse);
+    }
+
+    /// Truncations and random byte changes of a valid package (and of its model XML,
+    /// repackaged) never panic, and whatever reads is usable.
+    #[test]
+    fn corrupted_packages_never_panic() {
+        let good = fixture("two_parts.3mf");
+        for end in 0..good.len() {
+            if let Ok(objects) = read(&good[..end]) {
+                assert_usable(&objects);
+            }
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let special = [0u8, 0xff, b'<', b'>', b'"', b'/', b'&', b'9', b'-', b' ', b'P'];
+        let mut mutate = |bytes: &[u8]| {
+            let mut v = bytes.to_vec();
+            for _ in 0..(1 + next() % 4) {
+                let i = (next() % v.len() as u64) as usize;
+                let r = next();
+                v[i] = if r % 2 == 0 {
+                    r as u8
+                } else {
+                    special[(r / 2) as usize % special.len()]
+                };
+            }
+            v
+        };
+        let mut read_ok = 0;
+        for _ in 0..1500 {
+            if let Ok(objects) = read(&mutate(&good)) {
+                assert_usable(&objects);
+                read_ok += 1;
+            }
+        }
+        let res = format!(
+            "<object id=\"1\" name=\"T\">{}</object><object id=\"2\"><components>\
+             <component objectid=\"1\" transform=\"0 1 0 -1 0 0 0 0 1 1 2 3\"/>\
+             </components></object>",
+            tet()
+        );
+        let xml = model(&res, "<item objectid=\"2\"/><item objectid=\"1\"/>");
+        for _ in 0..1500 {
+            let bytes = zip_of(
+                &[("3D/3dmodel.model", &mutate(xml.as_bytes()))],
+                CompressionMethod::Stored,
+            );
+            if let Ok(objects) = read(&bytes) {
+                assert_usable(&objects);
+                read_ok += 1;
+            }
+        }
+        assert!(read_ok > 0, "some mutations (in unimportant bytes) still read");
+    }
+}
