@@ -811,7 +811,7 @@ fn parse_model(bytes: &[u8], part: &str) -> Result<Model, FormatError> {
                         else {
                             return Err(err(pos, "<vertex> outside a mesh".into()));
                         };
-                        let p = vertex(&r, &e, part, pos, *id, m.positions.len())?;
+                        let p = vertex(&e, part, pos, *id, m.positions.len())?;
                         m.positions.push(p);
                         Tag::Other
                     }
@@ -821,12 +821,20 @@ fn parse_model(bytes: &[u8], part: &str) -> Result<Model, FormatError> {
                         else {
                             return Err(err(pos, "<triangle> outside a mesh".into()));
                         };
-                        let a = Attrs::of(&r, &e, part, pos)?;
+                        let [v1, v2, v3] =
+                            plain_attrs(&e, [b"v1", b"v2", b"v3"], part, pos)?;
                         let t = m.faces.len();
                         let nv = m.positions.len();
                         let mut f = [0u32; 3];
-                        for (k, key) in ["v1", "v2", "v3"].into_iter().enumerate() {
-                            let v = a.required(key, "triangle")?;
+                        for (k, (key, v)) in
+                            ["v1", "v2", "v3"].into_iter().zip([v1, v2, v3]).enumerate()
+                        {
+                            let Some(v) = v else {
+                                return Err(err(
+                                    pos,
+                                    format!("<triangle> has no '{key}' attribute"),
+                                ));
+                            };
                             let Ok(i) = v.trim().parse::<u64>() else {
                                 return Err(err(
                                     pos,
@@ -947,19 +955,21 @@ fn check_required_extensions(
 
 /// The `x y z` of a `<vertex>` (the `i`-th of object `id`): finite f64s.
 fn vertex(
-    r: &NsReader<&[u8]>,
     e: &BytesStart<'_>,
     part: &str,
     pos: u64,
     id: u32,
     i: usize,
 ) -> Result<[f64; 3], FormatError> {
-    let a = Attrs::of(r, e, part, pos)?;
+    let values = plain_attrs(e, [b"x", b"y", b"z"], part, pos)?;
     let mut p = [0.0; 3];
-    for (c, key) in p.iter_mut().zip(["x", "y", "z"]) {
-        let v = a.required(key, "vertex")?;
+    for ((c, key), v) in p.iter_mut().zip(["x", "y", "z"]).zip(values) {
+        let at = |msg: String| FormatError::parse(format!("{part}, byte {pos}: {msg}"));
+        let Some(v) = v else {
+            return Err(at(format!("<vertex> has no '{key}' attribute")));
+        };
         *c = v.trim().parse::<f64>().map_err(|_| {
-            a.err(format!("object {id}, vertex {i}: {key}='{v}' is not a number"))
+            at(format!("object {id}, vertex {i}: {key}='{v}' is not a number"))
         })?;
         if !c.is_finite() {
             return Err(FormatError::invalid(format!(
@@ -1532,4 +1542,38 @@ mod tests {
         }
         assert!(read_ok > 0, "some mutations (in unimportant bytes) still read");
     }
+}
+
+/// The values of the unprefixed attributes `keys` of `e` (the hot path of vertices and
+/// triangles: no allocation unless a value holds a reference such as `&#49;`).
+/// Unprefixed attributes are in no namespace, so no resolution is needed.
+fn plain_attrs<'e, const N: usize>(
+    e: &'e BytesStart<'_>,
+    keys: [&[u8]; N],
+    part: &str,
+    pos: u64,
+) -> Result<[Option<std::borrow::Cow<'e, str>>; N], FormatError> {
+    let fail = |msg: String| FormatError::parse(format!("{part}, byte {pos}: {msg}"));
+    let mut out = [const { None }; N];
+    for a in e.attributes() {
+        let a = a.map_err(|err| fail(format!("malformed attribute: {err}")))?;
+        let Some(k) = keys.iter().position(|&k| k == a.key.as_ref()) else { continue };
+        let value = if a.value.contains(&b'&') {
+            a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                .map_err(|err| fail(format!("bad attribute value: {err}")))?
+                .into_owned()
+                .into()
+        } else {
+            match a.value {
+                std::borrow::Cow::Borrowed(b) => std::str::from_utf8(b)
+                    .map_err(|_| fail("an attribute value is not UTF-8".into()))?
+                    .into(),
+                std::borrow::Cow::Owned(b) => String::from_utf8(b)
+                    .map_err(|_| fail("an attribute value is not UTF-8".into()))?
+                    .into(),
+            }
+        };
+        out[k] = Some(value);
+    }
+    Ok(out)
 }
