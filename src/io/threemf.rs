@@ -595,7 +595,7 @@ fn root_relationship(bytes: &[u8]) -> Result<Option<String>, FormatError> {
         match ev {
             Event::Start(e) if e.local_name().as_ref() == b"Relationship" => {
                 let attrs = Attrs::of(&r, &e, part, pos)?;
-                if attrs.get("Type").as_deref() == Some(MODEL_REL_TYPE) {
+                if attrs.get("Type") == Some(MODEL_REL_TYPE) {
                     return attrs.required("Target", "Relationship").map(Some);
                 }
             }
@@ -899,12 +899,14 @@ fn parse_model(bytes: &[u8], part: &str) -> Result<Model, FormatError> {
                 };
                 stack.push(tag);
             }
-            Event::End(_) => {
-                if stack.pop() == Some(Tag::Object) {
-                    if let Some((id, obj)) = current.take() {
-                        model.objects.insert(id, obj);
-                    }
+            Event::End(_) if stack.last() == Some(&Tag::Object) => {
+                stack.pop();
+                if let Some((id, obj)) = current.take() {
+                    model.objects.insert(id, obj);
                 }
+            }
+            Event::End(_) => {
+                stack.pop();
             }
             Event::Eof => break,
             _ => {}
@@ -979,6 +981,40 @@ fn vertex(
         }
     }
     Ok(p)
+}
+
+/// The values of the unprefixed attributes `keys` of `e` (the hot path of vertices and
+/// triangles: no allocation unless a value holds a reference such as `&#49;`).
+/// Unprefixed attributes are in no namespace, so no resolution is needed.
+fn plain_attrs<'e, const N: usize>(
+    e: &'e BytesStart<'_>,
+    keys: [&[u8]; N],
+    part: &str,
+    pos: u64,
+) -> Result<[Option<std::borrow::Cow<'e, str>>; N], FormatError> {
+    let fail = |msg: String| FormatError::parse(format!("{part}, byte {pos}: {msg}"));
+    let mut out = [const { None }; N];
+    for a in e.attributes() {
+        let a = a.map_err(|err| fail(format!("malformed attribute: {err}")))?;
+        let Some(k) = keys.iter().position(|&k| k == a.key.as_ref()) else { continue };
+        let value = if a.value.contains(&b'&') {
+            a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                .map_err(|err| fail(format!("bad attribute value: {err}")))?
+                .into_owned()
+                .into()
+        } else {
+            match a.value {
+                std::borrow::Cow::Borrowed(b) => std::str::from_utf8(b)
+                    .map_err(|_| fail("an attribute value is not UTF-8".into()))?
+                    .into(),
+                std::borrow::Cow::Owned(b) => String::from_utf8(b)
+                    .map_err(|_| fail("an attribute value is not UTF-8".into()))?
+                    .into(),
+            }
+        };
+        out[k] = Some(value);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -1542,38 +1578,4 @@ mod tests {
         }
         assert!(read_ok > 0, "some mutations (in unimportant bytes) still read");
     }
-}
-
-/// The values of the unprefixed attributes `keys` of `e` (the hot path of vertices and
-/// triangles: no allocation unless a value holds a reference such as `&#49;`).
-/// Unprefixed attributes are in no namespace, so no resolution is needed.
-fn plain_attrs<'e, const N: usize>(
-    e: &'e BytesStart<'_>,
-    keys: [&[u8]; N],
-    part: &str,
-    pos: u64,
-) -> Result<[Option<std::borrow::Cow<'e, str>>; N], FormatError> {
-    let fail = |msg: String| FormatError::parse(format!("{part}, byte {pos}: {msg}"));
-    let mut out = [const { None }; N];
-    for a in e.attributes() {
-        let a = a.map_err(|err| fail(format!("malformed attribute: {err}")))?;
-        let Some(k) = keys.iter().position(|&k| k == a.key.as_ref()) else { continue };
-        let value = if a.value.contains(&b'&') {
-            a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
-                .map_err(|err| fail(format!("bad attribute value: {err}")))?
-                .into_owned()
-                .into()
-        } else {
-            match a.value {
-                std::borrow::Cow::Borrowed(b) => std::str::from_utf8(b)
-                    .map_err(|_| fail("an attribute value is not UTF-8".into()))?
-                    .into(),
-                std::borrow::Cow::Owned(b) => String::from_utf8(b)
-                    .map_err(|_| fail("an attribute value is not UTF-8".into()))?
-                    .into(),
-            }
-        };
-        out[k] = Some(value);
-    }
-    Ok(out)
 }
