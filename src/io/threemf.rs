@@ -81,7 +81,7 @@ const DEFAULT_MODEL_PART: &str = "3D/3dmodel.model";
 /// The deepest component nesting read (a build item's object is depth 1).
 pub const MAX_COMPONENT_DEPTH: usize = 32;
 /// The most object instances (meshes and component lists) one file may expand to.
-const MAX_INSTANCES: u64 = 1_000_000;
+const MAX_INSTANCES: u64 = 10_000_000;
 /// The largest first buffer a part gets from its (untrusted) declared size.
 const MAX_PREALLOC: u64 = 1 << 20;
 
@@ -908,6 +908,15 @@ fn parse_model(bytes: &[u8], part: &str) -> Result<Model, FormatError> {
             Event::End(_) => {
                 stack.pop();
             }
+            Event::Eof if !stack.is_empty() => {
+                return Err(err(
+                    pos,
+                    format!(
+                        "the XML ends inside {} open elements (truncated?)",
+                        stack.len()
+                    ),
+                ))
+            }
             Event::Eof => break,
             _ => {}
         }
@@ -1466,6 +1475,7 @@ mod tests {
                 "bad attribute value",
             ),
             (model(&one(&format!("{t}{t}")), item), "more than one <mesh>/<components>"),
+            (model(&one(&t), item).replace("</build></model>", ""), "ends inside 2 open"),
         ];
         for (xml, contains) in cases {
             let e = err(&package(&xml));
