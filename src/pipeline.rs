@@ -21,9 +21,9 @@ use rayon::prelude::*;
 use crate::commands::{step_for, FileContext, Step};
 use crate::deadline::Deadline;
 use crate::error::{Error, Result};
-use crate::io::{display_path, export::is_own_output, Format};
-use crate::report::export::ExportManager;
 use crate::io::scene::SceneObject;
+use crate::io::{display_path, export::is_own_output};
+use crate::report::export::ExportManager;
 use crate::report::findings::findings_of;
 use crate::report::{ErrorReport, FileReport, Report, Status, Summary, Timings, Tool};
 
@@ -118,8 +118,7 @@ fn walk(root: &Path, dir: &Path, skip: &[PathBuf], out: &mut Vec<InputFile>) {
             if !is_output {
                 walk(root, &path, skip, out);
             }
-        } else if kind.is_file() && crate::io::is_input(&path) && !is_own_output(&path)
-        {
+        } else if kind.is_file() && crate::io::is_input(&path) && !is_own_output(&path) {
             out.push(InputFile { relative: relative_to(root, &path), path });
         }
     }
@@ -182,7 +181,8 @@ fn process_input(
         return vec![run_step(step, file, None, None, config, progress)];
     };
     let start = Instant::now();
-    let objects = catch_internal(&file.path, || crate::io::read_scene(&file.path, format));
+    let objects =
+        catch_internal(&file.path, || crate::io::read_scene(&file.path, format));
     let load = seconds(start);
     match objects {
         Ok(objects) => objects
@@ -204,7 +204,11 @@ fn process_input(
 }
 
 /// The report of `file` (or of its `object`) before any result.
-fn empty_report(file: &InputFile, object: Option<&SceneObject>, config: &Config) -> FileReport {
+fn empty_report(
+    file: &InputFile,
+    object: Option<&SceneObject>,
+    config: &Config,
+) -> FileReport {
     let path = display_path(&file.path);
     FileReport {
         path: match object {

@@ -5,4 +5,5 @@ mod util;
 mod cli;
 mod flow;
 mod intersect;
+mod scenes;
 mod shared_meshes;

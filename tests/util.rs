@@ -106,6 +106,7 @@ pub struct Summary {
 #[derive(Debug, Deserialize)]
 pub struct FileReport {
     pub path: String,
+    pub object: Option<String>,
     pub status: String,
     pub error: Option<ErrorReport>,
     pub input: Option<MeshStats>,

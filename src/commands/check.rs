@@ -26,7 +26,6 @@ impl Step for Check {
         ctx: &FileContext<'_>,
         timings: &mut Timings,
     ) -> Result<FileOutcome> {
-        let file = ctx.file;
         let d = diagnose(ctx, timings, self.config.self_intersections)?;
         let mut outcome = FileOutcome::default();
         if let (Some(si), Some(counts)) = (&d.intersector, &d.counts) {

@@ -171,7 +171,8 @@ impl Ctx<'_> {
         let mut b = Vec::with_capacity(verts.len() - mid);
         for (k, &v) in verts.iter().enumerate() {
             let m = self.mark_of(v);
-            if m == sep_lab && self.neighbours(v).iter().any(|&w| self.mark_of(w) == other)
+            if m == sep_lab
+                && self.neighbours(v).iter().any(|&w| self.mark_of(w) == other)
             {
                 sep.push(v);
             } else if k < mid {
@@ -187,7 +188,10 @@ impl Ctx<'_> {
         }
         if verts.len() > PARALLEL_FROM {
             let mut order_b = Vec::with_capacity(b.len());
-            rayon::join(|| self.dissect(&mut a, order), || self.dissect(&mut b, &mut order_b));
+            rayon::join(
+                || self.dissect(&mut a, order),
+                || self.dissect(&mut b, &mut order_b),
+            );
             order.append(&mut order_b);
         } else {
             self.dissect(&mut a, order);
