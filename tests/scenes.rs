@@ -169,3 +169,183 @@ fn an_external_buffer_is_read_only_inside_the_scene_folder() {
     expected_got!("ok", file(&r, "/here.gltf#Box").status.as_str(), "beside the scene");
     assert!(!Path::new(&inner.join("nope.bin")).exists());
 }
+
+/// A dirty self-intersecting mesh with coordinates that f32 holds exactly (glTF
+/// stores f32): two interpenetrating spheres, a third one left open, a zero-area
+/// face on three distinct collinear vertices, a duplicate face and a repeated
+/// vertex position.
+fn dirty_soup() -> Soup {
+    let mut p = Vec::new();
+    let mut f = Vec::new();
+    let mut add = |(sp, sf): Soup, skip: usize| {
+        let base = p.len() as u32;
+        p.extend(sp);
+        f.extend(sf.into_iter().skip(skip).map(|t| t.map(|i| i + base)));
+    };
+    add(uv_sphere([0.0, 0.0, 0.0], 1.0, 16, 9), 0);
+    add(uv_sphere([0.9, 0.3, 0.2], 0.8, 12, 7), 0);
+    add(uv_sphere([4.0, 0.0, 0.0], 0.5, 10, 6), 3);
+    let n = p.len() as u32;
+    p.extend([[6.0, 0.0, 0.0], [7.0, 0.0, 0.0], [8.0, 0.0, 0.0], p[1]]);
+    f.extend([[n, n + 1, n + 2], f[5], [n + 3, 2, 9]]);
+    for v in &mut p {
+        *v = v.map(|c| f64::from(c as f32));
+    }
+    (p, f)
+}
+
+fn write_ply(path: &Path, (p, f): &Soup) {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty double x\nproperty double y\n\
+         property double z\nelement face {}\nproperty list uchar int vertex_indices\n\
+         end_header\n",
+        p.len(),
+        f.len()
+    );
+    for v in p {
+        writeln!(s, "{} {} {}", v[0], v[1], v[2]).unwrap();
+    }
+    for t in f {
+        writeln!(s, "3 {} {} {}", t[0], t[1], t[2]).unwrap();
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// The glTF JSON of one node `Part` with one indexed triangle primitive, and its
+/// binary buffer (f32 positions, then u32 indices); `uri` names an external buffer.
+fn gltf_of((p, f): &Soup, uri: Option<&str>) -> (String, Vec<u8>) {
+    let mut bin = Vec::new();
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for v in p {
+        for k in 0..3 {
+            let c = v[k] as f32;
+            bin.extend(c.to_le_bytes());
+            lo[k] = lo[k].min(c);
+            hi[k] = hi[k].max(c);
+        }
+    }
+    let positions = bin.len();
+    for t in f {
+        for i in t {
+            bin.extend(i.to_le_bytes());
+        }
+    }
+    let uri = uri.map(|u| format!(",\"uri\":\"{u}\"")).unwrap_or_default();
+    let json = format!(
+        "{{\"asset\":{{\"version\":\"2.0\"}},\"scene\":0,\"scenes\":[{{\"nodes\":[0]}}],\
+         \"nodes\":[{{\"mesh\":0,\"name\":\"Part\"}}],\"meshes\":[{{\"primitives\":\
+         [{{\"attributes\":{{\"POSITION\":0}},\"indices\":1}}]}}],\"accessors\":[\
+         {{\"bufferView\":0,\"componentType\":5126,\"count\":{},\"type\":\"VEC3\",\
+         \"min\":{lo:?},\"max\":{hi:?}}},{{\"bufferView\":1,\"componentType\":5125,\
+         \"count\":{},\"type\":\"SCALAR\"}}],\"bufferViews\":[{{\"buffer\":0,\
+         \"byteLength\":{positions}}},{{\"buffer\":0,\"byteOffset\":{positions},\
+         \"byteLength\":{}}}],\"buffers\":[{{\"byteLength\":{}{uri}}}]}}",
+        p.len(),
+        3 * f.len(),
+        bin.len() - positions,
+        bin.len()
+    );
+    (json, bin)
+}
+
+fn write_glb(path: &Path, soup: &Soup) {
+    let (json, mut bin) = gltf_of(soup, None);
+    let mut json = json.into_bytes();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut glb = Vec::new();
+    glb.extend(b"glTF");
+    glb.extend(2u32.to_le_bytes());
+    glb.extend((total as u32).to_le_bytes());
+    glb.extend((json.len() as u32).to_le_bytes());
+    glb.extend(b"JSON");
+    glb.extend(json);
+    glb.extend((bin.len() as u32).to_le_bytes());
+    glb.extend(b"BIN\0");
+    glb.extend(bin);
+    std::fs::write(path, glb).unwrap();
+}
+
+fn write_3mf(path: &Path, (p, f): &Soup) {
+    use std::fmt::Write as _;
+    use std::io::Write as _;
+    let mut model = String::from(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<model unit=\"millimeter\" \
+         xmlns=\"http://schemas.microsoft.com/3dmanufacturing/core/2015/02\">\
+         <resources><object id=\"1\" type=\"model\" name=\"Part\"><mesh><vertices>",
+    );
+    for v in p {
+        write!(model, "<vertex x=\"{}\" y=\"{}\" z=\"{}\"/>", v[0], v[1], v[2]).unwrap();
+    }
+    model += "</vertices><triangles>";
+    for t in f {
+        write!(model, "<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"/>", t[0], t[1], t[2])
+            .unwrap();
+    }
+    model += "</triangles></mesh></object></resources><build><item objectid=\"1\"/></build></model>";
+    let rels = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Relationships \
+        xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\">\
+        <Relationship Target=\"/3D/3dmodel.model\" Id=\"rel0\" \
+        Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/></Relationships>";
+    let types = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Types \
+        xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\">\
+        <Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/>\
+        <Default Extension=\"model\" ContentType=\"application/vnd.ms-package.3dmanufacturing-3dmodel+xml\"/></Types>";
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored);
+    for (name, data) in [
+        ("[Content_Types].xml", types),
+        ("_rels/.rels", rels),
+        ("3D/3dmodel.model", &model),
+    ] {
+        zip.start_file(name, opts).unwrap();
+        zip.write_all(data.as_bytes()).unwrap();
+    }
+    std::fs::write(path, zip.finish().unwrap().into_inner()).unwrap();
+}
+
+#[test]
+fn a_scene_reports_what_the_same_mesh_as_ply_reports() {
+    let dir = tempdir();
+    let soup = dirty_soup();
+    write_ply(&dir.path().join("m.ply"), &soup);
+    write_glb(&dir.path().join("m.glb"), &soup);
+    let (json, bin) = gltf_of(&soup, Some("m.bin"));
+    std::fs::write(dir.path().join("m.gltf"), json).unwrap();
+    std::fs::write(dir.path().join("m.bin"), bin).unwrap();
+    write_3mf(&dir.path().join("m.3mf"), &soup);
+    let out = meshfix(&["check", dir.path().to_str().unwrap(), "--no-timings"]);
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).expect("a report");
+    let files = r["files"].as_array().unwrap();
+    expected_got!(4, files.len(), "four entries");
+    let input = |suffix: &str| {
+        let f = files
+            .iter()
+            .find(|f| f["path"].as_str().unwrap().ends_with(suffix))
+            .unwrap_or_else(|| panic!("no {suffix}"));
+        expected_got!("ok", f["status"].as_str().unwrap(), "{suffix}: {}", f["error"]);
+        f["input"].clone()
+    };
+    let ply = input("m.ply");
+    // The source is dirty as meant: it intersects, between components too, is open,
+    // has a zero-area face, a duplicate face and a repeated position.
+    let si = &ply["self_intersections"];
+    assert!(
+        si["pairs"].as_u64().unwrap() > 0
+            && si["between_components"].as_u64().unwrap() > 0
+    );
+    expected_got!(false, ply["closed"].as_bool().unwrap(), "open");
+    for key in ["degenerate_faces", "duplicate_faces", "duplicate_vertices"] {
+        assert!(ply[key].as_u64().unwrap() > 0, "{key}: {ply}");
+    }
+    for scene in ["m.glb#Part", "m.gltf#Part", "m.3mf#Part"] {
+        expected_got!(ply, input(scene), "{scene}: the same statistics as the PLY");
+    }
+}
