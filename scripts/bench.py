@@ -79,6 +79,49 @@ def bench_load(runs, names):
             name, faces, med(wall), spread(wall), med(inproc), med(tm), spread(tm), med(tm) / med(wall)))
 
 
+def trimesh_load_scene(path):
+    code = ('import time,sys,trimesh; t=time.perf_counter(); s=trimesh.load(sys.argv[1], force="scene", process=False); '
+            'print(time.perf_counter()-t, sum(len(g.faces) for g in s.geometry.values()))')
+    out = subprocess.run([sys.executable, '-c', code, path], capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[0])
+
+
+def bench_scenes(runs, name):
+    """Loading one mesh as binary PLY, GLB and 3MF, all three written by trimesh (a
+    third-party writer) from the same source: meshfix's in-process load (read, parse,
+    transforms) and its whole `check --no-self-intersections` process, beside
+    trimesh.load of the same file."""
+    import trimesh
+    src = trimesh.load(os.path.join(MESHES, name), process=False)
+    print('\n### Scene formats: %s (%d faces) as binary PLY, GLB and 3MF, written by trimesh %s\n'
+          % (name, len(src.faces), trimesh.__version__))
+    print('| format | bytes | meshfix load s (in-process) | meshfix load / PLY load | meshfix wall s (process) | trimesh.load s | trimesh / meshfix load |')
+    print('|---|---|---|---|---|---|---|')
+    with tempfile.TemporaryDirectory() as d:
+        paths = {}
+        for fmt in ('ply', 'glb', '3mf'):
+            paths[fmt] = os.path.join(d, 'mesh.' + fmt)
+            with open(paths[fmt], 'wb') as f:
+                f.write(src.export(file_type=fmt))
+        loads = {fmt: [] for fmt in paths}
+        walls = {fmt: [] for fmt in paths}
+        tms = {fmt: [] for fmt in paths}
+        for _ in range(runs):
+            for fmt, path in paths.items():
+                w, ts = meshfix_check(path, False)
+                walls[fmt].append(w)
+                loads[fmt].append(ts['load'])
+                tms[fmt].append(trimesh_load_scene(path))
+        faces = {fmt: run_json([MESHFIX, 'check', p, '-q', '--no-self-intersections', '--no-timings'])['files'][0]['input']['faces']
+                 for fmt, p in paths.items()}
+        assert len(set(faces.values())) == 1, faces
+        for fmt, path in paths.items():
+            print('| %s | %d | %.3f (%s) | %.2f | %.3f | %.3f (%s) | %.1f× |' % (
+                fmt, os.path.getsize(path), med(loads[fmt]), spread(loads[fmt]),
+                med(loads[fmt]) / med(loads['ply']), med(walls[fmt]), med(tms[fmt]), spread(tms[fmt]),
+                med(tms[fmt]) / med(loads[fmt])))
+
+
 def peer_times(path, peers):
     r = run_json([sys.executable, os.path.join(PEERS, 'selfintersect_peers.py'), path, '--peers', ','.join(peers)])
     return {p: v for p, v in r['peers'].items()}
@@ -173,12 +216,14 @@ def bench_volume(runs, names):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--runs', type=int, default=5)
-    ap.add_argument('--only', choices=['load', 'intersect', 'flow', 'volume'])
+    ap.add_argument('--only', choices=['load', 'scenes', 'intersect', 'flow', 'volume'])
     ap.add_argument('--quick', action='store_true', help='fewer meshes')
     a = ap.parse_args()
     print('meshfix benchmarks, %s, %d cores; runs=%d' % (time.strftime('%Y-%m-%d'), os.cpu_count(), a.runs))
     if a.only in (None, 'load'):
         bench_load(a.runs, ['derived_igea_loop1.ply', 'c3d_nefertiti.obj'])
+    if a.only in (None, 'scenes'):
+        bench_scenes(a.runs, 'derived_igea_loop1.ply')
     if a.only in (None, 'flow'):
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         import bench_flow
