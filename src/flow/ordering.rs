@@ -221,4 +221,22 @@ mod tests {
             assert!(o.iter().enumerate().all(|(k, &v)| v as usize == k), "{name}");
         }
     }
+
+    #[test]
+    fn same_order_for_any_thread_count() {
+        let m = families::torus(400, 120);
+        assert!(m.positions.len() > 2 * PARALLEL_FROM, "big enough to run in parallel");
+        let p = Pattern::new(m.positions.len(), &m.faces);
+        let order_with = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a pool")
+                .install(|| nested_dissection(&m.positions, &p.row_ptr, &p.cols))
+        };
+        let one = order_with(1);
+        for threads in [2, 4] {
+            assert!(one == order_with(threads), "{threads} threads");
+        }
+    }
 }
