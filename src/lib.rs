@@ -32,6 +32,7 @@ pub mod mesh;
 pub mod pipeline;
 pub mod policy;
 pub mod predicates;
+pub mod render;
 pub mod report;
 pub mod sum;
 pub mod volume;
