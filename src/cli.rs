@@ -148,6 +148,10 @@ pub struct CommonArgs {
     /// scanning).
     #[arg(long, value_name = "FILE")]
     pub sarif: Option<PathBuf>,
+    /// Also write a self-contained HTML page of the batch here: summary, a sortable
+    /// and filterable table, thumbnails with intersecting faces in red, flow plots.
+    #[arg(long, value_name = "FILE")]
+    pub html: Option<PathBuf>,
     /// Annotations on standard error: github (workflow commands) or none [default:
     /// github when GITHUB_ACTIONS=true].
     #[arg(long, value_name = "KIND", value_parser = ["github", "none"])]
@@ -202,6 +206,7 @@ impl CommonArgs {
         config.fail_on = fail_on.map(FailOn::parse).transpose()?.unwrap_or_default();
         config.junit = self.junit;
         config.sarif = self.sarif;
+        config.html = self.html;
         config.annotations = match self.annotations.as_deref() {
             Some(a) => a == "github",
             None => std::env::var("GITHUB_ACTIONS").is_ok_and(|v| v == "true"),

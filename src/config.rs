@@ -265,6 +265,9 @@ pub struct Config {
     pub junit: Option<PathBuf>,
     /// Also write a SARIF 2.1.0 log here (`--sarif`) {none}.
     pub sarif: Option<PathBuf>,
+    /// Also write a self-contained HTML page of the batch here, with thumbnails and
+    /// the flow's plots (`--html`) {none}.
+    pub html: Option<PathBuf>,
     /// GitHub Actions annotations on standard error (`--annotations github`) {off}.
     pub annotations: bool,
     /// What makes the exit code 1 {`error,intersecting`}.
@@ -292,6 +295,7 @@ impl Config {
             message_format: MessageFormat::Json,
             junit: None,
             sarif: None,
+            html: None,
             annotations: false,
             fail_on: FailOn::default(),
             policy: Default::default(),
@@ -331,6 +335,7 @@ impl Config {
         }
         outputs.extend(self.junit.as_deref().map(|p| ("--junit", p)));
         outputs.extend(self.sarif.as_deref().map(|p| ("--sarif", p)));
+        outputs.extend(self.html.as_deref().map(|p| ("--html", p)));
         for (i, (a, p)) in outputs.iter().enumerate() {
             if let Some((b, _)) = outputs[..i].iter().find(|(_, q)| q == p) {
                 return Err(ConfigError::SameOutput {
@@ -419,6 +424,7 @@ impl Config {
             message_format: self.message_format.as_str(),
             junit: self.junit.as_deref().map(display_path),
             sarif: self.sarif.as_deref().map(display_path),
+            html: self.html.as_deref().map(display_path),
             annotations: if self.annotations { "github" } else { "none" },
             fail_on: self.fail_on.names(),
             config: self.policy.source.as_deref().map(display_path),
@@ -450,6 +456,8 @@ pub struct Settings {
     pub junit: Option<String>,
     /// `--sarif`.
     pub sarif: Option<String>,
+    /// `--html`.
+    pub html: Option<String>,
     /// `--annotations`: `"github"` or `"none"`.
     pub annotations: &'static str,
     /// `--fail-on`, as a list.
@@ -709,6 +717,7 @@ mod tests {
                 "config",
                 "export_intersections",
                 "fail_on",
+                "html",
                 "inputs",
                 "jsonl",
                 "junit",

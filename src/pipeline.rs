@@ -226,6 +226,7 @@ fn empty_report(
         export_error: None,
         elapsed_s: None,
         timings_s: (!config.no_timings).then(Timings::default),
+        thumbnails: Vec::new(),
     }
 }
 
@@ -259,6 +260,7 @@ fn run_step(
             report.output = outcome.output;
             report.exports = outcome.exports;
             report.export_error = outcome.export_error;
+            report.thumbnails = outcome.thumbnails;
         }
         Err(e) => {
             report.status = Status::Failed;

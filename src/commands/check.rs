@@ -18,6 +18,8 @@ pub struct Check {
     pub config: CheckConfig,
     /// The inputs as given: exports never overwrite them.
     pub inputs: Vec<PathBuf>,
+    /// Whether to render the input's thumbnail (`--html`).
+    pub thumbnails: bool,
 }
 
 impl Step for Check {
@@ -62,6 +64,9 @@ impl Step for Check {
                 }
                 timings.write = Some(t.elapsed().as_secs_f64());
             }
+        }
+        if self.thumbnails {
+            outcome.thumbnails.push(d.thumbnail("input"));
         }
         outcome.input = Some(d.stats);
         Ok(outcome)

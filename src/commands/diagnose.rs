@@ -7,6 +7,7 @@ use super::FileContext;
 use crate::error::Result;
 use crate::intersect::{SelfIntersectionCounts, SelfIntersector};
 use crate::mesh::{mesh_stats, weld, Connectivity, Welded};
+use crate::render::{self, Thumbnail, THUMBNAIL_SIZE};
 use crate::report::{MeshStats, SelfIntersections, Timings};
 use crate::volume;
 
@@ -28,6 +29,23 @@ pub struct Diagnosis {
     /// Every intersecting pair, when the test ran on a closed mesh (the solid volume
     /// needs them; exports reuse them).
     pub pairs: Option<Vec<[u32; 2]>>,
+    /// The boundary edges (each an edge's two vertices), for the thumbnail.
+    pub boundary: Vec<[u32; 2]>,
+}
+
+impl Diagnosis {
+    /// The mesh's picture ([`crate::render::thumbnail`]): intersecting faces red,
+    /// boundary edges drawn.
+    pub fn thumbnail(&self, label: &'static str) -> Thumbnail {
+        let intersecting = self.counts.as_ref().map_or(&[][..], |c| &c.intersecting[..]);
+        let image = render::thumbnail(
+            &self.welded.mesh,
+            intersecting,
+            &self.boundary,
+            THUMBNAIL_SIZE,
+        );
+        Thumbnail { label, png: render::encode_png(&image) }
+    }
 }
 
 /// Loads `ctx.file`, welds it, computes its statistics and, when
@@ -113,5 +131,10 @@ pub fn diagnose(
         stats.solid_volume_note =
             Some("not computed: it needs the self-intersection test".to_string());
     }
-    Ok(Diagnosis { welded, stats, intersector, counts, pairs })
+    let boundary = connectivity
+        .boundary_edges
+        .iter()
+        .map(|&e| connectivity.edges[e as usize])
+        .collect();
+    Ok(Diagnosis { welded, stats, intersector, counts, pairs, boundary })
 }

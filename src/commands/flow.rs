@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::diagnose::diagnose;
+use super::diagnose::{diagnose, Diagnosis};
 use super::{FileContext, FileOutcome, Step};
 use crate::config::{FlowConfig, OutputFormat};
 use crate::error::{Error, Result};
@@ -27,6 +27,8 @@ pub struct Flow {
     pub inputs: Vec<PathBuf>,
     /// Whether the report keeps timings (`--no-timings` drops them).
     pub timings: bool,
+    /// Whether to render the input's and the output's thumbnails (`--html`).
+    pub thumbnails: bool,
 }
 
 impl Step for Flow {
@@ -37,6 +39,10 @@ impl Step for Flow {
     ) -> Result<FileOutcome> {
         let file = ctx.file;
         let input = diagnose(ctx, timings, true)?;
+        let mut thumbnails = Vec::new();
+        if self.thumbnails {
+            thumbnails.push(input.thumbnail("input"));
+        }
         let format = match self.config.format {
             // A scene object is written as binary PLY (double coordinates: lossless).
             OutputFormat::Same if ctx.object.is_some() => Format::Ply,
@@ -89,6 +95,10 @@ impl Step for Flow {
         drop(flowed);
         // Re-checked as written: read back from disk, welded, diagnosed.
         let written = diagnose_file(ctx, &out_path)?;
+        if self.thumbnails {
+            thumbnails.push(written.thumbnail("output"));
+        }
+        let written = written.stats;
         timings.write = Some(t.elapsed().as_secs_f64());
 
         let steps = observer.steps.take();
@@ -102,6 +112,7 @@ impl Step for Flow {
             }),
             exports: steps.as_ref().map_or_else(Vec::new, |s| s.written.clone()),
             export_error: steps.and_then(|s| s.error),
+            thumbnails,
         })
     }
 }
@@ -131,7 +142,7 @@ fn write_mesh(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
 
 /// The statistics of the mesh file at `path` (an output), with the exact
 /// self-intersection test, under `ctx`'s deadline.
-fn diagnose_file(ctx: &FileContext<'_>, path: &Path) -> Result<crate::report::MeshStats> {
+fn diagnose_file(ctx: &FileContext<'_>, path: &Path) -> Result<Diagnosis> {
     let file = crate::pipeline::InputFile {
         path: path.to_path_buf(),
         relative: PathBuf::from(path.file_name().unwrap_or_default()),
@@ -139,7 +150,7 @@ fn diagnose_file(ctx: &FileContext<'_>, path: &Path) -> Result<crate::report::Me
     // The written file itself, not the scene object the flow started from.
     let out_ctx = FileContext { file: &file, object: None, ..ctx.clone() };
     let mut scratch = Timings::default();
-    Ok(diagnose(&out_ctx, &mut scratch, true)?.stats)
+    diagnose(&out_ctx, &mut scratch, true)
 }
 
 fn flow_error(path: &Path, e: flow::FlowError) -> Error {

@@ -17,6 +17,7 @@ use crate::error::{Error, Result};
 use crate::io::scene::SceneObject;
 use crate::mesh::TriMesh;
 use crate::pipeline::{InputFile, Progress};
+use crate::render::Thumbnail;
 use crate::report::{ErrorReport, FlowStats, MeshStats, OutputStats, Timings};
 
 /// One file's context: the file and its time limit.
@@ -86,6 +87,8 @@ pub struct FileOutcome {
     pub exports: Vec<String>,
     /// An export that could not be written; the file's results are kept.
     pub export_error: Option<ErrorReport>,
+    /// Pictures of the input (and the output) for `--html`.
+    pub thumbnails: Vec<Thumbnail>,
 }
 
 /// The work of one command on one file.
@@ -103,13 +106,16 @@ pub trait Step: Sync {
 /// The step of `config`'s command.
 pub fn step_for(config: &Config) -> Box<dyn Step> {
     match &config.command {
-        CommandConfig::Check(c) => {
-            Box::new(check::Check { config: c.clone(), inputs: config.inputs.clone() })
-        }
+        CommandConfig::Check(c) => Box::new(check::Check {
+            config: c.clone(),
+            inputs: config.inputs.clone(),
+            thumbnails: config.html.is_some(),
+        }),
         CommandConfig::Flow(c) => Box::new(flow::Flow {
             config: c.clone(),
             inputs: config.inputs.clone(),
             timings: !config.no_timings,
+            thumbnails: config.html.is_some(),
         }),
     }
 }

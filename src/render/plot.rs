@@ -20,8 +20,12 @@ const PAD: f64 = 6.0;
 /// iterations where the mesh was still intersecting as a red band along the bottom
 /// (`intersecting[k]` for the k-th point, when tracked), and `stop` at the end.
 pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> String {
-    let pts: Vec<(f64, f64)> =
-        series.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    let pts: Vec<(f64, f64)> = series
+        .points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{}\" \
          viewBox=\"0 0 {W} {}\" role=\"img\"><title>{}</title>",
@@ -29,7 +33,11 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
         H + 28.0,
         escape(series.name)
     );
-    let _ = write!(s, "<text x=\"{PAD}\" y=\"12\" font-size=\"11\">{}</text>", escape(series.name));
+    let _ = write!(
+        s,
+        "<text x=\"{PAD}\" y=\"12\" font-size=\"11\">{}</text>",
+        escape(series.name)
+    );
     let top = 18.0;
     let _ = write!(
         s,
@@ -40,11 +48,26 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
         s.push_str("</svg>");
         return s;
     }
-    let (x0, x1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (y0, y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let sx = |x: f64| PAD + if x1 > x0 { (x - x0) / (x1 - x0) * (W - 2.0 * PAD) } else { 0.5 * (W - 2.0 * PAD) };
+    let (x0, x1) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let sx = |x: f64| {
+        PAD + if x1 > x0 {
+            (x - x0) / (x1 - x0) * (W - 2.0 * PAD)
+        } else {
+            0.5 * (W - 2.0 * PAD)
+        }
+    };
     let sy = |y: f64| {
-        top + PAD + if y1 > y0 { (y1 - y) / (y1 - y0) * (H - 2.0 * PAD) } else { 0.5 * (H - 2.0 * PAD) }
+        top + PAD
+            + if y1 > y0 {
+                (y1 - y) / (y1 - y0) * (H - 2.0 * PAD)
+            } else {
+                0.5 * (H - 2.0 * PAD)
+            }
     };
     for (k, flag) in intersecting.iter().enumerate().take(pts.len()) {
         if *flag == Some(true) {
@@ -57,7 +80,9 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
             );
         }
     }
-    s.push_str("<polyline fill=\"none\" stroke=\"#2b6cb0\" stroke-width=\"1.5\" points=\"");
+    s.push_str(
+        "<polyline fill=\"none\" stroke=\"#2b6cb0\" stroke-width=\"1.5\" points=\"",
+    );
     for (x, y) in &pts {
         let _ = write!(s, "{:.1},{:.1} ", sx(*x), sy(*y));
     }
@@ -105,7 +130,10 @@ mod tests {
 
     #[test]
     fn a_chart_draws_its_points_and_marks_intersecting_steps() {
-        let s = Series { name: "area <m²>", points: vec![(0.0, 2.0), (1.0, 1.5), (2.0, 1.25)] };
+        let s = Series {
+            name: "area <m²>",
+            points: vec![(0.0, 2.0), (1.0, 1.5), (2.0, 1.25)],
+        };
         let svg = chart(&s, &[Some(true), Some(true), Some(false)], "embedded");
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>"));
         assert!(svg.contains("area &lt;m²&gt;"));

@@ -90,11 +90,8 @@ impl Camera {
             extent = extent.max(dot(&d, &right).abs()).max(dot(&d, &up).abs());
         }
         let half = f64::from(size) / 2.0;
-        let scale = if extent > 0.0 && extent.is_finite() {
-            FILL * half / extent
-        } else {
-            1.0
-        };
+        let scale =
+            if extent > 0.0 && extent.is_finite() { FILL * half / extent } else { 1.0 };
         Some(Camera { right, up, towards, centre, scale, half })
     }
 
@@ -186,7 +183,12 @@ pub fn thumbnail(
 
 /// Calls `pixel(index, depth)` for every pixel centre inside the projected triangle
 /// (edges included on the top-left rule's side only, so shared edges are drawn once).
-fn raster(screen: &[[f64; 3]], face: &[u32; 3], n: usize, mut pixel: impl FnMut(usize, f64)) {
+fn raster(
+    screen: &[[f64; 3]],
+    face: &[u32; 3],
+    n: usize,
+    mut pixel: impl FnMut(usize, f64),
+) {
     let [a, b, c] = face.map(|v| screen[v as usize]);
     let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
     if !(area != 0.0) || !area.is_finite() {

@@ -11,6 +11,7 @@ pub mod findings;
 pub mod flow;
 mod mesh_stats;
 
+use crate::render::Thumbnail;
 use std::collections::BTreeMap;
 
 use serde::Serialize;
@@ -130,6 +131,9 @@ pub struct FileReport {
     /// Seconds per phase; left out under `--no-timings`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timings_s: Option<Timings>,
+    /// Pictures for `--html` (not in the JSON report).
+    #[serde(skip)]
+    pub thumbnails: Vec<Thumbnail>,
 }
 
 impl FileReport {

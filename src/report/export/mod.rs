@@ -13,6 +13,7 @@
 //! scheduling files.
 
 pub mod github;
+pub mod html;
 pub mod json;
 pub mod jsonl;
 pub mod junit;
@@ -66,7 +67,7 @@ impl ExportManager {
         if let ReportTarget::File(p) = &config.report {
             refuse_input(p, &config.inputs)?;
         }
-        for p in config.junit.iter().chain(&config.sarif) {
+        for p in config.junit.iter().chain(&config.sarif).chain(&config.html) {
             refuse_input(p, &config.inputs)?;
         }
         let human = config.message_format == MessageFormat::Human;
@@ -87,6 +88,9 @@ impl ExportManager {
         }
         if let Some(p) = &config.sarif {
             manager.add(Box::new(sarif::SarifExporter::new(p)));
+        }
+        if let Some(p) = &config.html {
+            manager.add(Box::new(html::HtmlExporter::new(p)));
         }
         if config.annotations {
             manager.add(Box::new(github::GithubExporter::stderr()));

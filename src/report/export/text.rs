@@ -90,6 +90,7 @@ mod tests {
             export_error: None,
             elapsed_s: None,
             timings_s: None,
+            thumbnails: Vec::new(),
         };
         assert_eq!(
             render(&file, false),

@@ -1,0 +1,449 @@
+//! The HTML page of a batch (`--html FILE`, `meshfix render`): one self-contained file
+//! (no network access: no external script, style, font or image; pictures are `data:`
+//! URIs) that a reviewer opens from a CI artifact store.
+//!
+//! The page: the summary (files, ok, failed, intersecting, embedded; the volumes where
+//! signed and solid differ), then one row per FileReport with status, findings,
+//! faces, pairs, signed and solid volume, flow iterations and stop reason, time, and
+//! the thumbnails (input; for `flow` input and output side by side). A failed file's
+//! row carries its error message with the line or byte offset; a flowed file's row
+//! opens on the flow's plots. The table sorts on any column header, filters by text
+//! and status, and shows [`PAGE_ROWS`] rows at a time, so that a page of 20 000 files
+//! stays usable. At most [`MAX_PICTURES`] thumbnails are embedded (in report order),
+//! which bounds the file's size.
+//!
+//! Built from the report's JSON form ([`page`]), so that `meshfix render` makes the
+//! same page from a report file (without thumbnails: a report does not hold them).
+//! Deterministic: the same report gives the same bytes.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use super::Exporter;
+use crate::error::{Error, Result};
+use crate::io::write_atomic;
+use crate::render::plot::{chart, escape, Series};
+use crate::render::{base64, Thumbnail};
+use crate::report::{FileReport, Report};
+
+/// Rows shown per page of the table.
+pub const PAGE_ROWS: usize = 100;
+/// The most thumbnails embedded in one page.
+pub const MAX_PICTURES: usize = 4000;
+
+/// The HTML page of a run, written once when the batch ends.
+pub struct HtmlExporter {
+    path: PathBuf,
+}
+
+impl HtmlExporter {
+    /// The page in `path`.
+    pub fn new(path: &Path) -> Self {
+        HtmlExporter { path: path.to_path_buf() }
+    }
+}
+
+impl Exporter for HtmlExporter {
+    fn file_done(&mut self, _: &FileReport, _: &dyn Fn() -> Report) -> Result<()> {
+        Ok(())
+    }
+
+    fn finish(&mut self, report: &Report) -> Result<()> {
+        let json = serde_json::to_value(report)
+            .map_err(|e| Error::io(&self.path, std::io::Error::other(e)))?;
+        let pictures: Vec<&[Thumbnail]> =
+            report.files.iter().map(|f| &f.thumbnails[..]).collect();
+        let html = page(&json, &pictures);
+        write_atomic(&self.path, |w| w.write_all(html.as_bytes()))
+    }
+}
+
+fn num(v: &Value) -> Option<f64> {
+    v.as_f64()
+}
+
+fn fmt_num(v: Option<f64>) -> String {
+    match v {
+        None => "—".into(),
+        Some(x) if x == x.trunc() && x.abs() < 1e15 => format!("{x:.0}"),
+        Some(x) => format!("{x:.6}"),
+    }
+}
+
+/// A table cell sorted by `key` (a number, or text when `None`).
+fn cell(out: &mut String, key: Option<f64>, text: &str, class: &str) {
+    match key {
+        Some(k) if k.is_finite() => {
+            let _ = write!(out, "<td class=\"{class}\" data-v=\"{k}\">{text}</td>");
+        }
+        _ => {
+            let _ = write!(out, "<td class=\"{class}\">{text}</td>");
+        }
+    }
+}
+
+/// The page of the report `report` (its JSON form); `pictures[i]` are the thumbnails
+/// of `report.files[i]` (missing or empty: none).
+pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
+    let command = report["command"].as_str().unwrap_or("check");
+    let flow = command == "flow";
+    let files = report["files"].as_array().map_or(&[][..], |v| &v[..]);
+    let summary = &report["summary"];
+    let version = report["tool"]["version"].as_str().unwrap_or("");
+    let mut h = String::with_capacity(4096 + files.len() * 600);
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>meshfix {command}: {} files</title>\n<style>{STYLE}</style>\n</head>\n<body>\n\
+         <h1>meshfix {command}</h1>\n<p class=\"tool\">meshfix {}</p>\n",
+        files.len(),
+        escape(version)
+    );
+    // The summary.
+    h.push_str("<section id=\"summary\"><dl>");
+    for (key, label) in [
+        ("files", "files"),
+        ("ok", "ok"),
+        ("failed", "failed"),
+        ("intersecting", "self-intersecting"),
+        ("embedded", "free of self-intersections"),
+    ] {
+        let v = summary[key].as_u64().map_or("—".into(), |n| n.to_string());
+        let class = match key {
+            "failed" | "intersecting" if summary[key].as_u64().unwrap_or(0) > 0 => {
+                " class=\"bad\""
+            }
+            _ => "",
+        };
+        let _ = write!(h, "<div{class}><dt>{label}</dt><dd>{v}</dd></div>");
+    }
+    if let Some(t) = num(&summary["elapsed_s"]) {
+        let _ = write!(h, "<div><dt>seconds</dt><dd>{t:.2}</dd></div>");
+    }
+    h.push_str("</dl>");
+    let differing: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let s = &f["input"];
+            let (a, b) = (num(&s["signed_volume"])?, num(&s["solid_volume"])?);
+            ((a - b).abs() > 1e-9 * a.abs().max(b.abs()).max(1e-300)).then(|| {
+                format!(
+                    "<li>{}: signed {} · solid {}</li>",
+                    escape(f["path"].as_str().unwrap_or("")),
+                    fmt_num(Some(a)),
+                    fmt_num(Some(b))
+                )
+            })
+        })
+        .take(50)
+        .collect();
+    if !differing.is_empty() {
+        h.push_str(
+            "<details><summary>Signed and solid volume differ (overlaps counted twice, \
+             inverted pockets subtracted)</summary><ul>",
+        );
+        h.push_str(&differing.concat());
+        h.push_str("</ul></details>");
+    }
+    h.push_str("</section>\n");
+    // The controls and the table.
+    h.push_str(
+        "<section id=\"table\"><div class=\"controls\">\
+         <label>Filter <input id=\"filter\" type=\"search\" placeholder=\"path, code, message\"></label> \
+         <label>Status <select id=\"status\"><option value=\"\">all</option>\
+         <option value=\"failed\">failed</option><option value=\"intersecting\">self-intersecting</option>\
+         <option value=\"findings\">with errors or warnings</option><option value=\"ok\">ok</option>\
+         </select></label> \
+         <button id=\"prev\" type=\"button\">‹ previous</button> <span id=\"pageinfo\"></span> \
+         <button id=\"next\" type=\"button\">next ›</button></div>\n<table id=\"files\"><thead><tr>",
+    );
+    let mut headers = vec![
+        ("file", "text"),
+        ("status", "text"),
+        ("findings", "text"),
+        ("faces", "num"),
+        ("pairs", "num"),
+        ("signed volume", "num"),
+        ("solid volume", "num"),
+    ];
+    if flow {
+        headers.extend([
+            ("iterations", "num"),
+            ("stop", "text"),
+            ("output pairs", "num"),
+        ]);
+    }
+    headers.extend([("seconds", "num"), ("pictures", "none")]);
+    for (k, (name, kind)) in headers.iter().enumerate() {
+        let _ = write!(h, "<th data-col=\"{k}\" data-type=\"{kind}\">{name}</th>");
+    }
+    h.push_str("</tr></thead>\n<tbody>\n");
+    let mut budget = MAX_PICTURES;
+    for (i, f) in files.iter().enumerate() {
+        row(&mut h, f, pictures.get(i).copied().unwrap_or(&[]), flow, &mut budget);
+    }
+    h.push_str("</tbody></table></section>\n");
+    let _ = write!(
+        h,
+        "<script>const PAGE_ROWS = {PAGE_ROWS};\n{SCRIPT}</script>\n</body>\n</html>\n"
+    );
+    h
+}
+
+fn row(
+    h: &mut String,
+    f: &Value,
+    pictures: &[Thumbnail],
+    flow: bool,
+    budget: &mut usize,
+) {
+    let path = f["path"].as_str().unwrap_or("");
+    let status = f["status"].as_str().unwrap_or("");
+    let input = &f["input"];
+    let pairs = num(&input["self_intersections"]["pairs"]);
+    let intersecting = pairs.is_some_and(|p| p > 0.0);
+    let findings = f["findings"].as_array().map_or(&[][..], |v| &v[..]);
+    let serious = findings
+        .iter()
+        .any(|x| matches!(x["severity"].as_str(), Some("error" | "warning")));
+    let mut tags = vec![status];
+    if intersecting {
+        tags.push("intersecting");
+    }
+    if serious {
+        tags.push("findings");
+    }
+    let _ = write!(h, "<tr data-tags=\"{}\">", tags.join(" "));
+    cell(h, None, &format!("<span class=\"path\">{}</span>", escape(path)), "");
+    cell(h, None, &format!("<span class=\"st {status}\">{status}</span>"), "");
+    let mut fl = String::new();
+    for x in findings {
+        let sev = x["severity"].as_str().unwrap_or("info");
+        let _ = write!(
+            fl,
+            "<span class=\"f {sev}\" title=\"{}\">{}</span> ",
+            escape(x["message"].as_str().unwrap_or("")),
+            escape(x["code"].as_str().unwrap_or(""))
+        );
+    }
+    if let Some(e) = f.get("error").filter(|e| !e.is_null()) {
+        let mut at = String::new();
+        if let Some(l) = e["line"].as_u64() {
+            at = format!(" (line {l})");
+        } else if let Some(o) = e["offset"].as_u64() {
+            at = format!(" (byte {o})");
+        }
+        let _ = write!(
+            fl,
+            "<div class=\"err\">{}{}: {}</div>",
+            escape(e["kind"].as_str().unwrap_or("")),
+            at,
+            escape(e["message"].as_str().unwrap_or(""))
+        );
+    }
+    if let Some(e) = f.get("export_error").filter(|e| !e.is_null()) {
+        let _ = write!(
+            fl,
+            "<div class=\"err\">export: {}</div>",
+            escape(e["message"].as_str().unwrap_or(""))
+        );
+    }
+    cell(h, None, &fl, "");
+    let faces = num(&input["faces"]);
+    cell(h, faces, &fmt_num(faces), "n");
+    cell(h, pairs, &fmt_num(pairs), if intersecting { "n bad" } else { "n" });
+    let signed = num(&input["signed_volume"]);
+    cell(h, signed, &fmt_num(signed), "n");
+    let solid = num(&input["solid_volume"]);
+    let solid_text = match (solid, input["solid_volume_note"].as_str()) {
+        (None, Some(note)) => format!("<span title=\"{}\">—</span>", escape(note)),
+        _ => fmt_num(solid),
+    };
+    cell(h, solid, &solid_text, "n");
+    if flow {
+        let fs = &f["flow"];
+        let it = num(&fs["iterations"]);
+        cell(h, it, &fmt_num(it), "n");
+        let stop = fs["stop_reason"].as_str().unwrap_or("");
+        let mut stop_cell = escape(stop);
+        if let Some(history) = fs["history"].as_array().filter(|v| !v.is_empty()) {
+            let _ = write!(
+                stop_cell,
+                "<details><summary>plots</summary>{}</details>",
+                plots(history, stop)
+            );
+        }
+        cell(h, None, &stop_cell, "");
+        let out_pairs = num(&f["output"]["self_intersections"]["pairs"]);
+        let bad = out_pairs.is_some_and(|p| p > 0.0);
+        cell(h, out_pairs, &fmt_num(out_pairs), if bad { "n bad" } else { "n" });
+    }
+    let secs = num(&f["elapsed_s"]);
+    cell(h, secs, &secs.map_or("—".into(), |s| format!("{s:.3}")), "n");
+    let mut pics = String::new();
+    for p in pictures {
+        if *budget == 0 {
+            break;
+        }
+        *budget -= 1;
+        let _ = write!(
+            pics,
+            "<figure><img alt=\"{} of {}\" width=\"{s}\" height=\"{s}\" loading=\"lazy\" \
+             src=\"data:image/png;base64,{}\"><figcaption>{}</figcaption></figure>",
+            p.label,
+            escape(path),
+            base64(&p.png),
+            p.label,
+            s = crate::render::THUMBNAIL_SIZE
+        );
+    }
+    cell(h, None, &pics, "pics");
+    h.push_str("</tr>\n");
+}
+
+/// The flow's charts: area and signed volume per iteration, the intersecting steps
+/// marked.
+fn plots(history: &[Value], stop: &str) -> String {
+    let it = |e: &Value| num(&e["iteration"]).unwrap_or(f64::NAN);
+    let series = |key: &str, name: &'static str| Series {
+        name,
+        points: history.iter().filter_map(|e| Some((it(e), num(&e[key])?))).collect(),
+    };
+    let flags: Vec<Option<bool>> =
+        history.iter().map(|e| e["intersecting"].as_bool()).collect();
+    let mut s = String::from("<div class=\"plots\">");
+    s.push_str(&chart(&series("area", "area"), &flags, stop));
+    s.push_str(&chart(&series("signed_volume", "signed volume"), &flags, stop));
+    if flags.iter().any(|f| f.is_some()) {
+        let tracked = Series {
+            name: "intersecting (1) or not (0)",
+            points: history
+                .iter()
+                .filter_map(|e| {
+                    Some((it(e), f64::from(u8::from(e["intersecting"].as_bool()?))))
+                })
+                .collect(),
+        };
+        s.push_str(&chart(&tracked, &flags, stop));
+    }
+    s.push_str("</div>");
+    s
+}
+
+const STYLE: &str = "\
+body{font:14px/1.4 system-ui,-apple-system,'Segoe UI',sans-serif;margin:1.5em;color:#222}\
+h1{font-size:1.4em;margin:0}.tool{color:#666;margin:.2em 0 1em}\
+#summary dl{display:flex;flex-wrap:wrap;gap:1em;margin:0 0 1em}\
+#summary dl div{border:1px solid #ddd;border-radius:6px;padding:.4em .9em;min-width:6em}\
+#summary dt{color:#666;font-size:.85em}#summary dd{margin:0;font-size:1.5em;font-weight:600}\
+#summary .bad dd{color:#c00}\
+.controls{margin:.5em 0;display:flex;gap:.6em;align-items:center;flex-wrap:wrap}\
+table{border-collapse:collapse;width:100%}\
+th{position:sticky;top:0;background:#f4f4f4;cursor:pointer;text-align:left;padding:.3em .5em;border-bottom:2px solid #ccc;white-space:nowrap}\
+th[data-type=none]{cursor:default}th.asc::after{content:' ▲'}th.desc::after{content:' ▼'}\
+td{padding:.3em .5em;border-bottom:1px solid #eee;vertical-align:top}\
+td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}td.bad{color:#c00;font-weight:600}\
+.path{font-family:ui-monospace,monospace;word-break:break-all}\
+.st{padding:0 .4em;border-radius:3px}.st.ok{background:#e6f4ea}.st.failed{background:#fde8e8;color:#a00}\
+.f{display:inline-block;font:11px ui-monospace,monospace;border-radius:3px;padding:0 .3em;margin:1px}\
+.f.error{background:#fde8e8;color:#a00}.f.warning{background:#fff4d6;color:#8a5a00}.f.info{background:#eef;color:#446}\
+.err{color:#a00;font-family:ui-monospace,monospace;font-size:12px;margin-top:.3em}\
+figure{display:inline-block;margin:0 .3em 0 0;text-align:center}figcaption{font-size:11px;color:#666}\
+img{border:1px solid #ddd;image-rendering:auto}.plots svg{display:block;margin:.3em 0}\
+tr.hidden{display:none}";
+
+const SCRIPT: &str = r#"(function () {
+  var body = document.querySelector('#files tbody');
+  var rows = Array.prototype.slice.call(body.rows);
+  var shown = rows;
+  var page = 0;
+  var filter = document.getElementById('filter');
+  var status = document.getElementById('status');
+  var info = document.getElementById('pageinfo');
+  function apply() {
+    var q = filter.value.toLowerCase();
+    var s = status.value;
+    shown = rows.filter(function (r) {
+      if (s && (' ' + r.getAttribute('data-tags') + ' ').indexOf(' ' + s + ' ') < 0) return false;
+      return !q || r.textContent.toLowerCase().indexOf(q) >= 0;
+    });
+    var pages = Math.max(1, Math.ceil(shown.length / PAGE_ROWS));
+    if (page >= pages) page = pages - 1;
+    var on = new Set(shown.slice(page * PAGE_ROWS, (page + 1) * PAGE_ROWS));
+    rows.forEach(function (r) { r.classList.toggle('hidden', !on.has(r)); });
+    info.textContent = shown.length + ' of ' + rows.length + ' rows, page ' + (page + 1) + ' of ' + pages;
+  }
+  function key(r, c, type) {
+    var td = r.cells[c];
+    if (type === 'num') {
+      var v = td.getAttribute('data-v');
+      return v === null ? -Infinity : parseFloat(v);
+    }
+    return td.textContent.toLowerCase();
+  }
+  document.querySelectorAll('#files th').forEach(function (th) {
+    var type = th.getAttribute('data-type');
+    if (type === 'none') return;
+    th.addEventListener('click', function () {
+      var c = parseInt(th.getAttribute('data-col'), 10);
+      var desc = th.classList.contains('asc');
+      document.querySelectorAll('#files th').forEach(function (o) { o.classList.remove('asc', 'desc'); });
+      th.classList.add(desc ? 'desc' : 'asc');
+      var keyed = rows.map(function (r, i) { return [key(r, c, type), i, r]; });
+      keyed.sort(function (a, b) {
+        var d = a[0] < b[0] ? -1 : a[0] > b[0] ? 1 : a[1] - b[1];
+        return desc ? -d : d;
+      });
+      rows = keyed.map(function (k) { return k[2]; });
+      rows.forEach(function (r) { body.appendChild(r); });
+      apply();
+    });
+  });
+  filter.addEventListener('input', function () { page = 0; apply(); });
+  status.addEventListener('change', function () { page = 0; apply(); });
+  document.getElementById('prev').addEventListener('click', function () { if (page > 0) { page--; apply(); } });
+  document.getElementById('next').addEventListener('click', function () { page++; apply(); });
+  apply();
+})();
+"#;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn every_file_has_a_row_and_text_is_escaped() {
+        let report = json!({
+            "command": "check",
+            "tool": {"version": "0.1"},
+            "summary": {"files": 2, "ok": 1, "failed": 1, "intersecting": 1, "embedded": 0},
+            "files": [
+                {"path": "a<b>.obj", "status": "ok", "findings": [
+                    {"code": "SELF_INTERSECTION", "severity": "error", "count": 3, "message": "3 pairs"}],
+                 "input": {"faces": 12, "signed_volume": 1.0, "solid_volume": 0.5,
+                           "self_intersections": {"pairs": 3}}},
+                {"path": "bad.off", "status": "failed", "findings": [],
+                 "error": {"kind": "parse", "message": "bad.off: line 3: a face", "line": 3}}
+            ]
+        });
+        let png = Thumbnail { label: "input", png: vec![1, 2, 3] };
+        let pics: Vec<&[Thumbnail]> = vec![std::slice::from_ref(&png), &[]];
+        let html = page(&report, &pics);
+        assert!(html.starts_with("<!DOCTYPE html>"));
+        assert_eq!(html.matches("<tr data-tags=").count(), 2);
+        assert!(html.contains("a&lt;b&gt;.obj") && !html.contains("a<b>.obj"));
+        assert!(html.contains("parse (line 3): bad.off: line 3: a face"));
+        assert!(html.contains("data:image/png;base64,AQID"));
+        assert!(html.contains("data-tags=\"ok intersecting findings\""));
+        assert!(
+            !html.contains("http://")
+                || html.matches("http://").count()
+                    == html.matches("xmlns=\"http://www.w3.org/2000/svg\"").count()
+        );
+        assert_eq!(page(&report, &pics), html, "deterministic");
+    }
+}
