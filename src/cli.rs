@@ -55,6 +55,75 @@ pub enum Command {
     Flow(FlowArgs),
     /// List the finding codes with their default severity and meaning.
     Codes(CodesArgs),
+    /// Merge reports (JSON reports or JSONL, such as the outputs of --shard jobs run
+    /// on many machines) and write their HTML page, JUnit, SARIF and merged JSON
+    /// report; prints the merged summary. Exit code 1 when --fail-on is triggered.
+    Render(RenderArgs),
+}
+
+/// `meshfix render`.
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// JSON reports or JSONL files written by meshfix check or flow.
+    #[arg(required = true, value_name = "REPORT")]
+    pub reports: Vec<PathBuf>,
+    /// Write the HTML page here (without thumbnails: reports do not hold them).
+    #[arg(long, value_name = "FILE")]
+    pub html: Option<PathBuf>,
+    /// Write JUnit XML here.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Write a SARIF 2.1.0 log here.
+    #[arg(long, value_name = "FILE")]
+    pub sarif: Option<PathBuf>,
+    /// Write the merged JSON report here.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// What sets exit code 1 (as for check) [default: error,intersecting].
+    #[arg(long, value_name = "LIST")]
+    pub fail_on: Option<String>,
+    /// No summary on standard error.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+impl RenderArgs {
+    /// Reads and merges the reports, writes the outputs; the merged report and the
+    /// exit code.
+    pub fn run(self) -> anyhow::Result<(meshfix::report::Report, u8)> {
+        use meshfix::report::export::{html, json, junit, sarif, ExportManager};
+        let fail_on = match &self.fail_on {
+            Some(list) => meshfix::FailOn::parse(list)?,
+            None => meshfix::FailOn::default(),
+        };
+        let report = meshfix::report::read::read_reports(&self.reports)?;
+        let outputs: Vec<&PathBuf> = [&self.html, &self.junit, &self.sarif, &self.report]
+            .into_iter()
+            .flatten()
+            .collect();
+        for (i, p) in outputs.iter().enumerate() {
+            meshfix::io::refuse_input(p, &self.reports)?;
+            if outputs[..i].contains(p) {
+                anyhow::bail!("{}: named by two outputs", p.display());
+            }
+        }
+        let mut manager = ExportManager::new();
+        if let Some(p) = &self.report {
+            manager.add(Box::new(json::JsonExporter::create(p, &report)?));
+        }
+        if let Some(p) = &self.html {
+            manager.add(Box::new(html::HtmlExporter::new(p)));
+        }
+        if let Some(p) = &self.junit {
+            manager.add(Box::new(junit::JunitExporter::new(p, fail_on.clone())));
+        }
+        if let Some(p) = &self.sarif {
+            manager.add(Box::new(sarif::SarifExporter::new(p)));
+        }
+        manager.finish(&report)?;
+        let code = u8::from(report.files.iter().any(|f| fail_on.triggered_by(f)));
+        Ok((report, code))
+    }
 }
 
 /// `meshfix codes`.
@@ -114,6 +183,9 @@ impl Command {
                 (common, CommandConfig::Flow(a.flow.into_config()?))
             }
             Command::Codes(_) => anyhow::bail!("meshfix codes takes no mesh inputs"),
+            Command::Render(_) => {
+                anyhow::bail!("meshfix render takes reports, not meshes")
+            }
         };
         common.into_config(command)
     }

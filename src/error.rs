@@ -144,8 +144,8 @@ pub enum Error {
         #[source]
         source: FormatError,
     },
-    /// The file's extension is not one of .obj .ply .stl .off.
-    #[error("{}: unsupported file extension (expected .obj, .ply, .stl or .off)", path.display())]
+    /// The file's extension is not one of .obj .ply .stl .off .gltf .glb .3mf.
+    #[error("{}: unsupported file extension (expected .obj, .ply, .stl, .off, .gltf, .glb or .3mf)", path.display())]
     UnsupportedFormat {
         /// The file.
         path: PathBuf,

@@ -31,6 +31,12 @@ fn run() -> anyhow::Result<u8> {
         std::io::stdout().write_all(c.render().as_bytes())?;
         return Ok(0);
     }
+    if let cli::Command::Render(r) = command {
+        let quiet = r.quiet;
+        let (report, code) = r.run()?;
+        cli::StderrProgress::new(quiet).summary(&report);
+        return Ok(code);
+    }
     let (config, quiet) = command.into_config()?;
     let progress = cli::StderrProgress::new(quiet);
     let outcome = meshfix::pipeline::run_batch(&config, &progress)?;

@@ -25,7 +25,8 @@ use crate::io::scene::SceneObject;
 use crate::io::{display_path, export::is_own_output};
 use crate::report::export::ExportManager;
 use crate::report::findings::findings_of;
-use crate::report::{ErrorReport, FileReport, Report, Status, Summary, Timings, Tool};
+use crate::report::summarize;
+use crate::report::{ErrorReport, FileReport, Report, Status, Timings, Tool};
 
 pub use crate::config::{Config, FailOn, ReportTarget};
 
@@ -364,26 +365,6 @@ pub fn assemble(
         summary,
         files,
     }
-}
-
-/// Totals; `intersecting` and `embedded` look at the output mesh where there is one,
-/// else the input ([`FileReport::result_stats`]).
-fn summarize(files: &[FileReport]) -> Summary {
-    let mut s = Summary { files: files.len(), ..Summary::default() };
-    for f in files {
-        match f.status {
-            Status::Ok => s.ok += 1,
-            Status::Failed => s.failed += 1,
-        }
-        if let Some(x) = f.result_stats().and_then(|i| i.self_intersections) {
-            if x.pairs > 0 {
-                s.intersecting += 1;
-            } else {
-                s.embedded += 1;
-            }
-        }
-    }
-    s
 }
 
 #[cfg(test)]

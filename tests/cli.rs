@@ -923,3 +923,141 @@ fn human_lines_on_request() {
         "{text}"
     );
 }
+
+/// The `data:image/png;base64,` pictures of a page, decoded.
+fn page_pictures(html: &str) -> Vec<Vec<u8>> {
+    fn decode(s: &str) -> Vec<u8> {
+        let val = |c: u8| match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => panic!("not base64: {c}"),
+        };
+        let mut out = Vec::new();
+        for chunk in s.as_bytes().chunks(4) {
+            let n = chunk.iter().filter(|&&c| c != b'=').count();
+            let mut acc = 0u32;
+            for (k, &c) in chunk.iter().enumerate() {
+                let v = if c == b'=' { 0 } else { val(c) };
+                acc |= u32::from(v) << (18 - 6 * k);
+            }
+            out.extend(&acc.to_be_bytes()[1..n]);
+        }
+        out
+    }
+    html.split("src=\"data:image/png;base64,")
+        .skip(1)
+        .map(|rest| decode(&rest[..rest.find('"').expect("closed")]))
+        .collect()
+}
+
+#[test]
+fn html_has_a_row_per_file_and_decodable_thumbnails_for_any_job_count() {
+    let dir = tempdir();
+    let page = |j: &str| {
+        let html = dir.path().join(format!("p{j}.html"));
+        let out = meshfix(&[
+            "check",
+            "fixtures/meshes",
+            "fixtures/bad",
+            "--no-timings",
+            "-j",
+            j,
+            "--html",
+            html.to_str().unwrap(),
+        ]);
+        (report(&out), std::fs::read_to_string(&html).expect("the page"))
+    };
+    let (r, html) = page("1");
+    expected_got!(
+        r.files.len(),
+        html.matches("<tr data-tags=").count(),
+        "one row per file"
+    );
+    for f in &r.files {
+        let shown =
+            f.path.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+        assert!(
+            html.contains(&format!("<span class=\"path\">{shown}</span>")),
+            "{}",
+            f.path
+        );
+    }
+    assert!(!html.contains("<script src") && !html.contains("<link"), "self-contained");
+    let pictures = page_pictures(&html);
+    let ok = r.files.iter().filter(|f| f.status == "ok").count();
+    expected_got!(ok, pictures.len(), "one thumbnail per mesh read");
+    for png in &pictures {
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let reader = decoder.read_info().expect("a PNG");
+        let info = reader.info();
+        expected_got!((160, 160), (info.width, info.height), "thumbnail size");
+    }
+    let (_, again) = page("2");
+    expected_got!(html, again, "the same page for -j 2");
+}
+
+#[test]
+fn render_merges_shards_into_the_whole_report() {
+    let dir = tempdir();
+    let shard = |k: &str| {
+        let p = dir.path().join(format!("s{k}.jsonl"));
+        let out = meshfix(&[
+            "check",
+            "fixtures",
+            "--no-timings",
+            "--jsonl",
+            "--shard",
+            &format!("{k}/3"),
+            "--report",
+            p.to_str().unwrap(),
+        ]);
+        assert!(code(&out) <= 1, "{}", String::from_utf8_lossy(&out.stderr));
+        p
+    };
+    let (a, b, c) = (shard("1"), shard("2"), shard("3"));
+    let whole = meshfix(&["check", "fixtures", "--no-timings"]);
+    let merged = dir.path().join("merged.json");
+    let html = dir.path().join("merged.html");
+    let junit = dir.path().join("merged.xml");
+    let out = meshfix(&[
+        "render",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        c.to_str().unwrap(),
+        "--report",
+        merged.to_str().unwrap(),
+        "--html",
+        html.to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
+        "-q",
+    ]);
+    expected_got!(code(&whole), code(&out), "the same exit code as the whole run");
+    let w: Value = serde_json::from_slice(&whole.stdout).unwrap();
+    let m = read_json(&merged);
+    expected_got!(w["files"], m["files"], "the same entries");
+    expected_got!(w["summary"], m["summary"], "the same summary");
+    let page = std::fs::read_to_string(&html).unwrap();
+    expected_got!(
+        w["files"].as_array().unwrap().len(),
+        page.matches("<tr data-tags=").count(),
+        "rows"
+    );
+    assert!(std::fs::read_to_string(&junit).unwrap().contains("<testsuites"));
+    // A report that is not one fails naming it; an output over an input is refused.
+    let bad = dir.path().join("bad.jsonl");
+    std::fs::write(
+        &bad,
+        "{\"path\": \"a.obj\", \"status\": \"ok\", \"findings\": []}\nnot json\n",
+    )
+    .unwrap();
+    let out = meshfix(&["render", bad.to_str().unwrap(), "-q"]);
+    expected_got!(2, code(&out), "exit code");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.jsonl") && err.contains("line 2"), "{err}");
+    let out = meshfix(&["render", a.to_str().unwrap(), "--report", a.to_str().unwrap()]);
+    expected_got!(2, code(&out), "refused: {}", String::from_utf8_lossy(&out.stderr));
+}

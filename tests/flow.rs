@@ -188,3 +188,36 @@ fn bad_flow_options_are_usage_errors() {
         assert!(err.contains("meshfix:") || err.contains("error"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_flow_page_shows_input_and_output_and_the_plots() {
+    let d = tempdir();
+    let html = d.path().join("flow.html");
+    let out = d.path().join("out");
+    let (r, exit) = flow(
+        &[
+            "--until-embedded",
+            "fixtures/meshes/dented_box_dirty.obj",
+            "--html",
+            html.to_str().unwrap(),
+        ],
+        &out,
+    );
+    expected_got!(0, exit, "exit code");
+    let page = std::fs::read_to_string(&html).expect("the page");
+    expected_got!(r.files.len(), page.matches("<tr data-tags=").count(), "rows");
+    assert!(
+        page.contains("alt=\"input of ") && page.contains("alt=\"output of "),
+        "both pictures"
+    );
+    // Input before output, side by side in the same cell.
+    let (i, o) =
+        (page.find("alt=\"input of ").unwrap(), page.find("alt=\"output of ").unwrap());
+    assert!(i < o);
+    assert!(page.contains("<summary>plots</summary>") && page.contains("<svg"), "plots");
+    assert!(
+        page.contains("after") && page.contains("embedded</text>"),
+        "stop reason marked"
+    );
+    assert!(page.contains("<th data-col=\"7\" data-type=\"num\">iterations</th>"));
+}

@@ -7,13 +7,13 @@
 //! singular. All three are removed here and counted.
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::FlowError;
 use crate::mesh::TriMesh;
 
 /// What [`clean`] removed (the report's `repairs`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Repairs {
     /// Faces with a repeated vertex index (after welding).
     pub repeated_index_faces: usize,

@@ -52,7 +52,7 @@ pub mod stiffness;
 #[cfg(test)]
 pub(crate) use crate::mesh::families;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 pub use clean::{clean, Cleaned, Repairs};
 pub use cmcf::cmcf;
@@ -321,7 +321,7 @@ pub struct HistoryEntry {
 }
 
 /// Seconds spent per phase (summed over steps and attempts).
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PhaseTimings {
     /// Cleaning, pattern and components.
     pub clean: f64,

@@ -81,7 +81,7 @@ fn starts_with_solid(bytes: &[u8]) -> bool {
     let word = &bytes[start..];
     word.len() >= 5
         && word[..5].eq_ignore_ascii_case(b"solid")
-        && word.get(5).map_or(true, |b| b.is_ascii_whitespace())
+        && word.get(5).is_none_or(|b| b.is_ascii_whitespace())
 }
 
 /// Reads `n` binary records; the caller checked that the file is exactly that long.

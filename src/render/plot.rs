@@ -105,7 +105,7 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
 
 /// A number in 4 significant digits.
 fn short(v: f64) -> String {
-    format!("{v:.4e}").replace("e0", "").replace("e", "e")
+    format!("{v:.4e}").replace("e0", "")
 }
 
 /// Text for an HTML or SVG text node or attribute.
@@ -138,7 +138,7 @@ mod tests {
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>"));
         assert!(svg.contains("area &lt;m²&gt;"));
         assert_eq!(svg.matches("fill=\"#e61e1e\"").count(), 2);
-        assert_eq!(svg.matches(',').count() >= 3, true);
+        assert!(svg.matches(",").count() >= 3);
         assert!(svg.contains("after 2 steps, embedded"));
         let empty = chart(&Series { name: "x", points: vec![] }, &[], "");
         assert!(empty.ends_with("</svg>"));

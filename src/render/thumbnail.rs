@@ -74,7 +74,7 @@ impl Camera {
                 }
             }
         }
-        if !(lo[0] <= hi[0]) {
+        if lo[0] > hi[0] || lo.iter().chain(&hi).any(|c| !c.is_finite()) {
             return None;
         }
         let from = normalize(VIEW_FROM);
@@ -139,7 +139,7 @@ pub fn thumbnail(
         let t = mesh.triangle(f as usize);
         let normal = cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]));
         let len = dot(&normal, &normal).sqrt();
-        if !(len > 0.0) || !len.is_finite() {
+        if len.is_nan() || len <= 0.0 || !len.is_finite() {
             continue;
         }
         let facing = -dot(&normal, &cam.towards) / len;
@@ -191,7 +191,7 @@ fn raster(
 ) {
     let [a, b, c] = face.map(|v| screen[v as usize]);
     let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-    if !(area != 0.0) || !area.is_finite() {
+    if area == 0.0 || !area.is_finite() {
         return;
     }
     let lo_x = a[0].min(b[0]).min(c[0]).floor().max(0.0);

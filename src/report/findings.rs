@@ -293,7 +293,7 @@ impl Code {
 }
 
 /// One finding of a file.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Finding {
     /// Its stable code.
     pub code: Code,
@@ -397,7 +397,7 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
         && s.signed_volume.is_some_and(|v| v < 0.0)
         // A self-intersecting mesh's signed volume mixes regions: only call it
         // inverted when nothing of it lies outside (solid volume 0).
-        && s.solid_volume.map_or(true, |v| v == 0.0);
+        && s.solid_volume.is_none_or(|v| v == 0.0);
     push(
         Code::Inverted,
         usize::from(inverted),

@@ -3,20 +3,21 @@
 //! Built from the library's [`crate::flow::FlowOutcome`]; every float goes through
 //! [`finite`], so a report never holds NaN.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 use super::finite;
 use crate::flow::{FlowOutcome, FlowParams, PhaseTimings, Repairs};
 
 /// The flow of one file.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FlowStats {
     /// `"cmcf"` or `"mcf"`.
-    pub method: &'static str,
+    pub method: Cow<'static, str>,
     /// The stiffness that produced the output (`"auto"` resolved to the variant used).
-    pub laplacian: &'static str,
+    pub laplacian: Cow<'static, str>,
     /// The lumped mass.
-    pub mass: &'static str,
+    pub mass: Cow<'static, str>,
     /// The time step `h` of the attempt that produced the output, unit-area units.
     pub time_step: Option<f64>,
     /// Steps taken by the attempt that produced the output.
@@ -26,7 +27,7 @@ pub struct FlowStats {
     /// What cleaning removed before the flow.
     pub repairs: Repairs,
     /// Why the flow stopped (see the README's list).
-    pub stop_reason: &'static str,
+    pub stop_reason: Cow<'static, str>,
     /// Whether the flowed positions are free of self-intersections (before the
     /// format's rounding: the `output` statistics say what was written); `null` when
     /// not tested (without `--until-embedded`).
@@ -45,20 +46,20 @@ pub struct FlowStats {
 }
 
 /// One run of the flow with one stiffness.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Attempt {
     /// The stiffness.
-    pub laplacian: &'static str,
+    pub laplacian: Cow<'static, str>,
     /// Its time step (`auto`'s last attempt takes a longer one).
     pub time_step: Option<f64>,
     /// Steps taken.
     pub iterations: u32,
     /// Why it stopped.
-    pub stop_reason: &'static str,
+    pub stop_reason: Cow<'static, str>,
 }
 
 /// The state after `iteration` steps.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HistoryEntry {
     /// Steps taken.
     pub iteration: u32,
@@ -77,23 +78,23 @@ impl FlowStats {
     /// `--no-timings`.
     pub fn new(params: &FlowParams, outcome: &FlowOutcome, timings: bool) -> FlowStats {
         FlowStats {
-            method: params.method.as_str(),
-            laplacian: outcome.laplacian.as_str(),
-            mass: params.mass.as_str(),
+            method: Cow::Borrowed(params.method.as_str()),
+            laplacian: Cow::Borrowed(outcome.laplacian.as_str()),
+            mass: Cow::Borrowed(params.mass.as_str()),
             time_step: finite(outcome.time_step),
             iterations: outcome.iterations,
             flow_time: finite(outcome.flow_time),
             repairs: outcome.repairs,
-            stop_reason: outcome.stop_reason.as_str(),
+            stop_reason: Cow::Borrowed(outcome.stop_reason.as_str()),
             embedded: outcome.embedded,
             attempts: outcome
                 .attempts
                 .iter()
                 .map(|a| Attempt {
-                    laplacian: a.laplacian.as_str(),
+                    laplacian: Cow::Borrowed(a.laplacian.as_str()),
                     time_step: finite(a.time_step),
                     iterations: a.iterations,
-                    stop_reason: a.stop_reason.as_str(),
+                    stop_reason: Cow::Borrowed(a.stop_reason.as_str()),
                 })
                 .collect(),
             final_delta: finite(outcome.final_delta),

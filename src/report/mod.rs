@@ -10,11 +10,13 @@ pub mod export;
 pub mod findings;
 pub mod flow;
 mod mesh_stats;
+pub mod read;
 
 use crate::render::Thumbnail;
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, ErrorKind};
 pub use findings::{Code, Finding, Severity};
@@ -29,7 +31,7 @@ pub fn finite(x: f64) -> Option<f64> {
 }
 
 /// The whole report of one run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Report {
     /// Always [`SCHEMA_VERSION`].
     pub schema_version: u32,
@@ -46,22 +48,22 @@ pub struct Report {
 }
 
 /// The program's name and version.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Tool {
     /// `"meshfix"`.
-    pub name: &'static str,
+    pub name: Cow<'static, str>,
     /// The crate version.
-    pub version: &'static str,
+    pub version: Cow<'static, str>,
 }
 
 impl Default for Tool {
     fn default() -> Self {
-        Tool { name: "meshfix", version: env!("CARGO_PKG_VERSION") }
+        Tool { name: "meshfix".into(), version: env!("CARGO_PKG_VERSION").into() }
     }
 }
 
 /// Totals of a run.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Summary {
     /// Files processed.
     pub files: usize,
@@ -82,7 +84,7 @@ pub struct Summary {
 }
 
 /// `"ok"` or `"failed"`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
     /// The file was processed.
@@ -92,7 +94,7 @@ pub enum Status {
 }
 
 /// The report of one input file.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct FileReport {
     /// The path as found (relative paths stay relative), with `/` separators; for an
     /// object of a scene file, `FILE#OBJECT`.
@@ -118,7 +120,7 @@ pub struct FileReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub output: Option<OutputStats>,
     /// Files written besides the report (`--export-intersections`).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub exports: Vec<String>,
     /// Why an export (`--export-intersections`) could not be written. The file keeps
     /// `status: "ok"` and its statistics; under `--fail-on error` this counts as an
@@ -132,7 +134,7 @@ pub struct FileReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timings_s: Option<Timings>,
     /// Pictures for `--html` (not in the JSON report).
-    #[serde(skip)]
+    #[serde(skip, default)]
     pub thumbnails: Vec<Thumbnail>,
 }
 
@@ -161,7 +163,7 @@ impl FileReport {
 }
 
 /// DESIGN.md `OutputStats`: a mesh meshfix wrote, re-checked exactly as written.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OutputStats {
     /// The path written, with `/` separators.
     pub path: String,
@@ -173,7 +175,7 @@ pub struct OutputStats {
 }
 
 /// A failed file's error.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ErrorReport {
     /// The kind of failure.
     pub kind: ErrorKind,
@@ -199,7 +201,7 @@ impl From<&Error> for ErrorReport {
 }
 
 /// Seconds per phase of one file; a phase that did not run is left out.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Timings {
     /// Reading and parsing.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -222,7 +224,7 @@ pub struct Timings {
 }
 
 /// Axis-aligned bounding box of the welded, referenced vertices.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Bbox {
     /// Smallest x, y, z.
     pub min: [f64; 3],
@@ -231,7 +233,7 @@ pub struct Bbox {
 }
 
 /// Self-intersections found by the exact test.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SelfIntersections {
     /// Unordered pairs of intersecting faces.
     pub pairs: usize,
@@ -243,7 +245,7 @@ pub struct SelfIntersections {
 
 /// DESIGN.md `MeshStats`: everything is computed on the exactly welded mesh whose
 /// vertices are those some face uses.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MeshStats {
     /// Welded vertices that some face uses.
     pub vertices: usize,
@@ -298,4 +300,24 @@ pub struct MeshStats {
     /// Why `solid_volume` is `null` (left out when it is not).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solid_volume_note: Option<String>,
+}
+
+/// Totals; `intersecting` and `embedded` look at the output mesh where there is one,
+/// else the input ([`FileReport::result_stats`]).
+pub fn summarize(files: &[FileReport]) -> Summary {
+    let mut s = Summary { files: files.len(), ..Summary::default() };
+    for f in files {
+        match f.status {
+            Status::Ok => s.ok += 1,
+            Status::Failed => s.failed += 1,
+        }
+        if let Some(x) = f.result_stats().and_then(|i| i.self_intersections) {
+            if x.pairs > 0 {
+                s.intersecting += 1;
+            } else {
+                s.embedded += 1;
+            }
+        }
+    }
+    s
 }

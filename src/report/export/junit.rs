@@ -66,7 +66,7 @@ pub fn render(report: &Report, fail_on: &FailOn) -> String {
         "    <properties>\n      <property name=\"fail_on\" value=\"{}\"/>\n      \
          <property name=\"version\" value=\"{}\"/>\n    </properties>",
         escape(&fail_on.names().join(",")),
-        escape(report.tool.version)
+        escape(&report.tool.version)
     );
     let classname = format!("meshfix.{}", report.command);
     for f in &report.files {
