@@ -166,7 +166,7 @@ fn catch_internal<T>(path: &Path, work: impl FnOnce() -> Result<T>) -> Result<T>
 /// object of a scene file. Never panics: a panic inside becomes a `failed` entry of
 /// kind `internal`.
 pub fn process_file(file: &InputFile, config: &Config) -> Vec<FileReport> {
-    process_input(step_for(config).as_ref(), file, config, &NoProgress)
+    process_input(step_for(config).as_ref(), file, 0, config, &NoProgress)
 }
 
 /// One file's reports: a mesh file's one, or a scene file's one per object (each
@@ -175,11 +175,12 @@ pub fn process_file(file: &InputFile, config: &Config) -> Vec<FileReport> {
 fn process_input(
     step: &dyn Step,
     file: &InputFile,
+    index: usize,
     config: &Config,
     progress: &dyn Progress,
 ) -> Vec<FileReport> {
     let Some(format) = crate::io::SceneFormat::from_path(&file.path) else {
-        return vec![run_step(step, file, None, None, config, progress)];
+        return vec![run_step(step, file, index, None, None, config, progress)];
     };
     let start = Instant::now();
     let objects =
@@ -188,7 +189,7 @@ fn process_input(
     match objects {
         Ok(objects) => objects
             .par_iter()
-            .map(|o| run_step(step, file, Some(o), Some(load), config, progress))
+            .map(|o| run_step(step, file, index, Some(o), Some(load), config, progress))
             .collect(),
         Err(e) => {
             let mut r = empty_report(file, None, config);
@@ -231,11 +232,12 @@ fn empty_report(
     }
 }
 
-/// Processes one file (or one `object` of a scene file, read in `load` seconds) with
-/// `step`: the per-file deadline, timings, the caught panic.
+/// Processes one file (the `index`-th of the sorted list; or one `object` of a scene
+/// file, read in `load` seconds) with `step`: the per-file deadline, timings, the caught panic.
 fn run_step(
     step: &dyn Step,
     file: &InputFile,
+    index: usize,
     object: Option<&SceneObject>,
     load: Option<f64>,
     config: &Config,
@@ -249,6 +251,7 @@ fn run_step(
         timeout_s: config.timeout_s,
         progress,
         object,
+        thumbnail: config.html.is_some() && index < crate::render::MAX_THUMBNAIL_FILES,
     };
     let result = catch_internal(&file.path, || step.process(&ctx, &mut timings));
     let mut report = empty_report(file, object, config);
@@ -319,11 +322,12 @@ fn run_files(
     let reports: Vec<FileReport> = pool.install(|| {
         files
             .par_iter()
-            .flat_map_iter(|f| {
+            .enumerate()
+            .flat_map_iter(|(index, f)| {
                 if stop.load(Ordering::Relaxed) {
                     return Vec::new();
                 }
-                let reports = process_input(step.as_ref(), f, config, progress);
+                let reports = process_input(step.as_ref(), f, index, config, progress);
                 for r in &reports {
                     if let Ok(mut guard) = sink.lock() {
                         let (exporters, done) = &mut *guard;

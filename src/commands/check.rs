@@ -18,8 +18,6 @@ pub struct Check {
     pub config: CheckConfig,
     /// The inputs as given: exports never overwrite them.
     pub inputs: Vec<PathBuf>,
-    /// Whether to render the input's thumbnail (`--html`).
-    pub thumbnails: bool,
 }
 
 impl Step for Check {
@@ -65,8 +63,10 @@ impl Step for Check {
                 timings.write = Some(t.elapsed().as_secs_f64());
             }
         }
-        if self.thumbnails {
+        if ctx.thumbnail {
+            let t = Instant::now();
             outcome.thumbnails.push(d.thumbnail("input"));
+            timings.thumbnails = Some(t.elapsed().as_secs_f64());
         }
         outcome.input = Some(d.stats);
         Ok(outcome)

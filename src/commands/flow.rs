@@ -27,8 +27,6 @@ pub struct Flow {
     pub inputs: Vec<PathBuf>,
     /// Whether the report keeps timings (`--no-timings` drops them).
     pub timings: bool,
-    /// Whether to render the input's and the output's thumbnails (`--html`).
-    pub thumbnails: bool,
 }
 
 impl Step for Flow {
@@ -40,8 +38,11 @@ impl Step for Flow {
         let file = ctx.file;
         let input = diagnose(ctx, timings, true)?;
         let mut thumbnails = Vec::new();
-        if self.thumbnails {
+        let mut thumbnail_s = 0.0;
+        if ctx.thumbnail {
+            let t = Instant::now();
             thumbnails.push(input.thumbnail("input"));
+            thumbnail_s += t.elapsed().as_secs_f64();
         }
         let format = match self.config.format {
             // A scene object is written as binary PLY (double coordinates: lossless).
@@ -95,11 +96,14 @@ impl Step for Flow {
         drop(flowed);
         // Re-checked as written: read back from disk, welded, diagnosed.
         let written = diagnose_file(ctx, &out_path)?;
-        if self.thumbnails {
+        timings.write = Some(t.elapsed().as_secs_f64());
+        if ctx.thumbnail {
+            let t = Instant::now();
             thumbnails.push(written.thumbnail("output"));
+            thumbnail_s += t.elapsed().as_secs_f64();
+            timings.thumbnails = Some(thumbnail_s);
         }
         let written = written.stats;
-        timings.write = Some(t.elapsed().as_secs_f64());
 
         let steps = observer.steps.take();
         Ok(FileOutcome {

@@ -34,6 +34,9 @@ pub struct FileContext<'a> {
     /// The object of a scene file this context is about, read already (`None`: the
     /// file is one mesh, read by the step).
     pub object: Option<&'a SceneObject>,
+    /// Whether to render thumbnails (`--html`, and the file among the first
+    /// [`crate::render::MAX_THUMBNAIL_FILES`] of the sorted list).
+    pub thumbnail: bool,
 }
 
 impl FileContext<'_> {
@@ -106,16 +109,13 @@ pub trait Step: Sync {
 /// The step of `config`'s command.
 pub fn step_for(config: &Config) -> Box<dyn Step> {
     match &config.command {
-        CommandConfig::Check(c) => Box::new(check::Check {
-            config: c.clone(),
-            inputs: config.inputs.clone(),
-            thumbnails: config.html.is_some(),
-        }),
+        CommandConfig::Check(c) => {
+            Box::new(check::Check { config: c.clone(), inputs: config.inputs.clone() })
+        }
         CommandConfig::Flow(c) => Box::new(flow::Flow {
             config: c.clone(),
             inputs: config.inputs.clone(),
             timings: !config.no_timings,
-            thumbnails: config.html.is_some(),
         }),
     }
 }

@@ -10,6 +10,13 @@ pub use thumbnail::{thumbnail, Image};
 /// stays a few megabytes, large enough to see where a mesh is red.
 pub const THUMBNAIL_SIZE: u32 = 160;
 
+/// Thumbnails are rendered for the first this many files of a batch (in the sorted
+/// order of the report; a scene's objects count as its file): rendering and encoding
+/// costs ≈0.25 ms for the smallest mesh, which on 20 000 tiny files would be ten times
+/// the check itself, and the page embeds at most
+/// [`crate::report::export::html::MAX_PICTURES`] pictures anyway.
+pub const MAX_THUMBNAIL_FILES: usize = 2000;
+
 /// A rendered picture of one mesh of a file, for the HTML report.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Thumbnail {
@@ -25,6 +32,8 @@ pub fn encode_png(image: &Image) -> Vec<u8> {
     let mut encoder = png::Encoder::new(&mut out, image.size, image.size);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
+    // Balanced, not Fast: Fast made a page of 4000 pictures 47 % larger (19.6 against
+    // 13.3 MB) for 1.2 s less over 20 000 files.
     encoder.set_compression(png::Compression::Balanced);
     // Writing into a Vec cannot fail, and the size matches the data by construction.
     let written = encoder

@@ -131,19 +131,17 @@ pub fn thumbnail(
             }
         });
     }
-    for i in 0..n * n {
-        let f = owner[i];
-        if f == u32::MAX {
-            continue;
-        }
-        let t = mesh.triangle(f as usize);
+    // Shade per face, once per run of pixels with the same face (runs are long: a
+    // face covers neighbouring pixels).
+    let shade = |f: usize| -> Option<[u8; 3]> {
+        let t = mesh.triangle(f);
         let normal = cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]));
         let len = dot(&normal, &normal).sqrt();
         if len.is_nan() || len <= 0.0 || !len.is_finite() {
-            continue;
+            return None;
         }
         let facing = -dot(&normal, &cam.towards) / len;
-        let base = if red(f as usize) {
+        let base = if red(f) {
             RED
         } else if facing >= 0.0 {
             FRONT
@@ -152,8 +150,19 @@ pub fn thumbnail(
         };
         // Ambient 0.35, diffuse 0.65 under a headlight.
         let light = 0.35 + 0.65 * facing.abs() as f32;
-        for k in 0..3 {
-            rgb[3 * i + k] = (base[k] * light).round().clamp(0.0, 255.0) as u8;
+        Some(base.map(|c| (c * light + 0.5).clamp(0.0, 255.0) as u8))
+    };
+    let mut last = (u32::MAX, None);
+    for i in 0..n * n {
+        let f = owner[i];
+        if f == u32::MAX {
+            continue;
+        }
+        if last.0 != f {
+            last = (f, shade(f as usize));
+        }
+        if let Some(c) = last.1 {
+            rgb[3 * i..3 * i + 3].copy_from_slice(&c);
         }
     }
     // The x-ray overlay: hidden parts of intersecting faces, tinted once per pixel.
@@ -168,7 +177,7 @@ pub fn thumbnail(
                     tinted[i] = true;
                     for k in 0..3 {
                         let c = f32::from(rgb[3 * i + k]);
-                        rgb[3 * i + k] = (c + XRAY * (RED[k] - c)).round() as u8;
+                        rgb[3 * i + k] = (c + XRAY * (RED[k] - c) + 0.5) as u8;
                     }
                 }
             });

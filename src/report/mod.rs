@@ -221,6 +221,9 @@ pub struct Timings {
     /// Writing outputs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub write: Option<f64>,
+    /// Rendering and encoding the thumbnails (`--html` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thumbnails: Option<f64>,
 }
 
 /// Axis-aligned bounding box of the welded, referenced vertices.

@@ -1,6 +1,7 @@
 //! The HTML page of a batch (`--html FILE`, `meshfix render`): one self-contained file
 //! (no network access: no external script, style, font or image; pictures are `data:`
-//! URIs) that a reviewer opens from a CI artifact store.
+//! URIs, and a Content-Security-Policy forbids the browser any other request) that a
+//! reviewer opens from a CI artifact store.
 //!
 //! The page: the summary (files, ok, failed, intersecting, embedded; the volumes where
 //! signed and solid differ), then one row per FileReport with status, findings,
@@ -64,11 +65,17 @@ fn num(v: &Value) -> Option<f64> {
     v.as_f64()
 }
 
+/// A count as an integer; any other value in 7 significant digits (scientific
+/// outside `[1e-3, 1e7)`).
 fn fmt_num(v: Option<f64>) -> String {
     match v {
         None => "—".into(),
         Some(x) if x == x.trunc() && x.abs() < 1e15 => format!("{x:.0}"),
-        Some(x) => format!("{x:.6}"),
+        Some(x) if (1e-3..1e7).contains(&x.abs()) => {
+            let digits = (6 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+            format!("{x:.digits$}")
+        }
+        Some(x) => format!("{x:.6e}"),
     }
 }
 
@@ -97,6 +104,8 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
         h,
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; \
+         img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'\">\n\
          <title>meshfix {command}: {} files</title>\n<style>{STYLE}</style>\n</head>\n<body>\n\
          <h1>meshfix {command}</h1>\n<p class=\"tool\">meshfix {}</p>\n",
         files.len(),
@@ -183,7 +192,17 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
     h.push_str("</tr></thead>\n<tbody>\n");
     let mut budget = MAX_PICTURES;
     for (i, f) in files.iter().enumerate() {
-        row(&mut h, f, pictures.get(i).copied().unwrap_or(&[]), flow, &mut budget);
+        // Rows past the first page start hidden, so the browser lays out one page
+        // before the script runs.
+        let hidden = i >= PAGE_ROWS;
+        row(
+            &mut h,
+            f,
+            pictures.get(i).copied().unwrap_or(&[]),
+            flow,
+            hidden,
+            &mut budget,
+        );
     }
     h.push_str("</tbody></table></section>\n");
     let _ = write!(
@@ -198,6 +217,7 @@ fn row(
     f: &Value,
     pictures: &[Thumbnail],
     flow: bool,
+    hidden: bool,
     budget: &mut usize,
 ) {
     let path = f["path"].as_str().unwrap_or("");
@@ -216,7 +236,8 @@ fn row(
     if serious {
         tags.push("findings");
     }
-    let _ = write!(h, "<tr data-tags=\"{}\">", tags.join(" "));
+    let class = if hidden { " class=\"hidden\"" } else { "" };
+    let _ = write!(h, "<tr data-tags=\"{}\"{class}>", tags.join(" "));
     cell(h, None, &format!("<span class=\"path\">{}</span>", escape(path)), "");
     cell(h, None, &format!("<span class=\"st {status}\">{status}</span>"), "");
     let mut fl = String::new();
@@ -346,13 +367,14 @@ th{position:sticky;top:0;background:#f4f4f4;cursor:pointer;text-align:left;paddi
 th[data-type=none]{cursor:default}th.asc::after{content:' ▲'}th.desc::after{content:' ▼'}\
 td{padding:.3em .5em;border-bottom:1px solid #eee;vertical-align:top}\
 td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}td.bad{color:#c00;font-weight:600}\
-.path{font-family:ui-monospace,monospace;word-break:break-all}\
+.path{font-family:ui-monospace,monospace;word-break:break-all;display:inline-block;min-width:14em;max-width:28em}\
+td.pics{white-space:nowrap}\
 .st{padding:0 .4em;border-radius:3px}.st.ok{background:#e6f4ea}.st.failed{background:#fde8e8;color:#a00}\
 .f{display:inline-block;font:11px ui-monospace,monospace;border-radius:3px;padding:0 .3em;margin:1px}\
 .f.error{background:#fde8e8;color:#a00}.f.warning{background:#fff4d6;color:#8a5a00}.f.info{background:#eef;color:#446}\
 .err{color:#a00;font-family:ui-monospace,monospace;font-size:12px;margin-top:.3em}\
 figure{display:inline-block;margin:0 .3em 0 0;text-align:center}figcaption{font-size:11px;color:#666}\
-img{border:1px solid #ddd;image-rendering:auto}.plots svg{display:block;margin:.3em 0}\
+img{border:1px solid #ddd;width:120px;height:120px}.plots svg{display:block;margin:.3em 0}\
 tr.hidden{display:none}";
 
 const SCRIPT: &str = r#"(function () {
@@ -373,7 +395,10 @@ const SCRIPT: &str = r#"(function () {
     var pages = Math.max(1, Math.ceil(shown.length / PAGE_ROWS));
     if (page >= pages) page = pages - 1;
     var on = new Set(shown.slice(page * PAGE_ROWS, (page + 1) * PAGE_ROWS));
-    rows.forEach(function (r) { r.classList.toggle('hidden', !on.has(r)); });
+    rows.forEach(function (r) {
+      var hide = !on.has(r);
+      if (r.classList.contains('hidden') !== hide) r.classList.toggle('hidden', hide);
+    });
     info.textContent = shown.length + ' of ' + rows.length + ' rows, page ' + (page + 1) + ' of ' + pages;
   }
   function key(r, c, type) {
