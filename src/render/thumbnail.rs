@@ -13,8 +13,10 @@
 //! and a warmer grey for back faces (an inside seen through a hole). Faces in an
 //! intersecting pair are red; where such a face lies behind the visible surface, its
 //! pixels are tinted red anyway (an x-ray overlay at [`XRAY`] opacity), so that
-//! intersections inside the mesh show at a glance. Boundary edges are drawn on top in
-//! orange. Zero-area faces have no normal and are left out.
+//! intersections inside the mesh show at a glance; one smaller on screen than a red
+//! dot of [`MARK`] pixels' radius also gets that dot at its centroid, on top, so
+//! that an intersection smaller than a pixel shows too. Boundary edges are drawn on top in orange. Zero-area faces
+//! have no normal and are left out.
 //!
 //! Deterministic: the faces are drawn in order, a pixel keeps the first face at the
 //! nearest depth (strict test), and nothing depends on threads.
@@ -183,6 +185,23 @@ pub fn thumbnail(
             });
         }
     }
+    // A small intersection covers a pixel or none: an intersecting face smaller on
+    // screen than the dot also gets a red dot of MARK pixels' radius at its centroid,
+    // on top, so that no intersection is too small to see.
+    for (f, face) in mesh.faces.iter().enumerate() {
+        if !red(f) {
+            continue;
+        }
+        let [a, b, c] = face.map(|v| screen[v as usize]);
+        let area =
+            0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
+        let side = (2 * MARK + 1) as f64;
+        if area < side * side {
+            // Only where the face itself is smaller than the dot: larger ones show.
+            let centre = [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0];
+            dot_at(&mut rgb, n, centre);
+        }
+    }
     for e in boundary {
         let (a, b) = (screen[e[0] as usize], screen[e[1] as usize]);
         line(&mut rgb, n, [a[0], a[1]], [b[0], b[1]]);
@@ -226,6 +245,26 @@ fn raster(
                 continue;
             }
             pixel(y * n + x, wa * a[2] + wb * b[2] + wc * c[2]);
+        }
+    }
+}
+
+/// The radius in pixels of the red dot on each intersecting face.
+pub const MARK: i64 = 2;
+
+/// A red square of side `2·MARK + 1` centred on `c` (screen coordinates), clipped.
+fn dot_at(rgb: &mut [u8], n: usize, c: [f64; 2]) {
+    if !(c[0].is_finite() && c[1].is_finite()) {
+        return;
+    }
+    let (x0, y0) = (c[0].floor() as i64, c[1].floor() as i64);
+    let red = RED.map(|v| v as u8);
+    for y in y0 - MARK..=y0 + MARK {
+        for x in x0 - MARK..=x0 + MARK {
+            if x >= 0 && y >= 0 && (x as usize) < n && (y as usize) < n {
+                let i = y as usize * n + x as usize;
+                rgb[3 * i..3 * i + 3].copy_from_slice(&red);
+            }
         }
     }
 }
@@ -301,6 +340,19 @@ mod tests {
         let empty = TriMesh { positions: vec![], faces: vec![] };
         let blank = thumbnail(&empty, &[], &[], 8);
         assert!(blank.rgb.chunks(3).all(|p| p == BACKGROUND));
+    }
+
+    #[test]
+    fn one_tiny_intersecting_face_still_shows_red() {
+        let m = families::icosphere(5);
+        let mut one = vec![false; m.faces.len()];
+        one[7] = true;
+        let red = RED.map(|v| v as u8);
+        let img = thumbnail(&m, &one, &[], 160);
+        let count = img.rgb.chunks(3).filter(|p| *p == red).count();
+        assert!(count >= 9, "{count} red pixels");
+        let plain = thumbnail(&m, &[], &[], 160);
+        assert_eq!(plain.rgb.chunks(3).filter(|p| *p == red).count(), 0);
     }
 
     #[test]

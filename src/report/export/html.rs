@@ -427,8 +427,23 @@ const SCRIPT: &str = r#"(function () {
       apply();
     });
   });
-  filter.addEventListener('input', function () { page = 0; apply(); });
-  status.addEventListener('change', function () { page = 0; apply(); });
+  // The filter lives in the address too (`page.html#status=intersecting&q=cow`), so a
+  // filtered view can be linked.
+  function save() {
+    var parts = [];
+    if (status.value) parts.push('status=' + encodeURIComponent(status.value));
+    if (filter.value) parts.push('q=' + encodeURIComponent(filter.value));
+    history.replaceState(null, '', parts.length ? '#' + parts.join('&') : location.pathname);
+  }
+  location.hash.replace(/^#/, '').split('&').forEach(function (kv) {
+    var i = kv.indexOf('=');
+    if (i < 0) return;
+    var k = kv.slice(0, i), v = decodeURIComponent(kv.slice(i + 1));
+    if (k === 'status') status.value = v;
+    if (k === 'q') filter.value = v;
+  });
+  filter.addEventListener('input', function () { page = 0; save(); apply(); });
+  status.addEventListener('change', function () { page = 0; save(); apply(); });
   document.getElementById('prev').addEventListener('click', function () { if (page > 0) { page--; apply(); } });
   document.getElementById('next').addEventListener('click', function () { page++; apply(); });
   apply();
