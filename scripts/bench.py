@@ -122,6 +122,54 @@ def bench_scenes(runs, name):
                 med(tms[fmt]) / med(loads[fmt])))
 
 
+def bench_html(runs):
+    """The HTML page's costs (#11): the thumbnail of loop1 beside the rest of its check,
+    and a batch of 20 000 tiny files with and without --html, and the page opened by
+    headless chromium (when installed)."""
+    import shutil
+    print('\n### HTML page and thumbnails (medians of %d runs)\n' % runs)
+    loop1 = os.path.join(MESHES, 'derived_igea_loop1.ply')
+    thumb, rest = [], []
+    with tempfile.TemporaryDirectory() as d:
+        page = os.path.join(d, 'p.html')
+        for _ in range(runs):
+            report = os.path.join(d, 'r.json')
+            subprocess.run([MESHFIX, 'check', loop1, '-q', '--report', report, '--html', page], check=True)
+            ts = json.load(open(report))['files'][0]['timings_s']
+            thumb.append(ts['thumbnails'])
+            rest.append(sum(v for k, v in ts.items() if k != 'thumbnails'))
+        print('| loop1 (1.07 M faces) | thumbnail s | rest of check s |\n|---|---|---|')
+        print('| | %.3f (%s) | %.3f |' % (med(thumb), spread(thumb), med(rest)))
+        tree = os.path.join(d, 'many')
+        for i in range(20000):
+            sub = os.path.join(tree, 'd%02d' % (i // 1000))
+            os.makedirs(sub, exist_ok=True)
+            k = 0.5 + (i % 7) * 0.1
+            with open(os.path.join(sub, 't%05d.obj' % i), 'w') as f:
+                f.write('v 0 0 0\nv %g 0 0\nv 0 %g 0\nv 0 0 %g\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n' % (k, k, k))
+        plain, html, browser = [], [], []
+        chromium = shutil.which('chromium')
+        for _ in range(runs):
+            t = time.perf_counter()
+            subprocess.run([MESHFIX, 'check', tree, '-q', '--report', os.path.join(d, 'm.json')])
+            plain.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            subprocess.run([MESHFIX, 'check', tree, '-q', '--report', os.path.join(d, 'm.json'), '--html', page])
+            html.append(time.perf_counter() - t)
+            if chromium:
+                profile = os.path.join(d, 'profile')
+                shutil.rmtree(profile, ignore_errors=True)
+                t = time.perf_counter()
+                subprocess.run([chromium, '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
+                                '--no-first-run', '--disable-background-networking', '--disable-component-update',
+                                '--disable-sync', '--user-data-dir=' + profile, '--dump-dom', 'file://' + page],
+                               capture_output=True, timeout=300)
+                browser.append(time.perf_counter() - t)
+        print('\n| 20 000 tiny files | check s | check --html s | page MB | chromium --dump-dom s |\n|---|---|---|---|---|')
+        print('| | %.2f | %.2f | %.1f | %s |' % (med(plain), med(html), os.path.getsize(page) / 1e6,
+                                           '%.2f' % med(browser) if browser else '—'))
+
+
 def peer_times(path, peers):
     r = run_json([sys.executable, os.path.join(PEERS, 'selfintersect_peers.py'), path, '--peers', ','.join(peers)])
     return {p: v for p, v in r['peers'].items()}
@@ -216,7 +264,7 @@ def bench_volume(runs, names):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--runs', type=int, default=5)
-    ap.add_argument('--only', choices=['load', 'scenes', 'intersect', 'flow', 'volume'])
+    ap.add_argument('--only', choices=['load', 'scenes', 'html', 'intersect', 'flow', 'volume'])
     ap.add_argument('--quick', action='store_true', help='fewer meshes')
     a = ap.parse_args()
     print('meshfix benchmarks, %s, %d cores; runs=%d' % (time.strftime('%Y-%m-%d'), os.cpu_count(), a.runs))
@@ -224,6 +272,8 @@ def main():
         bench_load(a.runs, ['derived_igea_loop1.ply', 'c3d_nefertiti.obj'])
     if a.only in (None, 'scenes'):
         bench_scenes(a.runs, 'derived_igea_loop1.ply')
+    if a.only in (None, 'html'):
+        bench_html(a.runs)
     if a.only in (None, 'flow'):
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         import bench_flow
