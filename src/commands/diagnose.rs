@@ -34,7 +34,7 @@ pub struct Diagnosis {
 }
 
 impl Diagnosis {
-    /// The mesh's picture ([`crate::render::thumbnail`]): intersecting faces red,
+    /// The mesh's picture ([`crate::render::thumbnail()`]): intersecting faces red,
     /// boundary edges drawn.
     pub fn thumbnail(&self, label: &'static str) -> Thumbnail {
         let intersecting = self.counts.as_ref().map_or(&[][..], |c| &c.intersecting[..]);

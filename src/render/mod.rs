@@ -1,5 +1,5 @@
 //! Pictures for the HTML report (`--html`): mesh thumbnails rendered on the CPU
-//! ([`thumbnail`]), encoded as PNG, and the flow's plots as inline SVG ([`plot`]).
+//! ([`thumbnail()`]), encoded as PNG, and the flow's plots as inline SVG ([`plot`]).
 
 pub mod plot;
 pub mod thumbnail;
