@@ -212,24 +212,13 @@ fn empty_report(
     config: &Config,
 ) -> FileReport {
     let path = display_path(&file.path);
-    FileReport {
-        path: match object {
-            Some(o) => format!("{path}#{}", o.name),
-            None => path,
-        },
-        object: object.map(|o| o.name.clone()),
-        status: Status::Ok,
-        error: None,
-        findings: Vec::new(),
-        input: None,
-        flow: None,
-        output: None,
-        exports: Vec::new(),
-        export_error: None,
-        elapsed_s: None,
-        timings_s: (!config.no_timings).then(Timings::default),
-        thumbnails: Vec::new(),
-    }
+    let path = match object {
+        Some(o) => format!("{path}#{}", o.name),
+        None => path,
+    };
+    let mut report = FileReport::new(path, object.map(|o| o.name.clone()));
+    report.timings_s = (!config.no_timings).then(Timings::default);
+    report
 }
 
 /// Processes one file (the `index`-th of the sorted list; or one `object` of a scene

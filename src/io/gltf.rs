@@ -736,6 +736,20 @@ fn load_view(root: &Root, buffers: &mut Buffers, bv: usize) -> Result<(), Format
 /// bytes: `Some(())` when they fit (checked arithmetic).
 /// Takes `count` elements from the decoding budget: the work is bounded by the scene's
 /// size, however often the file refers to the same bytes.
+/// Accessor `ai` of `root`, or an error naming it under `ctx`.
+fn accessor<'r>(
+    root: &'r Root,
+    ai: usize,
+    ctx: &str,
+) -> Result<&'r Accessor, FormatError> {
+    root.accessors.get(ai).ok_or_else(|| {
+        FormatError::parse(format!(
+            "{ctx}: accessor {ai} does not exist ({} accessors)",
+            root.accessors.len()
+        ))
+    })
+}
+
 fn spend(budget: &mut u64, count: u64, ctx: &str) -> Result<(), FormatError> {
     *budget = budget.checked_sub(count).ok_or_else(|| {
         FormatError::invalid(format!(
@@ -895,12 +909,7 @@ impl Scene<'_, '_, '_, '_> {
         ctx: &str,
     ) -> Result<Vec<[f64; 3]>, FormatError> {
         let root = self.root;
-        let acc = root.accessors.get(ai).ok_or_else(|| {
-            FormatError::parse(format!(
-                "{ctx}: accessor {ai} does not exist ({} accessors)",
-                root.accessors.len()
-            ))
-        })?;
+        let acc = accessor(root, ai, ctx)?;
         let ctx = format!("{ctx}: accessor {ai} (POSITION)");
         if acc.kind != "VEC3" {
             return Err(FormatError::parse(format!(
@@ -935,12 +944,7 @@ impl Scene<'_, '_, '_, '_> {
     /// Accessor `ai` as vertex indices (`SCALAR` u8, u16 or u32).
     fn read_indices(&mut self, ai: usize, ctx: &str) -> Result<Vec<u32>, FormatError> {
         let root = self.root;
-        let acc = root.accessors.get(ai).ok_or_else(|| {
-            FormatError::parse(format!(
-                "{ctx}: accessor {ai} does not exist ({} accessors)",
-                root.accessors.len()
-            ))
-        })?;
+        let acc = accessor(root, ai, ctx)?;
         let ctx = format!("{ctx}: accessor {ai} (indices)");
         if acc.kind != "SCALAR" {
             return Err(FormatError::parse(format!(
@@ -1983,13 +1987,7 @@ mod tests {
             json!(-1),
             json!(1e300),
         ];
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = crate::io::test_util::xorshift(0x2545_f491_4f6c_dd1d);
         let mut nums = Vec::new();
         numbers(&doc, String::new(), &mut nums);
         let mut ok = 0;

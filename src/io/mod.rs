@@ -270,6 +270,17 @@ pub(crate) mod test_util {
         assert!(mesh.positions.iter().flatten().all(|c| c.is_finite()));
     }
 
+    /// A fixed xorshift sequence: reproducible corruptions without a dependency.
+    pub(crate) fn xorshift(seed: u64) -> impl FnMut() -> u64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
+
     /// Feeds every prefix of `bytes` and many random corruptions of it to `read`: it
     /// must return (either way) without panicking, and any mesh it returns must be
     /// usable.
@@ -279,14 +290,7 @@ pub(crate) mod test_util {
                 assert_usable(&m);
             }
         }
-        // A fixed xorshift sequence: reproducible without a dependency.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
         let special = [0u8, 0xff, b'-', b'9', b'\n', b' ', b'/', b'e', b'.', 0x80];
         for _ in 0..2000 {
             let mut v = bytes.to_vec();

@@ -1541,13 +1541,7 @@ mod tests {
                 assert_usable(&objects);
             }
         }
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = crate::io::test_util::xorshift(0x9e37_79b9_7f4a_7c15);
         let special = [0u8, 0xff, b'<', b'>', b'"', b'/', b'&', b'9', b'-', b' ', b'P'];
         let mut mutate = |bytes: &[u8]| {
             let mut v = bytes.to_vec();

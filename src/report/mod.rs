@@ -139,6 +139,26 @@ pub struct FileReport {
 }
 
 impl FileReport {
+    /// The entry of `path` (and `object`, a scene file's) before any result: `ok`,
+    /// nothing found yet, no timings.
+    pub fn new(path: String, object: Option<String>) -> FileReport {
+        FileReport {
+            path,
+            object,
+            status: Status::Ok,
+            error: None,
+            findings: Vec::new(),
+            input: None,
+            flow: None,
+            output: None,
+            exports: Vec::new(),
+            export_error: None,
+            elapsed_s: None,
+            timings_s: None,
+            thumbnails: Vec::new(),
+        }
+    }
+
     /// The file's path and, for an object of a scene file, the object's name.
     pub fn file_and_object(&self) -> (&str, Option<&str>) {
         match &self.object {

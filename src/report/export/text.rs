@@ -68,30 +68,16 @@ pub fn render(file: &FileReport, color: bool) -> String {
 mod tests {
     use super::*;
     use crate::report::findings::{Code, Finding};
-    use crate::report::Status;
 
     #[test]
     fn colours_only_on_request() {
-        let file = FileReport {
-            path: "a.obj".into(),
-            object: None,
-            status: Status::Ok,
-            error: None,
-            findings: vec![Finding {
-                code: Code::OpenBoundary,
-                severity: Severity::Warning,
-                count: 3,
-                message: "3 boundary edges\nin 1 loop".into(),
-            }],
-            input: None,
-            flow: None,
-            output: None,
-            exports: Vec::new(),
-            export_error: None,
-            elapsed_s: None,
-            timings_s: None,
-            thumbnails: Vec::new(),
-        };
+        let mut file = FileReport::new("a.obj".into(), None);
+        file.findings = vec![Finding {
+            code: Code::OpenBoundary,
+            severity: Severity::Warning,
+            count: 3,
+            message: "3 boundary edges\nin 1 loop".into(),
+        }];
         assert_eq!(
             render(&file, false),
             "a.obj: warning[OPEN_BOUNDARY] 3 boundary edges in 1 loop\n"
