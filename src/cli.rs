@@ -29,9 +29,10 @@ Exit codes:
      as written)
   2  usage or fatal error (bad flags, unwritable report)";
 
-/// Diagnose triangle meshes (OBJ, PLY, STL, OFF) in batch — topology, exact
-/// self-intersections, area, signed and solid volume — and repair self-intersections with
-/// conformalized mean curvature flow; one JSON report.
+/// Diagnose triangle meshes (OBJ, PLY, STL, OFF; the objects of glTF, GLB and 3MF
+/// scenes) in batch — topology, exact self-intersections, area, signed and solid volume
+/// — and repair self-intersections with conformalized mean curvature flow; one JSON
+/// report.
 #[derive(Parser, Debug)]
 #[command(name = "meshfix", version, after_help = EXIT_CODES)]
 pub struct Args {
@@ -194,7 +195,8 @@ impl Command {
 /// The options every command takes.
 #[derive(clap::Args, Debug)]
 pub struct CommonArgs {
-    /// Mesh files or directories (walked recursively; .obj .ply .stl .off).
+    /// Mesh files or directories (walked recursively; .obj .ply .stl .off .gltf .glb
+    /// .3mf).
     #[arg(required = true, value_name = "PATH")]
     pub paths: Vec<PathBuf>,
     /// Worker threads [default: all cores].
