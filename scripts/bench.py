@@ -39,9 +39,11 @@ def run_json(cmd):
     return json.loads(out.stdout)
 
 
-def trimesh_load(path):
-    code = ('import time,sys,trimesh; t=time.perf_counter(); m=trimesh.load(sys.argv[1]); '
-            'print(time.perf_counter()-t, len(m.faces))')
+def trimesh_load(path, scene=False):
+    """Seconds of trimesh.load(path) in a fresh interpreter (as a mesh, or as a scene
+    without processing)."""
+    call = 'trimesh.load(sys.argv[1], force="scene", process=False)' if scene else 'trimesh.load(sys.argv[1])'
+    code = 'import time,sys,trimesh; t=time.perf_counter(); m=%s; print(time.perf_counter()-t)' % call
     out = subprocess.run([sys.executable, '-c', code, path], capture_output=True, text=True, check=True)
     return float(out.stdout.split()[0])
 
@@ -79,13 +81,6 @@ def bench_load(runs, names):
             name, faces, med(wall), spread(wall), med(inproc), med(tm), spread(tm), med(tm) / med(wall)))
 
 
-def trimesh_load_scene(path):
-    code = ('import time,sys,trimesh; t=time.perf_counter(); s=trimesh.load(sys.argv[1], force="scene", process=False); '
-            'print(time.perf_counter()-t, sum(len(g.faces) for g in s.geometry.values()))')
-    out = subprocess.run([sys.executable, '-c', code, path], capture_output=True, text=True, check=True)
-    return float(out.stdout.split()[0])
-
-
 def bench_scenes(runs, name):
     """Loading one mesh as binary PLY, GLB and 3MF, all three written by trimesh (a
     third-party writer) from the same source: meshfix's in-process load (read, parse,
@@ -111,7 +106,7 @@ def bench_scenes(runs, name):
                 w, ts = meshfix_check(path, False)
                 walls[fmt].append(w)
                 loads[fmt].append(ts['load'])
-                tms[fmt].append(trimesh_load_scene(path))
+                tms[fmt].append(trimesh_load(path, scene=True))
         faces = {fmt: run_json([MESHFIX, 'check', p, '-q', '--no-self-intersections', '--no-timings'])['files'][0]['input']['faces']
                  for fmt, p in paths.items()}
         assert len(set(faces.values())) == 1, faces

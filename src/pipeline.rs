@@ -316,11 +316,16 @@ fn run_files(
                 if stop.load(Ordering::Relaxed) {
                     return Vec::new();
                 }
-                let reports = process_input(step.as_ref(), f, index, config, progress);
-                for r in &reports {
+                let mut reports =
+                    process_input(step.as_ref(), f, index, config, progress);
+                for r in &mut reports {
                     if let Ok(mut guard) = sink.lock() {
                         let (exporters, done) = &mut *guard;
+                        // The partial reports never show pictures: keep one copy of
+                        // the thumbnails, in `reports`.
+                        let pictures = std::mem::take(&mut r.thumbnails);
                         done.push(r.clone());
+                        r.thumbnails = pictures;
                         exporters.file_done(r, &|| assemble(config, done.clone(), None));
                         if exporters.closed() {
                             stop.store(true, Ordering::Relaxed);

@@ -29,7 +29,8 @@ pub struct Diagnosis {
     /// Every intersecting pair, when the test ran on a closed mesh (the solid volume
     /// needs them; exports reuse them).
     pub pairs: Option<Vec<[u32; 2]>>,
-    /// The boundary edges (each an edge's two vertices), for the thumbnail.
+    /// The boundary edges (each an edge's two vertices), for the thumbnail; empty
+    /// unless `ctx.thumbnail`.
     pub boundary: Vec<[u32; 2]>,
 }
 
@@ -131,10 +132,15 @@ pub fn diagnose(
         stats.solid_volume_note =
             Some("not computed: it needs the self-intersection test".to_string());
     }
-    let boundary = connectivity
-        .boundary_edges
-        .iter()
-        .map(|&e| connectivity.edges[e as usize])
-        .collect();
+    // Only the thumbnail draws them; a plain check does not pay for the list.
+    let boundary = if ctx.thumbnail {
+        connectivity
+            .boundary_edges
+            .iter()
+            .map(|&e| connectivity.edges[e as usize])
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(Diagnosis { welded, stats, intersector, counts, pairs, boundary })
 }

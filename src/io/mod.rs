@@ -281,6 +281,29 @@ pub(crate) mod test_util {
         }
     }
 
+    /// `bytes` with 1 to 4 bytes overwritten, each by a random byte or one of
+    /// `special` (the characters a format gives meaning to), drawn from `next`.
+    pub(crate) fn corrupt(
+        bytes: &[u8],
+        next: &mut impl FnMut() -> u64,
+        special: &[u8],
+    ) -> Vec<u8> {
+        let mut v = bytes.to_vec();
+        for _ in 0..(1 + next() % 4) {
+            if v.is_empty() {
+                break;
+            }
+            let i = (next() % v.len() as u64) as usize;
+            let r = next();
+            v[i] = if r % 2 == 0 {
+                r as u8
+            } else {
+                special[(r / 2) as usize % special.len()]
+            };
+        }
+        v
+    }
+
     /// Feeds every prefix of `bytes` and many random corruptions of it to `read`: it
     /// must return (either way) without panicking, and any mesh it returns must be
     /// usable.
@@ -293,20 +316,7 @@ pub(crate) mod test_util {
         let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
         let special = [0u8, 0xff, b'-', b'9', b'\n', b' ', b'/', b'e', b'.', 0x80];
         for _ in 0..2000 {
-            let mut v = bytes.to_vec();
-            for _ in 0..(1 + next() % 4) {
-                if v.is_empty() {
-                    break;
-                }
-                let i = (next() % v.len() as u64) as usize;
-                let r = next();
-                v[i] = if r % 2 == 0 {
-                    r as u8
-                } else {
-                    special[(r / 2) as usize % special.len()]
-                };
-            }
-            if let Ok(m) = read(&v) {
+            if let Ok(m) = read(&corrupt(bytes, &mut next, &special)) {
                 assert_usable(&m);
             }
         }

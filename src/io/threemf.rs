@@ -1543,19 +1543,8 @@ mod tests {
         }
         let mut next = crate::io::test_util::xorshift(0x9e37_79b9_7f4a_7c15);
         let special = [0u8, 0xff, b'<', b'>', b'"', b'/', b'&', b'9', b'-', b' ', b'P'];
-        let mut mutate = |bytes: &[u8]| {
-            let mut v = bytes.to_vec();
-            for _ in 0..(1 + next() % 4) {
-                let i = (next() % v.len() as u64) as usize;
-                let r = next();
-                v[i] = if r % 2 == 0 {
-                    r as u8
-                } else {
-                    special[(r / 2) as usize % special.len()]
-                };
-            }
-            v
-        };
+        let mut mutate =
+            |bytes: &[u8]| crate::io::test_util::corrupt(bytes, &mut next, &special);
         let mut read_ok = 0;
         for _ in 0..1500 {
             if let Ok(objects) = read(&mutate(&good)) {
