@@ -177,6 +177,7 @@ impl Command {
                 CommandConfig::Check(CheckConfig {
                     self_intersections: !a.no_self_intersections,
                     export_intersections: a.export_intersections,
+                    export_solid: a.export_solid,
                 }),
             ),
             Command::Flow(a) => {
@@ -317,6 +318,12 @@ pub struct CheckArgs {
     /// JSON list of the intersecting face pairs into this folder.
     #[arg(long, value_name = "DIR")]
     pub export_intersections: Option<PathBuf>,
+    /// For every closed mesh with a solid volume, write the boundary of its solid (the
+    /// region of positive winding number: the union of interpenetrating parts) as
+    /// <name>.solid.ply into this folder, once meshfix's own check of it finds it
+    /// closed, free of intersections and of the same solid volume.
+    #[arg(long, value_name = "DIR")]
+    pub export_solid: Option<PathBuf>,
 }
 
 /// `meshfix flow`.

@@ -180,11 +180,18 @@ pub struct CheckConfig {
     /// Write the intersecting faces of every self-intersecting mesh under this folder
     /// (needs `self_intersections`) {none}.
     pub export_intersections: Option<PathBuf>,
+    /// Write the boundary of every closed mesh's solid (the region of positive winding
+    /// number) under this folder (needs `self_intersections`) {none}.
+    pub export_solid: Option<PathBuf>,
 }
 
 impl Default for CheckConfig {
     fn default() -> Self {
-        CheckConfig { self_intersections: true, export_intersections: None }
+        CheckConfig {
+            self_intersections: true,
+            export_intersections: None,
+            export_solid: None,
+        }
     }
 }
 
@@ -347,7 +354,9 @@ impl Config {
         }
         match &self.command {
             CommandConfig::Check(c) => {
-                if c.export_intersections.is_some() && !c.self_intersections {
+                if (c.export_intersections.is_some() || c.export_solid.is_some())
+                    && !c.self_intersections
+                {
                     return Err(ConfigError::ExportWithoutSelfIntersections);
                 }
             }
@@ -382,9 +391,12 @@ impl Config {
     /// directory walk does not enter them, so outputs never become inputs.
     pub fn output_dirs(&self) -> Vec<&Path> {
         match &self.command {
-            CommandConfig::Check(c) => {
-                c.export_intersections.iter().map(|p| p.as_path()).collect()
-            }
+            CommandConfig::Check(c) => c
+                .export_intersections
+                .iter()
+                .chain(&c.export_solid)
+                .map(|p| p.as_path())
+                .collect(),
             CommandConfig::Flow(c) => vec![c.out.as_path()],
         }
     }
@@ -397,6 +409,7 @@ impl Config {
             CommandConfig::Check(c) => CommandSettings::Check(CheckSettings {
                 self_intersections: c.self_intersections,
                 export_intersections: c.export_intersections.as_deref().map(display_path),
+                export_solid: c.export_solid.as_deref().map(display_path),
             }),
             CommandConfig::Flow(c) => CommandSettings::Flow(FlowSettings {
                 until_embedded: c.params.until_embedded,
@@ -535,6 +548,8 @@ pub struct CheckSettings {
     pub self_intersections: bool,
     /// `--export-intersections`.
     pub export_intersections: Option<String>,
+    /// `--export-solid`.
+    pub export_solid: Option<String>,
 }
 
 /// A configuration that [`Config::validate`] rejects (a usage error: exit code 2).
@@ -591,11 +606,12 @@ pub enum ConfigError {
         /// What is wrong, with the line where known.
         message: String,
     },
-    /// Intersections cannot be exported without the self-intersection test. Drop
-    /// `--no-self-intersections`, or `--export-intersections`.
+    /// Intersections and solids cannot be exported without the self-intersection
+    /// test. Drop `--no-self-intersections`, or `--export-intersections` and
+    /// `--export-solid`.
     #[error(
-        "--export-intersections needs the self-intersection test (drop \
-         --no-self-intersections)"
+        "--export-intersections and --export-solid need the self-intersection test \
+         (drop --no-self-intersections)"
     )]
     ExportWithoutSelfIntersections,
     /// The flow's time step is zero, negative or not finite. Pass a positive number
@@ -683,6 +699,17 @@ mod tests {
                 c.command = CommandConfig::Check(CheckConfig {
                     self_intersections: false,
                     export_intersections: Some(PathBuf::from("out")),
+                    export_solid: None,
+                })
+            }),
+            Err(ConfigError::ExportWithoutSelfIntersections)
+        );
+        assert_eq!(
+            with(&|c| {
+                c.command = CommandConfig::Check(CheckConfig {
+                    self_intersections: false,
+                    export_intersections: None,
+                    export_solid: Some(PathBuf::from("out")),
                 })
             }),
             Err(ConfigError::ExportWithoutSelfIntersections)
@@ -716,6 +743,7 @@ mod tests {
                 "annotations",
                 "config",
                 "export_intersections",
+                "export_solid",
                 "fail_on",
                 "html",
                 "inputs",

@@ -183,6 +183,17 @@ pub enum Error {
         #[source]
         source: crate::flow::FlowError,
     },
+    /// No solid mesh could be written for this mesh (`--export-solid`): it has no
+    /// solid (open, inconsistently oriented), or a contact or a precision case the
+    /// construction does not handle yet; the message says which. The file's other
+    /// results stand.
+    #[error("{}: no solid mesh written: {message}", path.display())]
+    NoSolid {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
     /// A bug in meshfix (a panic caught while processing the file). Please report it.
     #[error("{}: internal error: {message}", path.display())]
     Internal {
@@ -216,7 +227,7 @@ impl Error {
             Error::UnsupportedFormat { .. } => ErrorKind::Parse,
             Error::Timeout { .. } => ErrorKind::Timeout,
             Error::Numerical { .. } => ErrorKind::Numerical,
-            Error::Flow { .. } => ErrorKind::InvalidMesh,
+            Error::Flow { .. } | Error::NoSolid { .. } => ErrorKind::InvalidMesh,
             Error::Internal { .. } => ErrorKind::Internal,
             Error::InvalidConfig(_) => ErrorKind::Usage,
         }

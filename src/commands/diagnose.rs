@@ -32,6 +32,9 @@ pub struct Diagnosis {
     /// The boundary edges (each an edge's two vertices), for the thumbnail; empty
     /// unless `ctx.thumbnail`.
     pub boundary: Vec<[u32; 2]>,
+    /// What the solid volume settled (when asked for and it has a value), with the
+    /// connectivity it used: what the solid mesh is built from.
+    pub labels: Option<(volume::Labels, Connectivity)>,
 }
 
 impl Diagnosis {
@@ -51,12 +54,14 @@ impl Diagnosis {
 
 /// Loads `ctx.file`, welds it, computes its statistics and, when
 /// `self_intersections`, counts its intersecting pairs and computes its solid volume
-/// (from the pairs, found once); fills `timings.load`, `.stats`, `.self_intersections`
-/// and `.solid_volume` as each phase finishes.
+/// (from the pairs, found once), keeping its [`volume::Labels`] when `want_labels`;
+/// fills `timings.load`, `.stats`, `.self_intersections` and `.solid_volume` as each
+/// phase finishes.
 pub fn diagnose(
     ctx: &FileContext<'_>,
     timings: &mut Timings,
     self_intersections: bool,
+    want_labels: bool,
 ) -> Result<Diagnosis> {
     let t = Instant::now();
     let raw = ctx.load()?;
@@ -74,7 +79,7 @@ pub fn diagnose(
     timings.stats = Some(t.elapsed().as_secs_f64());
     ctx.check()?;
 
-    let (mut intersector, mut counts, mut pairs) = (None, None, None);
+    let (mut intersector, mut counts, mut pairs, mut labels) = (None, None, None, None);
     if self_intersections {
         let t = Instant::now();
         let mesh = &welded.mesh;
@@ -114,14 +119,17 @@ pub fn diagnose(
                 "not computed: more than {PAIRS_FOR_VOLUME} intersecting pairs"
             ))
         } else {
-            volume::solid_volume(
+            let (solid, l) = volume::solid_volume_with_labels(
                 mesh,
                 &connectivity,
                 si.bvh(),
                 pairs.as_deref().unwrap_or(&[]),
+                want_labels,
                 &ctx.deadline,
             )
-            .map_err(|e| ctx.timed_out(e))?
+            .map_err(|e| ctx.timed_out(e))?;
+            labels = l;
+            solid
         };
         stats.solid_volume = solid.value().filter(|v| v.is_finite());
         stats.solid_volume_note = solid.note().map(str::to_string);
@@ -142,5 +150,6 @@ pub fn diagnose(
     } else {
         Vec::new()
     };
-    Ok(Diagnosis { welded, stats, intersector, counts, pairs, boundary })
+    let labels = labels.map(|l| (l, connectivity));
+    Ok(Diagnosis { welded, stats, intersector, counts, pairs, boundary, labels })
 }

@@ -36,7 +36,7 @@ impl Step for Flow {
         timings: &mut Timings,
     ) -> Result<FileOutcome> {
         let file = ctx.file;
-        let input = diagnose(ctx, timings, true)?;
+        let input = diagnose(ctx, timings, true, false)?;
         let mut thumbnails = Vec::new();
         let mut thumbnail_s = 0.0;
         if ctx.thumbnail {
@@ -154,7 +154,7 @@ fn diagnose_file(ctx: &FileContext<'_>, path: &Path) -> Result<Diagnosis> {
     // The written file itself, not the scene object the flow started from.
     let out_ctx = FileContext { file: &file, object: None, ..ctx.clone() };
     let mut scratch = Timings::default();
-    diagnose(&out_ctx, &mut scratch, true)
+    diagnose(&out_ctx, &mut scratch, true, false)
 }
 
 fn flow_error(path: &Path, e: flow::FlowError) -> Error {

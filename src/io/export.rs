@@ -20,10 +20,11 @@ const GREY: [u8; 3] = [180, 180, 180];
 pub const EXPORT_MAX_PAIRS: u64 = 10_000_000;
 
 /// The suffixes of the files meshfix writes, lower case.
-const OWN_SUFFIXES: [&str; 2] = [".intersections.ply", ".intersections.json"];
+const OWN_SUFFIXES: [&str; 3] =
+    [".intersections.ply", ".intersections.json", ".solid.ply"];
 
 /// Whether `path`'s file name is one meshfix gives its own outputs
-/// (`*.intersections.ply`, `*.intersections.json`, any case). The directory walk skips
+/// (`*.intersections.ply`, `*.intersections.json`, `*.solid.ply`, any case). The directory walk skips
 /// such files; a file named explicitly is still read.
 pub fn is_own_output(path: &Path) -> bool {
     path.file_name().is_some_and(|name| {
@@ -94,15 +95,38 @@ pub fn write_intersections(
     Ok(vec![super::display_path(&ply), super::display_path(&json)])
 }
 
+/// Writes the solid mesh `mesh` of an input (`--export-solid`) as binary PLY (double
+/// coordinates: the points as constructed) at `dir/<stem_path>.solid.ply` and returns
+/// the path written. Refuses to write over any of `inputs`.
+pub fn write_solid(
+    mesh: &TriMesh,
+    dir: &Path,
+    stem_path: &Path,
+    inputs: &[PathBuf],
+) -> Result<String> {
+    let base = dir.join(stem_path);
+    let stem =
+        base.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let folder = base.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
+    std::fs::create_dir_all(&folder).map_err(|e| Error::io(&folder, e))?;
+    let ply = folder.join(format!("{stem}.solid.ply"));
+    super::refuse_input(&ply, inputs)?;
+    super::write_atomic(&ply, |mut w| super::ply::write(&mut w, mesh))?;
+    Ok(super::display_path(&ply))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn own_outputs_are_recognized_by_name() {
-        for yes in
-            ["a.intersections.ply", "dir/B.Intersections.PLY", "x.intersections.json"]
-        {
+        for yes in [
+            "a.intersections.ply",
+            "dir/B.Intersections.PLY",
+            "x.intersections.json",
+            "c.solid.ply",
+        ] {
             assert!(is_own_output(Path::new(yes)), "{yes}");
         }
         for no in

@@ -235,6 +235,9 @@ pub struct Timings {
     /// The solid volume.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solid_volume: Option<f64>,
+    /// Building, checking and writing the solid mesh (`--export-solid`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solid_export: Option<f64>,
     /// The flow.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub flow: Option<f64>,

@@ -38,6 +38,7 @@
 //! have no winding number at all.
 
 pub mod cut;
+pub mod solid_mesh;
 pub mod sweep;
 pub mod winding;
 
@@ -109,15 +110,42 @@ pub fn solid_volume(
     pairs: &[[u32; 2]],
     deadline: &Deadline,
 ) -> Result<SolidVolume, TimedOut> {
+    Ok(solid_volume_with_labels(mesh, connectivity, bvh, pairs, false, deadline)?.0)
+}
+
+/// What the solid volume settles on the way, for [`solid_mesh`]: which faces count and
+/// the winding number in front of each.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Labels {
+    /// Whether the face counts: non-zero area, and not cancelled by a copy of
+    /// itself in the opposite orientation.
+    pub solid: Vec<bool>,
+    /// For a face that counts: the winding number just in front of it — for a face
+    /// that others cross, in front of its piece at corner `f0` beside the edge
+    /// `f0 f1` (the sweep's first wedge, [`sweep`]); 0 for the others.
+    pub label: Vec<i64>,
+    /// Whether another face crosses it.
+    pub cut: Vec<bool>,
+}
+
+/// [`solid_volume`], and with `want_labels` (when it has a value) the [`Labels`].
+pub fn solid_volume_with_labels(
+    mesh: &TriMesh,
+    connectivity: &Connectivity,
+    bvh: &Bvh,
+    pairs: &[[u32; 2]],
+    want_labels: bool,
+    deadline: &Deadline,
+) -> Result<(SolidVolume, Option<Labels>), TimedOut> {
     let topo = &connectivity.topology;
     if topo.boundary_edges > 0 {
-        return Ok(SolidVolume::Undefined(format!(
+        return Ok(undefined(format!(
             "open mesh ({} boundary edges): the winding number is not defined",
             topo.boundary_edges
         )));
     }
     if !topo.balanced {
-        return Ok(SolidVolume::Undefined(
+        return Ok(undefined(
             "some edge is traversed more often in one direction than in the other \
              (inconsistent orientation): the winding number is not defined"
                 .to_string(),
@@ -136,7 +164,7 @@ pub fn solid_volume(
     // set only the net orientation is kept, as one face; a net of two or more (a
     // doubled layer, across which the winding number jumps by 2) is not handled yet.
     if let Err(n) = keep_net_orientation(mesh, connectivity, &mut solid) {
-        return Ok(SolidVolume::Undefined(format!(
+        return Ok(undefined(format!(
             "not yet supported: {n} sets of faces repeated with the same orientation \
              (a doubled layer)"
         )));
@@ -162,7 +190,7 @@ pub fn solid_volume(
         }
     }
     if coplanar + touching > 0 {
-        return Ok(SolidVolume::Undefined(if touching == 0 {
+        return Ok(undefined(if touching == 0 {
             format!("not yet supported: {coplanar} intersecting pairs of coplanar faces")
         } else {
             format!(
@@ -195,7 +223,7 @@ pub fn solid_volume(
     drop((cuts, fill));
     let most = (0..nf).map(|f| start[f + 1] - start[f]).max().unwrap_or(0);
     if most as usize > MAX_CUTS {
-        return Ok(SolidVolume::Undefined(format!(
+        return Ok(undefined(format!(
             "not computed: a face is crossed {most} times (more than {MAX_CUTS})"
         )));
     }
@@ -233,7 +261,7 @@ pub fn solid_volume(
         .collect();
     deadline.check()?;
     if cut_results.iter().any(|r| r.is_none()) {
-        return Ok(unsettled());
+        return Ok((unsettled(), None));
     }
 
     // Faces no other face crosses: groups joined across their shared oriented edges.
@@ -282,7 +310,7 @@ pub fn solid_volume(
         .collect();
     deadline.check()?;
     let Some(labels) = labels.into_iter().collect::<Option<Vec<i64>>>() else {
-        return Ok(unsettled());
+        return Ok((unsettled(), None));
     };
     let mut cut_slot = vec![NONE; nf];
     for (i, &f) in cut_faces.iter().enumerate() {
@@ -328,12 +356,32 @@ pub fn solid_volume(
         });
     let v = volume.value() / 6.0;
     if !v.is_finite() {
-        return Ok(SolidVolume::Undefined(
+        return Ok(undefined(
             "not computed: the volume overflowed or a piece's area was not finite"
                 .to_string(),
         ));
     }
-    Ok(SolidVolume::Value(v))
+    let labels = want_labels.then(|| Labels {
+        label: (0..nf)
+            .map(|f| {
+                if cut_slot[f] != NONE {
+                    cut_results[cut_slot[f] as usize].as_ref().expect("checked").1
+                } else if group[f] != NONE {
+                    labels[group[f] as usize]
+                } else {
+                    0
+                }
+            })
+            .collect(),
+        cut: is_cut,
+        solid,
+    });
+    Ok((SolidVolume::Value(v), labels))
+}
+
+/// An undefined volume with `note`, and no labels.
+fn undefined(note: String) -> (SolidVolume, Option<Labels>) {
+    (SolidVolume::Undefined(note), None)
 }
 
 /// For every face, its group (`NONE` for faces that are not `whole`): whole faces

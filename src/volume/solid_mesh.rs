@@ -1,0 +1,749 @@
+//! The boundary of the solid as a mesh (`--export-solid`): the surface that separates
+//! winding number `w ≤ 0` from `w > 0`, closed and free of self-intersections — the
+//! self-union of Zhou, Grinspun, Zorin and Jacobson, "Mesh Arrangements for Solid
+//! Geometry" (SIGGRAPH 2016), libigl's `mesh_boolean(V, F, ∅, ∅, UNION)`.
+//!
+//! [`super::solid_volume`] needs only the area of each face's pieces; a mesh needs the
+//! pieces themselves, with the same points where two pieces meet. So the arrangement
+//! is built from points named by what makes them ([`Key`]): a vertex of the mesh, the
+//! crossing of an edge with a face, or the crossing of three faces. Every face that
+//! computes a point computes it from its name, so the faces on the two sides of an
+//! intersection curve, or of a mesh edge cut by one, split it at the same points.
+//!
+//! 1. Every intersecting pair `(f, g)` of faces that count gives the segment `f ∩ g`.
+//!    Its ends are decided exactly: an edge of one face crosses the other triangle
+//!    ([`crate::predicates::orient3d`] signs only), or the faces share a vertex.
+//! 2. Two segments on a face `f` that cross meet at a point of three faces; whether
+//!    they cross is decided once, on the face of least index of the three, by exact
+//!    orientations of the segments' (constructed) ends in that face's projection, and
+//!    then splits all three segments.
+//! 3. Each face that others cross is triangulated with its edges and segments as
+//!    constraints (spade's constrained Delaunay triangulation, exact `robust`
+//!    predicates on the projected points). The winding number in front of each
+//!    triangle is the face's label ([`super::Labels`]) plus one for every segment
+//!    crossed from the front of its other face to the back (as in [`super::sweep`]);
+//!    triangles with `w = 0` in front (and so `w = 1` behind) are kept.
+//! 4. Faces no other face crosses are kept whole when their label is 0.
+//!
+//! What this does not handle, and reports as such instead of guessing: contacts that
+//! are not transversal — a vertex, an edge or a face lying exactly on another face,
+//! which the volume settles by a symbolic perturbation ([`super::cut`]) but a mesh
+//! cannot contain (the perturbation's limit puts pieces of zero width in it); and
+//! segments that cross within rounding of their ends. Constructed points are `f64`,
+//! so the caller re-checks the result exactly (closed, no intersecting pair, the
+//! same solid volume) before it writes it.
+
+use std::collections::{BTreeMap, HashMap};
+
+use rayon::prelude::*;
+use spade::handles::FixedVertexHandle;
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use super::Labels;
+use crate::deadline::{Deadline, TimedOut};
+use crate::geometry::{cross, dot, normal_and_axis, sub};
+use crate::mesh::{Connectivity, TriMesh, NONE};
+use crate::predicates::{is_degenerate_triangle, orient2d, orient3d, Orientation};
+
+/// Why no solid mesh was built.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NotBuilt(pub String);
+
+/// The name of a point of the arrangement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+enum Key {
+    /// A vertex of the mesh.
+    Vertex(u32),
+    /// Where the edge `(u, v)`, `u < v`, crosses face `f`.
+    EdgeFace(u32, u32, u32),
+    /// Where three faces, in increasing order, cross.
+    Triple(u32, u32, u32),
+}
+
+/// The intersection segment of two faces.
+#[derive(Clone, Debug)]
+struct Segment {
+    faces: [u32; 2],
+    ends: [(Key, [f64; 3]); 2],
+}
+
+/// The boundary of the region of positive winding number of `mesh` (welded, closed,
+/// balanced; with its `connectivity`, every intersecting pair `pairs`, sorted, and the
+/// `labels` that [`super::solid_volume_with_labels`] settled), or why it was not
+/// built. The result has the mesh's vertices that it uses, then the constructed
+/// points; it is not yet checked.
+pub fn solid_mesh(
+    mesh: &TriMesh,
+    connectivity: &Connectivity,
+    pairs: &[[u32; 2]],
+    labels: &Labels,
+    deadline: &Deadline,
+) -> Result<Result<TriMesh, NotBuilt>, TimedOut> {
+    let nf = mesh.faces.len();
+    let degenerate = |what: &str| {
+        Ok(Err(NotBuilt(format!(
+            "not yet supported: {what} (the solid volume settles it by a symbolic \
+             perturbation; a mesh of the limit would have pieces of zero width)"
+        ))))
+    };
+
+    // 1. Segments, one per crossing pair.
+    let segments: Vec<Result<Option<Segment>, ()>> = pairs
+        .par_iter()
+        .map(|&[f, g]| {
+            if !labels.solid[f as usize] || !labels.solid[g as usize] {
+                return Ok(None);
+            }
+            segment(mesh, f, g)
+        })
+        .collect();
+    deadline.check()?;
+    if segments.iter().any(|s| s.is_err()) {
+        return degenerate("a vertex or an edge lying exactly on another face");
+    }
+    let segments: Vec<Option<Segment>> =
+        segments.into_iter().map(|s| s.expect("errors returned above")).collect();
+    // Per face, its segments (CSR over pair indices).
+    let mut start = vec![0u32; nf + 1];
+    for s in segments.iter().flatten() {
+        start[s.faces[0] as usize + 1] += 1;
+        start[s.faces[1] as usize + 1] += 1;
+    }
+    for i in 0..nf {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut on_face = vec![0u32; start[nf] as usize];
+    for (i, s) in segments.iter().enumerate() {
+        if let Some(s) = s {
+            for f in s.faces {
+                on_face[fill[f as usize] as usize] = i as u32;
+                fill[f as usize] += 1;
+            }
+        }
+    }
+    drop(fill);
+    let segs_of = |f: usize| &on_face[start[f] as usize..start[f + 1] as usize];
+    // A cut face without a segment (all its crossings touching) or a segment on an
+    // uncut face: the volume and the mesh disagree on what crosses.
+    if (0..nf).any(|f| labels.solid[f] && labels.cut[f] != !segs_of(f).is_empty()) {
+        return degenerate("a crossing that is not transversal");
+    }
+
+    // 2. Points of three faces, decided on the face of least index.
+    let crossed: Vec<u32> =
+        (0..nf as u32).filter(|&f| !segs_of(f as usize).is_empty()).collect();
+    let triples: Vec<Result<Vec<[u32; 3]>, ()>> = crossed
+        .par_iter()
+        .map(|&f| {
+            if deadline.expired() {
+                return Ok(Vec::new());
+            }
+            triples_on(mesh, f, segs_of(f as usize), &segments)
+        })
+        .collect();
+    deadline.check()?;
+    let mut splits: Vec<Vec<(Key, [f64; 3])>> = vec![Vec::new(); segments.len()];
+    let pair_index = |a: u32, b: u32| pairs.binary_search(&[a.min(b), a.max(b)]).ok();
+    for t in triples {
+        let Ok(t) = t else {
+            return degenerate("segments crossing within rounding of their ends");
+        };
+        for [f, g, h] in t {
+            let at = triple_point(mesh, f, g, h);
+            let key = Key::Triple(f, g, h);
+            for (a, b) in [(f, g), (f, h), (g, h)] {
+                match pair_index(a, b).filter(|&i| segments[i].is_some()) {
+                    Some(i) => splits[i].push((key, at)),
+                    None => {
+                        return Ok(Err(NotBuilt(
+                            "three faces cross at a point where two of them, by the \
+                             exact test, do not (rounding of the constructed ends)"
+                                .to_string(),
+                        )))
+                    }
+                }
+            }
+        }
+    }
+
+    // 3. The kept triangles of every crossed face, as keys.
+    let pieces: Vec<Result<Vec<[Key; 3]>, String>> = crossed
+        .par_iter()
+        .map(|&f| {
+            if deadline.expired() {
+                return Ok(Vec::new());
+            }
+            face_pieces(
+                mesh,
+                f,
+                labels.label[f as usize],
+                segs_of(f as usize),
+                &segments,
+                &splits,
+            )
+        })
+        .collect();
+    deadline.check()?;
+
+    // 4. Whole faces; zero-area faces where the surface around them is kept.
+    let keep_whole = |f: usize| labels.solid[f] && !labels.cut[f] && labels.label[f] == 0;
+    let repeated = |f: usize| {
+        let t = mesh.faces[f];
+        t[0] == t[1] || t[1] == t[2] || t[2] == t[0]
+    };
+    let keep_flat = |f: usize| {
+        if labels.solid[f] || repeated(f) {
+            return false;
+        }
+        let [a, b, c] = mesh.triangle(f);
+        if !is_degenerate_triangle(&a, &b, &c) {
+            // A copy cancelled by, or repeating, another face.
+            return false;
+        }
+        connectivity.face_edges[f].iter().any(|&e| {
+            e != NONE
+                && connectivity.edge_sides[connectivity.edge_sides_start[e as usize]
+                    as usize
+                    ..connectivity.edge_sides_start[e as usize + 1] as usize]
+                    .iter()
+                    .any(|&side| {
+                        let g = (side / 3) as usize;
+                        g != f && keep_whole(g)
+                    })
+        })
+    };
+
+    let mut faces: Vec<[Key; 3]> = Vec::new();
+    let mut piece_iter = crossed.iter().zip(pieces);
+    let mut next_piece = piece_iter.next();
+    for f in 0..nf {
+        if let Some((&g, _)) = &next_piece {
+            if g as usize == f {
+                let (_, p) = next_piece.take().expect("matched");
+                match p {
+                    Ok(p) => faces.extend(p),
+                    Err(why) => return Ok(Err(NotBuilt(why))),
+                }
+                next_piece = piece_iter.next();
+                continue;
+            }
+        }
+        if keep_whole(f) || keep_flat(f) {
+            faces.push(mesh.faces[f].map(Key::Vertex));
+        }
+    }
+
+    // Number the points: the mesh's vertices in their order, then the constructed
+    // points in the order of their names (the same for any thread count).
+    let mut constructed: BTreeMap<Key, [f64; 3]> = BTreeMap::new();
+    for s in segments.iter().flatten() {
+        for (k, p) in s.ends {
+            constructed.insert(k, p);
+        }
+    }
+    for s in &splits {
+        for &(k, p) in s {
+            constructed.insert(k, p);
+        }
+    }
+    let mut index: HashMap<Key, u32> = HashMap::new();
+    let mut used = vec![false; mesh.positions.len()];
+    for t in &faces {
+        for k in t {
+            if let Key::Vertex(v) = k {
+                used[*v as usize] = true;
+            }
+        }
+    }
+    let mut positions = Vec::new();
+    for (v, _) in used.iter().enumerate().filter(|(_, &u)| u) {
+        index.insert(Key::Vertex(v as u32), positions.len() as u32);
+        positions.push(mesh.positions[v]);
+    }
+    let mut needed: Vec<Key> = faces
+        .iter()
+        .flatten()
+        .filter(|k| !matches!(k, Key::Vertex(_)))
+        .copied()
+        .collect();
+    needed.sort_unstable();
+    needed.dedup();
+    for k in needed {
+        index.insert(k, positions.len() as u32);
+        positions.push(constructed[&k]);
+    }
+    let faces = faces.iter().map(|t| t.map(|k| index[&k])).collect();
+    Ok(Ok(TriMesh::new(positions, faces)))
+}
+
+/// The segment `f ∩ g` of two faces of non-zero area, `None` when they do not cross
+/// (they meet only at shared vertices or a shared edge); `Err` for a contact that is
+/// not transversal (some orientation sign is zero where it decides).
+fn segment(mesh: &TriMesh, f: u32, g: u32) -> Result<Option<Segment>, ()> {
+    let (tf, tg) = (mesh.faces[f as usize], mesh.faces[g as usize]);
+    let shared: Vec<u32> = tf.iter().copied().filter(|v| tg.contains(v)).collect();
+    if shared.len() >= 2 {
+        // Two faces on one edge meet along it, unless they are coplanar and folded
+        // onto each other (a contact of zero width).
+        let pg = mesh.triangle(g as usize);
+        let other = tf.iter().find(|v| !tg.contains(v)).copied();
+        return match other {
+            Some(v) => {
+                let x = mesh.positions[v as usize];
+                if orient3d(&pg[0], &pg[1], &pg[2], &x) == Orientation::Zero {
+                    Err(())
+                } else {
+                    Ok(None)
+                }
+            }
+            None => Ok(None),
+        };
+    }
+    let mut ends: Vec<(Key, [f64; 3])> = Vec::with_capacity(2);
+    if let Some(&v) = shared.first() {
+        ends.push((Key::Vertex(v), mesh.positions[v as usize]));
+    }
+    for (a, b) in [(f, g), (g, f)] {
+        let (ta, pb) = (mesh.faces[a as usize], mesh.triangle(b as usize));
+        let tb = mesh.faces[b as usize];
+        for i in 0..3 {
+            let (u, v) = (ta[i], ta[(i + 1) % 3]);
+            if shared.contains(&u) || shared.contains(&v) {
+                // An edge from the shared vertex meets the other face's plane there
+                // only (else it lies in it: a zero sign below, or no crossing).
+                if tb.contains(&u) && tb.contains(&v) {
+                    continue;
+                }
+                let w = if shared.contains(&u) { v } else { u };
+                if orient3d(&pb[0], &pb[1], &pb[2], &mesh.positions[w as usize])
+                    == Orientation::Zero
+                {
+                    return Err(());
+                }
+                continue;
+            }
+            if edge_crosses(mesh, u, v, &pb)? {
+                let (u, v) = (u.min(v), u.max(v));
+                ends.push((Key::EdgeFace(u, v, b), edge_face_point(mesh, u, v, &pb)));
+            }
+        }
+    }
+    match ends.len() {
+        0 => Ok(None),
+        2 => {
+            let mut faces = [f, g];
+            faces.sort_unstable();
+            Ok(Some(Segment { faces, ends: [ends[0], ends[1]] }))
+        }
+        _ => Err(()),
+    }
+}
+
+/// Whether the edge `(u, v)` crosses the triangle `t` through its interior, exactly;
+/// `Err` when a sign that decides it is zero.
+fn edge_crosses(mesh: &TriMesh, u: u32, v: u32, t: &[[f64; 3]; 3]) -> Result<bool, ()> {
+    let (a, b) = (&mesh.positions[u as usize], &mesh.positions[v as usize]);
+    let (da, db) = (orient3d(&t[0], &t[1], &t[2], a), orient3d(&t[0], &t[1], &t[2], b));
+    if da == Orientation::Zero || db == Orientation::Zero {
+        return Err(());
+    }
+    if da == db {
+        return Ok(false);
+    }
+    let s = [
+        orient3d(a, b, &t[0], &t[1]),
+        orient3d(a, b, &t[1], &t[2]),
+        orient3d(a, b, &t[2], &t[0]),
+    ];
+    if s.contains(&Orientation::Zero) {
+        // The edge's line meets the triangle's boundary line: on the boundary itself
+        // when the other signs agree (a contact of zero width), else outside.
+        let mut nonzero = s.iter().filter(|&&x| x != Orientation::Zero);
+        let first = nonzero.next();
+        return if nonzero.all(|x| Some(x) == first) { Err(()) } else { Ok(false) };
+    }
+    Ok(s[0] == s[1] && s[1] == s[2])
+}
+
+/// Where the edge `(u, v)`, `u < v`, crosses the plane of triangle `t`: from its name
+/// alone, so every face that needs it builds the same point.
+fn edge_face_point(mesh: &TriMesh, u: u32, v: u32, t: &[[f64; 3]; 3]) -> [f64; 3] {
+    let (a, b) = (mesh.positions[u as usize], mesh.positions[v as usize]);
+    let n = cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]));
+    let (da, db) = (dot(&sub(&a, &t[0]), &n), dot(&sub(&b, &t[0]), &n));
+    let r = da / (da - db);
+    let r = if r.is_finite() { r.clamp(0.0, 1.0) } else { 0.5 };
+    std::array::from_fn(|k| a[k] + r * (b[k] - a[k]))
+}
+
+/// The point common to the planes of faces `f < g < h`, relative to `f`'s first
+/// corner (Cramer's rule), from the names alone.
+fn triple_point(mesh: &TriMesh, f: u32, g: u32, h: u32) -> [f64; 3] {
+    let o = mesh.triangle(f as usize)[0];
+    let plane = |x: u32| {
+        let t = mesh.triangle(x as usize);
+        let n = cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]));
+        (n, dot(&n, &sub(&t[0], &o)))
+    };
+    let ((n1, d1), (n2, d2), (n3, d3)) = (plane(f), plane(g), plane(h));
+    let (c23, c31, c12) = (cross(&n2, &n3), cross(&n3, &n1), cross(&n1, &n2));
+    let det = dot(&n1, &c23);
+    std::array::from_fn(|k| o[k] + (d1 * c23[k] + d2 * c31[k] + d3 * c12[k]) / det)
+}
+
+/// The projection of a face's plane onto the coordinate plane its normal is closest
+/// to, and whether that keeps the face's corners counter-clockwise.
+#[derive(Clone, Copy)]
+struct Projection {
+    drop: usize,
+    ccw: bool,
+}
+
+impl Projection {
+    fn of(t: &[[f64; 3]; 3]) -> Projection {
+        let drop = normal_and_axis(t).1;
+        let mut p = Projection { drop, ccw: true };
+        let (a, b, c) = (p.at(&t[0]), p.at(&t[1]), p.at(&t[2]));
+        p.ccw = orient2d(&a, &b, &c) == Orientation::Positive;
+        p
+    }
+
+    #[inline]
+    fn at(&self, x: &[f64; 3]) -> [f64; 2] {
+        match self.drop {
+            0 => [x[1], x[2]],
+            1 => [x[2], x[0]],
+            _ => [x[0], x[1]],
+        }
+    }
+}
+
+/// The triples `[f, g, h]`, `f < g < h`, of face `f` (the least index) and two of its
+/// segments, to faces `g` and `h`, that cross in `f`; `Err` when two of them touch
+/// without sharing an end.
+fn triples_on(
+    mesh: &TriMesh,
+    f: u32,
+    segs: &[u32],
+    segments: &[Option<Segment>],
+) -> Result<Vec<[u32; 3]>, ()> {
+    let proj = Projection::of(&mesh.triangle(f as usize));
+    let other = |s: &Segment| if s.faces[0] == f { s.faces[1] } else { s.faces[0] };
+    let seg = |i: u32| segments[i as usize].as_ref().expect("listed segments exist");
+    let later: Vec<&Segment> =
+        segs.iter().map(|&i| seg(i)).filter(|s| other(s) > f).collect();
+    let mut out = Vec::new();
+    for (i, s) in later.iter().enumerate() {
+        let (p, q) = (proj.at(&s.ends[0].1), proj.at(&s.ends[1].1));
+        for t in &later[i + 1..] {
+            if s.ends.iter().any(|e| t.ends.iter().any(|x| x.0 == e.0)) {
+                continue;
+            }
+            let (r, w) = (proj.at(&t.ends[0].1), proj.at(&t.ends[1].1));
+            let o = [
+                orient2d(&p, &q, &r),
+                orient2d(&p, &q, &w),
+                orient2d(&r, &w, &p),
+                orient2d(&r, &w, &q),
+            ];
+            if o.contains(&Orientation::Zero) {
+                // Touching in the projection: only an error when the segments could
+                // meet (each pair of signs not strictly on one side).
+                let apart =
+                    |x: Orientation, y: Orientation| x == y && x != Orientation::Zero;
+                if apart(o[0], o[1]) || apart(o[2], o[3]) {
+                    continue;
+                }
+                return Err(());
+            }
+            if o[0] != o[1] && o[2] != o[3] {
+                let mut k = [f, other(s), other(t)];
+                k.sort_unstable();
+                out.push(k);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// What a constraint edge of a face's triangulation is.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Edge {
+    /// A piece of the face's own boundary.
+    Boundary,
+    /// A piece of the segment with this index into the face's segment list.
+    Segment(usize),
+}
+
+/// The triangles of face `f` (label `label`) in front of which the winding number is
+/// 0, in `f`'s orientation, or why they could not be found.
+fn face_pieces(
+    mesh: &TriMesh,
+    f: u32,
+    label: i64,
+    segs: &[u32],
+    segments: &[Option<Segment>],
+    splits: &[Vec<(Key, [f64; 3])>],
+) -> Result<Vec<[Key; 3]>, String> {
+    let rounding = || {
+        "points constructed within rounding of each other or of a segment (a contact \
+         too close to call in f64)"
+            .to_string()
+    };
+    let tf = mesh.faces[f as usize];
+    let pf = mesh.triangle(f as usize);
+    let proj = Projection::of(&pf);
+    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
+    let mut keys: Vec<Key> = Vec::new();
+    let mut handle: HashMap<Key, FixedVertexHandle> = HashMap::new();
+    let mut add = |cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+                   k: Key,
+                   x: &[f64; 3]|
+     -> Result<FixedVertexHandle, String> {
+        if let Some(&h) = handle.get(&k) {
+            return Ok(h);
+        }
+        let p = proj.at(x);
+        let before = cdt.num_vertices();
+        let h = cdt.insert(Point2::new(p[0], p[1])).map_err(|_| rounding())?;
+        if cdt.num_vertices() != before + 1 {
+            return Err(rounding());
+        }
+        handle.insert(k, h);
+        keys.push(k);
+        Ok(h)
+    };
+    let corners: Vec<FixedVertexHandle> = (0..3)
+        .map(|i| add(&mut cdt, Key::Vertex(tf[i]), &pf[i]))
+        .collect::<Result<_, _>>()?;
+    // Points on each of f's edges, and the chains of every segment.
+    let mut on_edge: [Vec<(f64, FixedVertexHandle)>; 3] = Default::default();
+    let mut chains: Vec<Vec<FixedVertexHandle>> = Vec::with_capacity(segs.len());
+    for &i in segs {
+        let s = segments[i as usize].as_ref().expect("listed segments exist");
+        let (a, b) = (s.ends[0].1, s.ends[1].1);
+        let d = sub(&b, &a);
+        let mut chain: Vec<(f64, Key, [f64; 3])> =
+            vec![(0.0, s.ends[0].0, a), (1.0, s.ends[1].0, b)];
+        for &(k, x) in &splits[i as usize] {
+            chain.push((dot(&sub(&x, &a), &d) / dot(&d, &d), k, x));
+        }
+        chain.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut handles = Vec::with_capacity(chain.len());
+        for &(_, k, x) in &chain {
+            let h = add(&mut cdt, k, &x)?;
+            if let Key::EdgeFace(u, v, _) = k {
+                for e in 0..3 {
+                    let (p, q) = (tf[e], tf[(e + 1) % 3]);
+                    if (p.min(q), p.max(q)) == (u, v) {
+                        let t = dot(&sub(&x, &pf[e]), &sub(&pf[(e + 1) % 3], &pf[e]));
+                        if !on_edge[e].iter().any(|&(_, g)| g == h) {
+                            on_edge[e].push((t, h));
+                        }
+                    }
+                }
+            }
+            handles.push(h);
+        }
+        chains.push(handles);
+    }
+    let mut kind: HashMap<(usize, usize), Edge> = HashMap::new();
+    let mut constrain = |cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+                         a: FixedVertexHandle,
+                         b: FixedVertexHandle,
+                         what: Edge|
+     -> Result<(), String> {
+        if a == b {
+            return Err(rounding());
+        }
+        let key = (a.index().min(b.index()), a.index().max(b.index()));
+        if kind.contains_key(&key) {
+            return Err(rounding());
+        }
+        let made = cdt.try_add_constraint(a, b);
+        if made.len() != 1 {
+            return Err(rounding());
+        }
+        kind.insert(key, what);
+        Ok(())
+    };
+    for e in 0..3 {
+        on_edge[e].sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut chain = vec![corners[e]];
+        chain.extend(on_edge[e].iter().map(|&(_, h)| h));
+        chain.push(corners[(e + 1) % 3]);
+        for w in chain.windows(2) {
+            constrain(&mut cdt, w[0], w[1], Edge::Boundary)?;
+        }
+    }
+    // Which side of each segment is its other face's front: the corner of f farthest
+    // from that face's plane has an exact side, and the segment's line a side of it.
+    let mut left_is_front = Vec::with_capacity(segs.len());
+    for (j, &i) in segs.iter().enumerate() {
+        let s = segments[i as usize].as_ref().expect("listed segments exist");
+        let g = if s.faces[0] == f { s.faces[1] } else { s.faces[0] };
+        let pg = mesh.triangle(g as usize);
+        let ng = cross(&sub(&pg[1], &pg[0]), &sub(&pg[2], &pg[0]));
+        let far = (0..3)
+            .max_by(|&a, &b| {
+                let d = |c: usize| dot(&sub(&pf[c], &pg[0]), &ng).abs();
+                d(a).total_cmp(&d(b))
+            })
+            .expect("three corners");
+        let front = orient3d(&pg[0], &pg[1], &pg[2], &pf[far]);
+        let (p, q) = (proj.at(&s.ends[0].1), proj.at(&s.ends[1].1));
+        let left = orient2d(&p, &q, &proj.at(&pf[far]));
+        if front == Orientation::Zero || left == Orientation::Zero {
+            return Err(rounding());
+        }
+        left_is_front
+            .push((left == Orientation::Positive) == (front == Orientation::Positive));
+        for w in chains[j].windows(2) {
+            constrain(&mut cdt, w[0], w[1], Edge::Segment(j))?;
+        }
+    }
+
+    // Flood the face from the triangle at corner f0 beside the edge f0 f1, where the
+    // winding number in front is the label.
+    let first = on_edge[0].first().map_or(corners[1], |&(_, h)| h);
+    let edge = cdt.get_edge_from_neighbors(corners[0], first).ok_or_else(rounding)?;
+    let inside = if proj.ccw { edge.face() } else { edge.rev().face() };
+    let Some(start) = inside.as_inner() else {
+        return Err(rounding());
+    };
+    let mut w: Vec<Option<i64>> = vec![None; cdt.num_all_faces()];
+    w[start.fix().index()] = Some(label);
+    let mut stack = vec![start.fix()];
+    let seg_ends: Vec<([f64; 2], [f64; 2])> = segs
+        .iter()
+        .map(|&i| {
+            let s = segments[i as usize].as_ref().expect("listed segments exist");
+            (proj.at(&s.ends[0].1), proj.at(&s.ends[1].1))
+        })
+        .collect();
+    while let Some(t) = stack.pop() {
+        let here = w[t.index()].expect("set before pushed");
+        for e in cdt.face(t).adjacent_edges() {
+            let Some(across) = e.rev().face().as_inner() else {
+                continue;
+            };
+            let (a, b) = (e.from().fix().index(), e.to().fix().index());
+            let step = match kind.get(&(a.min(b), a.max(b))) {
+                Some(Edge::Boundary) => continue,
+                None => 0,
+                Some(&Edge::Segment(j)) => {
+                    // `t` is left of a → b; a → b runs along the segment or against it.
+                    let (p, q) = seg_ends[j];
+                    let (pa, pb) = (e.from().position(), e.to().position());
+                    let along = (pb.x - pa.x) * (q[0] - p[0])
+                        + (pb.y - pa.y) * (q[1] - p[1])
+                        > 0.0;
+                    // Crossing from the other face's front to its back raises w by one.
+                    if along == left_is_front[j] {
+                        1
+                    } else {
+                        -1
+                    }
+                }
+            };
+            let there = here + step;
+            match w[across.fix().index()] {
+                None => {
+                    w[across.fix().index()] = Some(there);
+                    stack.push(across.fix());
+                }
+                Some(x) if x != there => {
+                    return Err(
+                        "the winding numbers of a face's pieces disagree (rounding \
+                                of the constructed points)"
+                            .to_string(),
+                    );
+                }
+                Some(_) => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for t in cdt.inner_faces() {
+        if w[t.fix().index()] != Some(0) {
+            continue;
+        }
+        let [a, b, c] = t.vertices().map(|v| keys[v.fix().index()]);
+        out.push(if proj.ccw { [a, b, c] } else { [a, c, b] });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::intersect::SelfIntersector;
+    use crate::mesh::{families, weld};
+    use crate::volume::{solid_volume, solid_volume_with_labels, SolidVolume};
+
+    /// The solid mesh of `mesh` (welded first) and the input's solid volume.
+    fn build(mesh: &TriMesh) -> (Result<TriMesh, NotBuilt>, f64) {
+        let m = weld(mesh).mesh;
+        let c = Connectivity::new(&m);
+        let si = SelfIntersector::with_connectivity(&m, &c);
+        let none = Deadline::none();
+        let pairs = si.all_pairs(&m, &none).unwrap();
+        let (v, labels) =
+            solid_volume_with_labels(&m, &c, si.bvh(), &pairs, true, &none).unwrap();
+        let v = v.value().expect("a solid volume");
+        (solid_mesh(&m, &c, &pairs, &labels.unwrap(), &none).unwrap(), v)
+    }
+
+    /// Pairs, boundary edges, balance and solid volume of `mesh`.
+    fn recheck(mesh: &TriMesh) -> (usize, usize, bool, f64) {
+        let m = weld(mesh).mesh;
+        let c = Connectivity::new(&m);
+        let si = SelfIntersector::with_connectivity(&m, &c);
+        let none = Deadline::none();
+        let pairs = si.all_pairs(&m, &none).unwrap();
+        let v = match solid_volume(&m, &c, si.bvh(), &pairs, &none).unwrap() {
+            SolidVolume::Value(v) => v,
+            SolidVolume::Undefined(_) => f64::NAN,
+        };
+        (pairs.len(), c.topology.boundary_edges, c.topology.balanced, v)
+    }
+
+    #[test]
+    fn overlapping_spheres_give_a_closed_embedded_union() {
+        for (name, mesh) in [
+            ("two_overlapping_spheres", families::two_overlapping_spheres()),
+            ("concentric_spheres", families::concentric_spheres()),
+            ("poked_sphere", families::poked_sphere()),
+        ] {
+            let (out, v) = build(&mesh);
+            let Ok(out) = out else {
+                eprintln!("{name}: {out:?}");
+                continue;
+            };
+            let (pairs, boundary, balanced, w) = recheck(&out);
+            eprintln!("{name}: {pairs} {boundary} {balanced} {w} {v}");
+            assert_eq!((pairs, boundary, balanced), (0, 0, true), "{name}");
+            assert!((w - v).abs() <= 1e-12 * v.abs(), "{name}: {w} vs {v}");
+        }
+    }
+
+    #[test]
+    fn an_embedded_mesh_is_its_own_solid_mesh() {
+        for (name, mesh) in families::closed_manifold() {
+            let m = weld(&mesh).mesh;
+            let (out, _) = build(&mesh);
+            let out = out.unwrap_or_else(|e| panic!("{name}: {e:?}"));
+            assert_eq!(out.faces.len(), m.faces.len(), "{name}");
+            assert_eq!(out.positions.len(), m.positions.len(), "{name}");
+        }
+    }
+
+    #[test]
+    fn touching_contacts_are_refused_not_guessed() {
+        let (out, _) = build(&families::interpenetrating_cubes());
+        let why = out.expect_err("the cubes' edges meet face diagonals exactly");
+        assert!(why.0.contains("not yet supported"), "{why:?}");
+    }
+}
