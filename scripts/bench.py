@@ -256,10 +256,90 @@ def bench_volume(runs, names):
             shown, '—' if v_igl is None else '%.17g' % v_igl, diff))
 
 
+IGL_UNION_MESH = '''
+import json, sys, time
+import numpy as np
+sys.path.insert(0, sys.argv[3])
+import igl, igl.copyleft.cgal as iglc
+from meshutil import load_mesh, signed_volume, write_off
+V, F = load_mesh(sys.argv[1])
+t = time.perf_counter()
+VC, FC, J = iglc.mesh_boolean(V, F, np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), 'union')
+dt = time.perf_counter() - t
+VC = np.asarray(VC, dtype=np.float64); FC = np.asarray(FC, dtype=np.int64)
+write_off(sys.argv[2], VC, FC)
+print(json.dumps(dict(seconds=dt, faces=int(len(FC)), volume=float(signed_volume(VC, FC)))))
+'''
+
+
+def ply_faces(path):
+    with open(path, 'rb') as f:
+        for line in f:
+            if line.startswith(b'element face'):
+                return int(line.split()[2])
+            if line.startswith(b'end_header'):
+                return None
+
+
+def bench_solid(runs, names):
+    print('\n### Solid mesh (`--export-solid`) against libigl\'s self-union mesh (seconds, medians of %d runs)\n' % runs)
+    print('meshfix: `meshfix check MESH --export-solid DIR`, in-process timers: the exact test + solid volume + '
+          'building, re-checking and writing the solid mesh (`timings_s.solid_export`); wall = whole process. '
+          'libigl: in-process `mesh_boolean(V, F, [], [], "union")` alone (the exact arrangement, rounded to f64 '
+          'on output). Both outputs are then checked by `meshfix check`: pairs of intersecting faces by the exact '
+          'test, and the solid volume against the input\'s (relative). Ratio: libigl / meshfix in-process.\n')
+    print('| mesh | faces | pairs | meshfix solid mesh (in-process) | of which solid_export | meshfix wall | libigl self-union | libigl / meshfix | meshfix output faces / pairs / volume error | libigl output faces / pairs / volume error |')
+    print('|---|---|---|---|---|---|---|---|---|---|')
+    for name in names:
+        path = os.path.join(MESHES, name)
+        ours, walls, igl = [], [], []
+        with tempfile.TemporaryDirectory() as d:
+            for _ in range(runs):
+                report = os.path.join(d, 'r.json')
+                t = time.perf_counter()
+                subprocess.run([MESHFIX, 'check', path, '-q', '--export-solid', d, '--report', report,
+                                '--fail-on', 'none'], check=True)
+                walls.append(time.perf_counter() - t)
+                with open(report) as f:
+                    ours.append(json.load(f)['files'][0])
+                out = subprocess.run([sys.executable, '-c', IGL_UNION_MESH, path, os.path.join(d, 'igl.off'), PEERS],
+                                     capture_output=True, text=True)
+                igl.append(json.loads(out.stdout) if out.returncode == 0 else None)
+            first = ours[0]
+            inp = first['input']
+            want = inp.get('solid_volume')
+
+            def judged(mesh_path, faces):
+                if not os.path.exists(mesh_path):
+                    return '—'
+                r = run_json([MESHFIX, 'check', mesh_path, '-q', '--report', '-', '--fail-on', 'none'])
+                s = r['files'][0].get('input') or {}
+                v = s.get('solid_volume')
+                err = ('%.1e' % (abs(v - want) / abs(want))) if (v is not None and want) else '—'
+                return '%s / %s / %s' % (faces, (s.get('self_intersections') or {}).get('pairs'), err)
+
+            solid = [e for e in first.get('exports', []) if e.endswith('.solid.ply')]
+            if solid:
+                mine = judged(solid[0], ply_faces(solid[0]))
+                t_ours = med([sum(o['timings_s'].get(k) or 0 for k in ('self_intersections', 'solid_volume', 'solid_export')) for o in ours])
+                t_export = med([o['timings_s'].get('solid_export') or 0 for o in ours])
+            else:
+                mine = 'not written: ' + ((first.get('export_error') or {}).get('message', '—').split('no solid mesh written: ')[-1])[:90]
+                t_ours = t_export = None
+            ok = [x for x in igl if x]
+            t_igl = med([x['seconds'] for x in ok]) if ok else None
+            theirs = judged(os.path.join(d, 'igl.off'), ok[0]['faces']) if ok else 'failed'
+        fmt = lambda x: '—' if x is None else '%.4f' % x
+        print('| %s | %d | %s | %s | %s | %.3f | %s | %s | %s | %s |' % (
+            name, inp['faces'], (inp.get('self_intersections') or {}).get('pairs'), fmt(t_ours), fmt(t_export),
+            med(walls), fmt(t_igl), '—' if (t_igl is None or not t_ours) else '%.0f×' % (t_igl / t_ours),
+            mine, theirs))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--runs', type=int, default=5)
-    ap.add_argument('--only', choices=['load', 'scenes', 'html', 'intersect', 'flow', 'volume'])
+    ap.add_argument('--only', choices=['load', 'scenes', 'html', 'intersect', 'flow', 'volume', 'solid'])
     ap.add_argument('--quick', action='store_true', help='fewer meshes')
     a = ap.parse_args()
     print('meshfix benchmarks, %s, %d cores; runs=%d' % (time.strftime('%Y-%m-%d'), os.cpu_count(), a.runs))
@@ -285,6 +365,12 @@ def main():
             'thingi10k_37621.stl', 'thingi10k_37863.stl', 'thingi10k_679615.stl', 'thingi10k_68246.stl',
             'thingi10k_93068.stl']
         bench_volume(a.runs, names)
+    if a.only in (None, 'solid'):
+        names = ['vhacd_mannequin-devil.off', 'vhacd_polygirl.off'] if a.quick else [
+            'vhacd_mannequin-devil.off', 'vhacd_polygirl.off', 'vhacd_venus-original.off', 'vhacd_fish.off',
+            'vhacd_cow1.off', 'igltut_cow.off', 'vhacd_block.off', 'vhacd_camel.off', 'vhacd_cup.off',
+            'vhacd_sword.off', 'thingi10k_93068.stl', 'vhacd_crank.off', 'vhacd_drum.off', 'c3d_igea.ply']
+        bench_solid(a.runs, names)
 
 
 if __name__ == '__main__':
