@@ -253,6 +253,7 @@ fn run_step(
             report.output = outcome.output;
             report.exports = outcome.exports;
             report.export_error = outcome.export_error;
+            report.solid_mesh = outcome.solid_mesh;
             report.thumbnails = outcome.thumbnails;
         }
         Err(e) => {

@@ -116,6 +116,7 @@ impl Step for Flow {
             }),
             exports: steps.as_ref().map_or_else(Vec::new, |s| s.written.clone()),
             export_error: steps.and_then(|s| s.error),
+            solid_mesh: None,
             thumbnails,
         })
     }

@@ -18,7 +18,9 @@ use crate::io::scene::SceneObject;
 use crate::mesh::TriMesh;
 use crate::pipeline::{InputFile, Progress};
 use crate::render::Thumbnail;
-use crate::report::{ErrorReport, FlowStats, MeshStats, OutputStats, Timings};
+use crate::report::{
+    ErrorReport, FlowStats, MeshStats, OutputStats, SolidMeshStats, Timings,
+};
 
 /// One file's context: the file and its time limit.
 #[derive(Clone)]
@@ -90,6 +92,8 @@ pub struct FileOutcome {
     pub exports: Vec<String>,
     /// An export that could not be written; the file's results are kept.
     pub export_error: Option<ErrorReport>,
+    /// The solid mesh written (`--export-solid`).
+    pub solid_mesh: Option<SolidMeshStats>,
     /// Pictures of the input (and the output) for `--html`.
     pub thumbnails: Vec<Thumbnail>,
 }

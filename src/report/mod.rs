@@ -127,6 +127,9 @@ pub struct FileReport {
     /// error for the exit code.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub export_error: Option<ErrorReport>,
+    /// The solid mesh written (`--export-solid`; its path is also in `exports`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solid_mesh: Option<SolidMeshStats>,
     /// Wall-clock seconds for this file; left out under `--no-timings`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub elapsed_s: Option<f64>,
@@ -153,6 +156,7 @@ impl FileReport {
             output: None,
             exports: Vec::new(),
             export_error: None,
+            solid_mesh: None,
             elapsed_s: None,
             timings_s: None,
             thumbnails: Vec::new(),
@@ -192,6 +196,25 @@ pub struct OutputStats {
     /// Statistics of the mesh as read back from `path`.
     #[serde(flatten)]
     pub stats: MeshStats,
+}
+
+/// The solid mesh written by `--export-solid`, as meshfix's own check found it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolidMeshStats {
+    /// The path written, with `/` separators.
+    pub path: String,
+    /// Its vertices (welded).
+    pub vertices: usize,
+    /// Its faces.
+    pub faces: usize,
+    /// Its solid volume (= its signed volume: it is closed and embedded), equal to the
+    /// input's `solid_volume` to 1e-9 relative.
+    pub solid_volume: f64,
+    /// 0 when the mesh is the exact arrangement of the input (with `f64` constructed
+    /// points); else the most any coordinate of a vertex of an intersecting face was
+    /// moved to make every contact transversal (a contact lying exactly in a plane:
+    /// touching or coplanar faces), at most 2⁻³⁶ of the bounding box's largest extent.
+    pub moved_by: f64,
 }
 
 /// A failed file's error.

@@ -710,23 +710,100 @@ mod tests {
         (pairs.len(), c.topology.boundary_edges, c.topology.balanced, v)
     }
 
-    #[test]
-    fn overlapping_spheres_give_a_closed_embedded_union() {
-        for (name, mesh) in [
-            ("two_overlapping_spheres", families::two_overlapping_spheres()),
-            ("concentric_spheres", families::concentric_spheres()),
-            ("poked_sphere", families::poked_sphere()),
-        ] {
-            let (out, v) = build(&mesh);
-            let Ok(out) = out else {
-                eprintln!("{name}: {out:?}");
-                continue;
-            };
-            let (pairs, boundary, balanced, w) = recheck(&out);
-            eprintln!("{name}: {pairs} {boundary} {balanced} {w} {v}");
-            assert_eq!((pairs, boundary, balanced), (0, 0, true), "{name}");
-            assert!((w - v).abs() <= 1e-12 * v.abs(), "{name}: {w} vs {v}");
+    /// `mesh` rotated about a generic axis and moved by `t`: no vertex, edge or face
+    /// of it lies exactly on one of another copy (the symmetric families do).
+    fn moved(mesh: &TriMesh, scale: f64, t: [f64; 3]) -> TriMesh {
+        let (a, b) = (0.7f64, 0.3f64);
+        let (ca, sa, cb, sb) = (a.cos(), a.sin(), b.cos(), b.sin());
+        let positions = mesh
+            .positions
+            .iter()
+            .map(|p| {
+                let q = [ca * p[0] - sa * p[1], sa * p[0] + ca * p[1], p[2]];
+                let r = [q[0], cb * q[1] - sb * q[2], sb * q[1] + cb * q[2]];
+                std::array::from_fn(|k| scale * r[k] + t[k])
+            })
+            .collect();
+        TriMesh::new(positions, mesh.faces.clone())
+    }
+
+    fn flipped(mesh: &TriMesh) -> TriMesh {
+        let mut m = mesh.clone();
+        for f in &mut m.faces {
+            f.swap(1, 2);
         }
+        m
+    }
+
+    /// Builds the solid mesh of `mesh` and requires it closed, embedded and of the
+    /// input's solid volume; returns it.
+    fn built(name: &str, mesh: &TriMesh) -> TriMesh {
+        let (out, v) = build(mesh);
+        let out = out.unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        let (pairs, boundary, balanced, w) = recheck(&out);
+        assert_eq!((pairs, boundary, balanced), (0, 0, true), "{name}");
+        assert!((w - v).abs() <= 1e-12 * v.abs(), "{name}: {w} vs {v}");
+        out
+    }
+
+    #[test]
+    fn unions_of_crossing_spheres_are_closed_and_embedded() {
+        let a = families::icosphere(2);
+        let b = families::icosphere(3);
+        // Overlapping: a lens-shaped overlap and one intersection loop.
+        let two =
+            families::translated_union(&a, &moved(&a, 1.0, [0.61, 0.23, 0.17]), [0.0; 3]);
+        let out = built("two spheres", &two);
+        assert!(out.faces.len() < two.faces.len() + 200, "{}", out.faces.len());
+        // About one centre: many small loops, and triple points.
+        let both = families::translated_union(
+            &b,
+            &moved(&b, 1.0, [0.013, -0.007, 0.011]),
+            [0.0; 3],
+        );
+        built("concentric spheres", &both);
+        // Three spheres: curves of three surfaces meet.
+        let three =
+            families::translated_union(&two, &moved(&a, 0.8, [0.3, 0.7, -0.2]), [0.0; 3]);
+        built("three spheres", &three);
+        // A sphere poked through itself (one component, a pocket of w = −1).
+        let mut poked = families::icosphere(3);
+        for p in &mut poked.positions {
+            if p[1] > 0.97 {
+                p[1] = -1.3 - (p[1] - 0.97) * 5.0;
+            }
+        }
+        built("poked sphere", &moved(&poked, 1.0, [0.0; 3]));
+    }
+
+    #[test]
+    fn nesting_keeps_the_outer_surface_and_a_cavity_both() {
+        let inner = families::icosphere(2);
+        let outer = moved(&families::icosphere(2), 2.0, [0.1, 0.05, 0.02]);
+        let nested = families::translated_union(&outer, &inner, [0.0; 3]);
+        let out = built("nested", &nested);
+        assert_eq!(out.faces.len(), outer.faces.len(), "only the outer surface");
+        let cavity = families::translated_union(&outer, &flipped(&inner), [0.0; 3]);
+        let out = built("cavity", &cavity);
+        assert_eq!(out.faces.len(), cavity.faces.len(), "both surfaces");
+    }
+
+    #[test]
+    fn dirty_input_zero_area_faces_stay_where_the_surface_does() {
+        // A cube with a zero-area face on its bottom edge, crossed by a sphere far
+        // from that face: the face is kept (else the cube would open there).
+        let mut cube = families::zero_area_face();
+        for p in &mut cube.positions {
+            *p = [4.0 * p[0] - 2.0, 4.0 * p[1] - 2.0, 4.0 * p[2] - 2.0];
+        }
+        let sphere = moved(&families::icosphere(2), 1.0, [1.7, 1.6, 1.5]);
+        let mesh = families::translated_union(&cube, &sphere, [0.0; 3]);
+        let out = built("cube with a zero-area face and a sphere", &mesh);
+        let flat = out.faces.iter().filter(|f| {
+            let t = f.map(|v| out.positions[v as usize]);
+            is_degenerate_triangle(&t[0], &t[1], &t[2])
+        });
+        assert_eq!(flat.count(), 1, "the zero-area face is kept");
     }
 
     #[test]
