@@ -39,10 +39,11 @@ use rayon::prelude::*;
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
-use super::Labels;
+use super::{solid_volume, solid_volume_with_labels, Labels, SolidVolume};
 use crate::deadline::{Deadline, TimedOut};
 use crate::geometry::{cross, dot, normal_and_axis, sub};
-use crate::mesh::{Connectivity, TriMesh, NONE};
+use crate::intersect::SelfIntersector;
+use crate::mesh::{weld, Connectivity, TriMesh, NONE};
 use crate::predicates::{is_degenerate_triangle, orient2d, orient3d, Orientation};
 
 /// Why no solid mesh was built.
@@ -676,12 +677,158 @@ fn face_pieces(
     Ok(out)
 }
 
+/// A solid mesh that meshfix's own exact check accepted.
+#[derive(Clone, Debug)]
+pub struct Checked {
+    /// The mesh, welded.
+    pub mesh: TriMesh,
+    /// Its solid volume (its signed volume: it is closed and embedded).
+    pub solid_volume: f64,
+    /// 0, or how far (at most, per coordinate) vertices were moved ([`perturbed`]).
+    pub moved_by: f64,
+}
+
+/// How far the solid mesh's own solid volume may be from the input's, relative: the
+/// constructed points are `f64`, so the two differ by rounding (1e-14 or so), or by
+/// the effect of [`perturbed`] (1e-11 or so); a difference beyond this means a piece
+/// is missing or doubled.
+pub const SOLID_TOLERANCE: f64 = 1e-9;
+
+/// [`solid_mesh`] of `mesh` (welded, closed, balanced; its `connectivity`, every
+/// intersecting pair `pairs`, the `labels` settled with its solid volume `want`),
+/// welded, once meshfix's own exact check finds it closed, manifold and consistently
+/// oriented, without an intersecting pair, and of solid volume `want` to
+/// [`SOLID_TOLERANCE`]; else why not.
+///
+/// The exact construction handles transversal contacts only. Where a contact lies
+/// exactly in a plane (a vertex or an edge on another face, coplanar overlapping
+/// faces: CAD parts, symmetric models) or within rounding of one, the vertices of the
+/// intersecting faces are moved by at most 2⁻³⁶ of the mesh's size, which makes every
+/// contact transversal, and the solid of that mesh is built instead: its volume
+/// differs from the input's by far less than the check's 1e-9 tolerance, and it is
+/// checked exactly like the first.
+pub fn checked(
+    mesh: &TriMesh,
+    connectivity: &Connectivity,
+    pairs: &[[u32; 2]],
+    labels: &Labels,
+    want: f64,
+    deadline: &Deadline,
+) -> Result<Result<Checked, NotBuilt>, TimedOut> {
+    let first = match solid_mesh(mesh, connectivity, pairs, labels, deadline)? {
+        Ok(built) => match verified(&built, want, deadline)? {
+            Ok((mesh, solid_volume)) => {
+                return Ok(Ok(Checked { mesh, solid_volume, moved_by: 0.0 }))
+            }
+            Err(why) => why,
+        },
+        Err(why) => why.0,
+    };
+    let moved_note =
+        |why: String| NotBuilt(format!("{first}; with the vertices moved: {why}"));
+    let (moved, moved_by) = perturbed(mesh, pairs);
+    let si = SelfIntersector::with_connectivity(&moved, connectivity);
+    let Some(p) = si.all_pairs_capped(&moved, deadline, MOVED_PAIRS)? else {
+        return Ok(Err(moved_note(format!(
+            "more than {MOVED_PAIRS} intersecting pairs"
+        ))));
+    };
+    let (_, labels) =
+        solid_volume_with_labels(&moved, connectivity, si.bvh(), &p, true, deadline)?;
+    let Some(labels) = labels else {
+        return Ok(Err(moved_note("no solid volume".to_string())));
+    };
+    let built = match solid_mesh(&moved, connectivity, &p, &labels, deadline)? {
+        Ok(b) => b,
+        Err(why) => return Ok(Err(moved_note(why.0))),
+    };
+    Ok(match verified(&built, want, deadline)? {
+        Ok((mesh, solid_volume)) => Ok(Checked { mesh, solid_volume, moved_by }),
+        Err(why) => Err(moved_note(why)),
+    })
+}
+
+/// The most intersecting pairs of the moved mesh ([`perturbed`]) kept in memory.
+const MOVED_PAIRS: usize = 2_000_000;
+
+/// `built` welded and its solid volume, when meshfix's own exact check finds it
+/// closed, manifold and consistently oriented, free of intersecting pairs, and of solid
+/// volume `want` (to [`SOLID_TOLERANCE`]); else why not.
+fn verified(
+    built: &TriMesh,
+    want: f64,
+    deadline: &Deadline,
+) -> Result<Result<(TriMesh, f64), String>, TimedOut> {
+    // Constructed points that round onto one another become one vertex.
+    let out = weld(built).mesh;
+    let c = Connectivity::new(&out);
+    let topo = &c.topology;
+    if topo.boundary_edges > 0 || !topo.balanced || topo.non_manifold_edges > 0 {
+        return Ok(Err(format!(
+            "the construction is not a closed manifold ({} boundary, {} non-manifold \
+             edges): rounding of the constructed points",
+            topo.boundary_edges, topo.non_manifold_edges
+        )));
+    }
+    let si = SelfIntersector::with_connectivity(&out, &c);
+    let found = si.all_pairs(&out, deadline)?;
+    if !found.is_empty() {
+        return Ok(Err(format!(
+            "{} pairs of its faces intersect (rounding of the constructed points)",
+            found.len()
+        )));
+    }
+    let got = solid_volume(&out, &c, si.bvh(), &found, deadline)?;
+    Ok(match got {
+        SolidVolume::Value(v) if (v - want).abs() <= SOLID_TOLERANCE * want.abs() => {
+            Ok((out, v))
+        }
+        SolidVolume::Value(v) => Err(format!(
+            "its solid volume {v} is not the input's {want} (a piece is missing or \
+             doubled)"
+        )),
+        SolidVolume::Undefined(n) => Err(format!("its own solid volume: {n}")),
+    })
+}
+
+/// `mesh` with every vertex of a face in `pairs` moved by a pseudo-random displacement
+/// (deterministic: a hash of the vertex index) of at most 2⁻³⁶ of the bounding box's
+/// largest extent per coordinate, and that bound. Contacts that lay exactly in a plane
+/// become transversal; the rest of the mesh keeps its coordinates.
+pub fn perturbed(mesh: &TriMesh, pairs: &[[u32; 2]]) -> (TriMesh, f64) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &mesh.positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let step = size * (-36f64).exp2();
+    let mut touched = vec![false; mesh.positions.len()];
+    for &[f, g] in pairs {
+        for v in mesh.faces[f as usize].iter().chain(&mesh.faces[g as usize]) {
+            touched[*v as usize] = true;
+        }
+    }
+    let mut m = mesh.clone();
+    for (v, p) in m.positions.iter_mut().enumerate().filter(|(v, _)| touched[*v]) {
+        let mut s =
+            (v as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
+        for x in p.iter_mut() {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            *x += step * (2.0 * u - 1.0);
+        }
+    }
+    (m, step)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::intersect::SelfIntersector;
-    use crate::mesh::{families, weld};
-    use crate::volume::{solid_volume, solid_volume_with_labels, SolidVolume};
+    use crate::mesh::families;
 
     /// The solid mesh of `mesh` (welded first) and the input's solid volume.
     fn build(mesh: &TriMesh) -> (Result<TriMesh, NotBuilt>, f64) {
@@ -694,6 +841,20 @@ mod tests {
             solid_volume_with_labels(&m, &c, si.bvh(), &pairs, true, &none).unwrap();
         let v = v.value().expect("a solid volume");
         (solid_mesh(&m, &c, &pairs, &labels.unwrap(), &none).unwrap(), v)
+    }
+
+    /// [`checked`] of `mesh` (welded first).
+    fn check_built(mesh: &TriMesh) -> (Checked, f64) {
+        let m = weld(mesh).mesh;
+        let c = Connectivity::new(&m);
+        let si = SelfIntersector::with_connectivity(&m, &c);
+        let none = Deadline::none();
+        let pairs = si.all_pairs(&m, &none).unwrap();
+        let (v, labels) =
+            solid_volume_with_labels(&m, &c, si.bvh(), &pairs, true, &none).unwrap();
+        let v = v.value().expect("a solid volume");
+        let out = checked(&m, &c, &pairs, &labels.unwrap(), v, &none).unwrap();
+        (out.unwrap_or_else(|e| panic!("{e:?}")), v)
     }
 
     /// Pairs, boundary edges, balance and solid volume of `mesh`.
@@ -773,7 +934,63 @@ mod tests {
                 p[1] = -1.3 - (p[1] - 0.97) * 5.0;
             }
         }
-        built("poked sphere", &moved(&poked, 1.0, [0.0; 3]));
+        let poked = moved(&poked, 1.0, [0.0; 3]);
+        // Two of its edges cross within rounding: the exact construction refuses,
+        // and the moved mesh's is checked.
+        let (exact, _) = build(&poked);
+        assert!(exact.is_err(), "the poked sphere's near contact");
+        let (c, v) = check_built(&poked);
+        assert!(c.moved_by > 0.0 && c.moved_by < 1e-10, "{}", c.moved_by);
+        let (pairs, boundary, balanced, w) = recheck(&c.mesh);
+        assert_eq!((pairs, boundary, balanced), (0, 0, true));
+        assert!((w - v).abs() <= SOLID_TOLERANCE * v, "{w} vs {v}");
+    }
+
+    #[test]
+    fn contacts_in_a_plane_are_built_from_the_moved_mesh() {
+        // Boxes whose edges meet face diagonals, share a corner, overlap in common
+        // planes: the union volumes are exact numbers.
+        let unit = families::cube();
+        let boxed = |lo: [f64; 3], size: f64| moved_box(&unit, lo, size);
+        for (name, mesh, want) in [
+            ("interpenetrating cubes", families::interpenetrating_cubes(), 1.875),
+            (
+                "coplanar overlap",
+                families::translated_union(
+                    &boxed([0.0; 3], 2.0),
+                    &boxed([1.0, 0.0, 0.0], 2.0),
+                    [0.0; 3],
+                ),
+                12.0,
+            ),
+            (
+                "shared corner",
+                families::translated_union(
+                    &boxed([0.0; 3], 2.0),
+                    &boxed([0.0; 3], 1.0),
+                    [0.0; 3],
+                ),
+                8.0,
+            ),
+        ] {
+            let (c, v) = check_built(&mesh);
+            assert!((v - want).abs() <= 1e-12 * want, "{name}: input {v}");
+            assert!(c.moved_by > 0.0, "{name}: exact contacts need the move");
+            let (pairs, boundary, balanced, w) = recheck(&c.mesh);
+            assert_eq!((pairs, boundary, balanced), (0, 0, true), "{name}");
+            assert!((w - want).abs() <= SOLID_TOLERANCE * want, "{name}: {w}");
+            assert_eq!(w, c.solid_volume, "{name}");
+        }
+    }
+
+    /// The unit cube scaled by `size` and moved to `lo`.
+    fn moved_box(unit: &TriMesh, lo: [f64; 3], size: f64) -> TriMesh {
+        let positions = unit
+            .positions
+            .iter()
+            .map(|p| std::array::from_fn(|k| lo[k] + size * p[k]))
+            .collect();
+        TriMesh::new(positions, unit.faces.clone())
     }
 
     #[test]
@@ -789,21 +1006,23 @@ mod tests {
     }
 
     #[test]
-    fn dirty_input_zero_area_faces_stay_where_the_surface_does() {
-        // A cube with a zero-area face on its bottom edge, crossed by a sphere far
-        // from that face: the face is kept (else the cube would open there).
+    fn dirty_input_a_zero_area_face_and_its_t_junction() {
+        // A cube whose bottom edge has a vertex on it on one side only, closed by a
+        // zero-area face (a T-junction: the vertex touches the other side's face),
+        // crossed by a sphere elsewhere.
         let mut cube = families::zero_area_face();
         for p in &mut cube.positions {
             *p = [4.0 * p[0] - 2.0, 4.0 * p[1] - 2.0, 4.0 * p[2] - 2.0];
         }
         let sphere = moved(&families::icosphere(2), 1.0, [1.7, 1.6, 1.5]);
         let mesh = families::translated_union(&cube, &sphere, [0.0; 3]);
-        let out = built("cube with a zero-area face and a sphere", &mesh);
-        let flat = out.faces.iter().filter(|f| {
-            let t = f.map(|v| out.positions[v as usize]);
-            is_degenerate_triangle(&t[0], &t[1], &t[2])
-        });
-        assert_eq!(flat.count(), 1, "the zero-area face is kept");
+        let (exact, _) = build(&mesh);
+        assert!(exact.is_err(), "the T-junction is a contact in a plane");
+        let (c, v) = check_built(&mesh);
+        let (pairs, boundary, balanced, w) = recheck(&c.mesh);
+        assert_eq!((pairs, boundary, balanced), (0, 0, true));
+        assert!((w - v).abs() <= SOLID_TOLERANCE * v, "{w} vs {v}");
+        assert!(v > 64.0 && v < 64.0 + 4.2, "{v}");
     }
 
     #[test]
