@@ -449,8 +449,8 @@ fn a_fatal_error_prints_its_reason_once() {
     );
 }
 
-/// `--help` describes what exists: `check` diagnoses (the solid volume included),
-/// `flow` repairs with cMCF, and nothing promises the solid export yet.
+/// `--help` describes what exists: `check` diagnoses (the solid volume included) and
+/// exports the solid, `flow` repairs with cMCF.
 #[test]
 fn help_promises_only_what_exists() {
     let help = |args: &[&str]| {
@@ -469,9 +469,8 @@ fn help_promises_only_what_exists() {
         assert!(flow.contains(word), "flow --help lacks '{word}':\n{flow}");
     }
     assert!(check.contains("solid volume"), "check --help lacks the solid volume");
-    for h in [&top, &check, &flow] {
-        assert!(!h.contains("export-solid"), "promises --export-solid:\n{h}");
-    }
+    assert!(check.contains("--export-solid"), "check --help lacks --export-solid");
+    assert!(!flow.contains("--export-solid"), "flow does not export solids");
 }
 
 /// `--export-intersections` into a folder inside the input tree: the next run must
@@ -1060,4 +1059,83 @@ fn render_merges_shards_into_the_whole_report() {
     assert!(err.contains("bad.jsonl") && err.contains("line 2"), "{err}");
     let out = meshfix(&["render", a.to_str().unwrap(), "--report", a.to_str().unwrap()]);
     expected_got!(2, code(&out), "refused: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// `--export-solid`: the solid of each closed mesh, checked by meshfix itself before it
+/// is written; its statistics in the report's `solid_mesh`; meshes without a solid get
+/// an `export_error` naming the reason and keep their results.
+#[test]
+fn export_solid_writes_checked_solids_and_says_why_not() {
+    let dir = tempdir();
+    let d = dir.path().to_str().unwrap();
+    let report_path = dir.path().join("r.json");
+    let out = meshfix(&[
+        "check",
+        "fixtures/meshes/interpenetrating_cubes.obj",
+        "fixtures/meshes/overlapping_boxes.off",
+        "fixtures/meshes/nested_boxes.off",
+        "fixtures/meshes/open_box.stl",
+        "-q",
+        "--fail-on",
+        "none",
+        "--export-solid",
+        d,
+        "--report",
+        report_path.to_str().unwrap(),
+    ]);
+    expected_got!(0, code(&out), "exit code");
+    let r = read_json(&report_path);
+    let entry = |name: &str| {
+        r["files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["path"].as_str().unwrap().ends_with(name))
+            .unwrap_or_else(|| panic!("no {name}"))
+            .clone()
+    };
+    // (file, union volume, whether contacts lie in a plane: the moved mesh is built)
+    for (name, want, moved) in [
+        ("interpenetrating_cubes.obj", 13.375, false),
+        ("overlapping_boxes.off", 15.0, true),
+        ("nested_boxes.off", 27.0, false),
+    ] {
+        let f = entry(name);
+        expected_got!("ok", f["status"].as_str().unwrap(), "{name}: status");
+        let s = &f["solid_mesh"];
+        let path = s["path"].as_str().unwrap_or_else(|| panic!("{name}: {f}"));
+        let stem = name.rsplit_once('.').unwrap().0;
+        assert!(path.ends_with(&format!("{stem}.solid.ply")), "{name}: {path}");
+        assert!(f["exports"].as_array().unwrap().iter().any(|e| e == path), "{name}");
+        let v = s["solid_volume"].as_f64().unwrap();
+        assert!((v - want).abs() <= 1e-9 * want, "{name}: {v} vs {want}");
+        let m = s["moved_by"].as_f64().unwrap();
+        expected_got!(moved, m > 0.0, "{name}: moved_by {m}");
+        assert!(m < 1e-9, "{name}: moved_by {m}");
+        // Re-checked from the file: closed, embedded, the same solid volume.
+        let again = report(&meshfix(&["check", path, "-q", "--fail-on", "none"]));
+        let st = again.files[0].input.as_ref().unwrap();
+        expected_got!(0, st.self_intersections.unwrap().pairs, "{name}: pairs");
+        expected_got!(true, st.closed && st.manifold && st.oriented, "{name}: closed");
+        let w = st.solid_volume.unwrap();
+        assert!((w - want).abs() <= 1e-9 * want, "{name}: re-read {w}");
+        expected_got!(Some(w), st.signed_volume, "{name}: embedded: signed = solid");
+    }
+    // The nested box's inner surface is inside the solid: only the outer one is left.
+    expected_got!(
+        12,
+        entry("nested_boxes.off")["solid_mesh"]["faces"].as_u64().unwrap(),
+        "faces"
+    );
+    let open = entry("open_box.stl");
+    expected_got!("ok", open["status"].as_str().unwrap(), "open: status");
+    assert!(open["solid_mesh"].is_null(), "{open}");
+    let message = open["export_error"]["message"].as_str().unwrap();
+    let why = reason("fixtures/meshes/open_box.stl", message);
+    assert!(why.starts_with("no solid mesh written: open mesh"), "{why}");
+    assert!(open["input"]["area"].as_f64().is_some(), "its results are kept");
+    assert!(!dir.path().join("open_box.solid.ply").exists());
+    // The solids are meshfix's own outputs: a walk over the folder skips them.
+    let walk = report(&meshfix(&["check", d, "-q", "--fail-on", "none"]));
+    expected_got!(0, walk.files.len(), "files read from the export folder");
 }

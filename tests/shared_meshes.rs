@@ -172,3 +172,73 @@ fn flow_until_embedded_embeds_every_self_intersecting_shared_mesh() {
     }
     expected_got!(0, code(&out), "exit code: every output is embedded");
 }
+
+/// Issue #9, `--export-solid`: every closed shared mesh with a solid volume gets a
+/// solid mesh that meshfix's own check of the written file finds closed, oriented,
+/// without non-manifold edges and free of intersecting pairs, with libigl's self-union volume to 1e-9 (VOLUMES.md) —
+/// the CAD meshes with coplanar contacts (drum, crank) and the Thingi10K parts included.
+#[test]
+fn export_solid_of_every_closed_shared_mesh_rechecks() {
+    let Some(dir) = shared_meshes("export_solid_of_every_closed_shared_mesh_rechecks")
+    else {
+        return;
+    };
+    let volumes = std::fs::read_to_string(dir.join("VOLUMES.md")).expect("VOLUMES.md");
+    let rows = sources_rows(&volumes);
+    let out_dir = tempdir();
+    let mut inputs: Vec<String> = Vec::new();
+    let mut libigl = BTreeMap::new();
+    for row in &rows {
+        let name = &row["file"];
+        if name.starts_with("derived_") {
+            continue; // a million faces: the check above covers it; keep this test short
+        }
+        inputs.push(dir.join(name).to_str().unwrap().to_string());
+        libigl.insert(name.clone(), row["solid volume"].parse::<f64>().ok());
+    }
+    let mut args: Vec<&str> = vec!["check"];
+    args.extend(inputs.iter().map(String::as_str));
+    let report_path = out_dir.path().join("r.json");
+    let solids = out_dir.path().join("solids");
+    args.extend([
+        "-q",
+        "--no-timings",
+        "--fail-on",
+        "none",
+        "--export-solid",
+        solids.to_str().unwrap(),
+        "--report",
+        report_path.to_str().unwrap(),
+    ]);
+    expected_got!(0, code(&meshfix(&args)), "exit code");
+    let r = read_json(&report_path);
+    let mut written = 0;
+    for f in r["files"].as_array().unwrap() {
+        let name = f["path"].as_str().unwrap().rsplit('/').next().unwrap().to_string();
+        let solid = f["input"]["solid_volume"].as_f64();
+        let Some(want) = solid else {
+            assert!(f["solid_mesh"].is_null(), "{name}: a solid mesh without a solid");
+            let message = f["export_error"]["message"].as_str().unwrap_or("");
+            assert!(message.contains("no solid mesh written"), "{name}: {message}");
+            continue;
+        };
+        let s = &f["solid_mesh"];
+        assert!(!s.is_null(), "{name}: no solid mesh: {}", f["export_error"]);
+        let path = s["path"].as_str().unwrap();
+        let again = report(&meshfix(&["check", path, "-q", "--fail-on", "none"]));
+        let st = again.files[0].input.as_ref().unwrap();
+        expected_got!(0, st.self_intersections.unwrap().pairs, "{name}: pairs");
+        // Closed and oriented, every edge with two faces; a vertex may still be
+        // pinched (two fans: the cow's, as the input's).
+        expected_got!(true, st.closed && st.oriented, "{name}: closed");
+        expected_got!(0, st.non_manifold_edges, "{name}: non-manifold edges");
+        let got = st.solid_volume.unwrap();
+        let reference = libigl.get(&name).copied().flatten().unwrap_or(want);
+        assert!(
+            (got - reference).abs() <= 1e-9 * reference.abs(),
+            "{name}: solid mesh volume {got} vs libigl {reference}"
+        );
+        written += 1;
+    }
+    assert!(written >= 20, "{written} solid meshes written");
+}
