@@ -127,7 +127,7 @@ pub fn solid_mesh(
     let segs_of = |f: usize| &on_face[start[f] as usize..start[f + 1] as usize];
     // A cut face without a segment (all its crossings touching) or a segment on an
     // uncut face: the volume and the mesh disagree on what crosses.
-    if (0..nf).any(|f| labels.solid[f] && labels.cut[f] != !segs_of(f).is_empty()) {
+    if (0..nf).any(|f| labels.solid[f] && labels.cut[f] == segs_of(f).is_empty()) {
         return degenerate("a crossing that is not transversal");
     }
 
