@@ -113,7 +113,19 @@ fn solid_mesh_of(ctx: &FileContext<'_>, d: &Diagnosis) -> Result<solid_mesh::Che
         let why = d.stats.solid_volume_note.as_deref().unwrap_or("no solid volume");
         return Err(no(why.to_string()));
     };
-    solid_mesh::checked(&d.welded.mesh, connectivity, pairs, labels, want, &ctx.deadline)
-        .map_err(|e| ctx.timed_out(e))?
-        .map_err(|e| no(e.0))
+    // A panic in the construction (a bug) costs the export, not the file's results.
+    let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        solid_mesh::checked(
+            &d.welded.mesh,
+            connectivity,
+            pairs,
+            labels,
+            want,
+            &ctx.deadline,
+        )
+    }))
+    .map_err(|_| {
+        no("internal error in the construction (please report it)".to_string())
+    })?;
+    built.map_err(|e| ctx.timed_out(e))?.map_err(|e| no(e.0))
 }

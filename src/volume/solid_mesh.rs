@@ -33,7 +33,7 @@
 //! so the caller re-checks the result exactly (closed, no intersecting pair, the
 //! same solid volume) before it writes it.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 use rayon::prelude::*;
 use spade::handles::FixedVertexHandle;
@@ -237,44 +237,44 @@ pub fn solid_mesh(
 
     // Number the points: the mesh's vertices in their order, then the constructed
     // points in the order of their names (the same for any thread count).
-    let mut constructed: BTreeMap<Key, [f64; 3]> = BTreeMap::new();
-    for s in segments.iter().flatten() {
-        for (k, p) in s.ends {
-            constructed.insert(k, p);
-        }
-    }
-    for s in &splits {
-        for &(k, p) in s {
-            constructed.insert(k, p);
-        }
-    }
-    let mut index: HashMap<Key, u32> = HashMap::new();
-    let mut used = vec![false; mesh.positions.len()];
-    for t in &faces {
-        for k in t {
-            if let Key::Vertex(v) = k {
-                used[*v as usize] = true;
-            }
+    let mut vertex_index = vec![NONE; mesh.positions.len()];
+    let mut needed: Vec<Key> = Vec::new();
+    for k in faces.iter().flatten() {
+        match *k {
+            Key::Vertex(v) => vertex_index[v as usize] = 0,
+            other => needed.push(other),
         }
     }
     let mut positions = Vec::new();
-    for (v, _) in used.iter().enumerate().filter(|(_, &u)| u) {
-        index.insert(Key::Vertex(v as u32), positions.len() as u32);
-        positions.push(mesh.positions[v]);
+    for (v, slot) in vertex_index.iter_mut().enumerate() {
+        if *slot != NONE {
+            *slot = positions.len() as u32;
+            positions.push(mesh.positions[v]);
+        }
     }
-    let mut needed: Vec<Key> = faces
-        .iter()
-        .flatten()
-        .filter(|k| !matches!(k, Key::Vertex(_)))
-        .copied()
-        .collect();
     needed.sort_unstable();
     needed.dedup();
+    let mut at: HashMap<Key, [f64; 3]> = HashMap::with_capacity(needed.len());
+    for s in segments.iter().flatten() {
+        at.extend(s.ends.iter().copied());
+    }
+    for s in &splits {
+        at.extend(s.iter().copied());
+    }
+    let mut index: HashMap<Key, u32> = HashMap::with_capacity(needed.len());
     for k in needed {
         index.insert(k, positions.len() as u32);
-        positions.push(constructed[&k]);
+        positions.push(at[&k]);
     }
-    let faces = faces.iter().map(|t| t.map(|k| index[&k])).collect();
+    let faces = faces
+        .iter()
+        .map(|t| {
+            t.map(|k| match k {
+                Key::Vertex(v) => vertex_index[v as usize],
+                other => index[&other],
+            })
+        })
+        .collect();
     Ok(Ok(TriMesh::new(positions, faces)))
 }
 
@@ -394,17 +394,27 @@ fn triple_point(mesh: &TriMesh, f: u32, g: u32, h: u32) -> [f64; 3] {
 }
 
 /// The projection of a face's plane onto the coordinate plane its normal is closest
-/// to, and whether that keeps the face's corners counter-clockwise.
+/// to, scaled by a power of two so that the face's coordinates are about 1 (spade takes
+/// magnitudes between 2⁻¹⁴² and 2²⁰¹; a power of two changes no orientation sign), and
+/// whether that keeps the face's corners counter-clockwise.
 #[derive(Clone, Copy)]
 struct Projection {
     drop: usize,
+    scale: f64,
     ccw: bool,
 }
 
 impl Projection {
     fn of(t: &[[f64; 3]; 3]) -> Projection {
         let drop = normal_and_axis(t).1;
-        let mut p = Projection { drop, ccw: true };
+        let big = t.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale = if big > 0.0 && big.is_finite() {
+            let e = (big.log2().floor() as i32).clamp(-1000, 1000);
+            f64::from_bits(((1023 - e) as u64) << 52)
+        } else {
+            1.0
+        };
+        let mut p = Projection { drop, scale, ccw: true };
         let (a, b, c) = (p.at(&t[0]), p.at(&t[1]), p.at(&t[2]));
         p.ccw = orient2d(&a, &b, &c) == Orientation::Positive;
         p
@@ -412,10 +422,11 @@ impl Projection {
 
     #[inline]
     fn at(&self, x: &[f64; 3]) -> [f64; 2] {
+        let s = self.scale;
         match self.drop {
-            0 => [x[1], x[2]],
-            1 => [x[2], x[0]],
-            _ => [x[0], x[1]],
+            0 => [s * x[1], s * x[2]],
+            1 => [s * x[2], s * x[0]],
+            _ => [s * x[0], s * x[1]],
         }
     }
 }
