@@ -1139,3 +1139,40 @@ fn export_solid_writes_checked_solids_and_says_why_not() {
     let walk = report(&meshfix(&["check", d, "-q", "--fail-on", "none"]));
     expected_got!(0, walk.files.len(), "files read from the export folder");
 }
+
+/// The solid mesh is the same bytes for any thread count, on meshes large enough to
+/// fork (two overlapping 20 000-face spheres, and the CAD-like boxes whose contacts
+/// need the move).
+#[test]
+fn export_solid_is_the_same_for_any_thread_count() {
+    let dir = tempdir();
+    let spheres = dir.path().join("spheres.obj");
+    write_obj(
+        &spheres,
+        &[uv_sphere([0.0; 3], 1.0, 141, 71), uv_sphere([0.61, 0.23, 0.17], 0.9, 127, 83)],
+    );
+    let mut written = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = dir.path().join(format!("j{jobs}"));
+        let run = meshfix(&[
+            "check",
+            spheres.to_str().unwrap(),
+            "fixtures/meshes/coplanar_boxes.off",
+            "-q",
+            "--no-timings",
+            "--fail-on",
+            "none",
+            "-j",
+            jobs,
+            "--export-solid",
+            out.to_str().unwrap(),
+        ]);
+        expected_got!(0, code(&run), "exit code, -j {jobs}");
+        written.push([
+            std::fs::read(out.join("spheres.solid.ply")).expect("the spheres' solid"),
+            std::fs::read(out.join("coplanar_boxes.solid.ply")).expect("the boxes' solid"),
+        ]);
+    }
+    assert!(written[0][0].len() > 20_000 * 3 * 8, "a big solid");
+    assert!(written[0] == written[1], "-j 1 and -j 2 wrote different solids");
+}
