@@ -1170,7 +1170,8 @@ fn export_solid_is_the_same_for_any_thread_count() {
         expected_got!(0, code(&run), "exit code, -j {jobs}");
         written.push([
             std::fs::read(out.join("spheres.solid.ply")).expect("the spheres' solid"),
-            std::fs::read(out.join("coplanar_boxes.solid.ply")).expect("the boxes' solid"),
+            std::fs::read(out.join("coplanar_boxes.solid.ply"))
+                .expect("the boxes' solid"),
         ]);
     }
     assert!(written[0][0].len() > 20_000 * 3 * 8, "a big solid");

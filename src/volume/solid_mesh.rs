@@ -5,7 +5,7 @@
 //!
 //! [`super::solid_volume`] needs only the area of each face's pieces; a mesh needs the
 //! pieces themselves, with the same points where two pieces meet. So the arrangement
-//! is built from points named by what makes them ([`Key`]): a vertex of the mesh, the
+//! is built from points named by what makes them (`Key`): a vertex of the mesh, the
 //! crossing of an edge with a face, or the crossing of three faces. Every face that
 //! computes a point computes it from its name, so the faces on the two sides of an
 //! intersection curve, or of a mesh edge cut by one, split it at the same points.
@@ -25,13 +25,17 @@
 //!    triangles with `w = 0` in front (and so `w = 1` behind) are kept.
 //! 4. Faces no other face crosses are kept whole when their label is 0.
 //!
-//! What this does not handle, and reports as such instead of guessing: contacts that
-//! are not transversal — a vertex, an edge or a face lying exactly on another face,
-//! which the volume settles by a symbolic perturbation ([`super::cut`]) but a mesh
-//! cannot contain (the perturbation's limit puts pieces of zero width in it); and
-//! segments that cross within rounding of their ends. Constructed points are `f64`,
-//! so the caller re-checks the result exactly (closed, no intersecting pair, the
-//! same solid volume) before it writes it.
+//! What [`solid_mesh`] does not handle, and reports as such instead of guessing:
+//! contacts that are not transversal — a vertex, an edge or a face lying exactly on
+//! another face, which the volume settles by a symbolic perturbation ([`super::cut`])
+//! but a mesh cannot contain (the perturbation's limit puts pieces of zero width in
+//! it) — and segments that cross within rounding of their ends. Constructed points are
+//! `f64`, so [`checked`] re-checks the result exactly (closed, oriented, no
+//! intersecting pair, the same solid volume) and, where the exact construction was
+//! refused or failed that check, builds the solid of the mesh with the vertices of its
+//! intersecting faces moved by at most 2⁻³⁶ of its size ([`perturbed`]: every contact
+//! becomes transversal, the volume moves by far less than the check's tolerance),
+//! checked the same way.
 
 use std::collections::HashMap;
 
