@@ -213,7 +213,8 @@ pub struct SolidMeshStats {
     /// 0 when the mesh is the exact arrangement of the input (with `f64` constructed
     /// points); else the most any coordinate of a vertex of an intersecting face was
     /// moved to make every contact transversal (a contact lying exactly in a plane:
-    /// touching or coplanar faces), at most 2⁻³⁶ of the bounding box's largest extent.
+    /// touching or coplanar faces): 2⁻³⁶ of the bounding box's largest extent, or 2⁻³⁴ or
+    /// 2⁻³² when a smaller move left a contact within rounding.
     pub moved_by: f64,
 }
 

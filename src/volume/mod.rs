@@ -715,6 +715,56 @@ mod tests {
     }
 
     #[test]
+    fn assemblies_of_boxes_on_a_grid() {
+        // Six parts with round coordinates touching face to face and along edges (a
+        // CAD assembly, union 27): the mean of a piece's corners fell on other faces'
+        // edges for every piece of a face, and no winding number could be certified.
+        let part = |lo: [f64; 3], hi: [f64; 3]| {
+            let [x0, y0, z0] = lo;
+            let [x1, y1, z1] = hi;
+            TriMesh::new(
+                vec![
+                    [x0, y0, z0],
+                    [x1, y0, z0],
+                    [x1, y1, z0],
+                    [x0, y1, z0],
+                    [x0, y0, z1],
+                    [x1, y0, z1],
+                    [x1, y1, z1],
+                    [x0, y1, z1],
+                ],
+                vec![
+                    [0, 2, 1],
+                    [0, 3, 2],
+                    [4, 5, 6],
+                    [4, 6, 7],
+                    [0, 1, 5],
+                    [0, 5, 4],
+                    [1, 2, 6],
+                    [1, 6, 5],
+                    [2, 3, 7],
+                    [2, 7, 6],
+                    [3, 0, 4],
+                    [3, 4, 7],
+                ],
+            )
+        };
+        let mut mesh = TriMesh::default();
+        for (lo, hi) in [
+            ([4.0, 4.0, 2.0], [7.0, 5.0, 5.0]),
+            ([1.0, 1.0, 3.0], [4.0, 2.0, 4.0]),
+            ([4.0, 3.0, 2.0], [7.0, 4.0, 3.0]),
+            ([2.0, 3.0, 2.0], [3.0, 6.0, 5.0]),
+            ([2.0, 3.0, 2.0], [4.0, 4.0, 3.0]),
+            ([0.0, 1.0, 3.0], [1.0, 3.0, 4.0]),
+        ] {
+            mesh = families::translated_union(&mesh, &part(lo, hi), [0.0; 3]);
+        }
+        let v = solid(&mesh);
+        assert!((v - 27.0).abs() <= 1e-12 * 27.0, "{v}");
+    }
+
+    #[test]
     fn open_and_unbalanced_meshes_have_no_solid_volume() {
         for (name, mesh) in families::with_boundary() {
             let (s, _) = volumes(&mesh);

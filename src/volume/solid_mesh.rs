@@ -33,7 +33,7 @@
 //! `f64`, so [`checked`] re-checks the result exactly (closed, oriented, no
 //! intersecting pair, the same solid volume) and, where the exact construction was
 //! refused or failed that check, builds the solid of the mesh with the vertices of its
-//! intersecting faces moved by at most 2⁻³⁶ of its size ([`perturbed`]: every contact
+//! intersecting faces moved by at most 2⁻³⁶ of its size ([`perturbed`]; then 2⁻³⁴, 2⁻³²: every contact
 //! becomes transversal, the volume moves by far less than the check's tolerance),
 //! checked the same way.
 
@@ -711,14 +711,15 @@ pub const SOLID_TOLERANCE: f64 = 1e-9;
 
 /// [`solid_mesh`] of `mesh` (welded, closed, balanced; its `connectivity`, every
 /// intersecting pair `pairs`, the `labels` settled with its solid volume `want`),
-/// welded, once meshfix's own exact check finds it closed, manifold and consistently
-/// oriented, without an intersecting pair, and of solid volume `want` to
+/// welded, once meshfix's own exact check finds it closed and balanced (every edge
+/// traversed as often each way), without an intersecting pair, and of solid volume `want` to
 /// [`SOLID_TOLERANCE`]; else why not.
 ///
 /// The exact construction handles transversal contacts only. Where a contact lies
 /// exactly in a plane (a vertex or an edge on another face, coplanar overlapping
 /// faces: CAD parts, symmetric models) or within rounding of one, the vertices of the
-/// intersecting faces are moved by at most 2⁻³⁶ of the mesh's size, which makes every
+/// intersecting faces are moved by at most 2⁻³⁶ of the mesh's size (failing that,
+/// 2⁻³⁴, then 2⁻³², from other seeds), which makes every
 /// contact transversal, and the solid of that mesh is built instead: its volume
 /// differs from the input's by far less than the check's 1e-9 tolerance, and it is
 /// checked exactly like the first.
@@ -739,35 +740,50 @@ pub fn checked(
         },
         Err(why) => why.0,
     };
-    let moved_note =
-        |why: String| NotBuilt(format!("{first}; with the vertices moved: {why}"));
-    let (moved, moved_by) = perturbed(mesh, pairs);
-    let si = SelfIntersector::with_connectivity(&moved, connectivity);
-    let Some(p) = si.all_pairs_capped(&moved, deadline, MOVED_PAIRS)? else {
-        return Ok(Err(moved_note(format!(
-            "more than {MOVED_PAIRS} intersecting pairs"
-        ))));
+    // Moves of growing size, each from another seed: a move can itself leave two
+    // constructed points within rounding (nearly coplanar faces cross at tiny angles).
+    let mut last = String::new();
+    for (attempt, exponent) in [-36, -34, -32].into_iter().enumerate() {
+        let (moved, moved_by) = perturbed(mesh, pairs, exponent, attempt as u64);
+        match moved_solid(&moved, connectivity, want, deadline)? {
+            Ok((mesh, solid_volume)) => {
+                return Ok(Ok(Checked { mesh, solid_volume, moved_by }));
+            }
+            Err(why) => last = why,
+        }
+    }
+    Ok(Err(NotBuilt(format!("{first}; with the vertices moved: {last}"))))
+}
+
+/// The checked solid mesh of `moved` (the mesh with moved vertices, so its own pairs
+/// and labels), against the input's solid volume `want`; else why not.
+fn moved_solid(
+    moved: &TriMesh,
+    connectivity: &Connectivity,
+    want: f64,
+    deadline: &Deadline,
+) -> Result<Result<(TriMesh, f64), String>, TimedOut> {
+    let si = SelfIntersector::with_connectivity(moved, connectivity);
+    let Some(p) = si.all_pairs_capped(moved, deadline, MOVED_PAIRS)? else {
+        return Ok(Err(format!("more than {MOVED_PAIRS} intersecting pairs")));
     };
     let (_, labels) =
-        solid_volume_with_labels(&moved, connectivity, si.bvh(), &p, true, deadline)?;
+        solid_volume_with_labels(moved, connectivity, si.bvh(), &p, true, deadline)?;
     let Some(labels) = labels else {
-        return Ok(Err(moved_note("no solid volume".to_string())));
+        return Ok(Err("no solid volume".to_string()));
     };
-    let built = match solid_mesh(&moved, connectivity, &p, &labels, deadline)? {
+    let built = match solid_mesh(moved, connectivity, &p, &labels, deadline)? {
         Ok(b) => b,
-        Err(why) => return Ok(Err(moved_note(why.0))),
+        Err(why) => return Ok(Err(why.0)),
     };
-    Ok(match verified(&built, want, deadline)? {
-        Ok((mesh, solid_volume)) => Ok(Checked { mesh, solid_volume, moved_by }),
-        Err(why) => Err(moved_note(why)),
-    })
+    verified(&built, want, deadline)
 }
 
 /// The most intersecting pairs of the moved mesh ([`perturbed`]) kept in memory.
 const MOVED_PAIRS: usize = 2_000_000;
 
 /// `built` welded and its solid volume, when meshfix's own exact check finds it
-/// closed, manifold and consistently oriented, free of intersecting pairs, and of solid
+/// closed and balanced (non-manifold edges allowed), free of intersecting pairs, and of solid
 /// volume `want` (to [`SOLID_TOLERANCE`]); else why not.
 fn verified(
     built: &TriMesh,
@@ -778,11 +794,14 @@ fn verified(
     let out = weld(built).mesh;
     let c = Connectivity::new(&out);
     let topo = &c.topology;
-    if topo.boundary_edges > 0 || !topo.balanced || topo.non_manifold_edges > 0 {
+    // Non-manifold edges are allowed: parts that touch along an edge keep it in their
+    // union (four faces, two each way), as in libigl's self-union.
+    if topo.boundary_edges > 0 || !topo.balanced {
         return Ok(Err(format!(
-            "the construction is not a closed manifold ({} boundary, {} non-manifold \
-             edges): rounding of the constructed points",
-            topo.boundary_edges, topo.non_manifold_edges
+            "the construction is not closed ({} boundary edges{}): rounding of the \
+             constructed points",
+            topo.boundary_edges,
+            if topo.balanced { "" } else { ", unbalanced edges" }
         )));
     }
     let si = SelfIntersector::with_connectivity(&out, &c);
@@ -807,10 +826,16 @@ fn verified(
 }
 
 /// `mesh` with every vertex of a face in `pairs` moved by a pseudo-random displacement
-/// (deterministic: a hash of the vertex index) of at most 2⁻³⁶ of the bounding box's
-/// largest extent per coordinate, and that bound. Contacts that lay exactly in a plane
+/// (deterministic: a hash of the vertex index and `seed`) of at most `2^exponent` of
+/// the bounding box's largest extent per coordinate, and that bound ([`checked`] tries
+/// 2⁻³⁶, then 2⁻³⁴ and 2⁻³²). Contacts that lay exactly in a plane
 /// become transversal; the rest of the mesh keeps its coordinates.
-pub fn perturbed(mesh: &TriMesh, pairs: &[[u32; 2]]) -> (TriMesh, f64) {
+pub fn perturbed(
+    mesh: &TriMesh,
+    pairs: &[[u32; 2]],
+    exponent: i32,
+    seed: u64,
+) -> (TriMesh, f64) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in &mesh.positions {
@@ -820,7 +845,7 @@ pub fn perturbed(mesh: &TriMesh, pairs: &[[u32; 2]]) -> (TriMesh, f64) {
         }
     }
     let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-    let step = size * (-36f64).exp2();
+    let step = size * f64::from(exponent).exp2();
     let mut touched = vec![false; mesh.positions.len()];
     for &[f, g] in pairs {
         for v in mesh.faces[f as usize].iter().chain(&mesh.faces[g as usize]) {
@@ -829,8 +854,8 @@ pub fn perturbed(mesh: &TriMesh, pairs: &[[u32; 2]]) -> (TriMesh, f64) {
     }
     let mut m = mesh.clone();
     for (v, p) in m.positions.iter_mut().enumerate().filter(|(v, _)| touched[*v]) {
-        let mut s =
-            (v as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
+        let mut s = (v as u64 ^ seed << 40).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ 0xD1B5_4A32_D192_ED03;
         for x in p.iter_mut() {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             let u = (s >> 11) as f64 / (1u64 << 53) as f64;

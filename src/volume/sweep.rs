@@ -29,7 +29,8 @@ pub struct Piece {
     pub fraction: f64,
     /// Its winding number in front of the face minus the face's label.
     pub offset: i64,
-    /// A point inside it (β coordinates): the mean of its corners.
+    /// A point inside it (β coordinates): a convex combination of its corners at the
+    /// generic [`INSIDE_WEIGHTS`].
     pub inside: [f64; 2],
 }
 
@@ -41,6 +42,11 @@ pub struct Pieces {
     /// The largest pieces, largest first (at most [`SEEDS`]): where to settle the label.
     pub largest: Vec<Piece>,
 }
+
+/// Weights of a piece's corners (near and far on the wedge's first ray, then on its
+/// second) for its inside point: positive, summing to 1, shared by no round grid.
+const INSIDE_WEIGHTS: [f64; 4] =
+    [0.207_106_781, 0.309_016_994, 0.190_983_006, 0.292_893_219];
 
 /// How many of the largest pieces are kept as places to settle the label.
 pub const SEEDS: usize = 8;
@@ -166,10 +172,12 @@ pub fn sweep(cuts: &[Cut], deadline: &Deadline) -> Option<Pieces> {
             active.iter().map(|&(_, ra, rb, s)| (ra, rb, s)).chain([(1.0, 1.0, 0)]);
         for (ra, rb, sigma) in ends {
             let fraction = width * (ra * rb - ra0 * rb0);
-            let inside = [
-                0.25 * ((ra0 + ra) * ua[0] + (rb0 + rb) * ub[0]),
-                0.25 * ((ra0 + ra) * ua[1] + (rb0 + rb) * ub[1]),
-            ];
+            // A point inside the (convex) piece at generic weights of its corners, not
+            // their mean: on CAD parts made of round numbers the mean often lies on
+            // another face's edge, where no winding number can be certified.
+            let [w0, w1, w2, w3] = INSIDE_WEIGHTS;
+            let (a, b) = (w0 * ra0 + w1 * ra, w2 * rb0 + w3 * rb);
+            let inside = [a * ua[0] + b * ub[0], a * ua[1] + b * ub[1]];
             pieces.add(Piece { fraction, offset, inside });
             offset += sigma;
             (ra0, rb0) = (ra, rb);

@@ -94,10 +94,46 @@ impl<'a> Winding<'a> {
         Winding { mesh, bvh, solid, outside }
     }
 
-    /// `w(p)`, or `None` when every one of the six axis-parallel rays from `p` meets
-    /// an edge or a vertex, or `p` lies on the surface.
+    /// `w(p)`, or `None` when every one of the six axis-parallel rays from `p` and the
+    /// [`FAR`] segments towards generic points outside the box meets an edge or a
+    /// vertex, or `p` lies on the surface.
+    ///
+    /// Axis-parallel rays keep the broad phase's query box thin; on CAD models made of
+    /// axis-aligned parts (sample points with round coordinates, edges on a grid) all
+    /// six can graze an edge, and a direction that no grid shares settles it.
     pub fn at(&self, p: &[f64; 3]) -> Option<i64> {
-        (0..6).find_map(|ray| self.along(p, ray / 2, ray % 2 == 1))
+        (0..6)
+            .find_map(|ray| self.along(p, ray / 2, ray % 2 == 1))
+            .or_else(|| (0..FAR.len()).find_map(|i| self.towards(p, i)))
+    }
+
+    /// The signed crossing count of the segment from `p` to the `i`-th of the [`FAR`]
+    /// points, or `None` if it is degenerate.
+    fn towards(&self, p: &[f64; 3], i: usize) -> Option<i64> {
+        if !p.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let (lo, hi) = (self.outside.min, self.outside.max);
+        let (axis, w) = FAR[i];
+        // Past the box on `axis` (so in no triangle), at generic fractions elsewhere.
+        let q: [f64; 3] = std::array::from_fn(|k| {
+            let span = hi[k] - lo[k];
+            if k == axis {
+                if w[k] > 0.0 {
+                    hi[k] + span
+                } else {
+                    lo[k] - span
+                }
+            } else {
+                lo[k] + w[k] * span
+            }
+        });
+        if !q.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let mut query = Aabb { min: *p, max: *p };
+        query.grow(&q);
+        self.count(p, &q, &query, None)
     }
 
     /// The signed crossing count of the ray from `p` along axis `k` (towards `−∞`
@@ -356,6 +392,18 @@ fn touches(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], p: &[f64; 3], q: &[f64; 3])
     !(positive && negative)
 }
 
+/// Far points for [`Winding::towards`]: the axis along which the point lies past the
+/// mesh's box (the side: the sign of that weight), and the fractions of the box's span
+/// for the other two coordinates — values no grid of round coordinates shares.
+const FAR: [(usize, [f64; 3]); 6] = [
+    (0, [1.0, 0.318_309_886, 0.718_281_828]),
+    (1, [0.141_421_356, -1.0, 0.577_215_665]),
+    (2, [0.693_147_181, 0.267_949_192, 1.0]),
+    (0, [-1.0, 0.809_016_994, 0.236_067_977]),
+    (1, [0.434_294_482, 1.0, 0.301_029_996]),
+    (2, [0.914_213_562, 0.123_105_626, -1.0]),
+];
+
 /// A value strictly beyond `x` in direction `dir` (±1), finite when possible.
 fn beyond(x: f64, dir: f64) -> f64 {
     let y = x + dir * (x.abs() + 1.0);
@@ -409,6 +457,20 @@ mod tests {
             f.swap(1, 2);
         }
         assert_eq!(winding_of(&inverted, inside), Some(-1));
+    }
+
+    #[test]
+    fn the_centre_of_a_cube_whose_rays_all_meet_diagonals() {
+        // Every axis-parallel ray from the centre of the unit cube passes through the
+        // centre of a side, on the diagonal that splits it: the generic far points
+        // settle it.
+        let cube = families::cube();
+        let bvh = Bvh::new(&cube);
+        let solid = vec![true; cube.faces.len()];
+        let w = Winding::new(&cube, &bvh, &solid, bounds(&cube));
+        let centre = [0.5, 0.5, 0.5];
+        assert!((0..6).all(|ray| w.along(&centre, ray / 2, ray % 2 == 1).is_none()));
+        assert_eq!(w.at(&centre), Some(1));
     }
 
     #[test]
