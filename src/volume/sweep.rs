@@ -30,7 +30,7 @@ pub struct Piece {
     /// Its winding number in front of the face minus the face's label.
     pub offset: i64,
     /// A point inside it (β coordinates): a convex combination of its corners at the
-    /// generic [`INSIDE_WEIGHTS`].
+    /// generic `INSIDE_WEIGHTS`.
     pub inside: [f64; 2],
 }
 

@@ -95,7 +95,7 @@ impl<'a> Winding<'a> {
     }
 
     /// `w(p)`, or `None` when every one of the six axis-parallel rays from `p` and the
-    /// [`FAR`] segments towards generic points outside the box meets an edge or a
+    /// `FAR` segments towards generic points outside the box meets an edge or a
     /// vertex, or `p` lies on the surface.
     ///
     /// Axis-parallel rays keep the broad phase's query box thin; on CAD models made of
@@ -107,7 +107,7 @@ impl<'a> Winding<'a> {
             .or_else(|| (0..FAR.len()).find_map(|i| self.towards(p, i)))
     }
 
-    /// The signed crossing count of the segment from `p` to the `i`-th of the [`FAR`]
+    /// The signed crossing count of the segment from `p` to the `i`-th of the `FAR`
     /// points, or `None` if it is degenerate.
     fn towards(&self, p: &[f64; 3], i: usize) -> Option<i64> {
         if !p.iter().all(|x| x.is_finite()) {
@@ -396,11 +396,11 @@ fn touches(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], p: &[f64; 3], q: &[f64; 3])
 /// mesh's box (the side: the sign of that weight), and the fractions of the box's span
 /// for the other two coordinates — values no grid of round coordinates shares.
 const FAR: [(usize, [f64; 3]); 6] = [
-    (0, [1.0, 0.318_309_886, 0.718_281_828]),
+    (0, [1.0, 0.319_427_053, 0.718_281_828]),
     (1, [0.141_421_356, -1.0, 0.577_215_665]),
-    (2, [0.693_147_181, 0.267_949_192, 1.0]),
+    (2, [0.692_817_413, 0.267_949_192, 1.0]),
     (0, [-1.0, 0.809_016_994, 0.236_067_977]),
-    (1, [0.434_294_482, 1.0, 0.301_029_996]),
+    (1, [0.433_761_279, 1.0, 0.302_775_638]),
     (2, [0.914_213_562, 0.123_105_626, -1.0]),
 ];
 
