@@ -60,9 +60,8 @@ pub enum Cut {
 /// Why a pair cannot be cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NotTransversal {
-    /// The two faces are coplanar and cannot be cut (not produced at present: every
-    /// coplanar configuration is settled in the perturbed limit; counted, should a
-    /// future case be refused).
+    /// The two faces are coplanar and cannot be cut yet: two faces on one edge,
+    /// overlapping in the same orientation (folded onto the same side of it).
     Coplanar,
     /// A vertex of one lies in the other's plane without being shared.
     Touching,
@@ -199,11 +198,39 @@ fn coplanar_cut(
 ) -> Result<Option<Cut>, NotTransversal> {
     let (tf, tg) = (mesh.faces[f as usize], mesh.faces[g as usize]);
     let shared = shared_f.iter().filter(|&&s| s).count();
-    if shared >= 2 {
-        // Folded onto each other across a shared edge (three shared: duplicates, which
-        // the caller settles first): the shared vertices lift both faces alike, so in
-        // the limit they meet only along the shared edge, which is no crossing.
+    if shared == 3 {
+        // Duplicates, which the caller settles first.
         return Ok(None);
+    }
+    if shared == 2 {
+        // Coplanar faces on one edge. On opposite sides of it they meet only along it
+        // (no crossing); folded onto one side in opposite orientations they are a fold
+        // of zero thickness that crossing both leaves w unchanged (no crossing either).
+        // Folded onto one side in the same orientation they are a stack of two, and the
+        // shared vertices lift both alike but with different barycentric weights, so
+        // which one is above depends on the other vertices' lifts; that case is not
+        // settled yet (it was once taken for no crossing, which counted the stack twice:
+        // a wrong volume) and is refused instead of guessed.
+        let (a, b) = {
+            let k = (0..3).find(|&i| !shared_f[i]).expect("two of three shared");
+            (tf[(k + 1) % 3], tf[(k + 2) % 3])
+        };
+        let other_f = tf.iter().copied().find(|v| *v != a && *v != b).expect("a third");
+        let other_g = tg.iter().copied().find(|v| *v != a && *v != b).expect("a third");
+        let axis = Axis::ALL[normal_and_axis(&mesh.triangle(f as usize)).1];
+        let p2 = |v: u32| project(&mesh.positions[v as usize], axis);
+        let (sf, sg) = (
+            orient2d(&p2(a), &p2(b), &p2(other_f)),
+            orient2d(&p2(a), &p2(b), &p2(other_g)),
+        );
+        // f runs a → b; g the same way means the same orientation: a stack of two.
+        let j = tg.iter().position(|&v| v == a).expect("a is shared");
+        let same_way = tg[(j + 1) % 3] == b;
+        return if sf == sg && same_way {
+            Err(NotTransversal::Coplanar)
+        } else {
+            Ok(None)
+        };
     }
     let mut ids: Vec<u32> = tf.iter().chain(tg.iter()).copied().collect();
     ids.sort_unstable();

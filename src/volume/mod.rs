@@ -765,6 +765,50 @@ mod tests {
     }
 
     #[test]
+    fn a_stack_of_two_faces_on_one_edge_is_refused_not_counted_twice() {
+        // A box in a box, sharing four side planes; welded, two coplanar top faces of
+        // the same orientation share an edge and overlap. That stack is not settled
+        // yet: the volume (12, the outer box) must be null with a note, never 12⅓.
+        let part = |lo: [f64; 3], hi: [f64; 3]| {
+            let [x0, y0, z0] = lo;
+            let [x1, y1, z1] = hi;
+            TriMesh::new(
+                vec![
+                    [x0, y0, z0],
+                    [x1, y0, z0],
+                    [x1, y1, z0],
+                    [x0, y1, z0],
+                    [x0, y0, z1],
+                    [x1, y0, z1],
+                    [x1, y1, z1],
+                    [x0, y1, z1],
+                ],
+                vec![
+                    [0, 3, 2],
+                    [0, 2, 1],
+                    [4, 5, 6],
+                    [4, 6, 7],
+                    [0, 1, 5],
+                    [0, 5, 4],
+                    [1, 2, 6],
+                    [1, 6, 5],
+                    [2, 3, 7],
+                    [2, 7, 6],
+                    [3, 0, 4],
+                    [3, 4, 7],
+                ],
+            )
+        };
+        let mesh = families::translated_union(
+            &part([0.0, 4.0, 3.0], [1.0, 6.0, 4.0]),
+            &part([0.0, 4.0, 2.0], [3.0, 6.0, 4.0]),
+            [0.0; 3],
+        );
+        let (s, _) = volumes(&mesh);
+        assert!(s.note().is_some_and(|n| n.contains("coplanar")), "{s:?}");
+    }
+
+    #[test]
     fn open_and_unbalanced_meshes_have_no_solid_volume() {
         for (name, mesh) in families::with_boundary() {
             let (s, _) = volumes(&mesh);
