@@ -372,6 +372,18 @@ fn shared_leading_cut(
         s0 != Orientation::Zero && s1 != Orientation::Zero && s0 != s1
     };
     if !(strictly_apart(eg, ef) && strictly_apart(ef, eg)) {
+        // X outside an edge: no crossing. X at an end of one of them, or the two edges
+        // on one line (then φ_g − φ_f vanishes to first order everywhere), leaves the
+        // crossing to the next vertex's lift, which is not settled yet: refused (once
+        // taken for no crossing, it counted a stack of faces twice).
+        let closed_apart = |line: [u32; 2], pts: [u32; 2]| {
+            let s0 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[0]));
+            let s1 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[1]));
+            !(s0 == s1 && s0 != Orientation::Zero)
+        };
+        if closed_apart(eg, ef) && closed_apart(ef, eg) {
+            return Err(NotTransversal::Coplanar);
+        }
         return Ok(None);
     }
     // X on f's opposite edge, at the ratio of the signed distances of its ends from
