@@ -33,6 +33,16 @@ pub fn is_own_output(path: &Path) -> bool {
     })
 }
 
+/// `dir/<stem_path><suffix>`, its folder created.
+fn output_path(dir: &Path, stem_path: &Path, suffix: &str) -> Result<PathBuf> {
+    let base = dir.join(stem_path);
+    let stem =
+        base.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let folder = base.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
+    std::fs::create_dir_all(&folder).map_err(|e| Error::io(&folder, e))?;
+    Ok(folder.join(format!("{stem}{suffix}")))
+}
+
 /// The face pairs found by the exact test, for [`write_intersections`].
 #[derive(Clone, Copy, Debug)]
 pub struct Intersections<'a> {
@@ -59,13 +69,8 @@ pub fn write_intersections(
     stem_path: &Path,
     inputs: &[PathBuf],
 ) -> Result<Vec<String>> {
-    let base = dir.join(stem_path);
-    let stem =
-        base.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let folder = base.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
-    std::fs::create_dir_all(&folder).map_err(|e| Error::io(&folder, e))?;
-    let ply = folder.join(format!("{stem}.intersections.ply"));
-    let json = folder.join(format!("{stem}.intersections.json"));
+    let ply = output_path(dir, stem_path, ".intersections.ply")?;
+    let json = output_path(dir, stem_path, ".intersections.json")?;
     for out in [&ply, &json] {
         super::refuse_input(out, inputs)?;
     }
@@ -104,12 +109,7 @@ pub fn write_solid(
     stem_path: &Path,
     inputs: &[PathBuf],
 ) -> Result<String> {
-    let base = dir.join(stem_path);
-    let stem =
-        base.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let folder = base.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
-    std::fs::create_dir_all(&folder).map_err(|e| Error::io(&folder, e))?;
-    let ply = folder.join(format!("{stem}.solid.ply"));
+    let ply = output_path(dir, stem_path, ".solid.ply")?;
     super::refuse_input(&ply, inputs)?;
     super::write_atomic(&ply, |mut w| super::ply::write(&mut w, mesh))?;
     Ok(super::display_path(&ply))

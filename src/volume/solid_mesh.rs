@@ -870,8 +870,8 @@ mod tests {
     use super::*;
     use crate::mesh::families;
 
-    /// The solid mesh of `mesh` (welded first) and the input's solid volume.
-    fn build(mesh: &TriMesh) -> (Result<TriMesh, NotBuilt>, f64) {
+    /// `mesh` welded, its connectivity, pairs, labels and solid volume.
+    fn prepared(mesh: &TriMesh) -> (TriMesh, Connectivity, Vec<[u32; 2]>, Labels, f64) {
         let m = weld(mesh).mesh;
         let c = Connectivity::new(&m);
         let si = SelfIntersector::with_connectivity(&m, &c);
@@ -880,20 +880,19 @@ mod tests {
         let (v, labels) =
             solid_volume_with_labels(&m, &c, si.bvh(), &pairs, true, &none).unwrap();
         let v = v.value().expect("a solid volume");
-        (solid_mesh(&m, &c, &pairs, &labels.unwrap(), &none).unwrap(), v)
+        (m, c, pairs, labels.unwrap(), v)
+    }
+
+    /// The solid mesh of `mesh` (welded first) and the input's solid volume.
+    fn build(mesh: &TriMesh) -> (Result<TriMesh, NotBuilt>, f64) {
+        let (m, c, pairs, labels, v) = prepared(mesh);
+        (solid_mesh(&m, &c, &pairs, &labels, &Deadline::none()).unwrap(), v)
     }
 
     /// [`checked`] of `mesh` (welded first).
     fn check_built(mesh: &TriMesh) -> (Checked, f64) {
-        let m = weld(mesh).mesh;
-        let c = Connectivity::new(&m);
-        let si = SelfIntersector::with_connectivity(&m, &c);
-        let none = Deadline::none();
-        let pairs = si.all_pairs(&m, &none).unwrap();
-        let (v, labels) =
-            solid_volume_with_labels(&m, &c, si.bvh(), &pairs, true, &none).unwrap();
-        let v = v.value().expect("a solid volume");
-        let out = checked(&m, &c, &pairs, &labels.unwrap(), v, &none).unwrap();
+        let (m, c, pairs, labels, v) = prepared(mesh);
+        let out = checked(&m, &c, &pairs, &labels, v, &Deadline::none()).unwrap();
         (out.unwrap_or_else(|e| panic!("{e:?}")), v)
     }
 
