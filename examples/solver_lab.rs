@@ -174,6 +174,35 @@ fn main() {
                 MemStack::new(&mut scratch),
             );
             ts32.push(t.elapsed().as_secs_f64());
+            if let Some(sub) = meshfix::flow::substitution::Substitution::new(&symbolic) {
+                let r: Vec<[f64; 3]> =
+                    (0..n).map(|i| [b[(i, 0)], b[(i, 1)], b[(i, 2)]]).collect();
+                let mut z = vec![[0.0; 3]; n];
+                let mut scratch = Vec::new();
+                let t = Instant::now();
+                sub.solve(&factor, &r, &mut z, &mut scratch);
+                let e64 = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let mut z32 = vec![[0.0; 3]; n];
+                sub.solve(&factor32, &r, &mut z32, &mut scratch);
+                let e32 = t.elapsed().as_secs_f64();
+                let err = (0..n)
+                    .flat_map(|i| (0..3).map(move |c| (i, c)))
+                    .map(|(i, c)| {
+                        (z[i][c] - x[(i, c)]).abs() / x[(i, c)].abs().max(1e-300)
+                    })
+                    .fold(0.0f64, f64::max);
+                let err32 = (0..n)
+                    .flat_map(|i| (0..3).map(move |c| (i, c)))
+                    .map(|(i, c)| {
+                        (z32[i][c] - x[(i, c)]).abs() / x[(i, c)].abs().max(1e-300)
+                    })
+                    .fold(0.0f64, f64::max);
+                eprintln!(
+                    "  substitution ({} parts): f64 {e64:.4}s (max rel diff {err:.1e}) f32 {e32:.4}s (max rel diff {err32:.1e})",
+                    sub.parts()
+                );
+            }
             for k in [1usize, 2] {
                 let mut y32 = Mat::from_fn(n, k, |i, j| b[(i, j)] as f32);
                 let t = Instant::now();

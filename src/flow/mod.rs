@@ -18,6 +18,8 @@
 //! * [`normalize`]: area, area-weighted centroid, signed volume, unit-area frame;
 //! * [`solve`]: sparse Cholesky of `A = M − h·L` (symbolic analysis once) and the
 //!   warm-started preconditioned conjugate gradient that reuses one factor;
+//! * [`substitution`]: forward and back substitution with the supernodal factor on
+//!   three interleaved right-hand sides, parallel over subtrees;
 //! * [`cmcf()`]: the loop, its stop reasons and history.
 //!
 //! **Frames.** Every step works on the *normalized* iterate (unit area, centred at the
@@ -47,6 +49,7 @@ pub mod ordering;
 pub mod pattern;
 pub mod solve;
 pub mod stiffness;
+pub mod substitution;
 
 /// The test mesh families (one generator for every stage's tests).
 #[cfg(test)]

@@ -39,6 +39,7 @@ use serde::Serialize;
 
 use super::ordering::nested_dissection;
 use super::pattern::{Pattern, SparseSym};
+use super::substitution::Substitution;
 
 /// From this many vertices on, the factor's ordering is [`nested_dissection`] instead
 /// of faer's AMD. Measured (factor entries; numeric f64 factorization; ordering and
@@ -168,6 +169,10 @@ pub struct Solver {
     /// The right-hand sides of the triangular solves (column-major), reused.
     buf64: Mat<f64>,
     buf32: Mat<f32>,
+    /// The substitution plan of a supernodal factor ([`Substitution`]), and its
+    /// scratch.
+    substitution: Option<Substitution>,
+    permuted: Vec<[f64; 3]>,
     /// Counters.
     pub stats: SolverStats,
 }
@@ -252,6 +257,7 @@ impl Solver {
         let upper_values = vec![0.0; upper_rows.len()];
         let upper_values32 =
             if single { vec![0.0f32; upper_rows.len()] } else { Vec::new() };
+        let substitution = Substitution::new(&symbolic);
         let stats =
             SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
         Ok(Solver {
@@ -276,6 +282,8 @@ impl Solver {
             scratch2,
             buf64: Mat::new(),
             buf32: Mat::new(),
+            substitution,
+            permuted: Vec::new(),
             stats,
         })
     }
@@ -388,6 +396,13 @@ impl Solver {
     /// loop1 page faults and strided copies worth ≈ a fifth of a step).
     fn apply_factor(&mut self, r: &[[f64; 3]], z: &mut [[f64; 3]]) {
         let n = r.len();
+        if let Some(sub) = &self.substitution {
+            match self.single {
+                true => sub.solve(&self.factor32, r, z, &mut self.permuted),
+                false => sub.solve(&self.factor, r, z, &mut self.permuted),
+            }
+            return;
+        }
         if self.single {
             if self.buf32.nrows() != n {
                 self.buf32 = Mat::zeros(n, 3);
