@@ -4,14 +4,14 @@
 //! faer's sparse Cholesky (`LLᵀ`): the symbolic analysis (fill-reducing ordering,
 //! elimination tree, supernodes) is done once per mesh, since `A`'s pattern is the
 //! mesh's vertex adjacency. The ordering is faer's AMD below [`ND_FROM`] vertices and
-//! the geometric nested dissection of [`nested_dissection`] from there on. Solves run
-//! with `Par::Seq` (DESIGN.md "Architecture": faer's parallel solve measured 15–20×
-//! slower here), and so do factorizations: `Par::rayon(2)` gave bitwise the same venus
+//! the geometric nested dissection of [`nested_dissection`] from there on.
+//! Factorizations run with `Par::Seq`: `Par::rayon(2)` gave bitwise the same venus
 //! factor but no speed-up (faer parallelizes only inside supernodes, which are small
-//! here). The three columns of a solve run as two tasks, the first two and the third
-//! (`solve_split`): on loop1 the conjugate gradient's solves took 2.7 s instead of
-//! 3.0 s over five steps on the 2 cores. In cMCF `A_t` changes only on its diagonal from
-//! step to step, so two strategies ([`SolverKind`]):
+//! here). Solves with a supernodal factor run in [`Substitution`] (three interleaved
+//! columns per pass, parallel over subtrees: loop1's solves 3.5 → 2.3 s over five
+//! steps); with a simplicial one (small meshes), in faer, the first two columns and
+//! the third as two tasks (`solve_split`). In cMCF `A_t` changes only on its
+//! diagonal from step to step, so two strategies ([`SolverKind`]):
 //!
 //! * `refactor`: a numeric factorization of `A_t` every step, then two triangular
 //!   solves;
