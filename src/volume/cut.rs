@@ -203,34 +203,16 @@ fn coplanar_cut(
         return Ok(None);
     }
     if shared == 2 {
-        // Coplanar faces on one edge. On opposite sides of it they meet only along it
-        // (no crossing); folded onto one side in opposite orientations they are a fold
-        // of zero thickness that crossing both leaves w unchanged (no crossing either).
-        // Folded onto one side in the same orientation they are a stack of two, and the
-        // shared vertices lift both alike but with different barycentric weights, so
-        // which one is above depends on the other vertices' lifts; that case is not
-        // settled yet (it was once taken for no crossing, which counted the stack twice:
-        // a wrong volume) and is refused instead of guessed.
-        let (a, b) = {
-            let k = (0..3).find(|&i| !shared_f[i]).expect("two of three shared");
-            (tf[(k + 1) % 3], tf[(k + 2) % 3])
-        };
-        let other_f = tf.iter().copied().find(|v| *v != a && *v != b).expect("a third");
-        let other_g = tg.iter().copied().find(|v| *v != a && *v != b).expect("a third");
-        let axis = Axis::ALL[normal_and_axis(&mesh.triangle(f as usize)).1];
-        let p2 = |v: u32| project(&mesh.positions[v as usize], axis);
-        let (sf, sg) = (
-            orient2d(&p2(a), &p2(b), &p2(other_f)),
-            orient2d(&p2(a), &p2(b), &p2(other_g)),
-        );
-        // f runs a → b; g the same way means the same orientation: a stack of two.
-        let j = tg.iter().position(|&v| v == a).expect("a is shared");
-        let same_way = tg[(j + 1) % 3] == b;
-        return if sf == sg && same_way {
-            Err(NotTransversal::Coplanar)
-        } else {
-            Ok(None)
-        };
+        // Coplanar faces on one edge `ab`, with third vertices `c_f`, `c_g`. In the
+        // height of `g` above `f` (see below), every vertex's coefficient
+        // `φ_g,v − φ_f,v` is an affine function that vanishes all along the line
+        // `ab`: for `a` and `b` it vanishes at both ends, for `c_f` and `c_g` it is
+        // their own coordinate. So over the half-plane on either side of `ab` the
+        // leading coefficient keeps one sign: the faces never cross, not even in a
+        // strip along `ab`. Folded onto one side they are a stack of two (one above
+        // the other everywhere, [`super::winding`] tells which); on opposite sides they
+        // meet only along `ab`.
+        return Ok(None);
     }
     let mut ids: Vec<u32> = tf.iter().chain(tg.iter()).copied().collect();
     ids.sort_unstable();
@@ -328,6 +310,27 @@ fn coplanar_cut(
     };
     let (p, lp) = end(lo, if lo == 0.0 { e[0] } else { u32::MAX });
     let (q, lq) = end(hi, if hi == 1.0 { e[1] } else { u32::MAX });
+    let zero = Orientation::Zero;
+    if !shared_f[0] && orient2d(&e0, &e1, &t[0]) == zero {
+        // E on a line through f0 (f's vertex lies on A's edge without being shared):
+        // the crossing is seen edge-on from f0, and which side of it f0 itself is on
+        // has no area. Along an edge of f it is the boundary; reaching f0, a spoke (a
+        // chord ending at f0 would need that side to give its λ); not reaching f0, it
+        // covers no wedge (the chords at its ends carry the change): a chord of one λ,
+        // which the sweep leaves out, but which marks the face as cut.
+        if orient2d(&e0, &e1, &t[1]) == zero || orient2d(&e0, &e1, &t[2]) == zero {
+            return Ok(Some(Cut::Boundary));
+        }
+        let k = if e0[0] != e1[0] { 0 } else { 1 };
+        let reaches = e0[k].min(e1[k]) <= t[0][k] && t[0][k] <= e0[k].max(e1[k]);
+        let far = if p[0] + p[1] >= q[0] + q[1] { p } else { q };
+        let l = lambda_of(&far);
+        if reaches {
+            let sigma = if sf[1] == Orientation::Positive { 1 } else { -1 };
+            return Ok(Some(Cut::Spoke { lambda: l, sigma }));
+        }
+        return Ok(Some(Cut::Chord { p, q, lp: l, lq: l, sigma: 0 }));
+    }
     if shared_f[0] {
         // E runs from f0 (the vertex f shares with A): a spoke.
         let (other, l) = if p == corner[0] { (q, lq) } else { (p, lp) };
@@ -371,25 +374,21 @@ fn shared_leading_cut(
         let s1 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[1]));
         s0 != Orientation::Zero && s1 != Orientation::Zero && s0 != s1
     };
+    let o2 = |a: u32, b: u32, c: u32| orient2d(&p2(a), &p2(b), &p2(c));
+    // The line whose points the chord's end X satisfies: g's opposite edge, or the
+    // zero line `u1 X` of a strip crossing (below).
+    let mut line = eg;
     if !(strictly_apart(eg, ef) && strictly_apart(ef, eg)) {
-        // X outside an edge: no crossing. X at an end of one of them, or the two edges
-        // on one line (then φ_g − φ_f vanishes to first order everywhere), leaves the
-        // crossing to the next vertex's lift, which is not settled yet: refused (once
-        // taken for no crossing, it counted a stack of faces twice).
-        let closed_apart = |line: [u32; 2], pts: [u32; 2]| {
-            let s0 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[0]));
-            let s1 = orient2d(&p2(line[0]), &p2(line[1]), &p2(pts[1]));
-            !(s0 == s1 && s0 != Orientation::Zero)
-        };
-        if closed_apart(eg, ef) && closed_apart(ef, eg) {
-            return Err(NotTransversal::Coplanar);
+        match strip_crossing(&tf, &tg, u1, ef, eg, &o2) {
+            StripCrossing::None => return Ok(None),
+            StripCrossing::Along { in_f: true, .. } => return Ok(Some(Cut::Boundary)),
+            StripCrossing::Along { in_f: false, x } => line = [u1, x],
         }
-        return Ok(None);
     }
     // X on f's opposite edge, at the ratio of the signed distances of its ends from
-    // g's opposite edge line (2-D, float: the end point moves by rounding only).
+    // `line` (2-D, float: the end point moves by rounding only).
     let (x0, x1) = (p2(ef[0]), p2(ef[1]));
-    let (l0, l1) = (p2(eg[0]), p2(eg[1]));
+    let (l0, l1) = (p2(line[0]), p2(line[1]));
     let dist = |p: &[f64; 2]| {
         (l1[0] - l0[0]) * (p[1] - l0[1]) - (l1[1] - l0[1]) * (p[0] - l0[0])
     };
@@ -413,6 +412,105 @@ fn shared_leading_cut(
     let lu = if kf == 1 { 0.0 } else { 1.0 };
     let sigma = if sf[0] == Orientation::Positive { 1 } else { -1 };
     Ok(Some(Cut::Chord { p: corner[kf], q: x, lp: lu, lq: lx, sigma }))
+}
+
+/// How coplanar faces sharing only their least-index vertex `u1` cross when the line
+/// where `u1`'s two barycentric coordinates agree does not run through their overlap.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum StripCrossing {
+    /// They do not cross.
+    None,
+    /// They cross along the edge `u1 x` of one face (of `f` when `in_f`) where it runs
+    /// inside the other, from `u1` to the other's edge opposite `u1`.
+    Along { in_f: bool, x: u32 },
+}
+
+/// [`shared_leading_cut`] when `X` (where the lines of the edges `ef` and `eg` opposite
+/// `u1` meet) is not strictly inside both edges (`o2`: exact orientation of three
+/// vertices in the faces' common projection).
+///
+/// The height of `g` above `f` is `Σ_v c_v h_v` over the vertices in index order,
+/// `c_v = φ_g,v − φ_f,v` ([`coplanar_cut`]). If `X` lies outside one edge, `c_u1`
+/// keeps its sign over the overlap: no crossing. Otherwise the zero line of the
+/// leading coefficient runs along an edge `E = u1 x` of one face `A` (its vertex `x`
+/// lies on the line of the other face `B`'s opposite edge), with the overlap on one
+/// side of it:
+///
+/// * `X` at an end of an edge: `x = X`, and the leading coefficient is `c_u1`, whose
+///   sign over the overlap is its sign at `A`'s third vertex;
+/// * the two edges on one line: `c_u1 ≡ 0`; the next vertex `v2` belongs to one face,
+///   `A`, and `c_v2 = ±φ_A,v2` vanishes on `A`'s edge through `u1` and its other
+///   vertex `x`, with the sign of its face over the overlap.
+///
+/// In a strip of infinitesimal width along `E` the leading coefficient is smaller than
+/// the next ones, and there the sign is that of the first `c_v` that is not zero on
+/// `E`; every `c_v` vanishes at `u1`, so that is its sign at `x`, exact: for `A`'s
+/// vertices `φ_A,v(x)` is 1 at `x` and 0 otherwise, for `B`'s it is the sign of two
+/// orientations. When it differs from the overlap's, the faces cross along `E`
+/// where it runs inside `B` (if it does: `x` strictly inside `B`'s angle at `u1`).
+fn strip_crossing(
+    tf: &[u32; 3],
+    tg: &[u32; 3],
+    u1: u32,
+    ef: [u32; 2],
+    eg: [u32; 2],
+    o2: &dyn Fn(u32, u32, u32) -> Orientation,
+) -> StripCrossing {
+    let zero = Orientation::Zero;
+    let on = |line: [u32; 2], x: u32| o2(line[0], line[1], x) == zero;
+    // The sign of φ at `x` of the vertex `v` of the face with `v`'s opposite edge `e`.
+    let phi = |v: u32, e: [u32; 2], x: u32| -> i64 {
+        let (sx, sv) = (o2(x, e[0], e[1]), o2(v, e[0], e[1]));
+        if sx == zero || sv == zero {
+            0
+        } else if sx == sv {
+            1
+        } else {
+            -1
+        }
+    };
+    let other = |e: [u32; 2], x: u32| if e[0] == x { e[1] } else { e[0] };
+    // (whether A is f, x, the sign of the height of g above f over the overlap).
+    let (in_f, x, s_o) = if on(ef, eg[0]) && on(ef, eg[1]) {
+        let v2 = ef[0].min(ef[1]).min(eg[0]).min(eg[1]);
+        let in_f = ef.contains(&v2);
+        let x = other(if in_f { ef } else { eg }, v2);
+        (in_f, x, if in_f { -1 } else { 1 })
+    } else if let Some(&x) = ef.iter().find(|&&x| on(eg, x)) {
+        // c_u1 = φ_g,u1 at f's third vertex (where φ_f,u1 = 0).
+        (true, x, phi(u1, eg, other(ef, x)))
+    } else if let Some(&x) = eg.iter().find(|&&x| on(ef, x)) {
+        (false, x, -phi(u1, ef, other(eg, x)))
+    } else {
+        return StripCrossing::None;
+    };
+    let (b_face, b_edge, b_sign) = if in_f { (tg, eg, 1) } else { (tf, ef, -1) };
+    let (s1, s2) = (o2(u1, x, b_edge[0]), o2(u1, x, b_edge[1]));
+    if s_o == 0 || s1 == zero || s2 == zero || s1 == s2 {
+        return StripCrossing::None;
+    }
+    let mut ids: Vec<u32> = tf.iter().chain(tg.iter()).copied().collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let s_e = ids
+        .iter()
+        .filter(|&&v| v != u1)
+        .map(|&v| {
+            if v == x {
+                -b_sign
+            } else if let Some(k) = b_face.iter().position(|&w| w == v) {
+                b_sign * phi(v, [b_face[(k + 1) % 3], b_face[(k + 2) % 3]], x)
+            } else {
+                0
+            }
+        })
+        .find(|&c| c != 0)
+        .unwrap_or(0);
+    if s_e != 0 && s_e != s_o {
+        StripCrossing::Along { in_f, x }
+    } else {
+        StripCrossing::None
+    }
 }
 
 /// `λ = β2 / (β1 + β2)` of a β point other than `f0` (0 at `f0`).

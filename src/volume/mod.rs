@@ -714,41 +714,78 @@ mod tests {
         assert!((v - 7.0).abs() <= 1e-12 * 7.0, "cavity in a corner: {v}");
     }
 
+    /// The box `[lo, hi]` (outward normals), each side split along the diagonal that
+    /// bit `k` of `diagonals` picks for side `k`.
+    fn grid_box(lo: [f64; 3], hi: [f64; 3], diagonals: u32) -> TriMesh {
+        let [x0, y0, z0] = lo;
+        let [x1, y1, z1] = hi;
+        let sides = [
+            [0, 3, 2, 1],
+            [4, 5, 6, 7],
+            [0, 1, 5, 4],
+            [1, 2, 6, 5],
+            [2, 3, 7, 6],
+            [3, 0, 4, 7],
+        ];
+        let mut faces = Vec::new();
+        for (k, [a, b, c, d]) in sides.into_iter().enumerate() {
+            if diagonals >> k & 1 == 0 {
+                faces.extend([[a, b, c], [a, c, d]]);
+            } else {
+                faces.extend([[b, c, d], [b, d, a]]);
+            }
+        }
+        TriMesh::new(
+            vec![
+                [x0, y0, z0],
+                [x1, y0, z0],
+                [x1, y1, z0],
+                [x0, y1, z0],
+                [x0, y0, z1],
+                [x1, y0, z1],
+                [x1, y1, z1],
+                [x0, y1, z1],
+            ],
+            faces,
+        )
+    }
+
+    /// `mesh` with its vertices renumbered, its faces reordered and each face's
+    /// corners rotated, all by the pseudo-random sequence from `seed`: the symbolic
+    /// perturbation orders vertices by index, so this exercises its other orders.
+    fn shuffled(mesh: &TriMesh, seed: u64) -> TriMesh {
+        let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        let mut next = move |n: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 33) % n as u64) as usize
+        };
+        let nv = mesh.positions.len();
+        let mut order: Vec<usize> = (0..nv).collect();
+        for i in (1..nv).rev() {
+            order.swap(i, next(i + 1));
+        }
+        let mut new_id = vec![0u32; nv];
+        for (k, &v) in order.iter().enumerate() {
+            new_id[v] = k as u32;
+        }
+        let positions = order.iter().map(|&v| mesh.positions[v]).collect();
+        let mut faces: Vec<[u32; 3]> =
+            mesh.faces.iter().map(|f| f.map(|v| new_id[v as usize])).collect();
+        for i in (1..faces.len()).rev() {
+            let j = next(i + 1);
+            faces.swap(i, j);
+            faces[i].rotate_left(next(3));
+        }
+        TriMesh::new(positions, faces)
+    }
+
     #[test]
     fn assemblies_of_boxes_on_a_grid() {
         // Six parts with round coordinates touching face to face and along edges (a
         // CAD assembly, union 27): the mean of a piece's corners fell on other faces'
         // edges for every piece of a face, and no winding number could be certified.
-        let part = |lo: [f64; 3], hi: [f64; 3]| {
-            let [x0, y0, z0] = lo;
-            let [x1, y1, z1] = hi;
-            TriMesh::new(
-                vec![
-                    [x0, y0, z0],
-                    [x1, y0, z0],
-                    [x1, y1, z0],
-                    [x0, y1, z0],
-                    [x0, y0, z1],
-                    [x1, y0, z1],
-                    [x1, y1, z1],
-                    [x0, y1, z1],
-                ],
-                vec![
-                    [0, 2, 1],
-                    [0, 3, 2],
-                    [4, 5, 6],
-                    [4, 6, 7],
-                    [0, 1, 5],
-                    [0, 5, 4],
-                    [1, 2, 6],
-                    [1, 6, 5],
-                    [2, 3, 7],
-                    [2, 7, 6],
-                    [3, 0, 4],
-                    [3, 4, 7],
-                ],
-            )
-        };
         let mut mesh = TriMesh::default();
         for (lo, hi) in [
             ([4.0, 4.0, 2.0], [7.0, 5.0, 5.0]),
@@ -758,54 +795,82 @@ mod tests {
             ([2.0, 3.0, 2.0], [4.0, 4.0, 3.0]),
             ([0.0, 1.0, 3.0], [1.0, 3.0, 4.0]),
         ] {
-            mesh = families::translated_union(&mesh, &part(lo, hi), [0.0; 3]);
+            mesh =
+                families::translated_union(&mesh, &grid_box(lo, hi, 0b010101), [0.0; 3]);
         }
         let v = solid(&mesh);
         assert!((v - 27.0).abs() <= 1e-12 * 27.0, "{v}");
     }
 
     #[test]
-    fn a_stack_of_two_faces_on_one_edge_is_refused_not_counted_twice() {
-        // A box in a box, sharing four side planes; welded, two coplanar top faces of
-        // the same orientation share an edge and overlap. That stack is not settled
-        // yet: the volume (12, the outer box) must be null with a note, never 12⅓.
-        let part = |lo: [f64; 3], hi: [f64; 3]| {
-            let [x0, y0, z0] = lo;
-            let [x1, y1, z1] = hi;
-            TriMesh::new(
-                vec![
-                    [x0, y0, z0],
-                    [x1, y0, z0],
-                    [x1, y1, z0],
-                    [x0, y1, z0],
-                    [x0, y0, z1],
-                    [x1, y0, z1],
-                    [x1, y1, z1],
-                    [x0, y1, z1],
-                ],
-                vec![
-                    [0, 3, 2],
-                    [0, 2, 1],
-                    [4, 5, 6],
-                    [4, 6, 7],
-                    [0, 1, 5],
-                    [0, 5, 4],
-                    [1, 2, 6],
-                    [1, 6, 5],
-                    [2, 3, 7],
-                    [2, 7, 6],
-                    [3, 0, 4],
-                    [3, 4, 7],
-                ],
-            )
-        };
+    fn a_stack_of_two_faces_on_one_edge_counts_once() {
+        // A box in a box, sharing four side planes; welded, coplanar faces of the same
+        // orientation share an edge and overlap, and the inner top's diagonal runs
+        // inside the outer top: a crossing in a strip of no width along it, which
+        // the next vertex's lift decides. Counted twice it gave 12⅓; refused, null.
+        // Every numbering of the vertices (another perturbation) gives the outer box.
         let mesh = families::translated_union(
-            &part([0.0, 4.0, 3.0], [1.0, 6.0, 4.0]),
-            &part([0.0, 4.0, 2.0], [3.0, 6.0, 4.0]),
+            &grid_box([0.0, 4.0, 3.0], [1.0, 6.0, 4.0], 0b000011),
+            &grid_box([0.0, 4.0, 2.0], [3.0, 6.0, 4.0], 0b000011),
             [0.0; 3],
         );
-        let (s, _) = volumes(&mesh);
-        assert!(s.note().is_some_and(|n| n.contains("coplanar")), "{s:?}");
+        for seed in 0..24 {
+            let v = solid(&shuffled(&mesh, seed));
+            assert!((v - 12.0).abs() <= 1e-12 * 12.0, "seed {seed}: {v}");
+        }
+    }
+
+    #[test]
+    fn generated_grid_assemblies_match_their_voxel_count() {
+        // Two to five boxes with corners on a grid of 2–4 cells per side, random
+        // diagonals and numbering: coplanar overlaps, shared planes, edges on faces
+        // and vertices on edges everywhere. The union's volume is its voxel count.
+        // Repeated faces of one orientation (two boxes sharing a whole side, a doubled
+        // layer) are the one case left unsupported, and must say so.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move |n: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) % n
+        };
+        let (mut computed, mut doubled) = (0, 0);
+        for case in 0..1500 {
+            let grid = 2 + next(3);
+            let mut mesh = TriMesh::default();
+            let mut cells = std::collections::HashSet::new();
+            for _ in 0..2 + next(4) {
+                let lo: [u64; 3] = std::array::from_fn(|_| next(grid));
+                let hi: [u64; 3] =
+                    std::array::from_fn(|k| lo[k] + 1 + next(grid - lo[k]));
+                for x in lo[0]..hi[0] {
+                    for y in lo[1]..hi[1] {
+                        for z in lo[2]..hi[2] {
+                            cells.insert((x, y, z));
+                        }
+                    }
+                }
+                let part =
+                    grid_box(lo.map(|c| c as f64), hi.map(|c| c as f64), next(64) as u32);
+                mesh = families::translated_union(&mesh, &part, [0.0; 3]);
+            }
+            let mesh = shuffled(&mesh, case);
+            match volumes(&mesh).0 {
+                SolidVolume::Value(v) => {
+                    let want = cells.len() as f64;
+                    assert!(
+                        (v - want).abs() <= 1e-12 * want,
+                        "case {case}: {v} against {want}"
+                    );
+                    computed += 1;
+                }
+                SolidVolume::Undefined(n) => {
+                    assert!(n.contains("doubled layer"), "case {case}: {n}");
+                    doubled += 1;
+                }
+            }
+        }
+        assert!(computed >= 1000, "{computed} computed, {doubled} doubled layers");
     }
 
     #[test]

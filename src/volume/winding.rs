@@ -249,89 +249,78 @@ impl<'a> Winding<'a> {
 
     /// Whether the coplanar face `g` lies above `f` (towards `f`'s front) where they
     /// overlap at the sample point `at`, in the mesh's symbolic perturbation
-    /// ([`orient3d_perturbed`]), or `None` when that cannot be decided: the faces share
-    /// their least-index vertex and cross near `at` beyond what the float filter
-    /// certifies, or they coincide (same vertices: neither, they move together).
+    /// ([`orient3d_perturbed`]), or `None` when that cannot be decided at `at`: it lies
+    /// on (or, beyond what the float filter certifies, near) the line where the two
+    /// faces cross, or the faces coincide (same vertices: they move together).
     ///
-    /// Every vertex of the common plane is lifted along the plane's normal by an
-    /// infinitesimal that is larger the smaller its index; inside the overlap the
-    /// barycentric coordinate of the least-index vertex `u1` is positive in its face, so
-    /// `u1`'s lift decides: `g` is above when `u1` is `g`'s and lifts towards `f`'s
-    /// front, or is `f`'s and lifts away from it. The lift's direction is the sign of
-    /// `f`'s normal on the first axis in the perturbation's order (z, y, x) along
-    /// which it is non-zero.
+    /// Every vertex `v` of the common plane is lifted along the plane's normal by an
+    /// infinitesimal `h_v`, larger the smaller its index (by more than any finite
+    /// factor). The height of `g` above `f` at `x` is `Σ_v c_v(x) h_v` with
+    /// `c_v = φ_g,v − φ_f,v`, the difference of `v`'s barycentric coordinates in the
+    /// two faces (0 in a face `v` is not a vertex of), so its sign is that of the first
+    /// `c_v(at)` in index order that is not identically zero. For a vertex of one face
+    /// only, `c_v` is `±φ`, whose sign is exact; for a shared vertex it is zero
+    /// everywhere exactly when the two edges opposite `v` lie on one line (then the
+    /// next vertex decides), and its sign at `at` comes from a certified float filter.
+    /// A zero at `at` itself leaves the point undecided. The lift's direction is the
+    /// sign of `f`'s normal on the first axis in the perturbation's order (z, y, x)
+    /// along which it is non-zero.
     fn above(&self, f: u32, g: u32, at: &[f64; 3]) -> Option<bool> {
         let (tf, tg) = (self.mesh.faces[f as usize], self.mesh.faces[g as usize]);
-        let u1 = *tf.iter().chain(tg.iter()).min()?;
-        let (in_f, in_g) = (tf.contains(&u1), tg.contains(&u1));
+        let mut ids: Vec<u32> = tf.iter().chain(tg.iter()).copied().collect();
+        ids.sort_unstable();
+        ids.dedup();
+        if ids.len() == 3 {
+            return None;
+        }
         let [a, b, c] = self.mesh.triangle(f as usize);
         let lift = [Axis::Z, Axis::Y, Axis::X]
             .into_iter()
             .map(|axis| orient2d_projected(&a, &b, &c, axis))
             .find(|&o| o != Orientation::Zero)?;
-        if in_f != in_g {
-            return Some(in_g == (lift == Orientation::Positive));
-        }
-        // u1 shared: both lift it alike and the leading term is the difference of its
-        // barycentric coordinates, D = φ_g − φ_f. Along a ray from u1 inside the
-        // overlap D has the sign of r_g − r_f, where the ray leaves g and f through
-        // their edges opposite u1; D is zero on the line from u1 through X, where those
-        // edges' lines meet. When X lies strictly inside both edges the faces cross
-        // along u1 X and D changes sign: decided at the sample point. Otherwise one face's edge is
-        // the nearer in every direction of the overlap, which a vertex of that edge
-        // inside the other face's angle at u1 tells exactly.
         let axis = Axis::ALL[normal_and_axis(&[a, b, c]).1];
         let p =
             |x: u32| crate::predicates::project(&self.mesh.positions[x as usize], axis);
-        let o2 =
-            |x: u32, y: u32, z: u32| crate::predicates::orient2d(&p(x), &p(y), &p(z));
-        let opposite = |t: [u32; 3]| -> Option<[u32; 2]> {
-            let k = t.iter().position(|&x| x == u1)?;
+        let x = crate::predicates::project(at, axis);
+        let o2 = crate::predicates::orient2d;
+        // The edge opposite `v` in `t`, in `t`'s order after `v`.
+        let opposite = |t: [u32; 3], v: u32| -> Option<[u32; 2]> {
+            let k = t.iter().position(|&w| w == v)?;
             Some([t[(k + 1) % 3], t[(k + 2) % 3]])
         };
-        let (ef, eg) = (opposite(tf)?, opposite(tg)?);
-        let apart = |line: [u32; 2], pts: [u32; 2]| {
-            let (s0, s1) = (o2(line[0], line[1], pts[0]), o2(line[0], line[1], pts[1]));
-            s0 != Orientation::Zero && s1 != Orientation::Zero && s0 != s1
-        };
-        if apart(eg, ef) && apart(ef, eg) {
-            // D changes sign inside the overlap: its sign at the sample point itself,
-            // where a floating-point filter can certify it.
-            let d = crossing_difference(
-                &p(u1),
-                [&p(ef[0]), &p(ef[1])],
-                [&p(eg[0]), &p(eg[1])],
-                &crate::predicates::project(at, axis),
-            )?;
-            return Some((d > 0) == (lift == Orientation::Positive));
-        }
-        // Whether vertex x lies in the closed angle at u1 of the face with edge `e`.
-        let in_angle = |e: [u32; 2], x: u32| {
-            let (s1, t1) = (o2(u1, e[0], x), o2(u1, e[0], e[1]));
-            let (s2, t2) = (o2(u1, e[1], x), o2(u1, e[1], e[0]));
-            (s1 == t1 || s1 == Orientation::Zero)
-                && (s2 == t2 || s2 == Orientation::Zero)
-                && !(s1 == Orientation::Zero && s2 == Orientation::Zero)
-        };
-        // +1: f's edge nearer (D > 0); −1: g's edge nearer.
-        let mut d_sign = None;
-        for (edge, other, sign) in [(ef, eg, 1), (eg, ef, -1)] {
-            for &x in &edge {
-                if d_sign.is_some() || !in_angle(other, x) {
-                    continue;
-                }
-                let (sx, su) = (o2(other[0], other[1], x), o2(other[0], other[1], u1));
-                if sx != Orientation::Zero {
-                    d_sign = Some(if sx == su { sign } else { -sign });
-                }
+        // The sign of φ_t,v at `x`: det(x, e) · det(v, e).
+        let phi = |t: [u32; 3], v: u32| -> Option<i64> {
+            let e = opposite(t, v)?;
+            let sx = o2(&x, &p(e[0]), &p(e[1]));
+            let sv = o2(&p(v), &p(e[0]), &p(e[1]));
+            match (sx, sv) {
+                (Orientation::Zero, _) | (_, Orientation::Zero) => None,
+                (s, t) if s == t => Some(1),
+                _ => Some(-1),
             }
-        }
-        let (sa, su) = match d_sign? {
-            1 => (Orientation::Positive, Orientation::Positive),
-            _ => (Orientation::Positive, Orientation::Negative),
         };
-        // g above f where φ_g − φ_f and u1's lift (along f's normal) agree in sign.
-        Some((sa == su) == (lift == Orientation::Positive))
+        for &v in &ids {
+            let sign = match (tf.contains(&v), tg.contains(&v)) {
+                (true, false) => -phi(tf, v)?,
+                (false, true) => phi(tg, v)?,
+                _ => {
+                    let (ef, eg) = (opposite(tf, v)?, opposite(tg, v)?);
+                    let on_line =
+                        |w: u32| o2(&p(ef[0]), &p(ef[1]), &p(w)) == Orientation::Zero;
+                    if on_line(eg[0]) && on_line(eg[1]) {
+                        continue;
+                    }
+                    crossing_difference(
+                        &p(v),
+                        [&p(ef[0]), &p(ef[1])],
+                        [&p(eg[0]), &p(eg[1])],
+                        &x,
+                    )?
+                }
+            };
+            return Some((sign > 0) == (lift == Orientation::Positive));
+        }
+        None
     }
 }
 
