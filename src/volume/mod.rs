@@ -32,10 +32,12 @@
 //! coplanar faces counts once). Constructed points (the ends of the intersection
 //! segments) are `f64`, so the pieces' areas, and through them the volume, carry
 //! rounding errors (relative 4e-14 or better on the shared meshes, against libigl's
-//! exact arrangement). Not handled, and reported as such with `solid_volume: null`:
-//! faces repeated with the same orientation (a doubled layer), and a winding number
-//! that no sample point certifies; open meshes and meshes whose edges are not balanced
-//! have no winding number at all.
+//! exact arrangement). Faces on the same three vertices are kept as one face of their
+//! net orientation, crossed `|net|` times (a doubled layer: the winding number jumps
+//! by 2, and the face bounds the region where the winding number in front is −1 or 0).
+//! Not handled, and reported as such with `solid_volume: null`: a winding number that
+//! no sample point certifies; open meshes and meshes whose edges are not balanced have
+//! no winding number at all.
 
 pub mod cut;
 pub mod solid_mesh;
@@ -126,6 +128,10 @@ pub struct Labels {
     pub label: Vec<i64>,
     /// Whether another face crosses it.
     pub cut: Vec<bool>,
+    /// How many times crossing the face changes the winding number: 1, or the net
+    /// count of a set of faces on the same three vertices kept as this one (2 for a
+    /// doubled layer), 0 for a face that does not count.
+    pub weight: Vec<i64>,
 }
 
 /// [`solid_volume`], and with `want_labels` (when it has a value) the [`Labels`].
@@ -161,13 +167,14 @@ pub fn solid_volume_with_labels(
         .collect();
     // Faces on the same three vertices coincide in every perturbation too: a copy in
     // the opposite orientation cancels one (crossing both changes nothing), so of each
-    // set only the net orientation is kept, as one face; a net of two or more (a
-    // doubled layer, across which the winding number jumps by 2) is not handled yet.
-    if let Err(n) = keep_net_orientation(mesh, connectivity, &mut solid) {
-        return Ok(undefined(format!(
-            "not yet supported: {n} sets of faces repeated with the same orientation \
-             (a doubled layer)"
-        )));
+    // set only the net orientation is kept, as one face of weight |net| (a doubled
+    // layer, across which the winding number jumps by 2, has weight 2).
+    let mut weight = vec![1i64; nf];
+    keep_net_orientation(mesh, connectivity, &mut solid, &mut weight);
+    for (w, &s) in weight.iter_mut().zip(&solid) {
+        if !s {
+            *w = 0;
+        }
     }
 
     // Every pair between faces of non-zero area cuts both faces.
@@ -211,11 +218,14 @@ pub fn solid_volume_with_labels(
     }
     let mut fill = start.clone();
     let mut by_face = vec![Cut::Spoke { lambda: 0.0, sigma: 0 }; start[nf] as usize];
+    // The weight of the face that makes each cut: its steps count that many times.
+    let mut by_face_weight = vec![0i64; start[nf] as usize];
     for (c, &[f, g]) in cuts.iter().zip(pairs) {
         let c = c.as_ref().expect("errors returned above");
-        for (face, cut) in [(f, c[0]), (g, c[1])] {
+        for (face, other, cut) in [(f, g, c[0]), (g, f, c[1])] {
             if let Some(cut) = cut {
                 by_face[fill[face as usize] as usize] = cut;
+                by_face_weight[fill[face as usize] as usize] = weight[other as usize];
                 fill[face as usize] += 1;
             }
         }
@@ -231,7 +241,7 @@ pub fn solid_volume_with_labels(
         (0..nf as u32).filter(|&f| start[f as usize + 1] > start[f as usize]).collect();
 
     let bounds = bounding_box(&mesh.positions);
-    let winding = Winding::new(mesh, bvh, &solid, bounds);
+    let winding = Winding::new(mesh, bvh, &weight, bounds);
     let unsettled = || {
         SolidVolume::Undefined(
             "a winding number could not be certified (every ray and sample point met \
@@ -247,10 +257,9 @@ pub fn solid_volume_with_labels(
             if deadline.expired() {
                 return None;
             }
-            let pieces = sweep::sweep(
-                &by_face[start[f as usize] as usize..start[f as usize + 1] as usize],
-                deadline,
-            )?;
+            let range = start[f as usize] as usize..start[f as usize + 1] as usize;
+            let pieces =
+                sweep::sweep(&by_face[range.clone()], &by_face_weight[range], deadline)?;
             let t = mesh.triangle(f as usize);
             let label = pieces.largest.iter().take(TRIES).find_map(|piece| {
                 let p = cut::point(&t, &piece.inside);
@@ -316,13 +325,15 @@ pub fn solid_volume_with_labels(
     for (i, &f) in cut_faces.iter().enumerate() {
         cut_slot[f as usize] = i as u32;
     }
-    // The fraction of face `f` whose front has winding number 0.
+    // The fraction of face `f` that bounds the region: where the winding number in
+    // front is in `1 − weight ..= 0` (the back is `weight` higher), 0 for a face of
+    // weight 1.
     let fraction = |f: usize| -> f64 {
         if cut_slot[f] != NONE {
             let (pieces, l) =
                 cut_results[cut_slot[f] as usize].as_ref().expect("checked");
-            pieces.fraction_outside(*l)
-        } else if group[f] != NONE && labels[group[f] as usize] == 0 {
+            pieces.fraction_outside(*l, weight[f])
+        } else if group[f] != NONE && counts(labels[group[f] as usize], weight[f]) {
             1.0
         } else {
             0.0
@@ -375,8 +386,15 @@ pub fn solid_volume_with_labels(
             .collect(),
         cut: is_cut,
         solid,
+        weight,
     });
     Ok((SolidVolume::Value(v), labels))
+}
+
+/// Whether a face of `weight` with winding number `label` in front bounds the region
+/// of positive winding number (`label ≤ 0 < label + weight`).
+fn counts(label: i64, weight: i64) -> bool {
+    label <= 0 && label + weight > 0
 }
 
 /// An undefined volume with `note`, and no labels.
@@ -432,15 +450,16 @@ fn whole_groups(
 }
 
 /// Clears `solid` for the faces of every set of faces on the same three vertices
-/// except one face of the net orientation (none when the orientations cancel); `Err`
-/// with the number of sets whose net orientation counts two or more.
+/// except one face of the net orientation (none when the orientations cancel), and
+/// gives that face the net count as its `weight` (2 for a doubled layer).
 fn keep_net_orientation(
     mesh: &TriMesh,
     connectivity: &Connectivity,
     solid: &mut [bool],
-) -> Result<(), usize> {
+    weight: &mut [i64],
+) {
     if connectivity.duplicate_faces.is_empty() {
-        return Ok(());
+        return;
     }
     let key = |f: u32| {
         let mut k = mesh.faces[f as usize];
@@ -454,7 +473,6 @@ fn keep_net_orientation(
             members.push(f);
         }
     }
-    let mut doubled = 0;
     let mut sets: Vec<Vec<u32>> = sets.into_values().collect();
     sets.sort_unstable();
     for members in sets {
@@ -465,21 +483,14 @@ fn keep_net_orientation(
             (0..3).any(|r| (0..3).all(|i| t[(i + r) % 3] == first[i]))
         };
         let net: i64 = members.iter().map(|&f| if same(f) { 1 } else { -1 }).sum();
-        if net.abs() >= 2 {
-            doubled += 1;
-            continue;
-        }
         let keep = members.iter().copied().find(|&f| (net > 0) == same(f) && net != 0);
         for &f in &members {
-            if Some(f) != keep {
+            if Some(f) == keep {
+                weight[f as usize] = net.abs();
+            } else {
                 solid[f as usize] = false;
             }
         }
-    }
-    if doubled > 0 {
-        Err(doubled)
-    } else {
-        Ok(())
     }
 }
 
@@ -824,9 +835,8 @@ mod tests {
     fn generated_grid_assemblies_match_their_voxel_count() {
         // Two to five boxes with corners on a grid of 2–4 cells per side, random
         // diagonals and numbering: coplanar overlaps, shared planes, edges on faces
-        // and vertices on edges everywhere. The union's volume is its voxel count.
-        // Repeated faces of one orientation (two boxes sharing a whole side, a doubled
-        // layer) are the one case left unsupported, and must say so.
+        // and vertices on edges everywhere, and doubled layers (two boxes sharing a
+        // whole side the same way round). The union's volume is its voxel count.
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         let mut next = move |n: u64| {
             state = state
@@ -834,7 +844,6 @@ mod tests {
                 .wrapping_add(1_442_695_040_888_963_407);
             (state >> 33) % n
         };
-        let (mut computed, mut doubled) = (0, 0);
         for case in 0..1500 {
             let grid = 2 + next(3);
             let mut mesh = TriMesh::default();
@@ -855,22 +864,44 @@ mod tests {
                 mesh = families::translated_union(&mesh, &part, [0.0; 3]);
             }
             let mesh = shuffled(&mesh, case);
-            match volumes(&mesh).0 {
-                SolidVolume::Value(v) => {
-                    let want = cells.len() as f64;
-                    assert!(
-                        (v - want).abs() <= 1e-12 * want,
-                        "case {case}: {v} against {want}"
-                    );
-                    computed += 1;
-                }
-                SolidVolume::Undefined(n) => {
-                    assert!(n.contains("doubled layer"), "case {case}: {n}");
-                    doubled += 1;
-                }
+            let v = match volumes(&mesh).0 {
+                SolidVolume::Value(v) => v,
+                SolidVolume::Undefined(n) => panic!("case {case}: {n}"),
+            };
+            let want = cells.len() as f64;
+            assert!((v - want).abs() <= 1e-12 * want, "case {case}: {v} against {want}");
+        }
+    }
+
+    #[test]
+    fn doubled_layers_count_once() {
+        // A part exported twice: every face doubled, the winding number 2 inside.
+        let cube = families::cube();
+        let twice = families::translated_union(&cube, &cube, [0.0; 3]);
+        let (s, signed) = volumes(&twice);
+        assert_eq!((s.value(), signed), (Some(1.0), 2.0));
+        // Three copies, one facing the other way: net one.
+        let thrice = families::translated_union(&twice, &flipped(&cube), [0.0; 3]);
+        assert_eq!(volumes(&thrice).0.value(), Some(1.0));
+        // A doubled cube crossed by another cube (the crossings step by 2 on it).
+        let other = families::translated_union(&cube, &cube, [0.0; 3]);
+        let shifted =
+            families::translated_union(&TriMesh::default(), &cube, [0.5, 0.5, 0.5]);
+        for mesh in [
+            families::translated_union(&other, &shifted, [0.0; 3]),
+            families::translated_union(&shifted, &other, [0.0; 3]),
+        ] {
+            for seed in 0..8 {
+                let v = solid(&shuffled(&mesh, seed));
+                assert!((v - 1.875).abs() <= 1e-12 * 1.875, "seed {seed}: {v}");
             }
         }
-        assert!(computed >= 1000, "{computed} computed, {doubled} doubled layers");
+        // Doubled and inverted: a cavity twice over inside a box still leaves the
+        // box's volume minus nothing more than the cavity once.
+        let big = grid_box([-1.0, -1.0, -1.0], [2.0, 2.0, 2.0], 0);
+        let hole = flipped(&twice);
+        let v = solid(&families::translated_union(&big, &hole, [0.0; 3]));
+        assert!((v - 26.0).abs() <= 1e-12 * 26.0, "{v}");
     }
 
     #[test]

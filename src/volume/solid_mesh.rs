@@ -183,6 +183,7 @@ pub fn solid_mesh(
                 mesh,
                 f,
                 labels.label[f as usize],
+                &labels.weight,
                 segs_of(f as usize),
                 &segments,
                 &splits,
@@ -192,7 +193,11 @@ pub fn solid_mesh(
     deadline.check()?;
 
     // 4. Whole faces; zero-area faces where the surface around them is kept.
-    let keep_whole = |f: usize| labels.solid[f] && !labels.cut[f] && labels.label[f] == 0;
+    let keep_whole = |f: usize| {
+        labels.solid[f]
+            && !labels.cut[f]
+            && super::counts(labels.label[f], labels.weight[f])
+    };
     let repeated = |f: usize| {
         let t = mesh.faces[f];
         t[0] == t[1] || t[1] == t[2] || t[2] == t[0]
@@ -498,6 +503,7 @@ fn face_pieces(
     mesh: &TriMesh,
     f: u32,
     label: i64,
+    weight: &[i64],
     segs: &[u32],
     segments: &[Option<Segment>],
     splits: &[Vec<(Key, [f64; 3])>],
@@ -597,9 +603,11 @@ fn face_pieces(
     // Which side of each segment is its other face's front: the corner of f farthest
     // from that face's plane has an exact side, and the segment's line a side of it.
     let mut left_is_front = Vec::with_capacity(segs.len());
+    let mut steps = Vec::with_capacity(segs.len());
     for (j, &i) in segs.iter().enumerate() {
         let s = segments[i as usize].as_ref().expect("listed segments exist");
         let g = if s.faces[0] == f { s.faces[1] } else { s.faces[0] };
+        steps.push(weight[g as usize]);
         let pg = mesh.triangle(g as usize);
         let ng = cross(&sub(&pg[1], &pg[0]), &sub(&pg[2], &pg[0]));
         let far = (0..3)
@@ -656,11 +664,12 @@ fn face_pieces(
                     let along = (pb.x - pa.x) * (q[0] - p[0])
                         + (pb.y - pa.y) * (q[1] - p[1])
                         > 0.0;
-                    // Crossing from the other face's front to its back raises w by one.
+                    // Crossing from the other face's front to its back raises w by one
+                    // (by two across a doubled layer).
                     if along == left_is_front[j] {
-                        1
+                        steps[j]
                     } else {
-                        -1
+                        -steps[j]
                     }
                 }
             };
@@ -683,7 +692,7 @@ fn face_pieces(
     }
     let mut out = Vec::new();
     for t in cdt.inner_faces() {
-        if w[t.fix().index()] != Some(0) {
+        if !w[t.fix().index()].is_some_and(|w| super::counts(w, weight[f as usize])) {
             continue;
         }
         let [a, b, c] = t.vertices().map(|v| keys[v.fix().index()]);
@@ -944,6 +953,22 @@ mod tests {
         assert_eq!((pairs, boundary, balanced), (0, 0, true), "{name}");
         assert!((w - v).abs() <= 1e-12 * v.abs(), "{name}: {w} vs {v}");
         out
+    }
+
+    #[test]
+    fn doubled_layers_are_built_once() {
+        // A sphere exported twice (every face doubled) and crossed by a third sphere:
+        // the crossings step by 2 on the doubled faces, and each is written once.
+        let a = families::icosphere(2);
+        let twice = families::translated_union(&a, &a, [0.0; 3]);
+        let out = built("a doubled sphere", &twice);
+        assert_eq!(out.faces.len(), a.faces.len());
+        let crossed = families::translated_union(
+            &twice,
+            &moved(&a, 0.9, [0.71, 0.13, 0.29]),
+            [0.0; 3],
+        );
+        built("a doubled sphere crossed", &crossed);
     }
 
     #[test]

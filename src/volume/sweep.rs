@@ -52,10 +52,15 @@ const INSIDE_WEIGHTS: [f64; 4] =
 pub const SEEDS: usize = 8;
 
 impl Pieces {
-    /// The fraction of the face where the winding number in front is `label + offset`
-    /// for the given `label`, summed over offsets equal to `-label` (in front: 0).
-    pub fn fraction_outside(&self, label: i64) -> f64 {
-        self.by_offset.iter().filter(|(o, _)| label + o == 0).map(|(_, a)| a).sum()
+    /// The fraction of the face, of `weight` ([`super::Labels::weight`]), that bounds
+    /// the region of positive winding number when its label is `label`: where the
+    /// winding number in front, `label + offset`, is in `1 − weight ..= 0`.
+    pub fn fraction_outside(&self, label: i64, weight: i64) -> f64 {
+        self.by_offset
+            .iter()
+            .filter(|(o, _)| label + o <= 0 && label + o + weight > 0)
+            .map(|(_, a)| a)
+            .sum()
     }
 
     fn add(&mut self, piece: Piece) {
@@ -102,28 +107,24 @@ impl Chord {
     }
 }
 
-/// The pieces of a face cut by `cuts`, or `None` when `deadline` passes first.
-pub fn sweep(cuts: &[Cut], deadline: &Deadline) -> Option<Pieces> {
+/// The pieces of a face cut by `cuts`, each made by a face of the matching `weights`
+/// (its ±1 steps count that many times), or `None` when `deadline` passes first.
+pub fn sweep(cuts: &[Cut], weights: &[i64], deadline: &Deadline) -> Option<Pieces> {
     let mut chords = Vec::new();
     let mut spokes = Vec::new();
-    for c in cuts {
+    for (c, &w) in cuts.iter().zip(weights) {
         match *c {
             Cut::Chord { p, q, lp, lq, sigma } => {
                 // A chord seen edge-on from f0 (possible only through rounding) covers
                 // no wedge.
+                let sigma = sigma as i64 * w;
                 if lp < lq {
-                    chords.push(Chord { p, q, lp, lq, sigma: sigma as i64 });
+                    chords.push(Chord { p, q, lp, lq, sigma });
                 } else if lq < lp {
-                    chords.push(Chord {
-                        p: q,
-                        q: p,
-                        lp: lq,
-                        lq: lp,
-                        sigma: sigma as i64,
-                    });
+                    chords.push(Chord { p: q, q: p, lp: lq, lq: lp, sigma });
                 }
             }
-            Cut::Spoke { lambda, sigma } => spokes.push((lambda, sigma as i64)),
+            Cut::Spoke { lambda, sigma } => spokes.push((lambda, sigma as i64 * w)),
             Cut::Boundary => {}
         }
     }
@@ -217,7 +218,7 @@ mod tests {
 
     #[test]
     fn an_uncut_face_is_one_piece() {
-        let p = sweep(&[], &Deadline::none()).unwrap();
+        let p = sweep(&[], &[], &Deadline::none()).unwrap();
         assert_eq!(p.by_offset, vec![(0, 1.0)]);
     }
 
@@ -226,12 +227,25 @@ mod tests {
         // The chord β1 + β2 = 1/2: the piece near f0 has a quarter of the area.
         let p = sweep(
             &[Cut::Chord { p: [0.5, 0.0], q: [0.0, 0.5], lp: 0.0, lq: 1.0, sigma: 1 }],
+            &[1],
             &Deadline::none(),
         )
         .unwrap();
         assert!((total(&p) - 1.0).abs() < 1e-15);
-        assert!((p.fraction_outside(0) - 0.25).abs() < 1e-15);
-        assert!((p.fraction_outside(-1) - 0.75).abs() < 1e-15);
+        assert!((p.fraction_outside(0, 1) - 0.25).abs() < 1e-15);
+        assert!((p.fraction_outside(-1, 1) - 0.75).abs() < 1e-15);
+        // Made by a doubled layer, the chord steps by 2; a face of weight 2 bounds the
+        // region where the winding number in front is -1 or 0.
+        let p = sweep(
+            &[Cut::Chord { p: [0.5, 0.0], q: [0.0, 0.5], lp: 0.0, lq: 1.0, sigma: 1 }],
+            &[2],
+            &Deadline::none(),
+        )
+        .unwrap();
+        assert_eq!(p.by_offset, vec![(0, 0.25), (2, 0.75)]);
+        assert!((p.fraction_outside(-2, 1) - 0.75).abs() < 1e-15);
+        assert!((p.fraction_outside(-1, 2) - 0.25).abs() < 1e-15);
+        assert!((p.fraction_outside(-2, 2) - 0.75).abs() < 1e-15);
     }
 
     #[test]
@@ -241,7 +255,7 @@ mod tests {
             Cut::Chord { p: [0.1, 0.0], q: [0.5, 0.5], lp: 0.0, lq: 0.5, sigma: -1 },
             Cut::Spoke { lambda: 0.3, sigma: 1 },
         ];
-        let p = sweep(&cuts, &Deadline::none()).unwrap();
+        let p = sweep(&cuts, &[1; 3], &Deadline::none()).unwrap();
         assert!((total(&p) - 1.0).abs() < 1e-14, "{p:?}");
         assert!(p.largest.len() <= SEEDS && !p.largest.is_empty());
         assert!(p.largest.windows(2).all(|w| w[0].fraction >= w[1].fraction));

@@ -26,8 +26,9 @@ use crate::predicates::{orient2d_projected, orient3d, Axis, Orientation};
 pub struct Winding<'a> {
     mesh: &'a TriMesh,
     bvh: &'a Bvh,
-    /// `#F`: whether the face has non-zero area (the others are skipped).
-    solid: &'a [bool],
+    /// `#F`: how many times crossing the face changes `w` (0: skipped, a face of zero
+    /// area or a cancelled copy; 2 for a doubled layer kept as one face).
+    weight: &'a [i64],
     /// A box strictly containing every vertex.
     outside: Aabb,
 }
@@ -78,12 +79,12 @@ pub fn crossing(
 
 impl<'a> Winding<'a> {
     /// The winding numbers of `mesh` (closed; `bvh` built over its faces; `bounds`
-    /// its vertices' bounding box), skipping the faces whose `solid` flag is false
-    /// (zero area).
+    /// its vertices' bounding box), counting each face `weight` times (0: skipped,
+    /// as faces of zero area are).
     pub fn new(
         mesh: &'a TriMesh,
         bvh: &'a Bvh,
-        solid: &'a [bool],
+        weight: &'a [i64],
         bounds: Aabb,
     ) -> Winding<'a> {
         let mut outside = bounds;
@@ -91,7 +92,7 @@ impl<'a> Winding<'a> {
             outside.min[k] = beyond(outside.min[k], -1.0);
             outside.max[k] = beyond(outside.max[k], 1.0);
         }
-        Winding { mesh, bvh, solid, outside }
+        Winding { mesh, bvh, weight, outside }
     }
 
     /// `w(p)`, or `None` when every one of the six axis-parallel rays from `p` and the
@@ -161,13 +162,14 @@ impl<'a> Winding<'a> {
         let mut w = 0i64;
         let mut degenerate = false;
         self.bvh.for_each_overlapping(query, |f| {
-            if degenerate || !self.solid[f as usize] || Some(f) == except {
+            let weight = self.weight[f as usize];
+            if degenerate || weight == 0 || Some(f) == except {
                 return;
             }
             let [a, b, c] = self.mesh.triangle(f as usize);
             match crossing(&a, &b, &c, p, q) {
                 Crossing::None => {}
-                Crossing::Proper(s) => w += s,
+                Crossing::Proper(s) => w += s * weight,
                 Crossing::Degenerate => degenerate = true,
             }
         });
@@ -223,7 +225,7 @@ impl<'a> Winding<'a> {
         let mut clear = true;
         let mut above = 0i64;
         self.bvh.for_each_overlapping(&query, |g| {
-            if !clear || g == f || !self.solid[g as usize] {
+            if !clear || g == f || self.weight[g as usize] == 0 {
                 return;
             }
             let [ga, gb, gc] = self.mesh.triangle(g as usize);
@@ -234,7 +236,7 @@ impl<'a> Winding<'a> {
                 [ga, gb, gc].iter().all(|x| orient3d(&a, &b, &c, x) == Orientation::Zero);
             match (coplanar, crossing(&ga, &gb, &gc, &back, &front)) {
                 (true, Crossing::Proper(s)) => match self.above(f, g, p) {
-                    Some(true) => above += s,
+                    Some(true) => above += s * self.weight[g as usize],
                     Some(false) => {}
                     None => clear = false,
                 },
@@ -428,8 +430,8 @@ mod tests {
 
     fn winding_of(mesh: &TriMesh, p: [f64; 3]) -> Option<i64> {
         let bvh = Bvh::new(mesh);
-        let solid = vec![true; mesh.faces.len()];
-        Winding::new(mesh, &bvh, &solid, bounds(mesh)).at(&p)
+        let weight = vec![1; mesh.faces.len()];
+        Winding::new(mesh, &bvh, &weight, bounds(mesh)).at(&p)
     }
 
     #[test]
@@ -455,8 +457,8 @@ mod tests {
         // settle it.
         let cube = families::cube();
         let bvh = Bvh::new(&cube);
-        let solid = vec![true; cube.faces.len()];
-        let w = Winding::new(&cube, &bvh, &solid, bounds(&cube));
+        let weight = vec![1; cube.faces.len()];
+        let w = Winding::new(&cube, &bvh, &weight, bounds(&cube));
         let centre = [0.5, 0.5, 0.5];
         assert!((0..6).all(|ray| w.along(&centre, ray / 2, ray % 2 == 1).is_none()));
         assert_eq!(w.at(&centre), Some(1));
@@ -493,8 +495,8 @@ mod tests {
     fn in_front_of_a_cube_face_is_outside() {
         let cube = families::cube();
         let bvh = Bvh::new(&cube);
-        let solid = vec![true; cube.faces.len()];
-        let w = Winding::new(&cube, &bvh, &solid, bounds(&cube));
+        let weight = vec![1; cube.faces.len()];
+        let w = Winding::new(&cube, &bvh, &weight, bounds(&cube));
         for f in 0..cube.faces.len() {
             let [a, b, c] = cube.triangle(f);
             let p: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
