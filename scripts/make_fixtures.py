@@ -664,7 +664,7 @@ def build_meshes():
     add_mesh("dented_box.off",
              off_text(dv, dt, "box [0,2]^3, top fanned around (1,1,2) pushed to (1,1,-1)"),
              stats("closed box whose top-centre vertex is pushed through the bottom: one "
-                   "self-intersecting component that `flow --until-embedded` repairs",
+                   "self-intersecting component, which cMCF embeds inside out (stop reason `inverted`)",
                    file_vertices=13, vertices=13, faces=22, edges=33, components=1,
                    area=da, signed_volume=dvol, bbox=((0, 0, -1), (2, 2, 2)), genus=0,
                    self_intersecting=True))

@@ -163,8 +163,19 @@ pub fn cmcf(
         params,
         deadline,
     };
+    // Whether an embedded iterate can be inside out: a closed mesh with a volume.
+    let oriented_volume =
+        (is_closed(&work.faces) && input_volume != 0.0).then_some(input_volume);
     for (i, &(laplacian, h)) in sequence.iter().enumerate() {
-        let run = ctx.attempt(laplacian, h, intersector.as_mut(), observer, &mut timings);
+        let mut run =
+            ctx.attempt(laplacian, h, intersector.as_mut(), observer, &mut timings);
+        if let (StopReason::Embedded, Some(v0), Some(last)) =
+            (run.stop_reason, oriented_volume, run.history.last())
+        {
+            if (last.signed_volume > 0.0) != (v0 > 0.0) {
+                run.stop_reason = StopReason::Inverted;
+            }
+        }
         outcome.attempts.push(Attempt {
             laplacian,
             time_step: h,
@@ -172,7 +183,7 @@ pub fn cmcf(
             stop_reason: run.stop_reason,
         });
         let last = i + 1 == sequence.len()
-            || run.embedded == Some(true)
+            || run.stop_reason == StopReason::Embedded
             || matches!(
                 run.stop_reason,
                 StopReason::Timeout | StopReason::BetweenComponents
@@ -599,6 +610,27 @@ fn rms_displacement(x: &[[f64; 3]], u: &[[f64; 3]], mass: &[f64]) -> f64 {
     }
 }
 
+/// Whether every edge of `faces` has at least two sides (no boundary edge).
+fn is_closed(faces: &[[u32; 3]]) -> bool {
+    let mut edges: Vec<(u32, u32)> = faces
+        .iter()
+        .flat_map(|f| {
+            (0..3).map(move |k| (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])))
+        })
+        .collect();
+    edges.sort_unstable();
+    let mut i = 0;
+    while i < edges.len() {
+        let j =
+            edges[i..].iter().position(|&e| e != edges[i]).map_or(edges.len(), |k| i + k);
+        if j - i < 2 {
+            return false;
+        }
+        i = j;
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -827,5 +859,44 @@ mod tests {
         ));
         let empty = TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 0, 2]]);
         assert_eq!(cmcf(&empty, &p, &d, &mut NoObserver), Err(FlowError::Empty));
+    }
+
+    /// The bundled dented box (a closed box whose top-centre vertex is pushed through
+    /// the bottom): every attempt's flow drags the top through the bottom, and the
+    /// first embedded iterate is inside out. Reported as such, not as embedded.
+    #[test]
+    fn an_embedded_iterate_turned_inside_out_is_not_a_repair() {
+        let mut positions =
+            vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0]];
+        positions.extend([
+            [0.0, 0.0, 2.0],
+            [1.0, 0.0, 2.0],
+            [2.0, 0.0, 2.0],
+            [2.0, 1.0, 2.0],
+            [2.0, 2.0, 2.0],
+            [1.0, 2.0, 2.0],
+            [0.0, 2.0, 2.0],
+            [0.0, 1.0, 2.0],
+            [1.0, 1.0, -1.0],
+        ]);
+        let mut faces: Vec<[u32; 3]> = vec![[0, 3, 2], [0, 2, 1]];
+        faces.extend((0..8).map(|k| [12, 4 + k, 4 + (k + 1) % 8]));
+        for side in
+            [[0, 1, 6, 5, 4], [1, 2, 8, 7, 6], [2, 3, 10, 9, 8], [3, 0, 4, 11, 10]]
+        {
+            faces.extend((1..4).map(|k| [side[0], side[k], side[k + 1]]));
+        }
+        let dented = TriMesh::new(positions, faces);
+        assert!(super::signed_volume(&dented.positions, &dented.faces) > 0.0);
+        let out =
+            cmcf(&dented, &FlowParams::default(), &Deadline::none(), &mut NoObserver)
+                .unwrap();
+        assert_eq!(out.stop_reason, StopReason::Inverted, "{:?}", out.attempts);
+        assert_eq!(out.embedded, Some(true));
+        assert_eq!(out.attempts.len(), Laplacian::AUTO_SEQUENCE.len());
+        assert!(out.history.last().unwrap().signed_volume < 0.0);
+        // An open mesh has no inside to turn out: the check does not apply.
+        assert!(!is_closed(&dented.faces[1..]));
+        assert!(is_closed(&dented.faces));
     }
 }

@@ -103,8 +103,10 @@ impl Laplacian {
     /// `dented_box.off`: a vertex pushed through the opposite face, 13 vertices): the
     /// stall test fires at flow time 0.064 with h = 1e-3 while the flow needs ≈ 0.2.
     /// The third attempt takes 30× the time step, so the same 64-step budget reaches
-    /// flow time ≈ 2 (implicit steps stay stable at any h); it embeds the dented box in
-    /// 6 steps and is never reached on the shared meshes.
+    /// flow time ≈ 2 (implicit steps stay stable at any h); it is never reached on the
+    /// shared meshes. On the dented box it embeds in 6 steps, but inside out
+    /// ([`StopReason::Inverted`]), as every time step does there (and the gptoolbox
+    /// port): the flow drags the top through the bottom after the pushed vertex.
     ///
     /// Each entry is a stiffness and the factor on `--time-step` it runs with.
     pub const AUTO_SEQUENCE: [(Laplacian, f64); 3] = [
@@ -287,6 +289,13 @@ pub enum StopReason {
     /// `"stalled"`: the number of intersecting pairs, counted at checkpoints
     /// (iterations 16, 32, 64, …), stopped decreasing: the flow stopped helping.
     Stalled,
+    /// `"inverted"`: the first embedded iterate of a closed mesh is turned inside out
+    /// (its signed volume has the other sign than the input's): the flow pulled part
+    /// of the surface through the rest, as cMCF does to a vertex pushed through the
+    /// opposite face of a coarse mesh (the gptoolbox port too). The iterate is
+    /// returned, free of self-intersections but not a repair; [`Laplacian::Auto`]
+    /// tries its next variant first.
+    Inverted,
 }
 
 impl StopReason {
@@ -302,6 +311,7 @@ impl StopReason {
             StopReason::Collapsed => "collapsed",
             StopReason::BetweenComponents => "between_components",
             StopReason::Stalled => "stalled",
+            StopReason::Inverted => "inverted",
         }
     }
 }
