@@ -195,6 +195,12 @@ impl Substitution {
         in_top_sub.sort_unstable();
         let top_from = order.len();
         order.extend_from_slice(&in_top_sub);
+        // Every supernode exactly once (a forest of the cut's subtrees and the top);
+        // anything else would be a structure this plan does not understand: faer's
+        // own solve then.
+        if order.len() != ns || (begin.first() != Some(&0)) || end.last() != Some(&n) {
+            return None;
+        }
         // New column labels.
         let mut label = vec![0u32; n];
         let mut nodes = Vec::with_capacity(ns);
