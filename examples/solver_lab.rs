@@ -21,7 +21,7 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, Par, Side};
 use meshfix::flow::normalize::Frame;
-use meshfix::flow::ordering::nested_dissection;
+use meshfix::flow::ordering::nested_dissection_permutation;
 use meshfix::flow::{mass_matrix, stiffness_matrix, Laplacian, Mass, Pattern};
 
 fn med(mut v: Vec<f64>) -> f64 {
@@ -69,13 +69,7 @@ fn main() {
     for name in which.split(',') {
         let t = Instant::now();
         let (fwd, inv): (Vec<usize>, Vec<usize>) = if name.starts_with("nd") {
-            let o = nested_dissection(&u, &pattern.row_ptr, &pattern.cols);
-            let fwd: Vec<usize> = o.iter().map(|&v| v as usize).collect();
-            let mut inv = vec![0usize; n];
-            for (k, &v) in fwd.iter().enumerate() {
-                inv[v] = k;
-            }
-            (fwd, inv)
+            nested_dissection_permutation(&u, &pattern.row_ptr, &pattern.cols)
         } else {
             (Vec::new(), Vec::new())
         };

@@ -24,6 +24,24 @@ pub const LEAF: usize = 1000;
 /// Parts above this many vertices order their halves as two rayon tasks.
 pub const PARALLEL_FROM: usize = 20_000;
 
+/// [`nested_dissection`] as the permutation faer takes: `fwd[k]` = the vertex
+/// eliminated `k`-th, `inv[v]` = the step at which vertex `v` is.
+pub fn nested_dissection_permutation(
+    positions: &[[f64; 3]],
+    row_ptr: &[usize],
+    cols: &[u32],
+) -> (Vec<usize>, Vec<usize>) {
+    let fwd: Vec<usize> = nested_dissection(positions, row_ptr, cols)
+        .into_iter()
+        .map(|v| v as usize)
+        .collect();
+    let mut inv = vec![0; fwd.len()];
+    for (k, &v) in fwd.iter().enumerate() {
+        inv[v] = k;
+    }
+    (fwd, inv)
+}
+
 /// The nested-dissection order of the `positions.len()` vertices, `order[k]` = the
 /// vertex eliminated `k`-th; the graph is the compressed rows `row_ptr`/`cols`
 /// (diagonal entries are ignored).

@@ -4,7 +4,7 @@
 //! faer's sparse Cholesky (`LLᵀ`): the symbolic analysis (fill-reducing ordering,
 //! elimination tree, supernodes) is done once per mesh, since `A`'s pattern is the
 //! mesh's vertex adjacency. The ordering is faer's AMD below [`ND_FROM`] vertices and
-//! the geometric nested dissection of [`nested_dissection`] from there on.
+//! the geometric nested dissection of [`nested_dissection`](super::ordering::nested_dissection) from there on.
 //! Factorizations run with `Par::Seq`: `Par::rayon(2)` gave bitwise the same venus
 //! factor but no speed-up (faer parallelizes only inside supernodes, which are small
 //! here). Solves with a supernodal factor run in [`Substitution`] (three interleaved
@@ -37,11 +37,11 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, Par, Side};
 use serde::Serialize;
 
-use super::ordering::nested_dissection;
+use super::ordering::nested_dissection_permutation;
 use super::pattern::{Pattern, SparseSym};
 use super::substitution::Substitution;
 
-/// From this many vertices on, the factor's ordering is [`nested_dissection`] instead
+/// From this many vertices on, the factor's ordering is [`nested_dissection`](super::ordering::nested_dissection) instead
 /// of faer's AMD. Measured (factor entries; numeric f64 factorization; ordering and
 /// symbolic analysis, `examples/solver_lab.rs`): loop1, 537 k vertices: 44.8 M against
 /// 51.1 M entries, 0.96 s against 1.47 s, 0.52 s against 1.07 s; igea, 134 k: 9.6 M
@@ -211,16 +211,7 @@ impl Solver {
         let sym =
             SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
         let (fwd, inv) = if nd {
-            let fwd: Vec<usize> =
-                nested_dissection(positions, &pattern.row_ptr, &pattern.cols)
-                    .into_iter()
-                    .map(|v| v as usize)
-                    .collect();
-            let mut inv = vec![0; n];
-            for (k, &v) in fwd.iter().enumerate() {
-                inv[v] = k;
-            }
-            (fwd, inv)
+            nested_dissection_permutation(positions, &pattern.row_ptr, &pattern.cols)
         } else {
             (Vec::new(), Vec::new())
         };

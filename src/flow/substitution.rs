@@ -374,30 +374,20 @@ impl Substitution {
             let xj = own[j].map(|v| v / d);
             own[j] = xj;
             for (xi, l) in own[j + 1..].iter_mut().zip(&col[j + 1..size]) {
-                let l = l.get();
-                xi[0] -= l * xj[0];
-                xi[1] -= l * xj[1];
-                xi[2] -= l * xj[2];
+                sub_scaled(xi, l.get(), &xj);
             }
             for (ti, l) in tmp.iter_mut().zip(&col[size..]) {
-                let l = l.get();
-                ti[0] += l * xj[0];
-                ti[1] += l * xj[1];
-                ti[2] += l * xj[2];
+                add_scaled(ti, l.get(), &xj);
             }
         }
         let (inner, outer) = rows.split_at(nd.inner);
         for (&r, t) in inner.iter().zip(tmp.iter()) {
             let xi = &mut xl[r as usize - lo];
-            xi[0] -= t[0];
-            xi[1] -= t[1];
-            xi[2] -= t[2];
+            sub_scaled(xi, 1.0, t);
         }
         for (&r, t) in outer.iter().zip(&tmp[nd.inner..]) {
             let bi = &mut buf[self.top_pos[r as usize] as usize];
-            bi[0] += t[0];
-            bi[1] += t[1];
-            bi[2] += t[2];
+            add_scaled(bi, 1.0, t);
         }
     }
 
@@ -444,21 +434,31 @@ impl Substitution {
             let col = &block[j * nrows..(j + 1) * nrows];
             let mut acc = own[j];
             for (xi, l) in tmp.iter().zip(&col[size..]) {
-                let l = l.get();
-                acc[0] -= l * xi[0];
-                acc[1] -= l * xi[1];
-                acc[2] -= l * xi[2];
+                sub_scaled(&mut acc, l.get(), xi);
             }
             for (xi, l) in own[j + 1..].iter().zip(&col[j + 1..size]) {
-                let l = l.get();
-                acc[0] -= l * xi[0];
-                acc[1] -= l * xi[1];
-                acc[2] -= l * xi[2];
+                sub_scaled(&mut acc, l.get(), xi);
             }
             let d = col[j].get();
             own[j] = acc.map(|v| v / d);
         }
     }
+}
+
+/// `a −= l·x`, the three columns of one row.
+#[inline(always)]
+fn sub_scaled(a: &mut [f64; 3], l: f64, x: &[f64; 3]) {
+    a[0] -= l * x[0];
+    a[1] -= l * x[1];
+    a[2] -= l * x[2];
+}
+
+/// `a += l·x`, the three columns of one row.
+#[inline(always)]
+fn add_scaled(a: &mut [f64; 3], l: f64, x: &[f64; 3]) {
+    a[0] += l * x[0];
+    a[1] += l * x[1];
+    a[2] += l * x[2];
 }
 
 /// The rows of every part, as disjoint mutable slices (parts are ascending and
@@ -513,7 +513,7 @@ mod tests {
 
     use super::*;
     use crate::flow::{
-        families, mass::mass_matrix, ordering::nested_dissection,
+        families, mass::mass_matrix, ordering::nested_dissection_permutation,
         stiffness::stiffness_matrix, Laplacian, Mass, Pattern,
     };
     use crate::mesh::TriMesh;
@@ -540,15 +540,8 @@ mod tests {
             col_ptr.push(rows.len());
         }
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &rows);
-        let fwd: Vec<usize> =
-            nested_dissection(&m.positions, &pattern.row_ptr, &pattern.cols)
-                .into_iter()
-                .map(|v| v as usize)
-                .collect();
-        let mut inv = vec![0; n];
-        for (k, &v) in fwd.iter().enumerate() {
-            inv[v] = k;
-        }
+        let (fwd, inv) =
+            nested_dissection_permutation(&m.positions, &pattern.row_ptr, &pattern.cols);
         let ordering = match nd {
             true => {
                 SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, n))

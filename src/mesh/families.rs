@@ -386,6 +386,73 @@ pub fn concentric_spheres() -> TriMesh {
     translated_union(&a, &rotated, [0.0; 3])
 }
 
+/// The box `[lo, hi]` (outward normals), each side split along the diagonal that
+/// bit `k` of `diagonals` picks for side `k`.
+pub fn grid_box(lo: [f64; 3], hi: [f64; 3], diagonals: u32) -> TriMesh {
+    let [x0, y0, z0] = lo;
+    let [x1, y1, z1] = hi;
+    let sides = [
+        [0, 3, 2, 1],
+        [4, 5, 6, 7],
+        [0, 1, 5, 4],
+        [1, 2, 6, 5],
+        [2, 3, 7, 6],
+        [3, 0, 4, 7],
+    ];
+    let mut faces = Vec::new();
+    for (k, [a, b, c, d]) in sides.into_iter().enumerate() {
+        if diagonals >> k & 1 == 0 {
+            faces.extend([[a, b, c], [a, c, d]]);
+        } else {
+            faces.extend([[b, c, d], [b, d, a]]);
+        }
+    }
+    TriMesh::new(
+        vec![
+            [x0, y0, z0],
+            [x1, y0, z0],
+            [x1, y1, z0],
+            [x0, y1, z0],
+            [x0, y0, z1],
+            [x1, y0, z1],
+            [x1, y1, z1],
+            [x0, y1, z1],
+        ],
+        faces,
+    )
+}
+
+/// `mesh` with its vertices renumbered, its faces reordered and each face's
+/// corners rotated, all by the pseudo-random sequence from `seed`: the symbolic
+/// perturbation orders vertices by index, so this exercises its other orders.
+pub fn shuffled(mesh: &TriMesh, seed: u64) -> TriMesh {
+    let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+    let mut next = move |n: usize| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 33) % n as u64) as usize
+    };
+    let nv = mesh.positions.len();
+    let mut order: Vec<usize> = (0..nv).collect();
+    for i in (1..nv).rev() {
+        order.swap(i, next(i + 1));
+    }
+    let mut new_id = vec![0u32; nv];
+    for (k, &v) in order.iter().enumerate() {
+        new_id[v] = k as u32;
+    }
+    let positions = order.iter().map(|&v| mesh.positions[v]).collect();
+    let mut faces: Vec<[u32; 3]> =
+        mesh.faces.iter().map(|f| f.map(|v| new_id[v as usize])).collect();
+    for i in (1..faces.len()).rev() {
+        let j = next(i + 1);
+        faces.swap(i, j);
+        faces[i].rotate_left(next(3));
+    }
+    TriMesh::new(positions, faces)
+}
+
 /// The families the operator invariants loop over.
 pub fn flow_families() -> Vec<Named> {
     vec![

@@ -725,73 +725,6 @@ mod tests {
         assert!((v - 7.0).abs() <= 1e-12 * 7.0, "cavity in a corner: {v}");
     }
 
-    /// The box `[lo, hi]` (outward normals), each side split along the diagonal that
-    /// bit `k` of `diagonals` picks for side `k`.
-    fn grid_box(lo: [f64; 3], hi: [f64; 3], diagonals: u32) -> TriMesh {
-        let [x0, y0, z0] = lo;
-        let [x1, y1, z1] = hi;
-        let sides = [
-            [0, 3, 2, 1],
-            [4, 5, 6, 7],
-            [0, 1, 5, 4],
-            [1, 2, 6, 5],
-            [2, 3, 7, 6],
-            [3, 0, 4, 7],
-        ];
-        let mut faces = Vec::new();
-        for (k, [a, b, c, d]) in sides.into_iter().enumerate() {
-            if diagonals >> k & 1 == 0 {
-                faces.extend([[a, b, c], [a, c, d]]);
-            } else {
-                faces.extend([[b, c, d], [b, d, a]]);
-            }
-        }
-        TriMesh::new(
-            vec![
-                [x0, y0, z0],
-                [x1, y0, z0],
-                [x1, y1, z0],
-                [x0, y1, z0],
-                [x0, y0, z1],
-                [x1, y0, z1],
-                [x1, y1, z1],
-                [x0, y1, z1],
-            ],
-            faces,
-        )
-    }
-
-    /// `mesh` with its vertices renumbered, its faces reordered and each face's
-    /// corners rotated, all by the pseudo-random sequence from `seed`: the symbolic
-    /// perturbation orders vertices by index, so this exercises its other orders.
-    fn shuffled(mesh: &TriMesh, seed: u64) -> TriMesh {
-        let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-        let mut next = move |n: usize| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 33) % n as u64) as usize
-        };
-        let nv = mesh.positions.len();
-        let mut order: Vec<usize> = (0..nv).collect();
-        for i in (1..nv).rev() {
-            order.swap(i, next(i + 1));
-        }
-        let mut new_id = vec![0u32; nv];
-        for (k, &v) in order.iter().enumerate() {
-            new_id[v] = k as u32;
-        }
-        let positions = order.iter().map(|&v| mesh.positions[v]).collect();
-        let mut faces: Vec<[u32; 3]> =
-            mesh.faces.iter().map(|f| f.map(|v| new_id[v as usize])).collect();
-        for i in (1..faces.len()).rev() {
-            let j = next(i + 1);
-            faces.swap(i, j);
-            faces[i].rotate_left(next(3));
-        }
-        TriMesh::new(positions, faces)
-    }
-
     #[test]
     fn assemblies_of_boxes_on_a_grid() {
         // Six parts with round coordinates touching face to face and along edges (a
@@ -806,8 +739,11 @@ mod tests {
             ([2.0, 3.0, 2.0], [4.0, 4.0, 3.0]),
             ([0.0, 1.0, 3.0], [1.0, 3.0, 4.0]),
         ] {
-            mesh =
-                families::translated_union(&mesh, &grid_box(lo, hi, 0b010101), [0.0; 3]);
+            mesh = families::translated_union(
+                &mesh,
+                &families::grid_box(lo, hi, 0b010101),
+                [0.0; 3],
+            );
         }
         let v = solid(&mesh);
         assert!((v - 27.0).abs() <= 1e-12 * 27.0, "{v}");
@@ -821,12 +757,12 @@ mod tests {
         // the next vertex's lift decides. Counted twice it gave 12⅓; refused, null.
         // Every numbering of the vertices (another perturbation) gives the outer box.
         let mesh = families::translated_union(
-            &grid_box([0.0, 4.0, 3.0], [1.0, 6.0, 4.0], 0b000011),
-            &grid_box([0.0, 4.0, 2.0], [3.0, 6.0, 4.0], 0b000011),
+            &families::grid_box([0.0, 4.0, 3.0], [1.0, 6.0, 4.0], 0b000011),
+            &families::grid_box([0.0, 4.0, 2.0], [3.0, 6.0, 4.0], 0b000011),
             [0.0; 3],
         );
         for seed in 0..24 {
-            let v = solid(&shuffled(&mesh, seed));
+            let v = solid(&families::shuffled(&mesh, seed));
             assert!((v - 12.0).abs() <= 1e-12 * 12.0, "seed {seed}: {v}");
         }
     }
@@ -859,11 +795,14 @@ mod tests {
                         }
                     }
                 }
-                let part =
-                    grid_box(lo.map(|c| c as f64), hi.map(|c| c as f64), next(64) as u32);
+                let part = families::grid_box(
+                    lo.map(|c| c as f64),
+                    hi.map(|c| c as f64),
+                    next(64) as u32,
+                );
                 mesh = families::translated_union(&mesh, &part, [0.0; 3]);
             }
-            let mesh = shuffled(&mesh, case);
+            let mesh = families::shuffled(&mesh, case);
             let v = match volumes(&mesh).0 {
                 SolidVolume::Value(v) => v,
                 SolidVolume::Undefined(n) => panic!("case {case}: {n}"),
@@ -892,13 +831,13 @@ mod tests {
             families::translated_union(&shifted, &other, [0.0; 3]),
         ] {
             for seed in 0..8 {
-                let v = solid(&shuffled(&mesh, seed));
+                let v = solid(&families::shuffled(&mesh, seed));
                 assert!((v - 1.875).abs() <= 1e-12 * 1.875, "seed {seed}: {v}");
             }
         }
         // Doubled and inverted: a cavity twice over inside a box still leaves the
         // box's volume minus nothing more than the cavity once.
-        let big = grid_box([-1.0, -1.0, -1.0], [2.0, 2.0, 2.0], 0);
+        let big = families::grid_box([-1.0, -1.0, -1.0], [2.0, 2.0, 2.0], 0);
         let hole = flipped(&twice);
         let v = solid(&families::translated_union(&big, &hole, [0.0; 3]));
         assert!((v - 26.0).abs() <= 1e-12 * 26.0, "{v}");
