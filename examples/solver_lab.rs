@@ -192,6 +192,29 @@ fn main() {
                         (z32[i][c] - x[(i, c)]).abs() / x[(i, c)].abs().max(1e-300)
                     })
                     .fold(0.0f64, f64::max);
+                if let Some(mf) =
+                    meshfix::flow::multifrontal::Multifrontal::new(&sub, &pattern)
+                {
+                    let mut own = vec![0.0f64; symbolic.len_val()];
+                    let t = Instant::now();
+                    mf.factorize(&sub, &a, &mut own).unwrap();
+                    let e_mf = t.elapsed().as_secs_f64();
+                    let mut own32 = vec![0.0f32; symbolic.len_val()];
+                    let t = Instant::now();
+                    mf.factorize(&sub, &a, &mut own32).unwrap();
+                    let e_mf32 = t.elapsed().as_secs_f64();
+                    let mut zo = vec![[0.0; 3]; n];
+                    sub.solve(&own, &r, &mut zo, &mut scratch);
+                    let err = (0..n)
+                        .flat_map(|i| (0..3).map(move |c| (i, c)))
+                        .map(|(i, c)| {
+                            (zo[i][c] - x[(i, c)]).abs() / x[(i, c)].abs().max(1e-300)
+                        })
+                        .fold(0.0f64, f64::max);
+                    eprintln!(
+                        "  multifrontal: f64 {e_mf:.4}s f32 {e_mf32:.4}s (solve max rel diff {err:.1e})"
+                    );
+                }
                 eprintln!(
                     "  substitution ({} parts): f64 {e64:.4}s (max rel diff {err:.1e}) f32 {e32:.4}s (max rel diff {err32:.1e})",
                     sub.parts()

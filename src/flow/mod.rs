@@ -18,6 +18,8 @@
 //! * [`normalize`]: area, area-weighted centroid, signed volume, unit-area frame;
 //! * [`solve`]: sparse Cholesky of `A = M − h·L` (symbolic analysis once) and the
 //!   warm-started preconditioned conjugate gradient that reuses one factor;
+//! * [`multifrontal`]: the numeric Cholesky factorization on faer's supernodal
+//!   structure, multifrontal and parallel over subtrees;
 //! * [`substitution`]: forward and back substitution with the supernodal factor on
 //!   three interleaved right-hand sides, parallel over subtrees;
 //! * [`cmcf()`]: the loop, its stop reasons and history.
@@ -44,6 +46,7 @@ pub mod clean;
 pub mod cmcf;
 pub mod components;
 pub mod mass;
+pub mod multifrontal;
 pub mod normalize;
 pub mod ordering;
 pub mod pattern;

@@ -37,6 +37,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, Par, Side};
 use serde::Serialize;
 
+use super::multifrontal::Multifrontal;
 use super::ordering::nested_dissection_permutation;
 use super::pattern::{Pattern, SparseSym};
 use super::substitution::Substitution;
@@ -172,6 +173,8 @@ pub struct Solver {
     /// The substitution plan of a supernodal factor ([`Substitution`]), and its
     /// scratch.
     substitution: Option<Substitution>,
+    /// The numeric factorization on that plan ([`Multifrontal`]); faer's when `None`.
+    multifrontal: Option<Multifrontal>,
     permuted: Vec<[f64; 3]>,
     /// Counters.
     pub stats: SolverStats,
@@ -249,6 +252,8 @@ impl Solver {
         let upper_values32 =
             if single { vec![0.0f32; upper_rows.len()] } else { Vec::new() };
         let substitution = Substitution::new(&symbolic);
+        let multifrontal =
+            substitution.as_ref().and_then(|sub| Multifrontal::new(sub, pattern));
         let stats =
             SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
         Ok(Solver {
@@ -274,6 +279,7 @@ impl Solver {
             buf64: Mat::new(),
             buf32: Mat::new(),
             substitution,
+            multifrontal,
             permuted: Vec::new(),
             stats,
         })
@@ -313,6 +319,19 @@ impl Solver {
         if !self.a.is_finite() {
             self.factored = false;
             return Err(SolveError::NonFinite);
+        }
+        if let (Some(sub), Some(mf)) = (&self.substitution, &self.multifrontal) {
+            // Double-precision arithmetic whatever the factor's storage: a failure is
+            // `A`'s own, not a rounding of the single-precision factor.
+            self.stats.factorizations += 1;
+            let r = match self.single {
+                true => mf.factorize(sub, &self.a.values, &mut self.factor32),
+                false => mf.factorize(sub, &self.a.values, &mut self.factor),
+            };
+            self.factored = r.is_ok();
+            self.stale = r.is_err();
+            return r
+                .map_err(|_| SolveError::Factorization("not positive definite".into()));
         }
         let n = self.a.pattern.n();
         let sym = SymbolicSparseColMatRef::new_checked(

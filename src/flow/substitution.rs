@@ -40,11 +40,11 @@ const MIN_PART: usize = 20_000;
 /// are the column-major `(size + rows.len())×size` block at `val` (the diagonal block
 /// on top, then one row per entry of `rows`).
 #[derive(Clone, Debug)]
-struct Node {
-    start: usize,
-    size: usize,
-    val: usize,
-    rows: Range<usize>,
+pub(super) struct Node {
+    pub(super) start: usize,
+    pub(super) size: usize,
+    pub(super) val: usize,
+    pub(super) rows: Range<usize>,
     /// How many of `rows` lie in the supernode's own part (they come first); all of
     /// them for a supernode of the top.
     inner: usize,
@@ -52,8 +52,8 @@ struct Node {
 
 /// A subtree: supernodes `nodes` (contiguous in postorder), columns `cols`.
 #[derive(Clone, Debug)]
-struct Part {
-    nodes: Range<usize>,
+pub(super) struct Part {
+    pub(super) nodes: Range<usize>,
     cols: Range<usize>,
 }
 
@@ -61,24 +61,27 @@ struct Part {
 #[derive(Clone, Debug)]
 pub struct Substitution {
     /// `fwd[i]`: the original row at (permuted, relabelled) row `i`.
-    fwd: Vec<u32>,
-    nodes: Vec<Node>,
+    pub(super) fwd: Vec<u32>,
+    /// The supernodes in postorder: every part's, then the top's.
+    pub(super) nodes: Vec<Node>,
     /// Row indices (permuted) below the diagonal blocks, ascending per supernode.
-    rows: Vec<u32>,
-    parts: Vec<Part>,
-    /// Supernodes of the top, ascending.
-    top: Vec<usize>,
+    pub(super) rows: Vec<u32>,
+    pub(super) parts: Vec<Part>,
+    /// Supernodes of the top, ascending (children before parents).
+    pub(super) top: Vec<usize>,
     /// For every permuted row: its index among the top's rows, or `u32::MAX`.
     top_pos: Vec<u32>,
     /// The top's rows, ascending.
     top_rows: Vec<u32>,
-    len_val: usize,
+    pub(super) len_val: usize,
 }
 
 /// A factor value read as `f64`.
 pub trait Value: Copy + Send + Sync {
     /// The value in double precision.
     fn get(self) -> f64;
+    /// `v` rounded to this precision.
+    fn put(v: f64) -> Self;
 }
 
 impl Value for f64 {
@@ -86,12 +89,20 @@ impl Value for f64 {
     fn get(self) -> f64 {
         self
     }
+    #[inline(always)]
+    fn put(v: f64) -> Self {
+        v
+    }
 }
 
 impl Value for f32 {
     #[inline(always)]
     fn get(self) -> f64 {
         f64::from(self)
+    }
+    #[inline(always)]
+    fn put(v: f64) -> Self {
+        v as f32
     }
 }
 
@@ -500,7 +511,7 @@ fn postorder(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use std::sync::Arc;
 
     use faer::dyn_stack::{MemBuffer, MemStack};
@@ -518,24 +529,35 @@ mod tests {
     };
     use crate::mesh::TriMesh;
 
-    /// `A = M − hL` of `m` in faer's upper-triangle input, its supernodal symbolic
-    /// factorization (nested dissection if `nd`, else AMD) and numeric factor.
-    fn factor(
-        m: &TriMesh,
-        nd: bool,
-    ) -> (SymbolicCholesky<usize>, Vec<f64>, Vec<f32>, usize) {
+    /// `A = M − hL` of a mesh: its pattern and values on it (both triangles), and
+    /// faer's supernodal symbolic and numeric factorizations of it.
+    pub(in crate::flow) struct Factored {
+        pub pattern: Arc<Pattern>,
+        pub a: Vec<f64>,
+        pub symbolic: SymbolicCholesky<usize>,
+        pub f64s: Vec<f64>,
+        pub f32s: Vec<f32>,
+        pub n: usize,
+    }
+
+    /// [`Factored`] for `m`: faer's upper-triangle input, its supernodal symbolic
+    /// factorization (nested dissection if `nd`, else AMD) and numeric factors.
+    pub(in crate::flow) fn factor(m: &TriMesh, nd: bool) -> Factored {
         let n = m.positions.len();
         let pattern = Arc::new(Pattern::new(n, &m.faces));
         let l = stiffness_matrix(&m.positions, &m.faces, &pattern, Laplacian::Mollified);
         let (mass, _) = mass_matrix(&m.positions, &m.faces, Mass::Barycentric);
+        let mut a: Vec<f64> = l.values.iter().map(|v| -1e-2 * v).collect();
+        for (j, &d) in pattern.diag.iter().enumerate() {
+            a[d] += mass[j];
+        }
         let mut col_ptr = vec![0usize];
         let mut rows = Vec::new();
         let mut vals = Vec::new();
         for j in 0..n {
             for k in pattern.row_ptr[j]..=pattern.diag[j] {
                 rows.push(pattern.cols[k] as usize);
-                let v = -1e-2 * l.values[k];
-                vals.push(if k == pattern.diag[j] { v + mass[j] } else { v });
+                vals.push(a[k]);
             }
             col_ptr.push(rows.len());
         }
@@ -562,11 +584,11 @@ mod tests {
         );
         let mut f64s = vec![0.0; symbolic.len_val()];
         let mut f32s = vec![0.0f32; symbolic.len_val()];
-        let a = SparseColMatRef::new(sym, &vals);
+        let am = SparseColMatRef::new(sym, &vals);
         symbolic
             .factorize_numeric_llt(
                 &mut f64s,
-                a,
+                am,
                 Side::Upper,
                 Default::default(),
                 Par::Seq,
@@ -587,11 +609,11 @@ mod tests {
                 Default::default(),
             )
             .unwrap();
-        (symbolic, f64s, f32s, n)
+        Factored { pattern, a, symbolic, f64s, f32s, n }
     }
 
     /// faer's own solve of the `#V×3` `r`.
-    fn faer_solve(
+    pub(in crate::flow) fn faer_solve(
         symbolic: &SymbolicCholesky<usize>,
         f: &[f64],
         r: &[[f64; 3]],
@@ -609,7 +631,7 @@ mod tests {
         (0..n).map(|i| [x[(i, 0)], x[(i, 1)], x[(i, 2)]]).collect()
     }
 
-    fn rhs(n: usize) -> Vec<[f64; 3]> {
+    pub(in crate::flow) fn rhs(n: usize) -> Vec<[f64; 3]> {
         (0..n)
             .map(|i| {
                 let t = i as f64;
@@ -618,7 +640,7 @@ mod tests {
             .collect()
     }
 
-    fn max_rel(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    pub(in crate::flow) fn max_rel(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
         let scale = b.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
         a.iter()
             .flatten()
@@ -631,8 +653,8 @@ mod tests {
     /// components, and a mesh large enough to be cut into parallel parts: the
     /// substitution equals faer's solve to rounding, with both orderings, and the
     /// single-precision factor solves to its own precision.
-    #[test]
-    fn substitution_matches_faers_solve() {
+    /// Every flow family, several components and a sphere large enough to be cut.
+    pub(in crate::flow) fn solver_meshes() -> Vec<(&'static str, TriMesh)> {
         let mut meshes: Vec<(&str, TriMesh)> = families::flow_families();
         meshes.push(("three_spheres", {
             let a = families::translated_union(
@@ -643,10 +665,16 @@ mod tests {
             families::translated_union(&a, &families::torus(30, 20), [0.0, 4.0, 0.0])
         }));
         meshes.push(("icosphere_5", families::icosphere(5)));
+        meshes
+    }
+
+    #[test]
+    fn substitution_matches_faers_solve() {
+        let meshes = solver_meshes();
         let mut cut = false;
         for (name, m) in &meshes {
             for nd in [false, true] {
-                let (symbolic, f64s, f32s, n) = factor(m, nd);
+                let Factored { symbolic, f64s, f32s, n, .. } = factor(m, nd);
                 let plan = Substitution::new(&symbolic).expect("supernodal");
                 cut |= plan.parts() > 1;
                 let r = rhs(n);
@@ -669,7 +697,7 @@ mod tests {
     #[test]
     fn substitution_is_the_same_for_any_thread_count() {
         let m = families::icosphere(5);
-        let (symbolic, f64s, _, n) = factor(&m, true);
+        let Factored { symbolic, f64s, n, .. } = factor(&m, true);
         let plan = Substitution::new(&symbolic).unwrap();
         assert!(plan.parts() > 1);
         let r = rhs(n);

@@ -1,0 +1,482 @@
+//! Numeric Cholesky factorization `A = L Lᵀ` on faer's supernodal structure,
+//! multifrontal and parallel over subtrees, for the flow's `A = M − h·L` (`#V×#V`,
+//! symmetric positive definite).
+//!
+//! faer's numeric supernodal factorization is left-looking and parallel only inside a
+//! supernode; the flow's factors have tens of thousands of small supernodes, so on two
+//! threads it ran no faster than on one (venus: 51–54 ms either way). Here the
+//! supernodal elimination tree is cut as the substitution cuts it ([`Substitution`]'s
+//! parts and top): a supernode's update reaches only its ancestors, so the parts are
+//! factorized as independent rayon tasks and the top after them.
+//!
+//! **The multifrontal method** (Duff & Reid 1983; Liu, "The multifrontal method for
+//! sparse matrix solution: theory and practice", SIAM Review 1992). Supernode `s` with
+//! columns `c₀..c₀+k` and rows `R` below its diagonal block (`m = |R|`) has a dense
+//! *front* `F` of order `f = k + m` (column-major, lower triangle): `A`'s entries in
+//! its columns, plus its children's *update matrices* added at the places their rows
+//! take in `s`'s (extend-add; a child's rows lie in `s`'s columns and rows, a property
+//! of the elimination tree). The first `k` columns are factorized
+//! (`F₁₁ = L₁₁L₁₁ᵀ`, `L₂₁ = F₂₁L₁₁⁻ᵀ`) and written to the factor in faer's layout
+//! (the `f×k` block at the supernode's value offset); `F₂₂ − L₂₁L₂₁ᵀ` is the update
+//! matrix handed to the parent. Within a part the update matrices form a stack (the
+//! supernodes run in postorder, so a supernode's children left theirs on top).
+//!
+//! **Deterministic.** Every front is assembled and factorized in an order fixed by the
+//! structure alone, so the factor is bitwise the same for any thread count.
+//!
+//! [`Substitution`]: super::substitution::Substitution
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, MatMut, Par};
+use rayon::prelude::*;
+
+use super::pattern::Pattern;
+use super::substitution::{Substitution, Value};
+
+/// The factorization plan of one [`Substitution`] plan's structure and one matrix
+/// pattern.
+#[derive(Clone, Debug)]
+pub struct Multifrontal {
+    /// Children of every supernode (in the substitution's node order), ascending:
+    /// `children[child_ptr[s]..child_ptr[s + 1]]`.
+    child_ptr: Vec<usize>,
+    children: Vec<u32>,
+    /// Parallel to the substitution's `rows`: where each row below a supernode's
+    /// diagonal block lies in its parent's front (`0..f` of the parent).
+    rel: Vec<u32>,
+    /// Per supernode, `A`'s entries in its columns: (offset in the front's first `k`
+    /// columns, `row + col·f`; index into the pattern's values).
+    asm_ptr: Vec<usize>,
+    asm: Vec<[u32; 2]>,
+    /// The most columns of a supernode.
+    max_size: usize,
+    /// The top's supernodes by height above the parts: every child of a supernode
+    /// in `waves[i]` is a part's root or in an earlier wave.
+    waves: Vec<Vec<usize>>,
+}
+
+/// The factorization met a pivot that is not positive (or not finite): `A` is not
+/// numerically positive definite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NotPositiveDefinite;
+
+impl Multifrontal {
+    /// The plan for factorizing matrices on `pattern` (full, both triangles) into
+    /// `sub`'s structure; `None` if a front would exceed `u32` offsets or the
+    /// structure is not an elimination tree's (then faer's factorization is used).
+    pub fn new(sub: &Substitution, pattern: &Pattern) -> Option<Multifrontal> {
+        let n = sub.fwd.len();
+        let ns = sub.nodes.len();
+        if pattern.n() != n {
+            return None;
+        }
+        let mut owner = vec![u32::MAX; n];
+        for (s, nd) in sub.nodes.iter().enumerate() {
+            let f = nd.size + nd.rows.len();
+            if f.checked_mul(f).is_none_or(|ff| ff > u32::MAX as usize) {
+                return None;
+            }
+            owner[nd.start..nd.start + nd.size].fill(s as u32);
+        }
+        let rows_of = |s: usize| &sub.rows[sub.nodes[s].rows.clone()];
+        // Local index of (relabelled) row `r` in the front of supernode `p`.
+        let local = |p: usize, r: u32| -> Option<u32> {
+            let nd = &sub.nodes[p];
+            let r = r as usize;
+            if (nd.start..nd.start + nd.size).contains(&r) {
+                return Some((r - nd.start) as u32);
+            }
+            rows_of(p).binary_search(&(r as u32)).ok().map(|i| (nd.size + i) as u32)
+        };
+        let mut parent = vec![usize::MAX; ns];
+        let mut rel = vec![0u32; sub.rows.len()];
+        for s in 0..ns {
+            let rows = rows_of(s);
+            let Some(&first) = rows.first() else { continue };
+            let p = owner[first as usize] as usize;
+            if p <= s || p >= ns {
+                return None;
+            }
+            parent[s] = p;
+            for (i, &r) in rows.iter().enumerate() {
+                rel[sub.nodes[s].rows.start + i] = local(p, r)?;
+            }
+        }
+        let mut count = vec![0usize; ns + 1];
+        for &p in &parent {
+            if p != usize::MAX {
+                count[p + 1] += 1;
+            }
+        }
+        for s in 0..ns {
+            count[s + 1] += count[s];
+        }
+        let child_ptr = count.clone();
+        let mut children = vec![0u32; child_ptr[ns]];
+        for (s, &p) in parent.iter().enumerate() {
+            if p != usize::MAX {
+                children[count[p]] = s as u32;
+                count[p] += 1;
+            }
+        }
+        // `A`'s lower triangle (in the relabelled order) by supernode.
+        let mut inv = vec![0u32; n];
+        for (new, &old) in sub.fwd.iter().enumerate() {
+            inv[old as usize] = new as u32;
+        }
+        let mut per_node: Vec<Vec<[u32; 2]>> = vec![Vec::new(); ns];
+        for a in 0..n {
+            let i = inv[a];
+            for k in pattern.row_ptr[a]..pattern.row_ptr[a + 1] {
+                let j = inv[pattern.cols[k] as usize];
+                if i < j {
+                    continue;
+                }
+                let s = owner[j as usize] as usize;
+                let nd = &sub.nodes[s];
+                let f = nd.size + nd.rows.len();
+                let lr = local(s, i)? as usize;
+                let offset = lr + (j as usize - nd.start) * f;
+                per_node[s].push([offset as u32, u32::try_from(k).ok()?]);
+            }
+        }
+        let mut asm_ptr = Vec::with_capacity(ns + 1);
+        asm_ptr.push(0);
+        let mut asm = Vec::with_capacity(per_node.iter().map(Vec::len).sum());
+        for mut v in per_node {
+            v.sort_unstable();
+            asm.extend(v);
+            asm_ptr.push(asm.len());
+        }
+        let max_size = sub.nodes.iter().map(|nd| nd.size).max().unwrap_or(0);
+        let mut height = vec![0usize; ns];
+        let mut waves: Vec<Vec<usize>> = Vec::new();
+        for &s in &sub.top {
+            let h = children[child_ptr[s]..child_ptr[s + 1]]
+                .iter()
+                .map(|&c| height[c as usize])
+                .max()
+                .unwrap_or(0);
+            height[s] = h + 1;
+            if waves.len() < h + 1 {
+                waves.resize(h + 1, Vec::new());
+            }
+            waves[h].push(s);
+        }
+        Some(Multifrontal { child_ptr, children, rel, asm_ptr, asm, max_size, waves })
+    }
+
+    /// Factorizes `A` (`a`: values on the plan's pattern) into `out` (faer's
+    /// supernodal layout, `sub`'s `len_val` entries, in the precision of `T`; the
+    /// arithmetic is double precision).
+    pub fn factorize<T: Value>(
+        &self,
+        sub: &Substitution,
+        a: &[f64],
+        out: &mut [T],
+    ) -> Result<(), NotPositiveDefinite> {
+        assert_eq!(out.len(), sub.len_val);
+        let ns = sub.nodes.len();
+        // Every supernode's block of `out`, carved in value order.
+        let mut by_val: Vec<usize> = (0..ns).collect();
+        by_val.sort_unstable_by_key(|&s| sub.nodes[s].val);
+        let mut blocks: Vec<Option<&mut [T]>> = (0..ns).map(|_| None).collect();
+        let mut rest = out;
+        let mut at = 0usize;
+        for &s in &by_val {
+            let nd = &sub.nodes[s];
+            let len = nd.size * (nd.size + nd.rows.len());
+            let (_, tail) = std::mem::take(&mut rest).split_at_mut(nd.val - at);
+            let (mine, tail) = tail.split_at_mut(len);
+            blocks[s] = Some(mine);
+            rest = tail;
+            at = nd.val + len;
+        }
+        // The parts' blocks, each part's in node order.
+        let mut part_blocks: Vec<Vec<&mut [T]>> = Vec::with_capacity(sub.parts.len());
+        for part in &sub.parts {
+            part_blocks.push(
+                part.nodes.clone().map(|s| blocks[s].take().expect("carved")).collect(),
+            );
+        }
+        let roots: Vec<Result<Vec<f64>, NotPositiveDefinite>> = sub
+            .parts
+            .par_iter()
+            .zip(part_blocks.into_par_iter())
+            .map(|(part, mut blocks)| {
+                // The finished subtrees' update matrices, innermost last: (node,
+                // offset into `arena`).
+                let mut stack: Vec<(usize, usize)> = Vec::new();
+                let mut arena = Vec::new();
+                let mut work = self.workspace();
+                for (s, block) in part.nodes.clone().zip(blocks.iter_mut()) {
+                    let nc = self.child_ptr[s + 1] - self.child_ptr[s];
+                    let from = stack.len() - nc;
+                    let kids = stack[from..].iter().enumerate().map(|(i, &(c, at))| {
+                        let end = stack.get(from + i + 1).map_or(arena.len(), |x| x.1);
+                        (c, &arena[at..end])
+                    });
+                    self.factor_node(sub, s, a, block, &mut work, kids)?;
+                    let at = stack.get(from).map_or(arena.len(), |x| x.1);
+                    stack.truncate(from);
+                    arena.truncate(at);
+                    stack.push((s, at));
+                    push_update(
+                        &mut arena,
+                        &work.front,
+                        sub.nodes[s].size,
+                        sub.nodes[s].rows.len(),
+                    );
+                }
+                debug_assert_eq!(stack.len(), 1);
+                Ok(arena)
+            })
+            .collect();
+        // The top, with the parts' root updates, wave by wave: the supernodes of a
+        // wave have all their children in earlier waves (or parts), so they run as
+        // tasks side by side.
+        let mut pending: Vec<Option<Vec<f64>>> = (0..ns).map(|_| None).collect();
+        for (part, root) in sub.parts.iter().zip(roots) {
+            pending[part.nodes.end - 1] = Some(root?);
+        }
+        for wave in &self.waves {
+            let tasks: Vec<(usize, &mut [T], ChildUpdates)> = wave
+                .iter()
+                .map(|&s| {
+                    let kids = &self.children[self.child_ptr[s]..self.child_ptr[s + 1]];
+                    let updates = kids
+                        .iter()
+                        .map(|&c| {
+                            let u =
+                                pending[c as usize].take().expect("children come first");
+                            (c as usize, u)
+                        })
+                        .collect();
+                    (s, blocks[s].take().expect("carved"), updates)
+                })
+                .collect();
+            let done: Vec<Result<(usize, Vec<f64>), NotPositiveDefinite>> = tasks
+                .into_par_iter()
+                .map(|(s, block, updates)| {
+                    let mut work = self.workspace();
+                    self.factor_node(
+                        sub,
+                        s,
+                        a,
+                        block,
+                        &mut work,
+                        updates.iter().map(|(c, u)| (*c, &u[..])),
+                    )?;
+                    let mut upd = Vec::new();
+                    let nd = &sub.nodes[s];
+                    push_update(&mut upd, &work.front, nd.size, nd.rows.len());
+                    Ok((s, upd))
+                })
+                .collect();
+            for r in done {
+                let (s, upd) = r?;
+                pending[s] = Some(upd);
+            }
+        }
+        Ok(())
+    }
+
+    /// A workspace for the fronts, with scratch for the dense Cholesky factorization
+    /// of the widest supernode.
+    fn workspace(&self) -> Workspace {
+        let req =
+            cholesky_in_place_scratch::<f64>(self.max_size, Par::Seq, Default::default());
+        Workspace { front: Vec::new(), scratch: MemBuffer::new(req) }
+    }
+
+    /// Assembles and partially factorizes the front of supernode `s` into `front`
+    /// (its `block` of the factor is written; its update matrix stays in the trailing
+    /// block) from `a` and its children's packed `updates` (child, values).
+    fn factor_node<'u, T: Value>(
+        &self,
+        sub: &Substitution,
+        s: usize,
+        a: &[f64],
+        block: &mut [T],
+        work: &mut Workspace,
+        updates: impl Iterator<Item = (usize, &'u [f64])>,
+    ) -> Result<(), NotPositiveDefinite> {
+        let Workspace { front, scratch } = work;
+        let nd = &sub.nodes[s];
+        let (k, m) = (nd.size, nd.rows.len());
+        let f = k + m;
+        // Only the lower triangle is read (and, from the first k columns, written
+        // out): the upper one keeps whatever an earlier front left there.
+        if front.len() < f * f {
+            front.resize(f * f, 0.0);
+        }
+        for c in 0..f {
+            front[c * f..(c + 1) * f].fill(0.0);
+        }
+        for &[offset, idx] in &self.asm[self.asm_ptr[s]..self.asm_ptr[s + 1]] {
+            front[offset as usize] += a[idx as usize];
+        }
+        for (c, upd) in updates {
+            let rel = &self.rel[sub.nodes[c].rows.clone()];
+            let mut at = 0;
+            for (jj, &cj) in rel.iter().enumerate() {
+                let col = &upd[at..at + rel.len() - jj];
+                at += rel.len() - jj;
+                let dst = &mut front[cj as usize * f..(cj as usize + 1) * f];
+                for (&ri, &v) in rel[jj..].iter().zip(col) {
+                    dst[ri as usize] += v;
+                }
+            }
+        }
+        partial_cholesky(&mut front[..f * f], f, k, scratch)?;
+        for (j, col) in block.chunks_exact_mut(f).enumerate() {
+            col[..j].fill(T::put(0.0));
+            for (o, &v) in col[j..].iter_mut().zip(&front[j * f + j..(j + 1) * f]) {
+                *o = T::put(v);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One task's buffers: the current front (`f×f`, column-major) and the dense
+/// factorization's scratch.
+struct Workspace {
+    front: Vec<f64>,
+    scratch: MemBuffer,
+}
+
+/// The update matrices of a supernode's children: (child, packed values).
+type ChildUpdates = Vec<(usize, Vec<f64>)>;
+
+/// Appends the update matrix left in `front` (order `k + m`, `k` columns factorized)
+/// to `out`: its lower triangle, packed by columns (`m(m+1)/2` values).
+fn push_update(out: &mut Vec<f64>, front: &[f64], k: usize, m: usize) {
+    let f = k + m;
+    for c in k..f {
+        out.extend_from_slice(&front[c * f + c..(c + 1) * f]);
+    }
+}
+
+/// Factorizes the first `k` columns of the `f×f` column-major lower-triangular
+/// `front` in place, leaving the Schur complement `F₂₂ − L₂₁L₂₁ᵀ` in the trailing
+/// `(f−k)×(f−k)` block, with faer's dense kernels (runtime-dispatched SIMD): the
+/// Cholesky factorization of `F₁₁`, the triangular solve `L₂₁ = F₂₁L₁₁⁻ᵀ` and the
+/// lower-triangular product. `stack`: scratch of
+/// [`cholesky_in_place_scratch`] for `k`.
+fn partial_cholesky(
+    front: &mut [f64],
+    f: usize,
+    k: usize,
+    stack: &mut MemBuffer,
+) -> Result<(), NotPositiveDefinite> {
+    let front = MatMut::from_column_major_slice_mut(front, f, f);
+    let (f11, _, f21, f22) = front.split_at_mut(k, k);
+    let mut f11 = f11;
+    let mut f21 = f21;
+    cholesky_in_place(
+        f11.rb_mut(),
+        Default::default(),
+        Par::Seq,
+        MemStack::new(stack),
+        Default::default(),
+    )
+    .map_err(|_| NotPositiveDefinite)?;
+    if !(0..k).all(|j| f11[(j, j)].is_finite()) {
+        return Err(NotPositiveDefinite);
+    }
+    solve_lower_triangular_in_place(f11.rb(), f21.rb_mut().transpose_mut(), Par::Seq);
+    triangular::matmul(
+        f22,
+        BlockStructure::TriangularLower,
+        Accum::Add,
+        f21.rb(),
+        BlockStructure::Rectangular,
+        f21.rb().transpose(),
+        BlockStructure::Rectangular,
+        -1.0,
+        Par::Seq,
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flow::families;
+    use crate::flow::substitution::tests::{
+        factor, faer_solve, max_rel, rhs, solver_meshes, Factored,
+    };
+
+    /// The factor solves `A` as faer's does, in both precisions and orderings, on
+    /// every flow family; the parallel paths (parts, waves) run.
+    #[test]
+    fn multifrontal_matches_faers_factor() {
+        let (mut cut, mut waves) = (false, false);
+        for (name, m) in &solver_meshes() {
+            for nd in [false, true] {
+                let Factored { pattern, a, symbolic, f64s, n, .. } = factor(m, nd);
+                let sub = Substitution::new(&symbolic).expect("supernodal");
+                let mf = Multifrontal::new(&sub, &pattern).expect("a plan");
+                cut |= sub.parts() > 1;
+                waves |= mf.waves.iter().any(|w| w.len() > 1);
+                let r = rhs(n);
+                let want = faer_solve(&symbolic, &f64s, &r);
+                let mut own = vec![0.0f64; symbolic.len_val()];
+                mf.factorize(&sub, &a, &mut own).unwrap();
+                let (mut z, mut x) = (vec![[0.0; 3]; n], Vec::new());
+                sub.solve(&own, &r, &mut z, &mut x);
+                let e = max_rel(&z, &want);
+                assert!(e < 1e-12, "{name} nd={nd}: {e:e}");
+                let mut own32 = vec![0.0f32; symbolic.len_val()];
+                mf.factorize(&sub, &a, &mut own32).unwrap();
+                sub.solve(&own32, &r, &mut z, &mut x);
+                let e = max_rel(&z, &want);
+                assert!(e < 1e-4, "{name} nd={nd} f32: {e:e}");
+            }
+        }
+        assert!(cut && waves, "the parallel paths are untested: {cut} {waves}");
+    }
+
+    /// The fronts are fixed by the structure, so one thread and four give the same
+    /// bits.
+    #[test]
+    fn multifrontal_is_the_same_for_any_thread_count() {
+        let Factored { pattern, a, symbolic, .. } = factor(&families::icosphere(5), true);
+        let sub = Substitution::new(&symbolic).unwrap();
+        let mf = Multifrontal::new(&sub, &pattern).unwrap();
+        let run = |threads: usize| {
+            let pool =
+                rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut out = vec![0.0f64; symbolic.len_val()];
+            pool.install(|| mf.factorize(&sub, &a, &mut out)).unwrap();
+            out
+        };
+        let one = run(1);
+        for t in [2, 4] {
+            assert!(run(t).iter().zip(&one).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+
+    /// A matrix that is not positive definite is refused, never factored into NaNs.
+    #[test]
+    fn an_indefinite_matrix_is_refused() {
+        let Factored { pattern, mut a, symbolic, .. } =
+            factor(&families::icosphere(3), false);
+        let sub = Substitution::new(&symbolic).unwrap();
+        let mf = Multifrontal::new(&sub, &pattern).unwrap();
+        let mut out = vec![0.0f64; symbolic.len_val()];
+        assert!(mf.factorize(&sub, &a, &mut out).is_ok());
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let d = pattern.diag[pattern.n() / 2];
+            let keep = a[d];
+            a[d] = bad;
+            assert_eq!(mf.factorize(&sub, &a, &mut out), Err(NotPositiveDefinite));
+            a[d] = keep;
+        }
+    }
+}
