@@ -192,9 +192,10 @@ fn main() {
                         (z32[i][c] - x[(i, c)]).abs() / x[(i, c)].abs().max(1e-300)
                     })
                     .fold(0.0f64, f64::max);
-                if let Some(mf) =
-                    meshfix::flow::multifrontal::Multifrontal::new(&sub, &pattern)
-                {
+                let t = Instant::now();
+                let plan = meshfix::flow::multifrontal::Multifrontal::new(&sub, &pattern);
+                let e_plan = t.elapsed().as_secs_f64();
+                if let Some(mf) = plan {
                     let mut own = vec![0.0f64; symbolic.len_val()];
                     let t = Instant::now();
                     mf.factorize(&sub, &a, &mut own).unwrap();
@@ -212,7 +213,7 @@ fn main() {
                         })
                         .fold(0.0f64, f64::max);
                     eprintln!(
-                        "  multifrontal: f64 {e_mf:.4}s f32 {e_mf32:.4}s (solve max rel diff {err:.1e})"
+                        "  multifrontal: plan {e_plan:.4}s f64 {e_mf:.4}s f32 {e_mf32:.4}s (solve max rel diff {err:.1e})"
                     );
                 }
                 eprintln!(

@@ -102,8 +102,23 @@ impl Multifrontal {
                 return None;
             }
             parent[s] = p;
+            // Both row lists ascend: one merge walk places the child's rows.
+            let pn = &sub.nodes[p];
+            let prows = rows_of(p);
+            let mut at = 0;
             for (i, &r) in rows.iter().enumerate() {
-                rel[sub.nodes[s].rows.start + i] = local(p, r)?;
+                let ru = r as usize;
+                rel[sub.nodes[s].rows.start + i] = if ru < pn.start + pn.size {
+                    ru.checked_sub(pn.start)? as u32
+                } else {
+                    while at < prows.len() && prows[at] < r {
+                        at += 1;
+                    }
+                    if prows.get(at) != Some(&r) {
+                        return None;
+                    }
+                    (pn.size + at) as u32
+                };
             }
         }
         let mut count = vec![0usize; ns + 1];
@@ -123,34 +138,39 @@ impl Multifrontal {
                 count[p] += 1;
             }
         }
-        // `A`'s lower triangle (in the relabelled order) by supernode.
+        // `A`'s lower triangle (in the relabelled order) by supernode, counted first.
         let mut inv = vec![0u32; n];
         for (new, &old) in sub.fwd.iter().enumerate() {
             inv[old as usize] = new as u32;
         }
-        let mut per_node: Vec<Vec<[u32; 2]>> = vec![Vec::new(); ns];
-        for a in 0..n {
+        let inv = &inv;
+        let lower = |a: usize| {
             let i = inv[a];
-            for k in pattern.row_ptr[a]..pattern.row_ptr[a + 1] {
+            (pattern.row_ptr[a]..pattern.row_ptr[a + 1]).filter_map(move |k| {
                 let j = inv[pattern.cols[k] as usize];
-                if i < j {
-                    continue;
-                }
+                (i >= j).then_some((i, j, k))
+            })
+        };
+        let mut asm_ptr = vec![0usize; ns + 1];
+        for a in 0..n {
+            for (_, j, _) in lower(a) {
+                asm_ptr[owner[j as usize] as usize + 1] += 1;
+            }
+        }
+        for s in 0..ns {
+            asm_ptr[s + 1] += asm_ptr[s];
+        }
+        let mut fill = asm_ptr.clone();
+        let mut asm = vec![[0u32; 2]; asm_ptr[ns]];
+        for a in 0..n {
+            for (i, j, k) in lower(a) {
                 let s = owner[j as usize] as usize;
                 let nd = &sub.nodes[s];
                 let f = nd.size + nd.rows.len();
-                let lr = local(s, i)? as usize;
-                let offset = lr + (j as usize - nd.start) * f;
-                per_node[s].push([offset as u32, u32::try_from(k).ok()?]);
+                let offset = local(s, i)? as usize + (j as usize - nd.start) * f;
+                asm[fill[s]] = [offset as u32, u32::try_from(k).ok()?];
+                fill[s] += 1;
             }
-        }
-        let mut asm_ptr = Vec::with_capacity(ns + 1);
-        asm_ptr.push(0);
-        let mut asm = Vec::with_capacity(per_node.iter().map(Vec::len).sum());
-        for mut v in per_node {
-            v.sort_unstable();
-            asm.extend(v);
-            asm_ptr.push(asm.len());
         }
         let max_size = sub.nodes.iter().map(|nd| nd.size).max().unwrap_or(0);
         let mut height = vec![0usize; ns];

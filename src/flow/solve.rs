@@ -5,12 +5,14 @@
 //! elimination tree, supernodes) is done once per mesh, since `A`'s pattern is the
 //! mesh's vertex adjacency. The ordering is faer's AMD below [`ND_FROM`] vertices and
 //! the geometric nested dissection of [`nested_dissection`](super::ordering::nested_dissection) from there on.
-//! Factorizations run with `Par::Seq`: `Par::rayon(2)` gave bitwise the same venus
-//! factor but no speed-up (faer parallelizes only inside supernodes, which are small
-//! here). Solves with a supernodal factor run in [`Substitution`] (three interleaved
-//! columns per pass, parallel over subtrees: loop1's solves 3.5 → 2.3 s over five
-//! steps); with a simplicial one (small meshes), in faer, the first two columns and
-//! the third as two tasks (`solve_split`). In cMCF `A_t` changes only on its
+//! A supernodal factor is computed by [`Multifrontal`] on faer's structure (parallel
+//! over subtrees of the elimination tree: venus 52 → 31 ms per factorization; faer's
+//! own numeric factorization parallelizes only inside supernodes, which are small
+//! here, and ran no faster on two threads than on one) and solved by [`Substitution`]
+//! (three interleaved columns per pass, parallel over subtrees: loop1's solves 3.5 →
+//! 2.3 s over five steps). A simplicial factor (small meshes) is computed and solved
+//! by faer with `Par::Seq`, the first two columns and the third as two tasks
+//! (`solve_split`). In cMCF `A_t` changes only on its
 //! diagonal from step to step, so two strategies ([`SolverKind`]):
 //!
 //! * `refactor`: a numeric factorization of `A_t` every step, then two triangular
