@@ -335,7 +335,7 @@ impl Multifrontal {
             front.resize(f * f, 0.0);
         }
         for c in 0..f {
-            front[c * f..(c + 1) * f].fill(0.0);
+            front[c * f + c..(c + 1) * f].fill(0.0);
         }
         for &[offset, idx] in &self.asm[self.asm_ptr[s]..self.asm_ptr[s + 1]] {
             front[offset as usize] += a[idx as usize];
