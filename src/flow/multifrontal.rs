@@ -30,7 +30,7 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
-use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
 use faer::{Accum, MatMut, Par};
 use rayon::prelude::*;
 
@@ -382,34 +382,61 @@ fn push_update(out: &mut Vec<f64>, front: &[f64], k: usize, m: usize) {
     }
 }
 
+/// From this many multiply-adds (`k·m² + k³/3`) on, a front is factorized in panels of
+/// [`PANEL`] columns whose triangular solves and trailing updates run as two tasks
+/// each: the wide fronts are the top separators, which run after the parts with few
+/// tasks beside them (venus: the root alone is 541 columns, 53 M of 292 M).
+const WIDE: usize = 4_000_000;
+/// Columns per panel of a wide front.
+const PANEL: usize = 64;
+
 /// Factorizes the first `k` columns of the `f×f` column-major lower-triangular
 /// `front` in place, leaving the Schur complement `F₂₂ − L₂₁L₂₁ᵀ` in the trailing
 /// `(f−k)×(f−k)` block, with faer's dense kernels (runtime-dispatched SIMD): the
 /// Cholesky factorization of `F₁₁`, the triangular solve `L₂₁ = F₂₁L₁₁⁻ᵀ` and the
-/// lower-triangular product. `stack`: scratch of
-/// [`cholesky_in_place_scratch`] for `k`.
+/// lower-triangular product; a [`WIDE`] front panel by panel. Which way a front goes
+/// depends on its shape only, so the bits do not depend on the thread count. `stack`:
+/// scratch of [`cholesky_in_place_scratch`] for `k`.
 fn partial_cholesky(
     front: &mut [f64],
     f: usize,
     k: usize,
     stack: &mut MemBuffer,
 ) -> Result<(), NotPositiveDefinite> {
-    let front = MatMut::from_column_major_slice_mut(front, f, f);
-    let (f11, _, f21, f22) = front.split_at_mut(k, k);
-    let mut f11 = f11;
-    let mut f21 = f21;
-    cholesky_in_place(
-        f11.rb_mut(),
-        Default::default(),
-        Par::Seq,
-        MemStack::new(stack),
-        Default::default(),
-    )
-    .map_err(|_| NotPositiveDefinite)?;
-    if !(0..k).all(|j| f11[(j, j)].is_finite()) {
-        return Err(NotPositiveDefinite);
+    let m = f - k;
+    partial_cholesky_as(front, f, k, stack, k * m * m + k * k * k / 3 >= WIDE)
+}
+
+/// [`partial_cholesky`], panel by panel if `wide`.
+fn partial_cholesky_as(
+    front: &mut [f64],
+    f: usize,
+    k: usize,
+    stack: &mut MemBuffer,
+    wide: bool,
+) -> Result<(), NotPositiveDefinite> {
+    let mut front = MatMut::from_column_major_slice_mut(front, f, f);
+    if wide {
+        let mut j0 = 0;
+        while j0 < k {
+            let b = PANEL.min(k - j0);
+            let r0 = j0 + b;
+            let (left, right) = front.rb_mut().split_at_col_mut(r0);
+            let (_, panel) = left.split_at_col_mut(j0);
+            let (_, panel) = panel.split_at_row_mut(j0);
+            let (d, p) = panel.split_at_row_mut(b);
+            let d = factor_diagonal(d, stack)?;
+            let t = f - r0;
+            let (_, trail) = right.split_at_row_mut(r0);
+            trailing_update(d, p, trail, t);
+            j0 = r0;
+        }
+        return Ok(());
     }
-    solve_lower_triangular_in_place(f11.rb(), f21.rb_mut().transpose_mut(), Par::Seq);
+    let (f11, _, f21, f22) = front.split_at_mut(k, k);
+    let f11 = factor_diagonal(f11, stack)?;
+    let mut f21 = f21;
+    solve_lower_triangular_in_place(f11, f21.rb_mut().transpose_mut(), Par::Seq);
     triangular::matmul(
         f22,
         BlockStructure::TriangularLower,
@@ -422,6 +449,89 @@ fn partial_cholesky(
         Par::Seq,
     );
     Ok(())
+}
+
+/// `d = L Lᵀ` in place (lower triangle); `L`, or why not.
+fn factor_diagonal<'a>(
+    mut d: MatMut<'a, f64>,
+    stack: &mut MemBuffer,
+) -> Result<faer::MatRef<'a, f64>, NotPositiveDefinite> {
+    cholesky_in_place(
+        d.rb_mut(),
+        Default::default(),
+        Par::Seq,
+        MemStack::new(stack),
+        Default::default(),
+    )
+    .map_err(|_| NotPositiveDefinite)?;
+    if !(0..d.nrows()).all(|j| d[(j, j)].is_finite()) {
+        return Err(NotPositiveDefinite);
+    }
+    Ok(d.into_const())
+}
+
+/// One panel of a wide front: `P ← P L⁻ᵀ` for the panel's rows below its diagonal
+/// block `l` (`p`, `t×b`), then `T −= P Pᵀ` on the lower triangle of the trailing
+/// `t×t` block `trail`, each as two tasks (the columns of `Pᵀ` in halves; `T` cut
+/// at column `c ≈ t(1 − 1/√2)`, where the two sides hold equal shares of the lower
+/// triangle).
+fn trailing_update(
+    l: faer::MatRef<'_, f64>,
+    p: MatMut<'_, f64>,
+    trail: MatMut<'_, f64>,
+    t: usize,
+) {
+    if t == 0 {
+        return;
+    }
+    let mut p = p;
+    let (pt1, pt2) = p.rb_mut().transpose_mut().split_at_col_mut(t / 2);
+    rayon::join(
+        || solve_lower_triangular_in_place(l, pt1, Par::Seq),
+        || solve_lower_triangular_in_place(l, pt2, Par::Seq),
+    );
+    let p = p.into_const();
+    let c = ((t as f64) * (1.0 - std::f64::consts::FRAC_1_SQRT_2)) as usize;
+    let (tl, tr) = trail.split_at_col_mut(c);
+    let (tl_top, tl_bot) = tl.split_at_row_mut(c);
+    let (_, tr_bot) = tr.split_at_row_mut(c);
+    let (p_top, p_bot) = p.split_at_row(c);
+    rayon::join(
+        || {
+            triangular::matmul(
+                tl_top,
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                p_top,
+                BlockStructure::Rectangular,
+                p_top.transpose(),
+                BlockStructure::Rectangular,
+                -1.0,
+                Par::Seq,
+            );
+            faer::linalg::matmul::matmul(
+                tl_bot,
+                Accum::Add,
+                p_bot,
+                p_top.transpose(),
+                -1.0,
+                Par::Seq,
+            );
+        },
+        || {
+            triangular::matmul(
+                tr_bot,
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                p_bot,
+                BlockStructure::Rectangular,
+                p_bot.transpose(),
+                BlockStructure::Rectangular,
+                -1.0,
+                Par::Seq,
+            )
+        },
+    );
 }
 
 #[cfg(test)]
@@ -479,6 +589,50 @@ mod tests {
         let one = run(1);
         for t in [2, 4] {
             assert!(run(t).iter().zip(&one).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+
+    /// A wide front factorized panel by panel (two tasks per step) equals the front
+    /// factorized at once, factor and Schur complement, to rounding.
+    #[test]
+    fn wide_fronts_factor_as_narrow_ones() {
+        for (f, k) in [(300, 200), (250, 250), (200, 70), (130, 129)] {
+            // A = B Bᵀ + f·I, lower triangle, column-major.
+            let b: Vec<f64> =
+                (0..f * f).map(|i| ((i * 7919 % 1013) as f64) / 1013.0 - 0.5).collect();
+            let mut a = vec![0.0; f * f];
+            for j in 0..f {
+                for i in j..f {
+                    let dot: f64 = (0..f).map(|p| b[i + p * f] * b[j + p * f]).sum();
+                    a[i + j * f] = dot + if i == j { f as f64 } else { 0.0 };
+                }
+            }
+            let mut stack = MemBuffer::new(cholesky_in_place_scratch::<f64>(
+                k,
+                Par::Seq,
+                Default::default(),
+            ));
+            let (mut narrow, mut wide) = (a.clone(), a.clone());
+            partial_cholesky_as(&mut narrow, f, k, &mut stack, false).unwrap();
+            partial_cholesky_as(&mut wide, f, k, &mut stack, true).unwrap();
+            let scale = narrow.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            for j in 0..f {
+                for i in j..f {
+                    let (x, y) = (narrow[i + j * f], wide[i + j * f]);
+                    assert!(
+                        (x - y).abs() <= 1e-12 * scale,
+                        "f={f} k={k} ({i},{j}): {x} {y}"
+                    );
+                }
+            }
+            assert!(partial_cholesky_as(
+                &mut a.iter().map(|v| -v).collect::<Vec<_>>(),
+                f,
+                k,
+                &mut stack,
+                true
+            )
+            .is_err());
         }
     }
 
