@@ -6,7 +6,7 @@
 //! mesh's vertex adjacency. The ordering is faer's AMD below [`ND_FROM`] vertices and
 //! the geometric nested dissection of [`nested_dissection`](super::ordering::nested_dissection) from there on.
 //! A supernodal factor is computed by [`Multifrontal`] on faer's structure (parallel
-//! over subtrees of the elimination tree: venus 52 → 31 ms per factorization; faer's
+//! over subtrees of the elimination tree: venus 52 → 25–30 ms per factorization; faer's
 //! own numeric factorization parallelizes only inside supernodes, which are small
 //! here, and ran no faster on two threads than on one) and solved by [`Substitution`]
 //! (three interleaved columns per pass, parallel over subtrees: loop1's solves 3.5 →
