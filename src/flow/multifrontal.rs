@@ -24,7 +24,7 @@
 //! The parts leave few tasks for the top, whose separators are the widest fronts
 //! (venus: the root alone has 541 columns, 53 M of the factor's 292 M multiply-adds):
 //! those are factorized in panels whose triangular solves and trailing updates run as
-//! two tasks each ([`WIDE`]), and independent supernodes of the top run side by side
+//! two tasks each (from `WIDE` multiply-adds on), and independent supernodes of the top run side by side
 //! in waves.
 //!
 //! **Deterministic.** Every front is assembled and factorized in an order fixed by the
