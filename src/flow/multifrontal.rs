@@ -178,6 +178,39 @@ impl Multifrontal {
                 fill[s] += 1;
             }
         }
+        // The order `factorize` relies on, checked once: within a part, the children
+        // of each supernode are the last finished subtrees (postorder) and the part
+        // ends with its root; a supernode of the top has only top children and part
+        // roots, and every supernode is in exactly one part or the top.
+        let mut place = vec![0u8; ns];
+        let mut finished = Vec::new();
+        for part in &sub.parts {
+            finished.clear();
+            for s in part.nodes.clone() {
+                let kids = &children[child_ptr[s]..child_ptr[s + 1]];
+                let from = finished.len().checked_sub(kids.len())?;
+                if finished[from..] != *kids || place[s] != 0 {
+                    return None;
+                }
+                finished.truncate(from);
+                finished.push(s as u32);
+                place[s] = 1;
+            }
+            if finished.len() != 1 || finished[0] as usize + 1 != part.nodes.end {
+                return None;
+            }
+            place[part.nodes.end - 1] = 2;
+        }
+        for &s in &sub.top {
+            let kids = &children[child_ptr[s]..child_ptr[s + 1]];
+            if place[s] != 0 || kids.iter().any(|&c| place[c as usize] < 2) {
+                return None;
+            }
+            place[s] = 3;
+        }
+        if place.contains(&0) {
+            return None;
+        }
         let max_size = sub.nodes.iter().map(|nd| nd.size).max().unwrap_or(0);
         let mut height = vec![0usize; ns];
         let mut waves: Vec<Vec<usize>> = Vec::new();
