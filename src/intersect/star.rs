@@ -203,31 +203,23 @@ fn fan_cycle(v: u32, edges: &[(u32, u32)], cycle: &mut [u32]) -> bool {
             return false;
         }
     }
-    let leaving = |at: u32| -> Result<Option<(u32, u32)>, ()> {
-        if let Some(e) = &sorted {
-            return Ok(e.binary_search_by_key(&at, |x| x.0).ok().map(|i| e[i]));
+    // The first ring edge leaving `at`. Taking the first is enough: the walk is a
+    // function either way, so returning to `first` first at step k means the k
+    // vertices visited are distinct; the k edges it used then have k distinct
+    // sources, so they are all the edges, and no vertex has a second edge leaving it.
+    let leaving = |at: u32| -> Option<(u32, u32)> {
+        match &sorted {
+            Some(e) => e.binary_search_by_key(&at, |x| x.0).ok().map(|i| e[i]),
+            None => edges.iter().find(|x| x.0 == at).copied(),
         }
-        let mut next = None;
-        for &x in edges {
-            if x.0 == at {
-                if next.is_some() {
-                    return Err(());
-                }
-                next = Some(x);
-            }
-        }
-        Ok(next)
     };
     let first = edges[0].0;
     let mut at = first;
     for (i, slot) in cycle.iter_mut().enumerate() {
-        // Exactly one ring edge must leave `at`: the walk is a function, so returning to
-        // `first` first at step k means the k vertices visited are distinct and every
-        // edge was used once.
         if i > 0 && at == first {
             return false;
         }
-        let Ok(Some((_, c))) = leaving(at) else {
+        let Some((_, c)) = leaving(at) else {
             return false;
         };
         *slot = at;
