@@ -238,7 +238,25 @@ impl Multifrontal {
         a: &[f64],
         out: &mut [T],
     ) -> Result<(), NotPositiveDefinite> {
+        self.factorize_forward(sub, a, out, &mut [])
+    }
+
+    /// [`Multifrontal::factorize`], and with it the forward substitution `x ← L⁻¹x`
+    /// of the three right-hand sides `x` (`#V×3` in the factor's row order,
+    /// [`Substitution::permute`]; empty: none), each front's rows solved while the
+    /// front is in cache and their updates handed up with its update matrix. The
+    /// backward substitution ([`Substitution::backward_unpermute`]) finishes the
+    /// solve.
+    pub fn factorize_forward<T: Value>(
+        &self,
+        sub: &Substitution,
+        a: &[f64],
+        out: &mut [T],
+        x: &mut [[f64; 3]],
+    ) -> Result<(), NotPositiveDefinite> {
         assert_eq!(out.len(), sub.len_val);
+        let fused = !x.is_empty();
+        assert!(!fused || x.len() == sub.fwd.len());
         let ns = sub.nodes.len();
         // Every supernode's block of `out`, carved in value order.
         let mut by_val: Vec<usize> = (0..ns).collect();
@@ -255,6 +273,44 @@ impl Multifrontal {
             rest = tail;
             at = nd.val + len;
         }
+        // The right-hand sides' rows: each part's columns, each top supernode's.
+        let mut part_x: Vec<&mut [[f64; 3]]> = Vec::with_capacity(sub.parts.len());
+        let mut top_x: Vec<Option<&mut [[f64; 3]]>> = (0..ns).map(|_| None).collect();
+        if fused {
+            let mut ranges: Vec<(usize, usize, Option<usize>)> = sub
+                .parts
+                .iter()
+                .enumerate()
+                .map(|(p, part)| (part.cols.start, part.cols.len(), Some(p)))
+                .chain(
+                    sub.top
+                        .iter()
+                        .map(|&t| (sub.nodes[t].start, sub.nodes[t].size, None)),
+                )
+                .collect();
+            ranges.sort_unstable();
+            let mut by_part: Vec<Option<&mut [[f64; 3]]>> =
+                (0..sub.parts.len()).map(|_| None).collect();
+            let mut top_ranges = sub.top.clone();
+            top_ranges.sort_unstable_by_key(|&t| sub.nodes[t].start);
+            let mut tops = top_ranges.into_iter();
+            let (mut rest, mut at) = (x, 0usize);
+            for (start, len, part) in ranges {
+                let (_, tail) = std::mem::take(&mut rest).split_at_mut(start - at);
+                let (mine, tail) = tail.split_at_mut(len);
+                match part {
+                    Some(p) => by_part[p] = Some(mine),
+                    None => {
+                        top_x[tops.next().expect("one per top supernode")] = Some(mine)
+                    }
+                }
+                rest = tail;
+                at = start + len;
+            }
+            part_x.extend(by_part.into_iter().map(|x| x.expect("one per part")));
+        } else {
+            part_x.extend(sub.parts.iter().map(|_| <&mut [[f64; 3]]>::default()));
+        }
         // The parts' blocks, each part's in node order.
         let mut part_blocks: Vec<Vec<&mut [T]>> = Vec::with_capacity(sub.parts.len());
         for part in &sub.parts {
@@ -265,8 +321,8 @@ impl Multifrontal {
         let roots: Vec<Result<Vec<f64>, NotPositiveDefinite>> = sub
             .parts
             .par_iter()
-            .zip(part_blocks.into_par_iter())
-            .map(|(part, mut blocks)| {
+            .zip(part_blocks.into_par_iter().zip(part_x.into_par_iter()))
+            .map(|(part, (mut blocks, xl))| {
                 // The finished subtrees' update matrices, innermost last: (node,
                 // offset into `arena`).
                 let mut stack: Vec<(usize, usize)> = Vec::new();
@@ -279,17 +335,20 @@ impl Multifrontal {
                         let end = stack.get(from + i + 1).map_or(arena.len(), |x| x.1);
                         (c, &arena[at..end])
                     });
-                    self.factor_node(sub, s, a, block, &mut work, kids)?;
+                    let nd = &sub.nodes[s];
+                    let own = match fused {
+                        true => {
+                            let lo = nd.start - part.cols.start;
+                            &mut xl[lo..lo + nd.size]
+                        }
+                        false => &mut [],
+                    };
+                    self.factor_node(sub, s, a, Written { block, own }, &mut work, kids)?;
                     let at = stack.get(from).map_or(arena.len(), |x| x.1);
                     stack.truncate(from);
                     arena.truncate(at);
                     stack.push((s, at));
-                    push_update(
-                        &mut arena,
-                        &work.front,
-                        sub.nodes[s].size,
-                        sub.nodes[s].rows.len(),
-                    );
+                    push_update(&mut arena, &work, nd.size, nd.rows.len(), fused);
                 }
                 debug_assert_eq!(stack.len(), 1);
                 Ok(arena)
@@ -303,7 +362,7 @@ impl Multifrontal {
             pending[part.nodes.end - 1] = Some(root?);
         }
         for wave in &self.waves {
-            let tasks: Vec<(usize, &mut [T], ChildUpdates)> = wave
+            let tasks: Vec<(usize, Written<'_, T>, ChildUpdates)> = wave
                 .iter()
                 .map(|&s| {
                     let kids = &self.children[self.child_ptr[s]..self.child_ptr[s + 1]];
@@ -315,24 +374,26 @@ impl Multifrontal {
                             (c as usize, u)
                         })
                         .collect();
-                    (s, blocks[s].take().expect("carved"), updates)
+                    let own = top_x[s].take().unwrap_or_default();
+                    let block = blocks[s].take().expect("carved");
+                    (s, Written { block, own }, updates)
                 })
                 .collect();
             let done: Vec<Result<(usize, Vec<f64>), NotPositiveDefinite>> = tasks
                 .into_par_iter()
-                .map(|(s, block, updates)| {
+                .map(|(s, out, updates)| {
                     let mut work = self.workspace();
                     self.factor_node(
                         sub,
                         s,
                         a,
-                        block,
+                        out,
                         &mut work,
                         updates.iter().map(|(c, u)| (*c, &u[..])),
                     )?;
                     let mut upd = Vec::new();
                     let nd = &sub.nodes[s];
-                    push_update(&mut upd, &work.front, nd.size, nd.rows.len());
+                    push_update(&mut upd, &work, nd.size, nd.rows.len(), fused);
                     Ok((s, upd))
                 })
                 .collect();
@@ -349,7 +410,7 @@ impl Multifrontal {
     fn workspace(&self) -> Workspace {
         let req =
             cholesky_in_place_scratch::<f64>(self.max_size, Par::Seq, Default::default());
-        Workspace { front: Vec::new(), scratch: MemBuffer::new(req) }
+        Workspace { front: Vec::new(), rhs: Vec::new(), scratch: MemBuffer::new(req) }
     }
 
     /// Assembles and partially factorizes the front of supernode `s` into `front`
@@ -360,14 +421,21 @@ impl Multifrontal {
         sub: &Substitution,
         s: usize,
         a: &[f64],
-        block: &mut [T],
+        out: Written<'_, T>,
         work: &mut Workspace,
         updates: impl Iterator<Item = (usize, &'u [f64])>,
     ) -> Result<(), NotPositiveDefinite> {
-        let Workspace { front, scratch } = work;
+        let Written { block, own } = out;
+        let Workspace { front, rhs, scratch } = work;
         let nd = &sub.nodes[s];
         let (k, m) = (nd.size, nd.rows.len());
         let f = k + m;
+        let fused = !own.is_empty();
+        rhs.clear();
+        if fused {
+            rhs.extend_from_slice(own);
+            rhs.resize(f, [0.0; 3]);
+        }
         // Only the lower triangle is read (and, from the first k columns, written
         // out): the upper one keeps whatever an earlier front left there.
         if front.len() < f * f {
@@ -390,8 +458,32 @@ impl Multifrontal {
                     dst[ri as usize] += v;
                 }
             }
+            if fused {
+                // The child's updates of the right-hand sides follow its matrix.
+                for (&ri, v) in rel.iter().zip(upd[at..].chunks_exact(3)) {
+                    let r = &mut rhs[ri as usize];
+                    for c in 0..3 {
+                        r[c] += v[c];
+                    }
+                }
+            }
         }
         partial_cholesky(&mut front[..f * f], f, k, scratch)?;
+        if fused {
+            // y = L₁₁⁻¹ b₁ column by column, subtracting L₂₁·y from the rows below
+            // (the parent's and further ancestors', handed up).
+            for j in 0..k {
+                let col = &front[j * f..(j + 1) * f];
+                let y = rhs[j].map(|v| v / col[j]);
+                rhs[j] = y;
+                for (r, &l) in rhs[j + 1..].iter_mut().zip(&col[j + 1..]) {
+                    for c in 0..3 {
+                        r[c] -= l * y[c];
+                    }
+                }
+            }
+            own.copy_from_slice(&rhs[..k]);
+        }
         for (j, col) in block.chunks_exact_mut(f).enumerate() {
             col[..j].fill(T::put(0.0));
             for (o, &v) in col[j..].iter_mut().zip(&front[j * f + j..(j + 1) * f]) {
@@ -402,22 +494,35 @@ impl Multifrontal {
     }
 }
 
+/// What a supernode writes: its `block` of the factor and, when the forward
+/// substitution is fused, its `own` rows of the right-hand sides (else empty).
+struct Written<'a, T> {
+    block: &'a mut [T],
+    own: &'a mut [[f64; 3]],
+}
+
 /// One task's buffers: the current front (`f×f`, column-major) and the dense
 /// factorization's scratch.
 struct Workspace {
     front: Vec<f64>,
+    /// The front's rows of the right-hand sides (`f`, when fused).
+    rhs: Vec<[f64; 3]>,
     scratch: MemBuffer,
 }
 
 /// The update matrices of a supernode's children: (child, packed values).
 type ChildUpdates = Vec<(usize, Vec<f64>)>;
 
-/// Appends the update matrix left in `front` (order `k + m`, `k` columns factorized)
-/// to `out`: its lower triangle, packed by columns (`m(m+1)/2` values).
-fn push_update(out: &mut Vec<f64>, front: &[f64], k: usize, m: usize) {
+/// Appends the update matrix left in `work`'s front (order `k + m`, `k` columns
+/// factorized) to `out`: its lower triangle, packed by columns (`m(m+1)/2` values),
+/// then, if `fused`, the right-hand sides' updates of its `m` rows (`3m` values).
+fn push_update(out: &mut Vec<f64>, work: &Workspace, k: usize, m: usize, fused: bool) {
     let f = k + m;
     for c in k..f {
-        out.extend_from_slice(&front[c * f + c..(c + 1) * f]);
+        out.extend_from_slice(&work.front[c * f + c..(c + 1) * f]);
+    }
+    if fused {
+        out.extend(work.rhs[k..f].iter().flatten());
     }
 }
 
@@ -601,6 +706,15 @@ mod tests {
                 sub.solve(&own, &r, &mut z, &mut x);
                 let e = max_rel(&z, &want);
                 assert!(e < 1e-12, "{name} nd={nd}: {e:e}");
+                // The forward substitution fused into the factorization: the same
+                // factor, bit for bit, and the same solution.
+                let mut fused = vec![0.0f64; symbolic.len_val()];
+                sub.permute(&r, &mut x);
+                mf.factorize_forward(&sub, &a, &mut fused, &mut x).unwrap();
+                assert!(fused.iter().zip(&own).all(|(p, q)| p.to_bits() == q.to_bits()));
+                sub.backward_unpermute(&fused, &mut x, &mut z);
+                let e = max_rel(&z, &want);
+                assert!(e < 1e-12, "{name} nd={nd} fused: {e:e}");
                 let mut own32 = vec![0.0f32; symbolic.len_val()];
                 mf.factorize(&sub, &a, &mut own32).unwrap();
                 sub.solve(&own32, &r, &mut z, &mut x);
@@ -612,22 +726,31 @@ mod tests {
     }
 
     /// The fronts are fixed by the structure, so one thread and four give the same
-    /// bits.
+    /// bits, factor and fused forward substitution.
     #[test]
     fn multifrontal_is_the_same_for_any_thread_count() {
         let Factored { pattern, a, symbolic, .. } = factor(&families::icosphere(5), true);
         let sub = Substitution::new(&symbolic).unwrap();
         let mf = Multifrontal::new(&sub, &pattern).unwrap();
+        let mut r = Vec::new();
+        sub.permute(&rhs(sub.fwd.len()), &mut r);
         let run = |threads: usize| {
             let pool =
                 rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let mut out = vec![0.0f64; symbolic.len_val()];
-            pool.install(|| mf.factorize(&sub, &a, &mut out)).unwrap();
-            out
+            let mut x = r.clone();
+            pool.install(|| mf.factorize_forward(&sub, &a, &mut out, &mut x)).unwrap();
+            (out, x)
         };
-        let one = run(1);
+        let (one, x_one) = run(1);
         for t in [2, 4] {
-            assert!(run(t).iter().zip(&one).all(|(x, y)| x.to_bits() == y.to_bits()));
+            let (out, x) = run(t);
+            assert!(out.iter().zip(&one).all(|(p, q)| p.to_bits() == q.to_bits()));
+            assert!(x
+                .iter()
+                .flatten()
+                .zip(x_one.iter().flatten())
+                .all(|(p, q)| p.to_bits() == q.to_bits()));
         }
     }
 

@@ -474,6 +474,11 @@ impl Solver {
             SolverKind::PcgF32 => !self.factored || self.refresh,
         };
         self.refresh = false;
+        if direct && (self.stale || !self.factored) && !self.single {
+            if let Some(x) = self.refactor_and_solve(rhs)? {
+                return Ok(x);
+            }
+        }
         if direct && (self.stale || !self.factored) {
             self.refactor()?;
         }
@@ -504,6 +509,44 @@ impl Solver {
             return Err(SolveError::NonFiniteSolution);
         }
         Ok(x)
+    }
+
+    /// Refactorizes `A` with the forward substitution of `rhs` fused in
+    /// ([`Multifrontal::factorize_forward`]: each front's rows are solved while it is
+    /// in cache, sparing one pass over the factor), then substitutes backward; `None`
+    /// without a multifrontal plan.
+    fn refactor_and_solve(
+        &mut self,
+        rhs: &[[f64; 3]],
+    ) -> Result<Option<Vec<[f64; 3]>>, SolveError> {
+        let (Some(sub), Some(mf)) = (&self.substitution, &self.multifrontal) else {
+            return Ok(None);
+        };
+        if !self.a.is_finite() {
+            self.factored = false;
+            return Err(SolveError::NonFinite);
+        }
+        let t = Instant::now();
+        sub.permute(rhs, &mut self.permuted);
+        let r = mf.factorize_forward(
+            sub,
+            &self.a.values,
+            &mut self.factor,
+            &mut self.permuted,
+        );
+        self.stats.factorizations += 1;
+        self.stats.factor_s += t.elapsed().as_secs_f64();
+        self.factored = r.is_ok();
+        self.stale = r.is_err();
+        r.map_err(|_| SolveError::Factorization("not positive definite".into()))?;
+        let t = Instant::now();
+        let mut x = vec![[0.0; 3]; rhs.len()];
+        sub.backward_unpermute(&self.factor, &mut self.permuted, &mut x);
+        self.stats.solve_s += t.elapsed().as_secs_f64();
+        if x.iter().any(|r| r.iter().any(|v| !v.is_finite())) {
+            return Err(SolveError::NonFiniteSolution);
+        }
+        Ok(Some(x))
     }
 
     fn direct(&mut self, rhs: &[[f64; 3]]) -> Vec<[f64; 3]> {

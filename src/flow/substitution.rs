@@ -54,7 +54,7 @@ pub(super) struct Node {
 #[derive(Clone, Debug)]
 pub(super) struct Part {
     pub(super) nodes: Range<usize>,
-    cols: Range<usize>,
+    pub(super) cols: Range<usize>,
 }
 
 /// The substitution plan of one symbolic factorization.
@@ -315,15 +315,31 @@ impl Substitution {
         x: &mut Vec<[f64; 3]>,
     ) {
         assert_eq!(values.len(), self.len_val);
-        let n = r.len();
+        self.permute(r, x);
+        self.forward(values, x);
+        self.backward_unpermute(values, x, z);
+    }
+
+    /// `x ← P r`: the `#V×3` `r` in the factor's row order (the input of
+    /// [`Multifrontal::factorize_forward`](super::multifrontal::Multifrontal::factorize_forward)).
+    pub fn permute(&self, r: &[[f64; 3]], x: &mut Vec<[f64; 3]>) {
         x.clear();
         x.extend(self.fwd.iter().map(|&i| r[i as usize]));
-        self.forward(values, x);
+    }
+
+    /// Finishes a solve whose forward substitution is done (`x = L⁻¹ P r`):
+    /// `x ← L⁻ᵀ x`, then `z ← Pᵀ x`.
+    pub fn backward_unpermute<T: Value>(
+        &self,
+        values: &[T],
+        x: &mut [[f64; 3]],
+        z: &mut [[f64; 3]],
+    ) {
+        assert_eq!(values.len(), self.len_val);
         self.backward(values, x);
         for (k, &i) in self.fwd.iter().enumerate() {
             z[i as usize] = x[k];
         }
-        debug_assert_eq!(z.len(), n);
     }
 
     /// `x ← L⁻¹ x`.
