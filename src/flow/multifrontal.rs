@@ -24,8 +24,15 @@
 //! The parts leave few tasks for the top, whose separators are the widest fronts
 //! (venus: the root alone has 541 columns, 53 M of the factor's 292 M multiply-adds):
 //! those are factorized in panels whose triangular solves and trailing updates run as
-//! two tasks each (from `WIDE` multiply-adds on), and independent supernodes of the top run side by side
-//! in waves.
+//! two tasks each (from `WIDE` multiply-adds on), and independent supernodes of the
+//! top run side by side in waves.
+//!
+//! **Fused forward substitution.** After a refactorization the flow solves with the
+//! new factor at once, so [`Multifrontal::factorize_forward`] carries the three
+//! right-hand sides along: each front also holds its rows of them, solves its own
+//! (`y = L₁₁⁻¹ b₁`) while the front is in cache and hands `b₂ − L₂₁y` up beside its
+//! update matrix; only the backward substitution reads the factor again (venus: the
+//! solves of 5 steps 35–45 → 15 ms).
 //!
 //! **Deterministic.** Every front is assembled and factorized in an order fixed by the
 //! structure alone, so the factor is bitwise the same for any thread count.
