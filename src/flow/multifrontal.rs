@@ -67,6 +67,8 @@ pub struct Multifrontal {
     asm: Vec<[u32; 2]>,
     /// The most columns of a supernode.
     max_size: usize,
+    /// The supernodes in the order of their blocks in the factor's values.
+    by_val: Vec<u32>,
     /// The top's supernodes by height above the parts: every child of a supernode
     /// in `waves[i]` is a part's root or in an earlier wave.
     waves: Vec<Vec<usize>>,
@@ -233,7 +235,30 @@ impl Multifrontal {
             }
             waves[h].push(s);
         }
-        Some(Multifrontal { child_ptr, children, rel, asm_ptr, asm, max_size, waves })
+        let mut by_val: Vec<u32> = (0..ns as u32).collect();
+        by_val.sort_unstable_by_key(|&s| sub.nodes[s as usize].val);
+        // The blocks must not overlap (`factorize` carves them apart).
+        let mut end = 0;
+        for &s in &by_val {
+            let nd = &sub.nodes[s as usize];
+            if nd.val < end {
+                return None;
+            }
+            end = nd.val + nd.size * (nd.size + nd.rows.len());
+        }
+        if end > sub.len_val {
+            return None;
+        }
+        Some(Multifrontal {
+            child_ptr,
+            children,
+            rel,
+            asm_ptr,
+            asm,
+            max_size,
+            by_val,
+            waves,
+        })
     }
 
     /// Factorizes `A` (`a`: values on the plan's pattern) into `out` (faer's
@@ -266,12 +291,11 @@ impl Multifrontal {
         assert!(!fused || x.len() == sub.fwd.len());
         let ns = sub.nodes.len();
         // Every supernode's block of `out`, carved in value order.
-        let mut by_val: Vec<usize> = (0..ns).collect();
-        by_val.sort_unstable_by_key(|&s| sub.nodes[s].val);
         let mut blocks: Vec<Option<&mut [T]>> = (0..ns).map(|_| None).collect();
         let mut rest = out;
         let mut at = 0usize;
-        for &s in &by_val {
+        for &s in &self.by_val {
+            let s = s as usize;
             let nd = &sub.nodes[s];
             let len = nd.size * (nd.size + nd.rows.len());
             let (_, tail) = std::mem::take(&mut rest).split_at_mut(nd.val - at);

@@ -29,7 +29,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
@@ -231,18 +231,27 @@ impl Solver {
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
-        let req = symbolic
-            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-            .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq))
-            .or(symbolic
-                .factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
-            .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
-        let scratch = MemBuffer::new(req);
-        let scratch2 = MemBuffer::new(
-            symbolic
-                .solve_in_place_scratch::<f64>(1, Par::Seq)
-                .or(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq)),
-        );
+        let substitution = Substitution::new(&symbolic);
+        let multifrontal =
+            substitution.as_ref().and_then(|sub| Multifrontal::new(sub, pattern));
+        // faer's numeric factorization and solves, their scratch and the copies of
+        // `A`'s upper triangle they read, only where the own ones do not apply.
+        let faer_factors = multifrontal.is_none();
+        let (scratch, scratch2) = if faer_factors {
+            let req = symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+                .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq))
+                .or(symbolic
+                    .factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
+                .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
+            let req2 =
+                symbolic
+                    .solve_in_place_scratch::<f64>(1, Par::Seq)
+                    .or(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq));
+            (MemBuffer::new(req), MemBuffer::new(req2))
+        } else {
+            (MemBuffer::new(StackReq::EMPTY), MemBuffer::new(StackReq::EMPTY))
+        };
         let kind = kind.resolve(n);
         let single = kind == SolverKind::PcgF32;
         let (factor, factor32) = if single {
@@ -250,12 +259,9 @@ impl Solver {
         } else {
             (vec![0.0; symbolic.len_val()], Vec::new())
         };
-        let upper_values = vec![0.0; upper_rows.len()];
-        let upper_values32 =
-            if single { vec![0.0f32; upper_rows.len()] } else { Vec::new() };
-        let substitution = Substitution::new(&symbolic);
-        let multifrontal =
-            substitution.as_ref().and_then(|sub| Multifrontal::new(sub, pattern));
+        let upper_len = if faer_factors { upper_rows.len() } else { 0 };
+        let upper_values = vec![0.0; upper_len];
+        let upper_values32 = if single { vec![0.0f32; upper_len] } else { Vec::new() };
         let stats =
             SolverStats { factor_s: t.elapsed().as_secs_f64(), ..Default::default() };
         Ok(Solver {
@@ -312,12 +318,14 @@ impl Solver {
     /// Factorizes the current `A` (numeric phase only).
     pub fn refactor(&mut self) -> Result<(), SolveError> {
         let t = Instant::now();
-        let r = self.refactor_inner();
+        let r = self.refactor_inner(false);
         self.stats.factor_s += t.elapsed().as_secs_f64();
         r
     }
 
-    fn refactor_inner(&mut self) -> Result<(), SolveError> {
+    /// The numeric factorization; with the multifrontal plan and `fused`, also the
+    /// forward substitution of `self.permuted` (double precision only).
+    fn refactor_inner(&mut self, fused: bool) -> Result<(), SolveError> {
         if !self.a.is_finite() {
             self.factored = false;
             return Err(SolveError::NonFinite);
@@ -326,9 +334,10 @@ impl Solver {
             // Double-precision arithmetic whatever the factor's storage: a failure is
             // `A`'s own, not a rounding of the single-precision factor.
             self.stats.factorizations += 1;
+            let x: &mut [[f64; 3]] = if fused { &mut self.permuted } else { &mut [] };
             let r = match self.single {
-                true => mf.factorize(sub, &self.a.values, &mut self.factor32),
-                false => mf.factorize(sub, &self.a.values, &mut self.factor),
+                true => mf.factorize_forward(sub, &self.a.values, &mut self.factor32, x),
+                false => mf.factorize_forward(sub, &self.a.values, &mut self.factor, x),
             };
             self.factored = r.is_ok();
             self.stale = r.is_err();
@@ -519,28 +528,19 @@ impl Solver {
         &mut self,
         rhs: &[[f64; 3]],
     ) -> Result<Option<Vec<[f64; 3]>>, SolveError> {
-        let (Some(sub), Some(mf)) = (&self.substitution, &self.multifrontal) else {
+        let Some(sub) =
+            self.substitution.as_ref().filter(|_| self.multifrontal.is_some())
+        else {
             return Ok(None);
         };
-        if !self.a.is_finite() {
-            self.factored = false;
-            return Err(SolveError::NonFinite);
-        }
         let t = Instant::now();
         sub.permute(rhs, &mut self.permuted);
-        let r = mf.factorize_forward(
-            sub,
-            &self.a.values,
-            &mut self.factor,
-            &mut self.permuted,
-        );
-        self.stats.factorizations += 1;
+        let r = self.refactor_inner(true);
         self.stats.factor_s += t.elapsed().as_secs_f64();
-        self.factored = r.is_ok();
-        self.stale = r.is_err();
-        r.map_err(|_| SolveError::Factorization("not positive definite".into()))?;
+        r?;
         let t = Instant::now();
         let mut x = vec![[0.0; 3]; rhs.len()];
+        let sub = self.substitution.as_ref().expect("checked above");
         sub.backward_unpermute(&self.factor, &mut self.permuted, &mut x);
         self.stats.solve_s += t.elapsed().as_secs_f64();
         if x.iter().any(|r| r.iter().any(|v| !v.is_finite())) {
