@@ -564,6 +564,13 @@ fn push_update(out: &mut Vec<f64>, work: &Workspace, k: usize, m: usize, fused: 
 const WIDE: usize = 4_000_000;
 /// Columns per panel of a wide front.
 const PANEL: usize = 64;
+/// Below this many multiply-adds a front is factorized by [`small_cholesky`]
+/// instead of faer's three kernel calls, whose dispatch dominates on the small
+/// fronts that most supernodes have (venus: 12926 supernodes for 50 k columns).
+/// Measured on venus (one factorization with the fused forward substitution,
+/// medians of 30 alternating in one process): 21.2 → 18.7 ms on two threads, 38.1 →
+/// 33.3 ms on one; limits of 3000, 30 000 and 100 000 gave 19.0, 18.8 and 19.8 ms.
+const SMALL: usize = 10_000;
 
 /// Factorizes the first `k` columns of the `f×f` column-major lower-triangular
 /// `front` in place, leaving the Schur complement `F₂₂ − L₂₁L₂₁ᵀ` in the trailing
@@ -579,7 +586,46 @@ fn partial_cholesky(
     stack: &mut MemBuffer,
 ) -> Result<(), NotPositiveDefinite> {
     let m = f - k;
-    partial_cholesky_as(front, f, k, stack, k * m * m + k * k * k / 3 >= WIDE)
+    let work = k * m * m + k * k * k / 3;
+    if work < SMALL {
+        return small_cholesky(front, f, k);
+    }
+    partial_cholesky_as(front, f, k, stack, work >= WIDE)
+}
+
+/// The right-looking column-by-column factorization of a front of `f` rows whose
+/// first `k` columns are factorized: `L[j][j] = √F[j][j]`, the column below it scaled
+/// by `1/L[j][j]`, then every later column `c` of the lower triangle updated by
+/// `F[c..][c] −= L[c..][j]·L[c][j]` (contiguous, vectorized). Errs on a pivot that is
+/// not positive and finite.
+fn small_cholesky(
+    front: &mut [f64],
+    f: usize,
+    k: usize,
+) -> Result<(), NotPositiveDefinite> {
+    for j in 0..k {
+        let (done, rest) = front.split_at_mut((j + 1) * f);
+        let col = &mut done[j * f..];
+        let d = col[j];
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(NotPositiveDefinite);
+        }
+        let d = d.sqrt();
+        col[j] = d;
+        let inv = 1.0 / d;
+        for x in &mut col[j + 1..] {
+            *x *= inv;
+        }
+        let col = &col[..];
+        for c in j + 1..f {
+            let l = col[c];
+            let dst = &mut rest[(c - j - 1) * f + c..(c - j) * f];
+            for (y, &x) in dst.iter_mut().zip(&col[c..]) {
+                *y -= x * l;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// [`partial_cholesky`], panel by panel if `wide`.
@@ -826,6 +872,52 @@ mod tests {
                 true
             )
             .is_err());
+        }
+    }
+
+    /// Small fronts, factorized column by column, agree with faer's kernels on
+    /// every shape (including `k = f` and one column), and a pivot that is not
+    /// positive and finite is refused.
+    #[test]
+    fn small_fronts_factor_as_faers_kernels() {
+        for (f, k) in [(1, 1), (2, 1), (7, 3), (12, 12), (30, 4), (40, 1), (25, 24)] {
+            let b: Vec<f64> =
+                (0..f * f).map(|i| ((i * 7919 % 1013) as f64) / 1013.0 - 0.5).collect();
+            let mut a = vec![0.0; f * f];
+            for j in 0..f {
+                for i in j..f {
+                    let dot: f64 = (0..f).map(|p| b[i + p * f] * b[j + p * f]).sum();
+                    a[i + j * f] = dot + if i == j { f as f64 } else { 0.0 };
+                }
+            }
+            let m = f - k;
+            assert!(
+                k * m * m + k * k * k / 3 < SMALL,
+                "f={f} k={k} takes the small path"
+            );
+            let mut stack = MemBuffer::new(cholesky_in_place_scratch::<f64>(
+                k,
+                Par::Seq,
+                Default::default(),
+            ));
+            let (mut faer, mut small) = (a.clone(), a.clone());
+            partial_cholesky_as(&mut faer, f, k, &mut stack, false).unwrap();
+            partial_cholesky(&mut small, f, k, &mut stack).unwrap();
+            let scale = faer.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            for j in 0..f {
+                for i in j..f {
+                    let (x, y) = (faer[i + j * f], small[i + j * f]);
+                    assert!(
+                        (x - y).abs() <= 1e-13 * scale,
+                        "f={f} k={k} ({i},{j}): {x} {y}"
+                    );
+                }
+            }
+            for bad in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
+                let mut c = a.clone();
+                c[(k - 1) * f + k - 1] = bad;
+                assert!(partial_cholesky(&mut c, f, k, &mut stack).is_err(), "{bad}");
+            }
         }
     }
 
