@@ -29,14 +29,14 @@ use rayon::prelude::*;
 
 use super::clean::clean;
 use super::components::face_components;
-use super::mass::{cross, mass_matrix};
+use super::mass::{barycentric_from_areas, face_areas, mass_matrix};
 use super::normalize::{signed_volume, Frame};
 use super::pattern::{Pattern, SparseSym};
 use super::solve::{Solver, SolverKind};
 use super::stiffness::stiffness_matrix;
 use super::{
     Attempt, FlowError, FlowObserver, FlowOutcome, FlowParams, HistoryEntry, Laplacian,
-    Method, PhaseTimings, StopReason,
+    Mass, Method, PhaseTimings, StopReason,
 };
 use crate::deadline::Deadline;
 use crate::intersect::SelfIntersector;
@@ -311,13 +311,20 @@ impl Context<'_> {
         let mut next_checkpoint = 4u32;
         let mut last_frame: Option<Frame> = None;
         let started = |run: &mut Run, u: &Vec<[f64; 3]>| run.positions = Some(u.clone());
+        // The face areas of `u`, when the collapse test of the last step has them.
+        let mut u_areas: Option<Vec<f64>> = None;
         loop {
             if self.deadline.expired() {
                 run.stop_reason = StopReason::Timeout;
                 break;
             }
             let t = Instant::now();
-            let (mass, _) = mass_matrix(&u, faces, p.mass);
+            let mass = match (p.mass, u_areas.take()) {
+                (Mass::Barycentric, Some(areas)) => {
+                    barycentric_from_areas(u.len(), faces, &areas)
+                }
+                _ => mass_matrix(&u, faces, p.mass).0,
+            };
             timings.mass += t.elapsed().as_secs_f64();
             let l_t;
             let l: &SparseSym = if p.method == Method::Mcf && run.iterations > 0 {
@@ -348,8 +355,9 @@ impl Context<'_> {
             };
             // Collapse: judged on the new iterate, which is then discarded.
             let t = Instant::now();
-            let collapsed = self.collapsed(&x, &initial_share);
+            let (collapsed, areas) = self.collapsed(&x, &initial_share);
             timings.normalize += t.elapsed().as_secs_f64();
+            u_areas = Some(areas);
             if collapsed {
                 run.stop_reason = StopReason::Collapsed;
                 break;
@@ -493,15 +501,16 @@ impl Context<'_> {
     }
 
     /// Whether the normalized iterate `x` has collapsed (see [`StopReason::Collapsed`]).
-    fn collapsed(&self, x: &[[f64; 3]], initial_share: &[f64]) -> bool {
+    /// Also returns the face areas of `x`.
+    fn collapsed(&self, x: &[[f64; 3]], initial_share: &[f64]) -> (bool, Vec<f64>) {
         let faces = self.faces();
         let areas = face_areas(x, faces);
         let share = self.component_areas(&areas);
         if share.iter().zip(initial_share).any(|(&s, &s0)| s < COLLAPSE_SHARE * s0) {
-            return true;
+            return (true, areas);
         }
         let tiny = TINY_FACE / faces.len() as f64;
-        areas.par_iter().enumerate().any(|(f, &a)| {
+        let collapsed = areas.par_iter().enumerate().any(|(f, &a)| {
             if a > tiny {
                 return false;
             }
@@ -511,7 +520,8 @@ impl Context<'_> {
             }
             let [a, b, c] = self.work.triangle(f);
             !is_degenerate_triangle(&a, &b, &c)
-        })
+        });
+        (collapsed, areas)
     }
 
     /// History row for the normalized iterate `u`.
@@ -577,22 +587,6 @@ impl Context<'_> {
         let row = self.entry(run, &u, Some(false));
         *run.history.last_mut().expect("a step was taken") = row;
     }
-}
-
-/// `#F` face areas.
-fn face_areas(x: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
-    faces
-        .par_iter()
-        .with_min_len(4096)
-        .map(|f| {
-            let [a, b, c] = f.map(|v| x[v as usize]);
-            let n = cross(
-                &[b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-                &[c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-            );
-            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
-        })
-        .collect()
 }
 
 /// `sqrt(Σ M_i |x_i − u_i|² / Σ M_i)`, summed in index order.

@@ -38,11 +38,38 @@ pub fn mass_matrix(
     (m, per_face.into_iter().map(|(_, a)| a).collect())
 }
 
+/// The `#F` face areas of `faces` over `positions`, the bits [`mass_matrix`] computes.
+pub fn face_areas(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
+    faces.par_iter().with_min_len(4096).map(|f| face_area(positions, f)).collect()
+}
+
+/// The barycentric `M` (`n` vertices) from the face areas of [`face_areas`]: the
+/// bits of `mass_matrix(…, Mass::Barycentric).0` without recomputing the areas (the
+/// flow has them from its collapse test of the same iterate).
+pub fn barycentric_from_areas(n: usize, faces: &[[u32; 3]], areas: &[f64]) -> Vec<f64> {
+    let mut m = vec![0.0; n];
+    for (f, &a) in faces.iter().zip(areas) {
+        if a > 0.0 {
+            let q = a / 3.0;
+            for &v in f {
+                m[v as usize] += q;
+            }
+        }
+    }
+    m
+}
+
+#[inline]
+fn face_area(positions: &[[f64; 3]], f: &[u32; 3]) -> f64 {
+    let p = f.map(|v| positions[v as usize]);
+    0.5 * norm(&cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])))
+}
+
 /// The three corners' shares of face `f` and its area.
 #[inline]
 fn corner_areas(positions: &[[f64; 3]], f: &[u32; 3], kind: Mass) -> ([f64; 3], f64) {
+    let area = face_area(positions, f);
     let p = f.map(|v| positions[v as usize]);
-    let area = 0.5 * norm(&cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])));
     if area.is_nan() || area <= 0.0 {
         return ([0.0; 3], area.max(0.0));
     }
@@ -112,6 +139,22 @@ mod tests {
                     assert!(d.iter().all(|&x| x > 0.0), "{name} {kind:?}");
                 }
             }
+        }
+    }
+
+    /// The flow's shortcut: the same bits as the full computation, zero-area faces
+    /// included.
+    #[test]
+    fn barycentric_from_areas_is_mass_matrix() {
+        for (name, m) in families::flow_families() {
+            let (d, areas) = mass_matrix(&m.positions, &m.faces, Mass::Barycentric);
+            let a = face_areas(&m.positions, &m.faces);
+            assert!(
+                a.iter().zip(&areas).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{name}"
+            );
+            let b = barycentric_from_areas(m.positions.len(), &m.faces, &a);
+            assert!(b.iter().zip(&d).all(|(x, y)| x.to_bits() == y.to_bits()), "{name}");
         }
     }
 

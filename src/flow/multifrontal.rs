@@ -464,8 +464,12 @@ impl Multifrontal {
         let fused = !own.is_empty();
         rhs.clear();
         if fused {
-            rhs.extend_from_slice(own);
-            rhs.resize(f, [0.0; 3]);
+            rhs.resize(3 * f, 0.0);
+            for (i, x) in own.iter().enumerate() {
+                for c in 0..3 {
+                    rhs[c * f + i] = x[c];
+                }
+            }
         }
         // Only the lower triangle is read (and, from the first k columns, written
         // out): the upper one keeps whatever an earlier front left there.
@@ -491,10 +495,10 @@ impl Multifrontal {
             }
             if fused {
                 // The child's updates of the right-hand sides follow its matrix.
-                for (&ri, v) in rel.iter().zip(upd[at..].chunks_exact(3)) {
-                    let r = &mut rhs[ri as usize];
-                    for c in 0..3 {
-                        r[c] += v[c];
+                for (c, v) in upd[at..].chunks_exact(rel.len().max(1)).enumerate() {
+                    let r = &mut rhs[c * f..(c + 1) * f];
+                    for (&ri, &v) in rel.iter().zip(v) {
+                        r[ri as usize] += v;
                     }
                 }
             }
@@ -505,15 +509,19 @@ impl Multifrontal {
             // (the parent's and further ancestors', handed up).
             for j in 0..k {
                 let col = &front[j * f..(j + 1) * f];
-                let y = rhs[j].map(|v| v / col[j]);
-                rhs[j] = y;
-                for (r, &l) in rhs[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                    for c in 0..3 {
-                        r[c] -= l * y[c];
+                for r in rhs.chunks_exact_mut(f) {
+                    let y = r[j] / col[j];
+                    r[j] = y;
+                    for (r, &l) in r[j + 1..].iter_mut().zip(&col[j + 1..]) {
+                        *r -= l * y;
                     }
                 }
             }
-            own.copy_from_slice(&rhs[..k]);
+            for (i, x) in own.iter_mut().enumerate() {
+                for c in 0..3 {
+                    x[c] = rhs[c * f + i];
+                }
+            }
         }
         for (j, col) in block.chunks_exact_mut(f).enumerate() {
             col[..j].fill(T::put(0.0));
@@ -536,8 +544,9 @@ struct Written<'a, T> {
 /// factorization's scratch.
 struct Workspace {
     front: Vec<f64>,
-    /// The front's rows of the right-hand sides (`f`, when fused).
-    rhs: Vec<[f64; 3]>,
+    /// The front's rows of the right-hand sides when fused: `3×f`, one component
+    /// after the other (the column solves run down contiguous rows).
+    rhs: Vec<f64>,
     scratch: MemBuffer,
 }
 
@@ -546,14 +555,17 @@ type ChildUpdates = Vec<(usize, Vec<f64>)>;
 
 /// Appends the update matrix left in `work`'s front (order `k + m`, `k` columns
 /// factorized) to `out`: its lower triangle, packed by columns (`m(m+1)/2` values),
-/// then, if `fused`, the right-hand sides' updates of its `m` rows (`3m` values).
+/// then, if `fused`, the right-hand sides' updates of its `m` rows (`3m` values, one
+/// component after the other).
 fn push_update(out: &mut Vec<f64>, work: &Workspace, k: usize, m: usize, fused: bool) {
     let f = k + m;
     for c in k..f {
         out.extend_from_slice(&work.front[c * f + c..(c + 1) * f]);
     }
     if fused {
-        out.extend(work.rhs[k..f].iter().flatten());
+        for c in 0..3 {
+            out.extend_from_slice(&work.rhs[c * f + k..(c + 1) * f]);
+        }
     }
 }
 
