@@ -98,15 +98,6 @@ impl Multifrontal {
             owner[nd.start..nd.start + nd.size].fill(s as u32);
         }
         let rows_of = |s: usize| &sub.rows[sub.nodes[s].rows.clone()];
-        // Local index of (relabelled) row `r` in the front of supernode `p`.
-        let local = |p: usize, r: u32| -> Option<u32> {
-            let nd = &sub.nodes[p];
-            let r = r as usize;
-            if (nd.start..nd.start + nd.size).contains(&r) {
-                return Some((r - nd.start) as u32);
-            }
-            rows_of(p).binary_search(&(r as u32)).ok().map(|i| (nd.size + i) as u32)
-        };
         let mut parent = vec![usize::MAX; ns];
         let mut rel = vec![0u32; sub.rows.len()];
         for s in 0..ns {
@@ -153,40 +144,64 @@ impl Multifrontal {
                 count[p] += 1;
             }
         }
-        // `A`'s lower triangle (in the relabelled order) by supernode, counted first.
+        // `A`'s lower triangle (in the relabelled order) by supernode, column by
+        // column. Entry (i, j), i ≥ j, is read from the pattern's row `fwd[j]` (the
+        // values are exactly symmetric, `SparseSym`): a column's entries are then
+        // adjacent in `a`, one or two cache lines instead of one per entry (venus:
+        // a factorization's loads from `a` were a tenth of its time). Counted first,
+        // then filled node by node in parallel.
         let mut inv = vec![0u32; n];
         for (new, &old) in sub.fwd.iter().enumerate() {
             inv[old as usize] = new as u32;
         }
         let inv = &inv;
-        let lower = |a: usize| {
-            let i = inv[a];
-            (pattern.row_ptr[a]..pattern.row_ptr[a + 1]).filter_map(move |k| {
-                let j = inv[pattern.cols[k] as usize];
-                (i >= j).then_some((i, j, k))
-            })
+        // (i, index into `a`) of column j's lower entries.
+        let column = |j: usize| {
+            let v = sub.fwd[j] as usize;
+            let r = pattern.row_ptr[v]..pattern.row_ptr[v + 1];
+            pattern.cols[r.clone()]
+                .iter()
+                .zip(r)
+                .map(|(&c, k)| (inv[c as usize], k))
+                .filter(move |&(i, _)| i as usize >= j)
         };
+        let counts: Vec<usize> = sub
+            .nodes
+            .par_iter()
+            .map(|nd| (nd.start..nd.start + nd.size).map(|j| column(j).count()).sum())
+            .collect();
         let mut asm_ptr = vec![0usize; ns + 1];
-        for a in 0..n {
-            for (_, j, _) in lower(a) {
-                asm_ptr[owner[j as usize] as usize + 1] += 1;
-            }
-        }
         for s in 0..ns {
-            asm_ptr[s + 1] += asm_ptr[s];
+            asm_ptr[s + 1] = asm_ptr[s] + counts[s];
         }
-        let mut fill = asm_ptr.clone();
         let mut asm = vec![[0u32; 2]; asm_ptr[ns]];
-        for a in 0..n {
-            for (i, j, k) in lower(a) {
-                let s = owner[j as usize] as usize;
-                let nd = &sub.nodes[s];
-                let f = nd.size + nd.rows.len();
-                let offset = local(s, i)? as usize + (j as usize - nd.start) * f;
-                asm[fill[s]] = [offset as u32, u32::try_from(k).ok()?];
-                fill[s] += 1;
-            }
+        let mut slices: Vec<&mut [[u32; 2]]> = Vec::with_capacity(ns);
+        let mut rest = &mut asm[..];
+        for &c in &counts {
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(c);
+            slices.push(mine);
+            rest = tail;
         }
+        slices.into_par_iter().enumerate().try_for_each(|(s, out)| {
+            let nd = &sub.nodes[s];
+            let f = nd.size + nd.rows.len();
+            let rows = rows_of(s);
+            let mut at = 0;
+            for j in nd.start..nd.start + nd.size {
+                let base = (j - nd.start) * f;
+                for (i, k) in column(j) {
+                    let i = i as usize;
+                    let row = if i < nd.start + nd.size {
+                        i - nd.start
+                    } else {
+                        nd.size + rows.binary_search(&(i as u32)).ok()?
+                    };
+                    out[at] = [(base + row) as u32, u32::try_from(k).ok()?];
+                    at += 1;
+                }
+            }
+            Some(())
+        })?;
         // The order `factorize` relies on, checked once: within a part, the children
         // of each supernode are the last finished subtrees (postorder) and the part
         // ends with its root; a supernode of the top has only top children and part
