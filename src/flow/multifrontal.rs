@@ -21,6 +21,13 @@
 //! matrix handed to the parent. Within a part the update matrices form a stack (the
 //! supernodes run in postorder, so a supernode's children left theirs on top).
 //!
+//! Most supernodes are small (venus: 12926 for 50 k columns), and on a small front the
+//! dispatch of faer's three dense kernels costs more than the arithmetic: below
+//! `SMALL` multiply-adds a front is factorized column by column in place, with
+//! contiguous, vectorized column updates. `A`'s entries are gathered column by column
+//! from each column's own pattern row (adjacent in memory; the values are exactly
+//! symmetric).
+//!
 //! The parts leave few tasks for the top, whose separators are the widest fronts
 //! (venus: the root alone has 541 columns, 53 M of the factor's 292 M multiply-adds):
 //! those are factorized in panels whose triangular solves and trailing updates run as
