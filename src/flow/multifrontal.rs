@@ -154,9 +154,8 @@ impl Multifrontal {
         // `A`'s lower triangle (in the relabelled order) by supernode, column by
         // column. Entry (i, j), i ≥ j, is read from the pattern's row `fwd[j]` (the
         // values are exactly symmetric, `SparseSym`): a column's entries are then
-        // adjacent in `a`, one or two cache lines instead of one per entry (venus:
-        // a factorization's loads from `a` were a tenth of its time). Counted first,
-        // then filled node by node in parallel.
+        // adjacent in `a`, one or two cache lines instead of one per entry. Counted
+        // first, then filled node by node in parallel.
         let mut inv = vec![0u32; n];
         for (new, &old) in sub.fwd.iter().enumerate() {
             inv[old as usize] = new as u32;
@@ -283,7 +282,8 @@ impl Multifrontal {
         })
     }
 
-    /// Factorizes `A` (`a`: values on the plan's pattern) into `out` (faer's
+    /// Factorizes `A` (`a`: values on the plan's pattern, exactly symmetric — each
+    /// entry of the lower triangle is read from its column's row) into `out` (faer's
     /// supernodal layout, `sub`'s `len_val` entries, in the precision of `T`; the
     /// arithmetic is double precision).
     pub fn factorize<T: Value>(
