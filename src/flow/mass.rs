@@ -40,7 +40,11 @@ pub fn mass_matrix(
 
 /// The `#F` face areas of `faces` over `positions`, the bits [`mass_matrix`] computes.
 pub fn face_areas(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
-    faces.par_iter().with_min_len(4096).map(|f| face_area(positions, f)).collect()
+    faces
+        .par_iter()
+        .with_min_len(4096)
+        .map(|f| triangle_area(&f.map(|v| positions[v as usize])))
+        .collect()
 }
 
 /// The barycentric `M` (`n` vertices) from the face areas of [`face_areas`]: the
@@ -59,17 +63,17 @@ pub fn barycentric_from_areas(n: usize, faces: &[[u32; 3]], areas: &[f64]) -> Ve
     m
 }
 
+/// The area of the triangle `p`.
 #[inline]
-fn face_area(positions: &[[f64; 3]], f: &[u32; 3]) -> f64 {
-    let p = f.map(|v| positions[v as usize]);
+fn triangle_area(p: &[[f64; 3]; 3]) -> f64 {
     0.5 * norm(&cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])))
 }
 
 /// The three corners' shares of face `f` and its area.
 #[inline]
 fn corner_areas(positions: &[[f64; 3]], f: &[u32; 3], kind: Mass) -> ([f64; 3], f64) {
-    let area = face_area(positions, f);
     let p = f.map(|v| positions[v as usize]);
+    let area = triangle_area(&p);
     if area.is_nan() || area <= 0.0 {
         return ([0.0; 3], area.max(0.0));
     }

@@ -865,21 +865,39 @@ mod tests {
         }
     }
 
+    /// `A = B Bᵀ + f·I` of order `f` (B fixed pseudo-random), lower triangle,
+    /// column-major: a dense front that is safely positive definite.
+    fn spd_front(f: usize) -> Vec<f64> {
+        let b: Vec<f64> =
+            (0..f * f).map(|i| ((i * 7919 % 1013) as f64) / 1013.0 - 0.5).collect();
+        let mut a = vec![0.0; f * f];
+        for j in 0..f {
+            for i in j..f {
+                let dot: f64 = (0..f).map(|p| b[i + p * f] * b[j + p * f]).sum();
+                a[i + j * f] = dot + if i == j { f as f64 } else { 0.0 };
+            }
+        }
+        a
+    }
+
+    /// The lower triangles of two factorized fronts agree to `tol` × their largest
+    /// entry.
+    fn assert_fronts_agree(x: &[f64], y: &[f64], f: usize, k: usize, tol: f64) {
+        let scale = x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        for j in 0..f {
+            for i in j..f {
+                let (p, q) = (x[i + j * f], y[i + j * f]);
+                assert!((p - q).abs() <= tol * scale, "f={f} k={k} ({i},{j}): {p} {q}");
+            }
+        }
+    }
+
     /// A wide front factorized panel by panel (two tasks per step) equals the front
     /// factorized at once, factor and Schur complement, to rounding.
     #[test]
     fn wide_fronts_factor_as_narrow_ones() {
         for (f, k) in [(300, 200), (250, 250), (200, 70), (130, 129)] {
-            // A = B Bᵀ + f·I, lower triangle, column-major.
-            let b: Vec<f64> =
-                (0..f * f).map(|i| ((i * 7919 % 1013) as f64) / 1013.0 - 0.5).collect();
-            let mut a = vec![0.0; f * f];
-            for j in 0..f {
-                for i in j..f {
-                    let dot: f64 = (0..f).map(|p| b[i + p * f] * b[j + p * f]).sum();
-                    a[i + j * f] = dot + if i == j { f as f64 } else { 0.0 };
-                }
-            }
+            let a = spd_front(f);
             let mut stack = MemBuffer::new(cholesky_in_place_scratch::<f64>(
                 k,
                 Par::Seq,
@@ -888,16 +906,7 @@ mod tests {
             let (mut narrow, mut wide) = (a.clone(), a.clone());
             partial_cholesky_as(&mut narrow, f, k, &mut stack, false).unwrap();
             partial_cholesky_as(&mut wide, f, k, &mut stack, true).unwrap();
-            let scale = narrow.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-            for j in 0..f {
-                for i in j..f {
-                    let (x, y) = (narrow[i + j * f], wide[i + j * f]);
-                    assert!(
-                        (x - y).abs() <= 1e-12 * scale,
-                        "f={f} k={k} ({i},{j}): {x} {y}"
-                    );
-                }
-            }
+            assert_fronts_agree(&narrow, &wide, f, k, 1e-12);
             assert!(partial_cholesky_as(
                 &mut a.iter().map(|v| -v).collect::<Vec<_>>(),
                 f,
@@ -915,15 +924,7 @@ mod tests {
     #[test]
     fn small_fronts_factor_as_faers_kernels() {
         for (f, k) in [(1, 1), (2, 1), (7, 3), (12, 12), (30, 4), (40, 1), (25, 24)] {
-            let b: Vec<f64> =
-                (0..f * f).map(|i| ((i * 7919 % 1013) as f64) / 1013.0 - 0.5).collect();
-            let mut a = vec![0.0; f * f];
-            for j in 0..f {
-                for i in j..f {
-                    let dot: f64 = (0..f).map(|p| b[i + p * f] * b[j + p * f]).sum();
-                    a[i + j * f] = dot + if i == j { f as f64 } else { 0.0 };
-                }
-            }
+            let a = spd_front(f);
             let m = f - k;
             assert!(
                 k * m * m + k * k * k / 3 < SMALL,
@@ -937,16 +938,7 @@ mod tests {
             let (mut faer, mut small) = (a.clone(), a.clone());
             partial_cholesky_as(&mut faer, f, k, &mut stack, false).unwrap();
             partial_cholesky(&mut small, f, k, &mut stack).unwrap();
-            let scale = faer.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-            for j in 0..f {
-                for i in j..f {
-                    let (x, y) = (faer[i + j * f], small[i + j * f]);
-                    assert!(
-                        (x - y).abs() <= 1e-13 * scale,
-                        "f={f} k={k} ({i},{j}): {x} {y}"
-                    );
-                }
-            }
+            assert_fronts_agree(&faer, &small, f, k, 1e-13);
             for bad in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
                 let mut c = a.clone();
                 c[(k - 1) * f + k - 1] = bad;
