@@ -49,6 +49,10 @@
 //! B–D). Shewchuk's bound assumes relative rounding errors, i.e. no lossy underflow;
 //! under the exactness condition above every intermediate is a multiple of `2^-1074`,
 //! so results in the subnormal range are exact and the bound holds there too.
+//!
+//! The signs of the exact calls are memoized per thread, keyed by the four points'
+//! bits (see [`forget_memo`]): the undecided calls are mostly exactly coplanar points,
+//! asked again by every candidate pair of a flat region.
 
 use robust::{Coord, Coord3D};
 
@@ -303,12 +307,111 @@ fn orient2d_raw(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2]) -> Orientation {
     Orientation::of(robust::orient2d(c2(a), c2(b), c2(c)))
 }
 
-/// The exact sign of `det[b−a; c−a; d−a]` by `robust` (whose raw sign is the opposite).
+/// The exact sign of `det[b−a; c−a; d−a]` by `robust` (whose raw sign is the opposite),
+/// through the calling thread's [`Memo`].
 #[cold]
 #[inline(never)]
 fn orient3d_exact(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], d: &[f64; 3]) -> Orientation {
-    let c3 = |p: &[f64; 3]| Coord3D { x: p[0], y: p[1], z: p[2] };
-    Orientation::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).reversed()
+    let (key, odd) = memo_key([a, b, c, d]);
+    let slot = memo_slot(&key);
+    let epoch = MEMO_EPOCH.load(std::sync::atomic::Ordering::Relaxed);
+    let hit = MEMO.with(|m| {
+        let m = m.borrow();
+        let e = &m[slot];
+        (e.epoch == epoch && e.sign != MEMO_EMPTY && e.key == key).then_some(e.sign)
+    });
+    let sign = match hit {
+        Some(s) => s,
+        None => {
+            let [a, b, c, d] = key.map(|p| Coord3D {
+                x: f64::from_bits(p[0]),
+                y: f64::from_bits(p[1]),
+                z: f64::from_bits(p[2]),
+            });
+            let s = Orientation::of(robust::orient3d(a, b, c, d)).reversed().as_i8();
+            MEMO.with(|m| m.borrow_mut()[slot] = MemoEntry { key, epoch, sign: s });
+            s
+        }
+    };
+    let sign = if odd { -sign } else { sign };
+    match sign {
+        1 => Orientation::Positive,
+        -1 => Orientation::Negative,
+        _ => Orientation::Zero,
+    }
+}
+
+/// The number of entries of a [`Memo`].
+const MEMO_SLOTS: usize = 512;
+/// The `sign` of an empty [`MemoEntry`].
+const MEMO_EMPTY: i8 = i8::MIN;
+
+/// One memoized sign: the four points' bits (sorted by [`memo_key`]) and the sign
+/// of their orientation in that order, −1, 0 or 1.
+#[derive(Clone, Copy)]
+struct MemoEntry {
+    key: [[u64; 3]; 4],
+    /// The [`MEMO_EPOCH`] the entry was made in; older entries count as empty.
+    epoch: u32,
+    sign: i8,
+}
+
+/// Incremented by [`forget_memo`].
+static MEMO_EPOCH: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
+/// Empties every thread's memo of exact `orient3d` signs (entries made before this
+/// call are no longer returned). Signs never depend on the memo; only the time does.
+pub fn forget_memo() {
+    MEMO_EPOCH.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// A thread's memo of exact `orient3d` signs.
+///
+/// Most calls that the stage-A filter cannot decide are exactly coplanar points, and
+/// the same four points come back in many candidate pairs (the vertices of a flat
+/// region against the planes of its faces): on thingi10k_37863 (96 faces) 699 exact
+/// calls are 159 different sets of four points, and each costs `robust`'s stages B–D
+/// (the coordinate differences of CAD parts are rarely exact). The memo is
+/// direct-mapped, keyed by the four points' bits in a canonical order, so an entry is
+/// returned only for exactly the same points: the sign is the one `robust` computed
+/// for them. Entries live until [`forget_memo`] (which each new intersection test
+/// calls), so that a test's time is its own and not that of an earlier test of the
+/// same mesh.
+type Memo = [MemoEntry; MEMO_SLOTS];
+
+thread_local! {
+    static MEMO: std::cell::RefCell<Box<Memo>> = std::cell::RefCell::new(Box::new(
+        [MemoEntry { key: [[0; 3]; 4], epoch: 0, sign: MEMO_EMPTY }; MEMO_SLOTS],
+    ));
+}
+
+/// The four points' bits sorted (lexicographically), and whether sorting them was an
+/// odd permutation — the determinant is alternating in its four points, so the sign
+/// of the original order is that of the sorted one, negated when `odd`.
+#[inline]
+fn memo_key(p: [&[f64; 3]; 4]) -> ([[u64; 3]; 4], bool) {
+    let mut k = p.map(|q| q.map(f64::to_bits));
+    let mut odd = false;
+    // Insertion sort of four: each swap of neighbours flips the parity.
+    for i in 1..4 {
+        let mut j = i;
+        while j > 0 && k[j - 1] > k[j] {
+            k.swap(j - 1, j);
+            odd = !odd;
+            j -= 1;
+        }
+    }
+    (k, odd)
+}
+
+/// The memo slot of a key (FxHash-style multiply-rotate over the twelve words).
+#[inline]
+fn memo_slot(key: &[[u64; 3]; 4]) -> usize {
+    let mut h = 0u64;
+    for w in key.iter().flatten() {
+        h = (h.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    (h >> 32) as usize % MEMO_SLOTS
 }
 
 /// The plane through `a, b, c` prepared for repeated exact [`orient3d`] queries
@@ -501,15 +604,19 @@ mod tests {
     }
     use super::*;
 
-    #[test]
-    fn projected_orientations_agree_with_orient2d_per_axis() {
-        let mut s = 0x2545f4914f6cdd1du64;
-        let mut next = || {
+    /// Marsaglia's xorshift64 from `seed` (non-zero): the tests' reproducible draws.
+    fn xorshift(mut s: u64) -> impl FnMut() -> u64 {
+        move || {
             s ^= s << 13;
             s ^= s >> 7;
             s ^= s << 17;
             s
-        };
+        }
+    }
+
+    #[test]
+    fn projected_orientations_agree_with_orient2d_per_axis() {
+        let mut next = xorshift(0x2545f4914f6cdd1d);
         for i in 0..20000 {
             // Small integers (many exact zeros), near-collinear floats, huge and tiny.
             let scale = [1.0, 1e-3, 1e300, 1e-300, 3.0f64.powi(40)][i % 5];
@@ -571,6 +678,64 @@ mod tests {
             assert_eq!(orient3d(&a, &b, &c, &d), Orientation::Positive, "k = {k}");
             let d0 = [s * 0.5, s * 0.25, 0.0];
             assert_eq!(orient3d(&a, &b, &c, &d0), Orientation::Zero, "k = {k}");
+        }
+    }
+
+    #[test]
+    fn memoized_signs_are_robusts_for_every_order() {
+        // Quadruples with the fourth point on the plane of the others (dyadic
+        // weights: exactly coplanar), nudged off it by an ulp, with a coordinate of
+        // 3e-15 beside ones up to 125 (inexact differences, as in CAD exports) or
+        // with a repeated point; more of them than the memo has slots, each asked in
+        // all 24 orders twice: first asks miss the memo, later ones hit it or find an
+        // entry another quadruple overwrote.
+        let mut next = xorshift(0x9e3779b97f4a7c15);
+        let mut quads = Vec::new();
+        for i in 0..2 * MEMO_SLOTS {
+            let mut p = [[0.0; 3]; 4];
+            for q in p.iter_mut().take(3) {
+                for x in q.iter_mut() {
+                    *x = ((next() % 2001) as f64 - 1000.0) / 8.0;
+                }
+            }
+            // The fourth point on the plane (dyadic weights) with a tiny z or nudged.
+            let (u, v) = ((next() % 9) as f64 / 8.0, (next() % 9) as f64 / 8.0);
+            p[3] = std::array::from_fn(|k| {
+                p[0][k] + u * (p[1][k] - p[0][k]) + v * (p[2][k] - p[0][k])
+            });
+            match i % 4 {
+                0 => p[3][2] = p[3][2].next_up(),
+                1 => p[0][2] = 3e-15,
+                2 => p[3] = p[1],
+                _ => {}
+            }
+            quads.push(p);
+        }
+        let orders: Vec<[usize; 4]> = (0..4)
+            .flat_map(|a| {
+                (0..4).flat_map(move |b| {
+                    (0..4).flat_map(move |c| (0..4).map(move |d| [a, b, c, d]))
+                })
+            })
+            .filter(|o| (0..4).all(|k| o.contains(&k)))
+            .collect();
+        assert_eq!(orders.len(), 24);
+        for round in 0..2 {
+            if round == 1 {
+                forget_memo();
+            }
+            for _ in 0..2 {
+                for p in &quads {
+                    for o in &orders {
+                        let [a, b, c, d] = o.map(|k| &p[k]);
+                        assert_eq!(
+                            orient3d_exact(a, b, c, d),
+                            robust_sign(a, b, c, d),
+                            "{p:?} {o:?}"
+                        );
+                    }
+                }
+            }
         }
     }
 

@@ -108,6 +108,7 @@ impl SelfIntersector {
         patches: patch::Patches,
         components: OnceLock<Vec<u32>>,
     ) -> Self {
+        crate::predicates::forget_memo();
         if rings.max_valence() > HIGH_VALENCE {
             bvh.record_shared_vertices(mesh);
         }
