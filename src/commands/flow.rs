@@ -36,7 +36,7 @@ impl Step for Flow {
         timings: &mut Timings,
     ) -> Result<FileOutcome> {
         let file = ctx.file;
-        let input = diagnose(ctx, timings, true, false)?;
+        let mut input = diagnose(ctx, timings, true, false)?;
         let mut thumbnails = Vec::new();
         let mut thumbnail_s = 0.0;
         if ctx.thumbnail {
@@ -75,11 +75,19 @@ impl Step for Flow {
                 .mesh
                 .faces;
         }
-        let outcome = flow::cmcf(
+        // The input's exact test, done above, is the flow's first (`--until-embedded`).
+        let tested = match (input.intersector.take(), &input.counts) {
+            (Some(intersector), Some(c)) if self.config.params.until_embedded => {
+                Some(flow::cmcf::InputTest { intersector, intersects: c.pairs > 0 })
+            }
+            _ => None,
+        };
+        let outcome = flow::cmcf::cmcf_tested(
             &input.welded.mesh,
             &self.config.params,
             &ctx.deadline,
             &mut observer,
+            tested,
         )
         .map_err(|e| flow_error(&file.path, e))?;
         timings.flow = Some(t.elapsed().as_secs_f64());

@@ -2,8 +2,9 @@
 //!
 //! 1. [`clean`] the welded input; normalize it to unit area, centred at its
 //!    area-weighted centroid (the [`Frame`]).
-//! 2. With `until_embedded`, test the cleaned input exactly: embedded → zero
-//!    iterations, positions unchanged ([`StopReason::AlreadyEmbedded`]).
+//! 2. With `until_embedded`, test the cleaned input exactly (or take the test that
+//!    `flow` already ran on it, when cleaning changed nothing: [`cmcf_tested`]):
+//!    embedded → zero iterations, positions unchanged ([`StopReason::AlreadyEmbedded`]).
 //! 3. Build `L0` once from the normalized input ([`stiffness_matrix`]); the solver's
 //!    symbolic analysis once.
 //! 4. Each step: `M_t` from the current unit-area iterate `U_t` ([`mass_matrix`]);
@@ -56,6 +57,15 @@ pub const STALL_FLOW_TIME: f64 = 0.05;
 /// degeneracy (the float area of an exactly degenerate face is rounding noise).
 const TINY_FACE: f64 = 1e-12;
 
+/// The exact test of the mesh handed to [`cmcf_tested`], done already (by `flow`'s
+/// diagnosis of its input).
+pub struct InputTest {
+    /// The intersection test built on that mesh.
+    pub intersector: SelfIntersector,
+    /// Whether it found an intersecting pair.
+    pub intersects: bool,
+}
+
 /// Runs the flow on the welded `mesh` (see the module docs and [`FlowParams`]).
 ///
 /// Errors only when the flow cannot start ([`FlowError`]); every failure during the
@@ -65,6 +75,20 @@ pub fn cmcf(
     params: &FlowParams,
     deadline: &Deadline,
     observer: &mut dyn FlowObserver,
+) -> Result<FlowOutcome, FlowError> {
+    cmcf_tested(mesh, params, deadline, observer, None)
+}
+
+/// [`cmcf`] given the exact test of `mesh` already made: with `--until-embedded` and
+/// a cleaning that changes nothing, the flow starts from its answer and refits its
+/// intersector instead of building and running another on the same mesh (loop1:
+/// 0.17 s).
+pub fn cmcf_tested(
+    mesh: &TriMesh,
+    params: &FlowParams,
+    deadline: &Deadline,
+    observer: &mut dyn FlowObserver,
+    tested: Option<InputTest>,
 ) -> Result<FlowOutcome, FlowError> {
     if !(params.time_step > 0.0 && params.time_step.is_finite()) {
         return Err(FlowError::InvalidParams(format!(
@@ -93,8 +117,6 @@ pub fn cmcf(
             super::normalize::area_centroid(&work.positions, &work.faces).0,
         )
     })?;
-    let pattern = Arc::new(Pattern::new(work.positions.len(), &work.faces));
-    let (components, n_components) = face_components(&work.faces);
     let mut timings =
         PhaseTimings { clean: start.elapsed().as_secs_f64(), ..Default::default() };
 
@@ -126,8 +148,17 @@ pub fn cmcf(
     let mut intersector = None;
     if params.until_embedded {
         let t = Instant::now();
-        let si = SelfIntersector::new(&work);
-        let hit = si.any(&work, deadline);
+        // The given test is of `mesh`; it is `work`'s when the cleaning kept every face
+        // and vertex in place.
+        let unchanged = work.faces == mesh.faces && work.positions == mesh.positions;
+        let (si, hit) = match tested.filter(|_| unchanged) {
+            Some(t) => (t.intersector, Ok(t.intersects)),
+            None => {
+                let si = SelfIntersector::new(&work);
+                let hit = si.any(&work, deadline);
+                (si, hit)
+            }
+        };
         timings.self_intersections += t.elapsed().as_secs_f64();
         match hit {
             Err(_) => {
@@ -154,6 +185,11 @@ pub fn cmcf(
             .collect(),
         l => vec![(first_variant(l), params.time_step)],
     };
+    // What only a flow needs, after the input test (an embedded input needs none).
+    let t = Instant::now();
+    let pattern = Arc::new(Pattern::new(work.positions.len(), &work.faces));
+    let (components, n_components) = face_components(&work.faces);
+    timings.clean += t.elapsed().as_secs_f64();
     let ctx = Context {
         work: &work,
         frame,
@@ -744,6 +780,40 @@ mod tests {
             assert_eq!(out.embedded, Some(true));
             assert_eq!(out.positions, m.positions);
         }
+    }
+
+    #[test]
+    fn a_given_input_test_is_the_flows_first() {
+        let d = Deadline::none();
+        let tested = |m: &TriMesh, intersects: bool| {
+            Some(InputTest { intersector: SelfIntersector::new(m), intersects })
+        };
+        let same = |a: &FlowOutcome, b: &FlowOutcome| {
+            assert_eq!(a.positions, b.positions);
+            assert_eq!(a.faces, b.faces);
+            assert_eq!(a.stop_reason, b.stop_reason);
+            assert_eq!(a.iterations, b.iterations);
+            assert_eq!(a.history, b.history);
+        };
+        let p = FlowParams::default();
+        // The true answer gives the same flow as testing anew.
+        for m in [families::poked_sphere(), families::bumpy_sphere()] {
+            let hit = crate::intersect::has_self_intersection(&m, &d).unwrap();
+            let given =
+                cmcf_tested(&m, &p, &d, &mut NoObserver, tested(&m, hit)).unwrap();
+            same(&given, &run(&m, &p));
+        }
+        // It is used: told that an embedded mesh intersects, the flow flows it.
+        let m = families::bumpy_sphere();
+        let told = cmcf_tested(&m, &p, &d, &mut NoObserver, tested(&m, true)).unwrap();
+        assert!(told.iterations > 0);
+        assert_eq!(told.history[0].intersecting, Some(true));
+        // Not when cleaning changed the mesh (a duplicate face dropped): the flow then
+        // tests its own mesh.
+        let m = families::duplicate_face();
+        let told = cmcf_tested(&m, &p, &d, &mut NoObserver, tested(&m, true)).unwrap();
+        same(&told, &run(&m, &p));
+        assert_eq!(told.stop_reason, StopReason::AlreadyEmbedded);
     }
 
     #[test]
