@@ -40,7 +40,7 @@ use faer::{Conj, Mat, Par, Side};
 use serde::Serialize;
 
 use super::multifrontal::Multifrontal;
-use super::ordering::nested_dissection_permutation;
+use super::ordering::{amd_order, nested_dissection_permutation};
 use super::pattern::{Pattern, SparseSym};
 use super::substitution::Substitution;
 
@@ -218,11 +218,26 @@ impl Solver {
         let (fwd, inv) = if nd {
             nested_dissection_permutation(positions, &pattern.row_ptr, &pattern.cols)
         } else {
-            (Vec::new(), Vec::new())
+            // faer's AMD on 32-bit copies of the upper triangle (the order faer's own
+            // `SymmetricOrdering::Amd` computes, faster: `amd_order`).
+            let col_ptr: Option<Vec<u32>> =
+                upper_col_ptr.iter().map(|&c| u32::try_from(c).ok()).collect();
+            let rows: Vec<u32> = upper_rows.iter().map(|&r| r as u32).collect();
+            match col_ptr.and_then(|c| amd_order(n, &c, &rows)) {
+                Some(perm) => {
+                    let fwd: Vec<usize> = perm.into_iter().map(|p| p as usize).collect();
+                    let mut inv = vec![0; n];
+                    for (k, &v) in fwd.iter().enumerate() {
+                        inv[v] = k;
+                    }
+                    (fwd, inv)
+                }
+                None => (Vec::new(), Vec::new()),
+            }
         };
-        let ordering = match nd {
-            true => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
-            false => SymmetricOrdering::Amd,
+        let ordering = match fwd.is_empty() {
+            false => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
+            true => SymmetricOrdering::Amd,
         };
         let symbolic = factorize_symbolic_cholesky(
             sym,
