@@ -214,7 +214,8 @@ pub struct SolidMeshStats {
     /// points); else the most any coordinate of a vertex of an intersecting face was
     /// moved to make every contact transversal (a contact lying exactly in a plane:
     /// touching or coplanar faces): 2⁻³⁶ of the bounding box's largest extent, or 2⁻³⁴ or
-    /// 2⁻³² when a smaller move left a contact within rounding.
+    /// 2⁻³² when a smaller move (or a move from another seed) left a contact within
+    /// rounding.
     pub moved_by: f64,
 }
 
