@@ -46,6 +46,10 @@
 //!
 //! [`Substitution`]: super::substitution::Substitution
 
+use std::sync::atomic::Ordering::{AcqRel, Relaxed};
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::sync::Mutex;
+
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
 use faer::linalg::matmul::triangular::{self, BlockStructure};
@@ -55,7 +59,7 @@ use faer::{Accum, MatMut, Par};
 use rayon::prelude::*;
 
 use super::pattern::Pattern;
-use super::substitution::{Substitution, Value};
+use super::substitution::{Part, Substitution, Value};
 
 /// The factorization plan of one [`Substitution`] plan's structure and one matrix
 /// pattern.
@@ -76,9 +80,8 @@ pub struct Multifrontal {
     max_size: usize,
     /// The supernodes in the order of their blocks in the factor's values.
     by_val: Vec<u32>,
-    /// The top's supernodes by height above the parts: every child of a supernode
-    /// in `waves[i]` is a part's root or in an earlier wave.
-    waves: Vec<Vec<usize>>,
+    /// The parent of every supernode (`u32::MAX`: a root).
+    parent: Vec<u32>,
 }
 
 /// The factorization met a pivot that is not positive (or not finite): `A` is not
@@ -242,20 +245,7 @@ impl Multifrontal {
             return None;
         }
         let max_size = sub.nodes.iter().map(|nd| nd.size).max().unwrap_or(0);
-        let mut height = vec![0usize; ns];
-        let mut waves: Vec<Vec<usize>> = Vec::new();
-        for &s in &sub.top {
-            let h = children[child_ptr[s]..child_ptr[s + 1]]
-                .iter()
-                .map(|&c| height[c as usize])
-                .max()
-                .unwrap_or(0);
-            height[s] = h + 1;
-            if waves.len() < h + 1 {
-                waves.resize(h + 1, Vec::new());
-            }
-            waves[h].push(s);
-        }
+        let parent = parent.iter().map(|&p| p.try_into().unwrap_or(u32::MAX)).collect();
         let mut by_val: Vec<u32> = (0..ns as u32).collect();
         by_val.sort_unstable_by_key(|&s| sub.nodes[s as usize].val);
         // The blocks must not overlap (`factorize` carves them apart).
@@ -278,7 +268,7 @@ impl Multifrontal {
             asm,
             max_size,
             by_val,
-            waves,
+            parent,
         })
     }
 
@@ -371,91 +361,147 @@ impl Multifrontal {
                 part.nodes.clone().map(|s| blocks[s].take().expect("carved")).collect(),
             );
         }
-        let roots: Vec<Result<Vec<f64>, NotPositiveDefinite>> = sub
-            .parts
-            .par_iter()
-            .zip(part_blocks.into_par_iter().zip(part_x.into_par_iter()))
-            .map(|(part, (mut blocks, xl))| {
-                // The finished subtrees' update matrices, innermost last: (node,
-                // offset into `arena`).
-                let mut stack: Vec<(usize, usize)> = Vec::new();
-                let mut arena = Vec::new();
-                let mut work = self.workspace();
-                for (s, block) in part.nodes.clone().zip(blocks.iter_mut()) {
-                    let nc = self.child_ptr[s + 1] - self.child_ptr[s];
-                    let from = stack.len() - nc;
-                    let kids = stack[from..].iter().enumerate().map(|(i, &(c, at))| {
-                        let end = stack.get(from + i + 1).map_or(arena.len(), |x| x.1);
-                        (c, &arena[at..end])
-                    });
-                    let nd = &sub.nodes[s];
-                    let own = match fused {
-                        true => {
-                            let lo = nd.start - part.cols.start;
-                            &mut xl[lo..lo + nd.size]
-                        }
-                        false => &mut [],
-                    };
-                    self.factor_node(sub, s, a, Written { block, own }, &mut work, kids)?;
-                    let at = stack.get(from).map_or(arena.len(), |x| x.1);
-                    stack.truncate(from);
-                    arena.truncate(at);
-                    stack.push((s, at));
-                    push_update(&mut arena, &work, nd.size, nd.rows.len(), fused);
-                }
-                debug_assert_eq!(stack.len(), 1);
-                Ok(arena)
+        // The top's blocks and right-hand-side rows, each taken by its supernode's task.
+        let slots: Vec<Mutex<Option<Written<'_, T>>>> = (0..ns)
+            .map(|s| {
+                Mutex::new(blocks[s].take().map(|block| Written {
+                    block,
+                    own: top_x[s].take().unwrap_or_default(),
+                }))
             })
             .collect();
-        // The top, with the parts' root updates, wave by wave: the supernodes of a
-        // wave have all their children in earlier waves (or parts), so they run as
-        // tasks side by side.
-        let mut pending: Vec<Option<Vec<f64>>> = (0..ns).map(|_| None).collect();
-        for (part, root) in sub.parts.iter().zip(roots) {
-            pending[part.nodes.end - 1] = Some(root?);
-        }
-        for wave in &self.waves {
-            let tasks: Vec<(usize, Written<'_, T>, ChildUpdates)> = wave
-                .iter()
-                .map(|&s| {
-                    let kids = &self.children[self.child_ptr[s]..self.child_ptr[s + 1]];
-                    let updates = kids
-                        .iter()
-                        .map(|&c| {
-                            let u =
-                                pending[c as usize].take().expect("children come first");
-                            (c as usize, u)
-                        })
-                        .collect();
-                    let own = top_x[s].take().unwrap_or_default();
-                    let block = blocks[s].take().expect("carved");
-                    (s, Written { block, own }, updates)
-                })
-                .collect();
-            let done: Vec<Result<(usize, Vec<f64>), NotPositiveDefinite>> = tasks
-                .into_par_iter()
-                .map(|(s, out, updates)| {
-                    let mut work = self.workspace();
-                    self.factor_node(
-                        sub,
-                        s,
-                        a,
-                        out,
-                        &mut work,
-                        updates.iter().map(|(c, u)| (*c, &u[..])),
-                    )?;
-                    let mut upd = Vec::new();
-                    let nd = &sub.nodes[s];
-                    push_update(&mut upd, &work, nd.size, nd.rows.len(), fused);
-                    Ok((s, upd))
-                })
-                .collect();
-            for r in done {
-                let (s, upd) = r?;
-                pending[s] = Some(upd);
+        let dag = Dag {
+            sub,
+            a,
+            fused,
+            slots,
+            updates: (0..ns).map(|_| Mutex::new(None)).collect(),
+            waiting: (0..ns)
+                .map(|s| AtomicUsize::new(self.child_ptr[s + 1] - self.child_ptr[s]))
+                .collect(),
+            failed: AtomicBool::new(false),
+        };
+        // Every part is a task; a supernode of the top becomes one when the last of
+        // its children is done, so the top's fronts start while other parts still
+        // run (rather than after all of them).
+        rayon::scope(|sc| {
+            for ((part, blocks), xl) in sub.parts.iter().zip(part_blocks).zip(part_x) {
+                let dag = &dag;
+                sc.spawn(move |sc| match self.factor_part(dag, part, blocks, xl) {
+                    Ok(update) => self.finish(dag, sc, part.nodes.end - 1, update),
+                    Err(NotPositiveDefinite) => dag.failed.store(true, Relaxed),
+                });
             }
+            for &s in &sub.top {
+                if self.child_ptr[s + 1] == self.child_ptr[s] {
+                    let dag = &dag;
+                    sc.spawn(move |sc| self.factor_top(dag, sc, s));
+                }
+            }
+        });
+        match dag.failed.load(Relaxed) {
+            true => Err(NotPositiveDefinite),
+            false => Ok(()),
         }
-        Ok(())
+    }
+
+    /// Factorizes the supernodes of `part` in order (postorder: each supernode's
+    /// children left their update matrices on top of the stack); returns the update
+    /// matrix of its root.
+    fn factor_part<T: Value>(
+        &self,
+        dag: &Dag<'_, T>,
+        part: &Part,
+        mut blocks: Vec<&mut [T]>,
+        xl: &mut [[f64; 3]],
+    ) -> Result<Vec<f64>, NotPositiveDefinite> {
+        let (sub, fused) = (dag.sub, dag.fused);
+        // The finished subtrees' update matrices, innermost last: (node, offset into
+        // `arena`).
+        let mut stack: Vec<(usize, usize)> = Vec::new();
+        let mut arena = Vec::new();
+        let mut work = self.workspace();
+        for (s, block) in part.nodes.clone().zip(blocks.iter_mut()) {
+            let nc = self.child_ptr[s + 1] - self.child_ptr[s];
+            let from = stack.len() - nc;
+            let kids = stack[from..].iter().enumerate().map(|(i, &(c, at))| {
+                let end = stack.get(from + i + 1).map_or(arena.len(), |x| x.1);
+                (c, &arena[at..end])
+            });
+            let nd = &sub.nodes[s];
+            let own = match fused {
+                true => {
+                    let lo = nd.start - part.cols.start;
+                    &mut xl[lo..lo + nd.size]
+                }
+                false => &mut [],
+            };
+            self.factor_node(sub, s, dag.a, Written { block, own }, &mut work, kids)?;
+            let at = stack.get(from).map_or(arena.len(), |x| x.1);
+            stack.truncate(from);
+            arena.truncate(at);
+            stack.push((s, at));
+            push_update(&mut arena, &work, nd.size, nd.rows.len(), fused);
+        }
+        debug_assert_eq!(stack.len(), 1);
+        Ok(arena)
+    }
+
+    /// Hands the `update` matrix of supernode `s` to its parent, and starts the
+    /// parent's task if `s` was the last of its children.
+    fn finish<'s, T: Value>(
+        &'s self,
+        dag: &'s Dag<'_, T>,
+        sc: &rayon::Scope<'s>,
+        s: usize,
+        update: Vec<f64>,
+    ) {
+        let p = self.parent[s];
+        if p == u32::MAX {
+            return;
+        }
+        *dag.updates[s].lock().unwrap_or_else(|e| e.into_inner()) = Some(update);
+        let p = p as usize;
+        if dag.waiting[p].fetch_sub(1, AcqRel) == 1 {
+            sc.spawn(move |sc| self.factor_top(dag, sc, p));
+        }
+    }
+
+    /// The task of supernode `s` of the top: its children are done.
+    fn factor_top<'s, T: Value>(
+        &'s self,
+        dag: &'s Dag<'_, T>,
+        sc: &rayon::Scope<'s>,
+        s: usize,
+    ) {
+        if dag.failed.load(Relaxed) {
+            return;
+        }
+        let take = |c: u32| {
+            let u =
+                dag.updates[c as usize].lock().unwrap_or_else(|e| e.into_inner()).take();
+            (c as usize, u.expect("children come first"))
+        };
+        // In the children's order, whichever finished first: the sums do not depend
+        // on the schedule.
+        let updates: ChildUpdates = self.children
+            [self.child_ptr[s]..self.child_ptr[s + 1]]
+            .iter()
+            .map(|&c| take(c))
+            .collect();
+        let out = dag.slots[s].lock().unwrap_or_else(|e| e.into_inner()).take();
+        let out = out.expect("carved, and taken once");
+        let mut work = self.workspace();
+        let kids = updates.iter().map(|(c, u)| (*c, &u[..]));
+        if self.factor_node(dag.sub, s, dag.a, out, &mut work, kids).is_err() {
+            dag.failed.store(true, Relaxed);
+            return;
+        }
+        drop(updates);
+        let mut update = Vec::new();
+        let nd = &dag.sub.nodes[s];
+        push_update(&mut update, &work, nd.size, nd.rows.len(), dag.fused);
+        self.finish(dag, sc, s, update);
     }
 
     /// A workspace for the fronts, with scratch for the dense Cholesky factorization
@@ -560,6 +606,21 @@ impl Multifrontal {
 struct Written<'a, T> {
     block: &'a mut [T],
     own: &'a mut [[f64; 3]],
+}
+
+/// What the tasks of one factorization share.
+struct Dag<'a, T> {
+    sub: &'a Substitution,
+    a: &'a [f64],
+    fused: bool,
+    /// Per supernode of the top, what it writes (taken by its task).
+    slots: Vec<Mutex<Option<Written<'a, T>>>>,
+    /// Per supernode, its update matrix until its parent takes it.
+    updates: Vec<Mutex<Option<Vec<f64>>>>,
+    /// Per supernode, how many of its children are not done.
+    waiting: Vec<AtomicUsize>,
+    /// Set by a task that met a pivot that is not positive.
+    failed: AtomicBool,
 }
 
 /// One task's buffers: the current front (`f×f`, column-major) and the dense
@@ -798,7 +859,7 @@ mod tests {
     };
 
     /// The factor solves `A` as faer's does, in both precisions and orderings, on
-    /// every flow family; the parallel paths (parts, waves) run.
+    /// every flow family; the parallel paths (parts, top supernodes side by side) run.
     #[test]
     fn multifrontal_matches_faers_factor() {
         let (mut cut, mut waves) = (false, false);
@@ -808,7 +869,14 @@ mod tests {
                 let sub = Substitution::new(&symbolic).expect("supernodal");
                 let mf = Multifrontal::new(&sub, &pattern).expect("a plan");
                 cut |= sub.parts() > 1;
-                waves |= mf.waves.iter().any(|w| w.len() > 1);
+                // Two supernodes of the top that can run side by side: neither is
+                // the other's ancestor (two with only parts below them).
+                let starts = |s: &usize| {
+                    mf.children[mf.child_ptr[*s]..mf.child_ptr[*s + 1]]
+                        .iter()
+                        .all(|&c| !sub.top.contains(&(c as usize)))
+                };
+                waves |= sub.top.iter().filter(|s| starts(s)).count() > 1;
                 let r = rhs(n);
                 let want = faer_solve(&symbolic, &f64s, &r);
                 let mut own = vec![0.0f64; symbolic.len_val()];
