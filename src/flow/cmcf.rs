@@ -385,13 +385,13 @@ impl Context<'_> {
                 None => u.clone(),
             };
             let step = self.step(&mut solver, l, &mass, h, &rhs, &guess, timings);
-            let Some((x, step_frame)) = step else {
+            let Some((x, step_frame, areas)) = step else {
                 run.stop_reason = StopReason::NumericalFailure;
                 break;
             };
             // Collapse: judged on the new iterate, which is then discarded.
             let t = Instant::now();
-            let (collapsed, areas) = self.collapsed(&x, &initial_share);
+            let collapsed = self.collapsed(&x, &areas, &initial_share);
             timings.normalize += t.elapsed().as_secs_f64();
             u_areas = Some(areas);
             if collapsed {
@@ -511,8 +511,8 @@ impl Context<'_> {
         run
     }
 
-    /// One solve from `u` with step `h` and the normalization; `None` on a numerical
-    /// failure.
+    /// One solve from `u` with step `h` and the normalization, with the normalized
+    /// iterate's face areas; `None` on a numerical failure.
     #[allow(clippy::too_many_arguments)]
     fn step(
         &self,
@@ -523,30 +523,30 @@ impl Context<'_> {
         rhs: &[[f64; 3]],
         guess: &[[f64; 3]],
         timings: &mut PhaseTimings,
-    ) -> Option<(Vec<[f64; 3]>, Frame)> {
+    ) -> Option<(Vec<[f64; 3]>, Frame, Vec<f64>)> {
         solver.set_matrix(l, mass, h);
         let mut x = solver.solve(rhs, guess).ok()?;
         let t = Instant::now();
-        let frame = Frame::of(&x, self.faces());
+        let mut areas = Vec::new();
+        let frame = Frame::of_with_areas(&x, self.faces(), &mut areas);
         if let Some(f) = frame {
             f.to_normalized(&mut x);
         }
         timings.normalize += t.elapsed().as_secs_f64();
         let ok = frame.is_some() && x.iter().all(|p| p.iter().all(|c| c.is_finite()));
-        frame.filter(|_| ok).map(|f| (x, f))
+        frame.filter(|_| ok).map(|f| (x, f, areas))
     }
 
-    /// Whether the normalized iterate `x` has collapsed (see [`StopReason::Collapsed`]).
-    /// Also returns the face areas of `x`.
-    fn collapsed(&self, x: &[[f64; 3]], initial_share: &[f64]) -> (bool, Vec<f64>) {
+    /// Whether the normalized iterate `x`, whose face areas are `areas`, has collapsed
+    /// (see [`StopReason::Collapsed`]).
+    fn collapsed(&self, x: &[[f64; 3]], areas: &[f64], initial_share: &[f64]) -> bool {
         let faces = self.faces();
-        let areas = face_areas(x, faces);
-        let share = self.component_areas(&areas);
+        let share = self.component_areas(areas);
         if share.iter().zip(initial_share).any(|(&s, &s0)| s < COLLAPSE_SHARE * s0) {
-            return (true, areas);
+            return true;
         }
         let tiny = TINY_FACE / faces.len() as f64;
-        let collapsed = areas.par_iter().enumerate().any(|(f, &a)| {
+        areas.par_iter().enumerate().any(|(f, &a)| {
             if a > tiny {
                 return false;
             }
@@ -556,8 +556,7 @@ impl Context<'_> {
             }
             let [a, b, c] = self.work.triangle(f);
             !is_degenerate_triangle(&a, &b, &c)
-        });
-        (collapsed, areas)
+        })
     }
 
     /// History row for the normalized iterate `u`.
@@ -600,7 +599,7 @@ impl Context<'_> {
                 break;
             }
             let mid = 0.5 * (lo + hi);
-            let Some((x, _)) = self.step(solver, l, mass, mid, rhs, u_prev, timings)
+            let Some((x, _, _)) = self.step(solver, l, mass, mid, rhs, u_prev, timings)
             else {
                 break;
             };

@@ -15,14 +15,28 @@ const CHUNK: usize = 8192;
 /// The total area of `faces` (`#F×3`) over `positions` (`#V×3`) and the area-weighted
 /// centroid of the face barycentres (gptoolbox's recentring).
 pub fn area_centroid(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> (f64, [f64; 3]) {
+    area_centroid_into(positions, faces, &mut Vec::new())
+}
+
+/// [`area_centroid`], and every face's area in `areas` (`#F`, replaced): the
+/// iterate's one pass over its faces per flow step.
+pub fn area_centroid_into(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    areas: &mut Vec<f64>,
+) -> (f64, [f64; 3]) {
+    areas.clear();
+    areas.resize(faces.len(), 0.0);
     let parts: Vec<[Sum; 4]> = faces
         .par_chunks(CHUNK)
-        .map(|chunk| {
+        .zip(areas.par_chunks_mut(CHUNK))
+        .map(|(chunk, out)| {
             let mut s = [Sum::new(); 4];
-            for f in chunk {
+            for (f, out) in chunk.iter().zip(out) {
                 let p = f.map(|v| positions[v as usize]);
                 let n = cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0]));
                 let a = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                *out = a;
                 s[0].add(a);
                 for k in 0..3 {
                     s[k + 1].add(a * (p[0][k] + p[1][k] + p[2][k]) / 3.0);
@@ -79,6 +93,21 @@ impl Frame {
         (area > 0.0 && area.is_finite()).then(|| Frame { centre, scale: area.sqrt() })
     }
 
+    /// [`Frame::of`], and the face areas of `positions` mapped into the frame
+    /// (`areas`, `#F`: each face's area over the total; replaced).
+    pub fn of_with_areas(
+        positions: &[[f64; 3]],
+        faces: &[[u32; 3]],
+        areas: &mut Vec<f64>,
+    ) -> Option<Frame> {
+        let (area, centre) = area_centroid_into(positions, faces, areas);
+        let ok = area > 0.0 && area.is_finite();
+        if ok {
+            areas.par_iter_mut().with_min_len(4096).for_each(|a| *a /= area);
+        }
+        ok.then(|| Frame { centre, scale: area.sqrt() })
+    }
+
     /// Maps `positions` into this frame, in place.
     pub fn to_normalized(&self, positions: &mut [[f64; 3]]) {
         let (c, s) = (self.centre, self.scale);
@@ -126,6 +155,14 @@ mod tests {
         f.to_normalized(&mut p);
         let (a, c) = area_centroid(&p, &m.faces);
         assert!((a - 1.0).abs() < 1e-14 && c.iter().all(|x| x.abs() < 1e-15));
+        // The normalized face areas of one pass are those of the normalized mesh.
+        let mut areas = Vec::new();
+        assert_eq!(Frame::of_with_areas(&m.positions, &m.faces, &mut areas), Some(f));
+        let want = crate::flow::mass::face_areas(&p, &m.faces);
+        assert_eq!(areas.len(), want.len());
+        for (a, w) in areas.iter().zip(&want) {
+            assert!((a - w).abs() <= 1e-15 * w, "{a} {w}");
+        }
         let mut back = Vec::new();
         f.to_input(&p, &mut back);
         for (x, y) in back.iter().zip(&m.positions) {
