@@ -31,8 +31,11 @@
 //! The parts leave few tasks for the top, whose separators are the widest fronts
 //! (venus: the root alone has 541 columns, 53 M of the factor's 292 M multiply-adds):
 //! those are factorized in panels whose triangular solves and trailing updates run as
-//! two tasks each (from `WIDE` multiply-adds on), and independent supernodes of the
-//! top run side by side in waves.
+//! two tasks each (from `WIDE` multiply-adds on). The parts and the top's supernodes
+//! form one task graph: a supernode of the top becomes a task when the last of its
+//! children is done, so it runs beside parts that are still running (rather than
+//! after all of them); its children's updates are added in their fixed order, so the
+//! schedule does not change the sums.
 //!
 //! **Fused forward substitution.** After a refactorization the flow solves with the
 //! new factor at once, so [`Multifrontal::factorize_forward`] carries the three
