@@ -696,6 +696,13 @@ fn partial_cholesky(
 /// by `1/L[j][j]`, then every later column `c` of the lower triangle updated by
 /// `F[c..][c] −= L[c..][j]·L[c][j]` (contiguous, vectorized). Errs on a pivot that is
 /// not positive and finite.
+///
+/// The later columns of the first `k` are updated column by column as they are
+/// reached; the trailing `(f−k)×(f−k)` block once, after the `k` columns, four rows
+/// at a time held in registers across the `k` products ([`trailing_small`]): each
+/// entry's products are subtracted in the same order `j = 0..k`, so the bits are
+/// those of the column-by-column order, with a `k`-th of its loads and stores of the
+/// block.
 fn small_cholesky(
     front: &mut [f64],
     f: usize,
@@ -715,7 +722,7 @@ fn small_cholesky(
             *x *= inv;
         }
         let col = &col[..];
-        for c in j + 1..f {
+        for c in j + 1..k {
             let l = col[c];
             let dst = &mut rest[(c - j - 1) * f + c..(c - j) * f];
             for (y, &x) in dst.iter_mut().zip(&col[c..]) {
@@ -723,7 +730,41 @@ fn small_cholesky(
             }
         }
     }
+    let (panel, trail) = front.split_at_mut(k * f);
+    trailing_small(panel, trail, f, k);
     Ok(())
+}
+
+/// `T −= L₂₁L₂₁ᵀ` on the lower triangle of a small front's trailing block `trail`
+/// (its last `f−k` columns, `f` rows each) from the factorized first `k` columns
+/// `panel`: per entry, `t −= L[r][j]·L[c][j]` for `j = 0..k` in order, four rows at a
+/// time in registers.
+fn trailing_small(panel: &[f64], trail: &mut [f64], f: usize, k: usize) {
+    for c in k..f {
+        let dst = &mut trail[(c - k) * f + c..(c - k + 1) * f];
+        let mut quads = dst.chunks_exact_mut(4);
+        let mut r = c;
+        for q in &mut quads {
+            let mut acc = [q[0], q[1], q[2], q[3]];
+            for j in 0..k {
+                let l = panel[j * f + c];
+                let x = &panel[j * f + r..j * f + r + 4];
+                for t in 0..4 {
+                    acc[t] -= x[t] * l;
+                }
+            }
+            q.copy_from_slice(&acc);
+            r += 4;
+        }
+        for y in quads.into_remainder() {
+            let mut acc = *y;
+            for j in 0..k {
+                acc -= panel[j * f + r] * panel[j * f + c];
+            }
+            *y = acc;
+            r += 1;
+        }
+    }
 }
 
 /// [`partial_cholesky`], panel by panel if `wide`.
@@ -1014,6 +1055,38 @@ mod tests {
                 let mut c = a.clone();
                 c[(k - 1) * f + k - 1] = bad;
                 assert!(partial_cholesky(&mut c, f, k, &mut stack).is_err(), "{bad}");
+            }
+        }
+    }
+
+    /// The trailing block updated four rows at a time in registers has the bits of
+    /// the plain column-by-column order (every later column updated by each column
+    /// as it is factorized), on shapes with and without a remainder of rows.
+    #[test]
+    fn small_fronts_have_the_bits_of_the_column_by_column_order() {
+        for (f, k) in [(2, 1), (7, 1), (7, 3), (9, 2), (16, 4), (23, 5), (40, 1)] {
+            let a = spd_front(f);
+            let mut want = a.clone();
+            for j in 0..k {
+                let d = want[j * f + j].sqrt();
+                want[j * f + j] = d;
+                let inv = 1.0 / d;
+                for r in j + 1..f {
+                    want[j * f + r] *= inv;
+                }
+                for c in j + 1..f {
+                    for r in c..f {
+                        want[c * f + r] -= want[j * f + r] * want[j * f + c];
+                    }
+                }
+            }
+            let mut got = a.clone();
+            small_cholesky(&mut got, f, k).unwrap();
+            for c in 0..f {
+                for r in c..f {
+                    let (g, w) = (got[c * f + r], want[c * f + r]);
+                    assert_eq!(g.to_bits(), w.to_bits(), "f={f} k={k} ({r}, {c})");
+                }
             }
         }
     }
