@@ -53,6 +53,7 @@ pub mod pattern;
 pub mod solve;
 pub mod stiffness;
 pub mod substitution;
+pub mod symbolic;
 
 /// The test mesh families (one generator for every stage's tests).
 #[cfg(test)]

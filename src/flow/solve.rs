@@ -43,6 +43,7 @@ use super::multifrontal::Multifrontal;
 use super::ordering::{amd_order, nested_dissection_permutation};
 use super::pattern::{Pattern, SparseSym};
 use super::substitution::Substitution;
+use super::symbolic::supernodal;
 
 /// From this many vertices on, the factor's ordering is [`nested_dissection`](super::ordering::nested_dissection) instead
 /// of faer's AMD. Measured (factor entries; numeric f64 factorization; ordering and
@@ -154,7 +155,12 @@ pub struct Solver {
     upper_rows: Vec<usize>,
     upper_from_full: Vec<usize>,
     upper_values: Vec<f64>,
-    symbolic: SymbolicCholesky<usize>,
+    /// faer's symbolic analysis, only where its numeric factorization is used (no
+    /// multifrontal plan); the structure is the same either way
+    /// ([`supernodal`](super::symbolic::supernodal)).
+    symbolic: Option<SymbolicCholesky<usize>>,
+    /// Entries in the factor.
+    len_val: usize,
     factor: Vec<f64>,
     /// The single-precision factor (`pcg_f32`), and its input.
     factor32: Vec<f32>,
@@ -235,44 +241,63 @@ impl Solver {
                 None => (Vec::new(), Vec::new()),
             }
         };
-        let ordering = match fwd.is_empty() {
-            false => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
-            true => SymmetricOrdering::Amd,
+        // meshfix's own symbolic analysis (faer's structure, cheaper: `symbolic`),
+        // then the substitution and multifrontal plans on it; faer's analysis only
+        // where those do not apply (a simplicial factor, no custom order).
+        let own = match fwd.is_empty() {
+            false => supernodal(&pattern.row_ptr, &pattern.cols, &fwd, &inv),
+            true => None,
         };
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            Side::Upper,
-            ordering,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
-        let substitution = Substitution::new(&symbolic);
-        let multifrontal =
+        let mut substitution =
+            own.as_ref().and_then(|sn| Substitution::from_supernodes(sn, Some(&fwd)));
+        let mut multifrontal =
             substitution.as_ref().and_then(|sub| Multifrontal::new(sub, pattern));
+        let mut symbolic = None;
+        let mut len_val = own.as_ref().map_or(0, |sn| sn.val_ptr[sn.len()]);
+        if multifrontal.is_none() {
+            let ordering = match fwd.is_empty() {
+                false => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
+                true => SymmetricOrdering::Amd,
+            };
+            let faers = factorize_symbolic_cholesky(
+                sym,
+                Side::Upper,
+                ordering,
+                CholeskySymbolicParams::default(),
+            )
+            .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
+            substitution = Substitution::new(&faers);
+            multifrontal =
+                substitution.as_ref().and_then(|sub| Multifrontal::new(sub, pattern));
+            len_val = faers.len_val();
+            symbolic = Some(faers);
+        }
         // faer's numeric factorization and solves, their scratch and the copies of
         // `A`'s upper triangle they read, only where the own ones do not apply.
         let faer_factors = multifrontal.is_none();
-        let (scratch, scratch2) = if faer_factors {
-            let req = symbolic
-                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-                .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq))
-                .or(symbolic
-                    .factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
-                .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
-            let req2 =
-                symbolic
+        let (scratch, scratch2) = match (&symbolic, faer_factors) {
+            (Some(symbolic), true) => {
+                let req = symbolic
+                    .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+                    .or(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq))
+                    .or(symbolic.factorize_numeric_llt_scratch::<f32>(
+                        Par::Seq,
+                        Default::default(),
+                    ))
+                    .or(symbolic.solve_in_place_scratch::<f32>(3, Par::Seq));
+                let req2 = symbolic
                     .solve_in_place_scratch::<f64>(1, Par::Seq)
                     .or(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq));
-            (MemBuffer::new(req), MemBuffer::new(req2))
-        } else {
-            (MemBuffer::new(StackReq::EMPTY), MemBuffer::new(StackReq::EMPTY))
+                (MemBuffer::new(req), MemBuffer::new(req2))
+            }
+            _ => (MemBuffer::new(StackReq::EMPTY), MemBuffer::new(StackReq::EMPTY)),
         };
         let kind = kind.resolve(n);
         let single = kind == SolverKind::PcgF32;
         let (factor, factor32) = if single {
-            (Vec::new(), vec![0.0f32; symbolic.len_val()])
+            (Vec::new(), vec![0.0f32; len_val])
         } else {
-            (vec![0.0; symbolic.len_val()], Vec::new())
+            (vec![0.0; len_val], Vec::new())
         };
         let upper_len = if faer_factors { upper_rows.len() } else { 0 };
         let upper_values = vec![0.0; upper_len];
@@ -290,6 +315,7 @@ impl Solver {
             upper_from_full,
             upper_values,
             symbolic,
+            len_val,
             factor,
             factor32,
             upper_values32,
@@ -310,7 +336,7 @@ impl Solver {
 
     /// Entries in the Cholesky factor.
     pub fn factor_nnz(&self) -> usize {
-        self.symbolic.len_val()
+        self.len_val
     }
 
     /// Sets `A = diag(mass) − h·stiffness`.
@@ -359,6 +385,10 @@ impl Solver {
             return r
                 .map_err(|_| SolveError::Factorization("not positive definite".into()));
         }
+        let Some(symbolic) = &self.symbolic else {
+            self.factored = false;
+            return Err(SolveError::Factorization("no symbolic analysis".into()));
+        };
         let n = self.a.pattern.n();
         let sym = SymbolicSparseColMatRef::new_checked(
             n,
@@ -372,7 +402,7 @@ impl Solver {
                 *u = self.a.values[k] as f32;
             }
             let a = SparseColMatRef::new(sym, &self.upper_values32);
-            let r = self.symbolic.factorize_numeric_llt(
+            let r = symbolic.factorize_numeric_llt(
                 &mut self.factor32,
                 a,
                 Side::Upper,
@@ -391,14 +421,13 @@ impl Solver {
             self.single = false;
             self.factor32 = Vec::new();
             self.upper_values32 = Vec::new();
-            self.factor = vec![0.0; self.symbolic.len_val()];
+            self.factor = vec![0.0; self.len_val];
         }
         for (u, &k) in self.upper_values.iter_mut().zip(&self.upper_from_full) {
             *u = self.a.values[k];
         }
         let a = SparseColMatRef::new(sym, &self.upper_values);
-        let r = self
-            .symbolic
+        let r = symbolic
             .factorize_numeric_llt(
                 &mut self.factor,
                 a,
@@ -448,7 +477,13 @@ impl Solver {
                     *d = s[c] as f32;
                 }
             }
-            let llt = LltRef::new(&self.symbolic, &self.factor32);
+            let Some(symbolic) = &self.symbolic else {
+                // Not reached (without faer's analysis there is a substitution plan);
+                // a NaN solution would be reported as not finite.
+                z.fill([f64::NAN; 3]);
+                return;
+            };
+            let llt = LltRef::new(symbolic, &self.factor32);
             solve_split(llt, self.buf32.as_mut(), &mut self.scratch, &mut self.scratch2);
             for c in 0..3 {
                 for (d, s) in z.iter_mut().zip(self.buf32.col_as_slice(c)) {
@@ -465,7 +500,11 @@ impl Solver {
                 *d = s[c];
             }
         }
-        let llt = LltRef::new(&self.symbolic, &self.factor);
+        let Some(symbolic) = &self.symbolic else {
+            z.fill([f64::NAN; 3]);
+            return;
+        };
+        let llt = LltRef::new(symbolic, &self.factor);
         solve_split(llt, self.buf64.as_mut(), &mut self.scratch, &mut self.scratch2);
         for c in 0..3 {
             for (d, s) in z.iter_mut().zip(self.buf64.col_as_slice(c)) {

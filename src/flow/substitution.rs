@@ -30,6 +30,8 @@
 use std::ops::Range;
 
 use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
+
+use super::symbolic::Supernodes;
 use rayon::prelude::*;
 
 /// No part is cut into its children below this many factor entries: smaller tasks
@@ -113,27 +115,49 @@ impl Substitution {
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
             return None;
         };
-        let n = sn.nrows();
-        let ns = sn.n_supernodes();
-        let begin = sn.supernode_begin();
-        let end = sn.supernode_end();
-        let vptr = sn.col_ptr_for_val();
-        let rptr = sn.col_ptr_for_row_idx();
+        let supernodes = Supernodes::from_faer(sn)?;
+        let fwd = symbolic.perm().map(|p| p.arrays().0);
+        Substitution::from_supernodes(&supernodes, fwd)
+    }
+
+    /// The plan for the factor of structure `sn` (rows and columns permuted by `fwd`,
+    /// `fwd[k]` the original row at permuted row `k`; `None`: not permuted); `None` if
+    /// `sn` is not a supernodal elimination tree's structure.
+    pub fn from_supernodes(
+        sn: &Supernodes,
+        fwd: Option<&[usize]>,
+    ) -> Option<Substitution> {
+        let ns = sn.len();
+        let n = *sn.begin.last()?;
+        let begin = &sn.begin[..ns];
+        let end = &sn.begin[1..];
+        let vptr = &sn.val_ptr;
+        if sn.row_ptr.len() != ns + 1
+            || vptr.len() != ns + 1
+            || sn.rows.len() < sn.row_ptr[ns]
+        {
+            return None;
+        }
+        if fwd.is_some_and(|f| f.len() != n || f.iter().any(|&v| v >= n)) {
+            return None;
+        }
         let mut owner = vec![0usize; n];
         let mut below = Vec::with_capacity(ns);
         for s in 0..ns {
-            let size = end[s] - begin[s];
-            let len = vptr[s + 1] - vptr[s];
-            if size == 0 || len % size != 0 || len / size < size {
+            let size = end[s].checked_sub(begin[s])?;
+            let len = vptr[s + 1].checked_sub(vptr[s])?;
+            let rows = sn.row_ptr[s + 1].checked_sub(sn.row_ptr[s])?;
+            if size == 0 || len != size * (size + rows) {
                 return None;
             }
-            below.push(len / size - size);
+            below.push(rows);
             owner[begin[s]..end[s]].fill(s);
         }
-        if (0..ns).any(|s| rptr[s] + below[s] > sn.row_idx().len()) {
+        if sn.rows[..sn.row_ptr[ns]].iter().any(|&r| r >= n) {
             return None;
         }
-        let pattern = |s: usize| &sn.row_idx()[rptr[s]..rptr[s] + below[s]];
+        let rptr = &sn.row_ptr;
+        let pattern = |s: usize| &sn.rows[rptr[s]..rptr[s] + below[s]];
         // The supernodal elimination tree: a supernode's parent owns its least row
         // below the diagonal block; parents come after their children.
         let mut parent = vec![None; ns];
@@ -282,11 +306,11 @@ impl Substitution {
         }
         // `fwd[new]`: the original row of new row `new` (faer's permutation, then the
         // relabelling).
-        let faer_fwd: Option<&[usize]> = symbolic.perm().map(|p| p.arrays().0);
-        let mut fwd = vec![0u32; n];
+        let mut relabelled = vec![0u32; n];
         for (k, &l) in label.iter().enumerate() {
-            fwd[l as usize] = faer_fwd.map_or(k, |f| f[k]) as u32;
+            relabelled[l as usize] = fwd.map_or(k, |f| f[k]) as u32;
         }
+        let fwd = relabelled;
         Some(Substitution {
             fwd,
             nodes,
@@ -295,7 +319,7 @@ impl Substitution {
             top,
             top_pos,
             top_rows,
-            len_val: symbolic.len_val(),
+            len_val: vptr[ns],
         })
     }
 
