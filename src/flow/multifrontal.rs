@@ -512,7 +512,12 @@ impl Multifrontal {
     fn workspace(&self) -> Workspace {
         let req =
             cholesky_in_place_scratch::<f64>(self.max_size, Par::Seq, Default::default());
-        Workspace { front: Vec::new(), rhs: Vec::new(), scratch: MemBuffer::new(req) }
+        Workspace {
+            front: Vec::new(),
+            tail: (0, 0, 0),
+            rhs: Vec::new(),
+            scratch: MemBuffer::new(req),
+        }
     }
 
     /// Assembles and partially factorizes the front of supernode `s` into `front`
@@ -528,7 +533,7 @@ impl Multifrontal {
         updates: impl Iterator<Item = (usize, &'u [f64])>,
     ) -> Result<(), NotPositiveDefinite> {
         let Written { block, own } = out;
-        let Workspace { front, rhs, scratch } = work;
+        let Workspace { front: buf, tail: tail_at, rhs, scratch } = work;
         let nd = &sub.nodes[s];
         let (k, m) = (nd.size, nd.rows.len());
         let f = k + m;
@@ -542,16 +547,35 @@ impl Multifrontal {
                 }
             }
         }
-        // Only the lower triangle is read (and, from the first k columns, written
-        // out): the upper one keeps whatever an earlier front left there.
-        if front.len() < f * f {
-            front.resize(f * f, 0.0);
-        }
-        for c in 0..f {
-            front[c * f + c..(c + 1) * f].fill(0.0);
+        let wide = k * m * m + k * k * k / 3 >= WIDE;
+        // The first k columns are assembled and factorized in the factor's own block
+        // when it is double precision (no copy afterwards), the trailing block beside
+        // them; a wide front (panels across both) and a single-precision factor use
+        // one contiguous front.
+        let (mut front, inplace) = match T::as_f64_mut(block) {
+            Some(block) if !wide => {
+                if buf.len() < m * m {
+                    buf.resize(m * m, 0.0);
+                }
+                let front =
+                    Front { head: block, tail: &mut buf[..m * m], f, k, ts: m, off: k };
+                (front, true)
+            }
+            _ => {
+                if buf.len() < f * f {
+                    buf.resize(f * f, 0.0);
+                }
+                (Front::contiguous(buf, f, k), false)
+            }
+        };
+        // The head whole (the factor's block has zeros above its diagonal); of the
+        // trailing block only the lower triangle is read and written.
+        front.head.fill(0.0);
+        for c in 0..m {
+            front.tail_col(k + c).fill(0.0);
         }
         for &[offset, idx] in &self.asm[self.asm_ptr[s]..self.asm_ptr[s + 1]] {
-            front[offset as usize] += a[idx as usize];
+            front.head[offset as usize] += a[idx as usize];
         }
         for (c, upd) in updates {
             let rel = &self.rel[sub.nodes[c].rows.clone()];
@@ -559,9 +583,20 @@ impl Multifrontal {
             for (jj, &cj) in rel.iter().enumerate() {
                 let col = &upd[at..at + rel.len() - jj];
                 at += rel.len() - jj;
-                let dst = &mut front[cj as usize * f..(cj as usize + 1) * f];
-                for (&ri, &v) in rel[jj..].iter().zip(col) {
-                    dst[ri as usize] += v;
+                let cj = cj as usize;
+                if cj < k {
+                    let dst = &mut front.head[cj * f..(cj + 1) * f];
+                    for (&ri, &v) in rel[jj..].iter().zip(col) {
+                        dst[ri as usize] += v;
+                    }
+                } else {
+                    // Rows of the trailing block from `off` on; all of them lie at
+                    // or below the diagonal, `cj ≥ k`.
+                    let (ts, off) = (front.ts, front.off);
+                    let dst = &mut front.tail[(cj - k) * ts..];
+                    for (&ri, &v) in rel[jj..].iter().zip(col) {
+                        dst[ri as usize - off] += v;
+                    }
                 }
             }
             if fused {
@@ -574,33 +609,82 @@ impl Multifrontal {
                 }
             }
         }
-        partial_cholesky(&mut front[..f * f], f, k, scratch)?;
-        if fused {
-            // y = L₁₁⁻¹ b₁ column by column, subtracting L₂₁·y from the rows below
-            // (the parent's and further ancestors', handed up).
-            for j in 0..k {
-                let col = &front[j * f..(j + 1) * f];
-                for r in rhs.chunks_exact_mut(f) {
-                    let y = r[j] / col[j];
-                    r[j] = y;
-                    for (r, &l) in r[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                        *r -= l * y;
-                    }
-                }
+        match wide {
+            false => partial_cholesky(&mut front, scratch)?,
+            true => partial_cholesky_as(&mut buf[..f * f], f, k, scratch, true)?,
+        }
+        if inplace {
+            if let (true, Some(head)) = (fused, T::as_f64_mut(block)) {
+                forward_own(head, rhs, own, f, k);
             }
-            for (i, x) in own.iter_mut().enumerate() {
-                for c in 0..3 {
-                    x[c] = rhs[c * f + i];
+        } else {
+            let head = &buf[..k * f];
+            if fused {
+                forward_own(head, rhs, own, f, k);
+            }
+            for (j, col) in block.chunks_exact_mut(f).enumerate() {
+                col[..j].fill(T::put(0.0));
+                for (o, &v) in col[j..].iter_mut().zip(&head[j * f + j..(j + 1) * f]) {
+                    *o = T::put(v);
                 }
             }
         }
-        for (j, col) in block.chunks_exact_mut(f).enumerate() {
-            col[..j].fill(T::put(0.0));
-            for (o, &v) in col[j..].iter_mut().zip(&front[j * f + j..(j + 1) * f]) {
-                *o = T::put(v);
-            }
-        }
+        *tail_at = match inplace {
+            true => (0, m, k),
+            false => (k * f, f, 0),
+        };
         Ok(())
+    }
+}
+
+/// `y = L₁₁⁻¹ b₁` for the front's right-hand sides `rhs` (`3×f`, one component after
+/// the other) with its factorized `head` (`f×k`), column by column, subtracting
+/// `L₂₁·y` from the rows below (the parent's and further ancestors', handed up);
+/// `own` receives the solved rows.
+fn forward_own(head: &[f64], rhs: &mut [f64], own: &mut [[f64; 3]], f: usize, k: usize) {
+    for j in 0..k {
+        let col = &head[j * f..(j + 1) * f];
+        for r in rhs.chunks_exact_mut(f) {
+            let y = r[j] / col[j];
+            r[j] = y;
+            for (r, &l) in r[j + 1..].iter_mut().zip(&col[j + 1..]) {
+                *r -= l * y;
+            }
+        }
+    }
+    for (i, x) in own.iter_mut().enumerate() {
+        for c in 0..3 {
+            x[c] = rhs[c * f + i];
+        }
+    }
+}
+
+/// A front of order `f` whose first `k` columns are factorized, in two pieces: the
+/// first `k` columns `head` (`f×k`, column-major) and the trailing columns `tail`,
+/// column `c ≥ k` at `tail[(c − k)·ts..]` holding the front's rows from `off` on
+/// (row `r` at `(c − k)·ts + r − off`). Either both are one contiguous front
+/// (`ts = f`, `off = 0`), or `head` is the factor's own block and `tail` a separate
+/// `m×m` trailing block (`ts = m = f − k`, `off = k`).
+struct Front<'a> {
+    head: &'a mut [f64],
+    tail: &'a mut [f64],
+    f: usize,
+    k: usize,
+    ts: usize,
+    off: usize,
+}
+
+impl<'a> Front<'a> {
+    /// The `f×f` column-major `front` as one piece.
+    fn contiguous(front: &'a mut [f64], f: usize, k: usize) -> Front<'a> {
+        let (head, tail) = front[..f * f].split_at_mut(k * f);
+        Front { head, tail, f, k, ts: f, off: 0 }
+    }
+
+    /// The lower part (rows `c..f`) of trailing column `c ≥ k`.
+    fn tail_col(&mut self, c: usize) -> &mut [f64] {
+        let base = (c - self.k) * self.ts;
+        &mut self.tail[base + c - self.off..base + self.f - self.off]
     }
 }
 
@@ -630,6 +714,9 @@ struct Dag<'a, T> {
 /// factorization's scratch.
 struct Workspace {
     front: Vec<f64>,
+    /// Where the last front's trailing block lies in `front`: (start, column
+    /// stride, first row), as [`Front`]'s `tail`, `ts`, `off`.
+    tail: (usize, usize, usize),
     /// The front's rows of the right-hand sides when fused: `3×f`, one component
     /// after the other (the column solves run down contiguous rows).
     rhs: Vec<f64>,
@@ -645,8 +732,10 @@ type ChildUpdates = Vec<(usize, Vec<f64>)>;
 /// component after the other).
 fn push_update(out: &mut Vec<f64>, work: &Workspace, k: usize, m: usize, fused: bool) {
     let f = k + m;
+    let (at, ts, off) = work.tail;
     for c in k..f {
-        out.extend_from_slice(&work.front[c * f + c..(c + 1) * f]);
+        let base = at + (c - k) * ts;
+        out.extend_from_slice(&work.front[base + c - off..base + f - off]);
     }
     if fused {
         for c in 0..3 {
@@ -670,25 +759,71 @@ const PANEL: usize = 64;
 /// 33.3 ms on one; limits of 3000, 30 000 and 100 000 gave 19.0, 18.8 and 19.8 ms.
 const SMALL: usize = 10_000;
 
-/// Factorizes the first `k` columns of the `f×f` column-major lower-triangular
-/// `front` in place, leaving the Schur complement `F₂₂ − L₂₁L₂₁ᵀ` in the trailing
-/// `(f−k)×(f−k)` block, with faer's dense kernels (runtime-dispatched SIMD): the
-/// Cholesky factorization of `F₁₁`, the triangular solve `L₂₁ = F₂₁L₁₁⁻ᵀ` and the
-/// lower-triangular product; a [`WIDE`] front panel by panel. Which way a front goes
-/// depends on its shape only, so the bits do not depend on the thread count. `stack`:
-/// scratch of [`cholesky_in_place_scratch`] for `k`.
+/// Factorizes the first `k` columns of `front` (below [`WIDE`] multiply-adds) in
+/// place, leaving the Schur complement `F₂₂ − L₂₁L₂₁ᵀ` in its trailing block: below
+/// [`SMALL`] column by column ([`small_cholesky`]), else with faer's dense kernels
+/// (runtime-dispatched SIMD): the Cholesky factorization of `F₁₁`, the triangular
+/// solve `L₂₁ = F₂₁L₁₁⁻ᵀ` and the lower-triangular product. Which way a front goes
+/// depends on its shape only, so the bits do not depend on the thread count.
+/// `stack`: scratch of [`cholesky_in_place_scratch`] for `k`.
 fn partial_cholesky(
-    front: &mut [f64],
-    f: usize,
-    k: usize,
+    front: &mut Front<'_>,
     stack: &mut MemBuffer,
 ) -> Result<(), NotPositiveDefinite> {
+    let (f, k) = (front.f, front.k);
     let m = f - k;
-    let work = k * m * m + k * k * k / 3;
-    if work < SMALL {
-        return small_cholesky(front, f, k);
+    if k * m * m + k * k * k / 3 < SMALL {
+        return small_cholesky(front);
     }
-    partial_cholesky_as(front, f, k, stack, work >= WIDE)
+    kernel_cholesky(front, stack)
+}
+
+/// [`partial_cholesky`] with faer's three kernels whatever the front's size.
+fn kernel_cholesky(
+    front: &mut Front<'_>,
+    stack: &mut MemBuffer,
+) -> Result<(), NotPositiveDefinite> {
+    let (f, k) = (front.f, front.k);
+    let m = f - k;
+    let head = MatMut::from_column_major_slice_mut(&mut *front.head, f, k);
+    let (f11, f21) = head.split_at_row_mut(k);
+    let f11 = factor_diagonal(f11, stack)?;
+    if m > 0 {
+        kernel_trailing(front.tail, front.ts, front.off, k, m, f11, f21);
+    }
+    // faer's kernel may leave values above the diagonal; the factor's block has
+    // zeros there.
+    for j in 1..k {
+        front.head[j * f..j * f + j].fill(0.0);
+    }
+    Ok(())
+}
+
+/// `L₂₁ = F₂₁L₁₁⁻ᵀ` and `F₂₂ −= L₂₁L₂₁ᵀ` (lower triangle) with faer's kernels, `F₂₂`
+/// the `m×m` block at `tail[k − off..]` with column stride `ts` ([`Front`]).
+fn kernel_trailing(
+    tail: &mut [f64],
+    ts: usize,
+    off: usize,
+    k: usize,
+    m: usize,
+    f11: faer::MatRef<'_, f64>,
+    mut f21: MatMut<'_, f64>,
+) {
+    solve_lower_triangular_in_place(f11, f21.rb_mut().transpose_mut(), Par::Seq);
+    let f22 =
+        MatMut::from_column_major_slice_with_stride_mut(&mut tail[k - off..], m, m, ts);
+    triangular::matmul(
+        f22,
+        BlockStructure::TriangularLower,
+        Accum::Add,
+        f21.rb(),
+        BlockStructure::Rectangular,
+        f21.rb().transpose(),
+        BlockStructure::Rectangular,
+        -1.0,
+        Par::Seq,
+    );
 }
 
 /// The right-looking column-by-column factorization of a front of `f` rows whose
@@ -703,13 +838,10 @@ fn partial_cholesky(
 /// entry's products are subtracted in the same order `j = 0..k`, so the bits are
 /// those of the column-by-column order, with a `k`-th of its loads and stores of the
 /// block.
-fn small_cholesky(
-    front: &mut [f64],
-    f: usize,
-    k: usize,
-) -> Result<(), NotPositiveDefinite> {
+fn small_cholesky(front: &mut Front<'_>) -> Result<(), NotPositiveDefinite> {
+    let (f, k) = (front.f, front.k);
     for j in 0..k {
-        let (done, rest) = front.split_at_mut((j + 1) * f);
+        let (done, rest) = front.head.split_at_mut((j + 1) * f);
         let col = &mut done[j * f..];
         let d = col[j];
         if !(d > 0.0 && d.is_finite()) {
@@ -730,18 +862,19 @@ fn small_cholesky(
             }
         }
     }
-    let (panel, trail) = front.split_at_mut(k * f);
-    trailing_small(panel, trail, f, k);
+    trailing_small(front);
     Ok(())
 }
 
-/// `T −= L₂₁L₂₁ᵀ` on the lower triangle of a small front's trailing block `trail`
-/// (its last `f−k` columns, `f` rows each) from the factorized first `k` columns
-/// `panel`: per entry, `t −= L[r][j]·L[c][j]` for `j = 0..k` in order, four rows at a
-/// time in registers.
-fn trailing_small(panel: &[f64], trail: &mut [f64], f: usize, k: usize) {
+/// `T −= L₂₁L₂₁ᵀ` on the lower triangle of a small front's trailing block from its
+/// factorized first `k` columns: per entry, `t −= L[r][j]·L[c][j]` for `j = 0..k` in
+/// order, four rows at a time in registers.
+fn trailing_small(front: &mut Front<'_>) {
+    let (f, k) = (front.f, front.k);
     for c in k..f {
-        let dst = &mut trail[(c - k) * f + c..(c - k + 1) * f];
+        let panel = &*front.head;
+        let base = (c - k) * front.ts;
+        let dst = &mut front.tail[base + c - front.off..base + f - front.off];
         let mut quads = dst.chunks_exact_mut(4);
         let mut r = c;
         for q in &mut quads {
@@ -767,7 +900,10 @@ fn trailing_small(panel: &[f64], trail: &mut [f64], f: usize, k: usize) {
     }
 }
 
-/// [`partial_cholesky`], panel by panel if `wide`.
+/// Factorizes the first `k` columns of the `f×f` column-major lower-triangular
+/// `front` in place with faer's kernels ([`kernel_cholesky`]), or if `wide` in panels
+/// of [`PANEL`] columns whose triangular solves and trailing updates run as two tasks
+/// each.
 fn partial_cholesky_as(
     front: &mut [f64],
     f: usize,
@@ -775,39 +911,24 @@ fn partial_cholesky_as(
     stack: &mut MemBuffer,
     wide: bool,
 ) -> Result<(), NotPositiveDefinite> {
-    let mut front = MatMut::from_column_major_slice_mut(front, f, f);
-    if wide {
-        let mut j0 = 0;
-        while j0 < k {
-            let b = PANEL.min(k - j0);
-            let r0 = j0 + b;
-            let (left, right) = front.rb_mut().split_at_col_mut(r0);
-            let (_, panel) = left.split_at_col_mut(j0);
-            let (_, panel) = panel.split_at_row_mut(j0);
-            let (d, p) = panel.split_at_row_mut(b);
-            let d = factor_diagonal(d, stack)?;
-            let t = f - r0;
-            let (_, trail) = right.split_at_row_mut(r0);
-            trailing_update(d, p, trail, t);
-            j0 = r0;
-        }
-        return Ok(());
+    if !wide {
+        return kernel_cholesky(&mut Front::contiguous(front, f, k), stack);
     }
-    let (f11, _, f21, f22) = front.split_at_mut(k, k);
-    let f11 = factor_diagonal(f11, stack)?;
-    let mut f21 = f21;
-    solve_lower_triangular_in_place(f11, f21.rb_mut().transpose_mut(), Par::Seq);
-    triangular::matmul(
-        f22,
-        BlockStructure::TriangularLower,
-        Accum::Add,
-        f21.rb(),
-        BlockStructure::Rectangular,
-        f21.rb().transpose(),
-        BlockStructure::Rectangular,
-        -1.0,
-        Par::Seq,
-    );
+    let mut front = MatMut::from_column_major_slice_mut(front, f, f);
+    let mut j0 = 0;
+    while j0 < k {
+        let b = PANEL.min(k - j0);
+        let r0 = j0 + b;
+        let (left, right) = front.rb_mut().split_at_col_mut(r0);
+        let (_, panel) = left.split_at_col_mut(j0);
+        let (_, panel) = panel.split_at_row_mut(j0);
+        let (d, p) = panel.split_at_row_mut(b);
+        let d = factor_diagonal(d, stack)?;
+        let t = f - r0;
+        let (_, trail) = right.split_at_row_mut(r0);
+        trailing_update(d, p, trail, t);
+        j0 = r0;
+    }
     Ok(())
 }
 
@@ -1049,12 +1170,14 @@ mod tests {
             ));
             let (mut faer, mut small) = (a.clone(), a.clone());
             partial_cholesky_as(&mut faer, f, k, &mut stack, false).unwrap();
-            partial_cholesky(&mut small, f, k, &mut stack).unwrap();
+            partial_cholesky(&mut Front::contiguous(&mut small, f, k), &mut stack)
+                .unwrap();
             assert_fronts_agree(&faer, &small, f, k, 1e-13);
             for bad in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
                 let mut c = a.clone();
                 c[(k - 1) * f + k - 1] = bad;
-                assert!(partial_cholesky(&mut c, f, k, &mut stack).is_err(), "{bad}");
+                let mut c = Front::contiguous(&mut c, f, k);
+                assert!(partial_cholesky(&mut c, &mut stack).is_err(), "{bad}");
             }
         }
     }
@@ -1081,12 +1204,31 @@ mod tests {
                 }
             }
             let mut got = a.clone();
-            small_cholesky(&mut got, f, k).unwrap();
+            small_cholesky(&mut Front::contiguous(&mut got, f, k)).unwrap();
             for c in 0..f {
                 for r in c..f {
                     let (g, w) = (got[c * f + r], want[c * f + r]);
                     assert_eq!(g.to_bits(), w.to_bits(), "f={f} k={k} ({r}, {c})");
                 }
+            }
+        }
+    }
+
+    /// A double-precision factor is assembled and factorized in its own blocks, a
+    /// single-precision one in a contiguous front then rounded: the arithmetic is the
+    /// same, so the single-precision factor is the double one rounded, bit for bit.
+    #[test]
+    fn in_place_fronts_compute_what_contiguous_ones_do() {
+        for (name, m) in &solver_meshes() {
+            let Factored { pattern, a, symbolic, .. } = factor(m, false);
+            let sub = Substitution::new(&symbolic).expect("supernodal");
+            let mf = Multifrontal::new(&sub, &pattern).expect("a plan");
+            let mut f64s = vec![0.0f64; symbolic.len_val()];
+            let mut f32s = vec![0.0f32; symbolic.len_val()];
+            mf.factorize(&sub, &a, &mut f64s).unwrap();
+            mf.factorize(&sub, &a, &mut f32s).unwrap();
+            for (i, (&d, &s)) in f64s.iter().zip(&f32s).enumerate() {
+                assert_eq!((d as f32).to_bits(), s.to_bits(), "{name} entry {i}");
             }
         }
     }

@@ -84,6 +84,9 @@ pub trait Value: Copy + Send + Sync {
     fn get(self) -> f64;
     /// `v` rounded to this precision.
     fn put(v: f64) -> Self;
+    /// The values themselves when they are double precision (a factor the
+    /// factorization can write in place), else `None`.
+    fn as_f64_mut(values: &mut [Self]) -> Option<&mut [f64]>;
 }
 
 impl Value for f64 {
@@ -95,6 +98,10 @@ impl Value for f64 {
     fn put(v: f64) -> Self {
         v
     }
+    #[inline(always)]
+    fn as_f64_mut(values: &mut [Self]) -> Option<&mut [f64]> {
+        Some(values)
+    }
 }
 
 impl Value for f32 {
@@ -105,6 +112,10 @@ impl Value for f32 {
     #[inline(always)]
     fn put(v: f64) -> Self {
         v as f32
+    }
+    #[inline(always)]
+    fn as_f64_mut(_: &mut [Self]) -> Option<&mut [f64]> {
+        None
     }
 }
 
