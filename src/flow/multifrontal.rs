@@ -373,9 +373,21 @@ impl Multifrontal {
                 }))
             })
             .collect();
+        // `A`'s entries in the order the fronts read them, gathered in one parallel
+        // pass of independent loads (inside the fronts each was a cache miss between
+        // arithmetic: the pattern's rows are in the mesh's order, the fronts in the
+        // elimination order).
+        let mut gathered = vec![0.0; self.asm.len()];
+        gathered.par_chunks_mut(GATHER).zip(self.asm.par_chunks(GATHER)).for_each(
+            |(g, asm)| {
+                for (g, &[_, idx]) in g.iter_mut().zip(asm) {
+                    *g = a[idx as usize];
+                }
+            },
+        );
         let dag = Dag {
             sub,
-            a,
+            a: &gathered,
             fused,
             slots,
             updates: (0..ns).map(|_| Mutex::new(None)).collect(),
@@ -522,7 +534,8 @@ impl Multifrontal {
 
     /// Assembles and partially factorizes the front of supernode `s` into `front`
     /// (its `block` of the factor is written; its update matrix stays in the trailing
-    /// block) from `a` and its children's packed `updates` (child, values).
+    /// block) from `a` (`A`'s entries in the order of `asm`) and its children's
+    /// packed `updates` (child, values).
     fn factor_node<'u, T: Value>(
         &self,
         sub: &Substitution,
@@ -574,8 +587,9 @@ impl Multifrontal {
         for c in 0..m {
             front.tail_col(k + c).fill(0.0);
         }
-        for &[offset, idx] in &self.asm[self.asm_ptr[s]..self.asm_ptr[s + 1]] {
-            front.head[offset as usize] += a[idx as usize];
+        let r = self.asm_ptr[s]..self.asm_ptr[s + 1];
+        for (&[offset, _], &v) in self.asm[r.clone()].iter().zip(&a[r]) {
+            front.head[offset as usize] += v;
         }
         for (c, upd) in updates {
             let rel = &self.rel[sub.nodes[c].rows.clone()];
@@ -698,6 +712,7 @@ struct Written<'a, T> {
 /// What the tasks of one factorization share.
 struct Dag<'a, T> {
     sub: &'a Substitution,
+    /// `A`'s entries in the order of `asm`.
     a: &'a [f64],
     fused: bool,
     /// Per supernode of the top, what it writes (taken by its task).
@@ -749,6 +764,8 @@ fn push_update(out: &mut Vec<f64>, work: &Workspace, k: usize, m: usize, fused: 
 /// each: the wide fronts are the top separators, which run after the parts with few
 /// tasks beside them (venus: the root alone is 541 columns, 53 M of 292 M).
 const WIDE: usize = 4_000_000;
+/// Entries of `A` per task of the gather before a factorization.
+const GATHER: usize = 16_384;
 /// Columns per panel of a wide front.
 const PANEL: usize = 64;
 /// Below this many multiply-adds a front is factorized by [`small_cholesky`]
