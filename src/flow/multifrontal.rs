@@ -885,35 +885,67 @@ fn small_cholesky(front: &mut Front<'_>) -> Result<(), NotPositiveDefinite> {
 
 /// `T −= L₂₁L₂₁ᵀ` on the lower triangle of a small front's trailing block from its
 /// factorized first `k` columns: per entry, `t −= L[r][j]·L[c][j]` for `j = 0..k` in
-/// order, four rows at a time in registers.
+/// order, two columns and four rows at a time in registers.
 fn trailing_small(front: &mut Front<'_>) {
     let (f, k) = (front.f, front.k);
-    for c in k..f {
-        let panel = &*front.head;
-        let base = (c - k) * front.ts;
-        let dst = &mut front.tail[base + c - front.off..base + f - front.off];
-        let mut quads = dst.chunks_exact_mut(4);
-        let mut r = c;
-        for q in &mut quads {
-            let mut acc = [q[0], q[1], q[2], q[3]];
+    let (ts, off) = (front.ts, front.off);
+    let panel = &*front.head;
+    let mut c = k;
+    // Two columns at a time: rows below both share the loads of L[r][j].
+    while c + 1 < f {
+        let base = (c - k) * ts;
+        let (left, right) = front.tail.split_at_mut(base + ts);
+        let d0 = &mut left[base + c - off..base + f - off];
+        let d1 = &mut right[c + 1 - off..f - off];
+        // Row c of column c alone.
+        let mut acc = d0[0];
+        for j in 0..k {
+            acc -= panel[j * f + c] * panel[j * f + c];
+        }
+        d0[0] = acc;
+        let (d0, d1) = (&mut d0[1..], &mut d1[..]);
+        let rows = d1.len();
+        let mut i = 0;
+        while i + 4 <= rows {
+            let r = c + 1 + i;
+            let mut a0 = [d0[i], d0[i + 1], d0[i + 2], d0[i + 3]];
+            let mut a1 = [d1[i], d1[i + 1], d1[i + 2], d1[i + 3]];
             for j in 0..k {
-                let l = panel[j * f + c];
-                let x = &panel[j * f + r..j * f + r + 4];
+                let col = &panel[j * f..(j + 1) * f];
+                let (l0, l1) = (col[c], col[c + 1]);
+                let x = &col[r..r + 4];
                 for t in 0..4 {
-                    acc[t] -= x[t] * l;
+                    a0[t] -= x[t] * l0;
+                    a1[t] -= x[t] * l1;
                 }
             }
-            q.copy_from_slice(&acc);
-            r += 4;
+            d0[i..i + 4].copy_from_slice(&a0);
+            d1[i..i + 4].copy_from_slice(&a1);
+            i += 4;
         }
-        for y in quads.into_remainder() {
-            let mut acc = *y;
+        while i < rows {
+            let r = c + 1 + i;
+            let (mut a0, mut a1) = (d0[i], d1[i]);
             for j in 0..k {
-                acc -= panel[j * f + r] * panel[j * f + c];
+                let col = &panel[j * f..(j + 1) * f];
+                a0 -= col[r] * col[c];
+                a1 -= col[r] * col[c + 1];
             }
-            *y = acc;
-            r += 1;
+            d0[i] = a0;
+            d1[i] = a1;
+            i += 1;
         }
+        c += 2;
+    }
+    if c < f {
+        // The last column: its diagonal entry only.
+        let base = (c - k) * ts;
+        let d = &mut front.tail[base + c - off];
+        let mut acc = *d;
+        for j in 0..k {
+            acc -= panel[j * f + c] * panel[j * f + c];
+        }
+        *d = acc;
     }
 }
 
