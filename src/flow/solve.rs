@@ -53,6 +53,20 @@ use super::symbolic::supernodal;
 /// against 2.3 M, 50–57 ms against 42 ms (AMD is better below about 100 k vertices).
 pub const ND_FROM: usize = 100_000;
 
+/// `pattern`'s upper triangle in compressed columns with 32-bit indices (column `j`
+/// is row `j`'s prefix up to its diagonal); `None` if it does not fit.
+fn upper_u32(pattern: &Pattern) -> Option<(Vec<u32>, Vec<u32>)> {
+    let n = pattern.n();
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut rows = Vec::with_capacity((pattern.nnz() + n) / 2);
+    col_ptr.push(0u32);
+    for j in 0..n {
+        rows.extend_from_slice(&pattern.cols[pattern.row_ptr[j]..=pattern.diag[j]]);
+        col_ptr.push(u32::try_from(rows.len()).ok()?);
+    }
+    Some((col_ptr, rows))
+}
+
 /// How [`Solver::solve`] solves each step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -208,28 +222,13 @@ impl Solver {
     ) -> Result<Solver, SolveError> {
         let t = Instant::now();
         let n = pattern.n();
-        let mut upper_col_ptr = Vec::with_capacity(n + 1);
-        let mut upper_rows = Vec::new();
-        let mut upper_from_full = Vec::new();
-        upper_col_ptr.push(0);
-        for j in 0..n {
-            for k in pattern.row_ptr[j]..=pattern.diag[j] {
-                upper_rows.push(pattern.cols[k] as usize);
-                upper_from_full.push(k);
-            }
-            upper_col_ptr.push(upper_rows.len());
-        }
-        let sym =
-            SymbolicSparseColMatRef::new_checked(n, n, &upper_col_ptr, None, &upper_rows);
         let (fwd, inv) = if nd {
             nested_dissection_permutation(positions, &pattern.row_ptr, &pattern.cols)
         } else {
-            // faer's AMD on 32-bit copies of the upper triangle (the order faer's own
+            // faer's AMD on a 32-bit upper triangle (the order faer's own
             // `SymmetricOrdering::Amd` computes, faster: `amd_order`).
-            let col_ptr: Option<Vec<u32>> =
-                upper_col_ptr.iter().map(|&c| u32::try_from(c).ok()).collect();
-            let rows: Vec<u32> = upper_rows.iter().map(|&r| r as u32).collect();
-            match col_ptr.and_then(|c| amd_order(n, &c, &rows)) {
+            let (col_ptr, rows) = upper_u32(pattern).unzip();
+            match col_ptr.zip(rows).and_then(|(c, r)| amd_order(n, &c, &r)) {
                 Some(perm) => {
                     let fwd: Vec<usize> = perm.into_iter().map(|p| p as usize).collect();
                     let mut inv = vec![0; n];
@@ -254,7 +253,27 @@ impl Solver {
             substitution.as_ref().and_then(|sub| Multifrontal::new(sub, pattern));
         let mut symbolic = None;
         let mut len_val = own.as_ref().map_or(0, |sn| sn.val_ptr[sn.len()]);
+        // The upper triangle in faer's form, only for faer's analysis and numeric
+        // factorization.
+        let (mut upper_col_ptr, mut upper_rows, mut upper_from_full) =
+            (Vec::new(), Vec::new(), Vec::new());
         if multifrontal.is_none() {
+            upper_col_ptr.reserve(n + 1);
+            upper_col_ptr.push(0);
+            for j in 0..n {
+                for k in pattern.row_ptr[j]..=pattern.diag[j] {
+                    upper_rows.push(pattern.cols[k] as usize);
+                    upper_from_full.push(k);
+                }
+                upper_col_ptr.push(upper_rows.len());
+            }
+            let sym = SymbolicSparseColMatRef::new_checked(
+                n,
+                n,
+                &upper_col_ptr,
+                None,
+                &upper_rows,
+            );
             let ordering = match fwd.is_empty() {
                 false => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
                 true => SymmetricOrdering::Amd,
