@@ -177,43 +177,61 @@ impl Multifrontal {
                 .map(|(&c, k)| (inv[c as usize], k))
                 .filter(move |&(i, _)| i as usize >= j)
         };
-        let counts: Vec<usize> = sub
-            .nodes
-            .par_iter()
-            .map(|nd| (nd.start..nd.start + nd.size).map(|j| column(j).count()).sum())
+        // Chunks of supernodes in parallel, each row of a supernode's front found
+        // through a position map of its rows (kept per task, reset after use).
+        let chunks: Vec<Option<AsmChunk>> = (0..ns.div_ceil(ASM_CHUNK))
+            .into_par_iter()
+            .map_init(
+                || vec![u32::MAX; n],
+                |pos, c| {
+                    let nodes = c * ASM_CHUNK..((c + 1) * ASM_CHUNK).min(ns);
+                    let mut lens = Vec::with_capacity(nodes.len());
+                    let mut out = Vec::new();
+                    for s in nodes {
+                        let nd = &sub.nodes[s];
+                        let (k, end) = (nd.size, nd.start + nd.size);
+                        let f = k + nd.rows.len();
+                        let rows = rows_of(s);
+                        for (i, &r) in rows.iter().enumerate() {
+                            pos[r as usize] = (k + i) as u32;
+                        }
+                        let from = out.len();
+                        let mut ok = true;
+                        for j in nd.start..end {
+                            let base = (j - nd.start) * f;
+                            for (i, idx) in column(j) {
+                                let i = i as usize;
+                                let row = match i < end {
+                                    true => (i - nd.start) as u32,
+                                    false => pos[i],
+                                };
+                                let idx = u32::try_from(idx).unwrap_or(u32::MAX);
+                                ok &= row != u32::MAX && idx != u32::MAX;
+                                out.push([(base as u32).wrapping_add(row), idx]);
+                            }
+                        }
+                        for &r in rows {
+                            pos[r as usize] = u32::MAX;
+                        }
+                        if !ok {
+                            return None;
+                        }
+                        lens.push(out.len() - from);
+                    }
+                    Some((lens, out))
+                },
+            )
             .collect();
-        let mut asm_ptr = vec![0usize; ns + 1];
-        for s in 0..ns {
-            asm_ptr[s + 1] = asm_ptr[s] + counts[s];
-        }
-        let mut asm = vec![[0u32; 2]; asm_ptr[ns]];
-        let mut slices: Vec<&mut [[u32; 2]]> = Vec::with_capacity(ns);
-        let mut rest = &mut asm[..];
-        for &c in &counts {
-            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(c);
-            slices.push(mine);
-            rest = tail;
-        }
-        slices.into_par_iter().enumerate().try_for_each(|(s, out)| {
-            let nd = &sub.nodes[s];
-            let f = nd.size + nd.rows.len();
-            let rows = rows_of(s);
-            let mut at = 0;
-            for j in nd.start..nd.start + nd.size {
-                let base = (j - nd.start) * f;
-                for (i, k) in column(j) {
-                    let i = i as usize;
-                    let row = if i < nd.start + nd.size {
-                        i - nd.start
-                    } else {
-                        nd.size + rows.binary_search(&(i as u32)).ok()?
-                    };
-                    out[at] = [(base + row) as u32, u32::try_from(k).ok()?];
-                    at += 1;
-                }
+        let mut asm_ptr = Vec::with_capacity(ns + 1);
+        asm_ptr.push(0usize);
+        let mut asm = Vec::new();
+        for chunk in chunks {
+            let (lens, entries) = chunk?;
+            for len in lens {
+                asm_ptr.push(asm_ptr[asm_ptr.len() - 1] + len);
             }
-            Some(())
-        })?;
+            asm.extend_from_slice(&entries);
+        }
         // The order `factorize` relies on, checked once: within a part, the children
         // of each supernode are the last finished subtrees (postorder) and the part
         // ends with its root; a supernode of the top has only top children and part
@@ -738,6 +756,10 @@ struct Workspace {
     scratch: MemBuffer,
 }
 
+/// The assembly map of a chunk of supernodes: each one's number of entries, and
+/// the entries (offset in the front, index into `A`'s values).
+type AsmChunk = (Vec<usize>, Vec<[u32; 2]>);
+
 /// The update matrices of a supernode's children: (child, packed values).
 type ChildUpdates = Vec<(usize, Vec<f64>)>;
 
@@ -764,6 +786,8 @@ fn push_update(out: &mut Vec<f64>, work: &Workspace, k: usize, m: usize, fused: 
 /// each: the wide fronts are the top separators, which run after the parts with few
 /// tasks beside them (venus: the root alone is 541 columns, 53 M of 292 M).
 const WIDE: usize = 4_000_000;
+/// Supernodes per task of the plan's assembly map.
+const ASM_CHUNK: usize = 512;
 /// Entries of `A` per task of the gather before a factorization.
 const GATHER: usize = 16_384;
 /// Columns per panel of a wide front.
