@@ -674,14 +674,22 @@ impl Multifrontal {
 /// `L₂₁·y` from the rows below (the parent's and further ancestors', handed up);
 /// `own` receives the solved rows.
 fn forward_own(head: &[f64], rhs: &mut [f64], own: &mut [[f64; 3]], f: usize, k: usize) {
+    let (r0, rest) = rhs.split_at_mut(f);
+    let (r1, r2) = rest.split_at_mut(f);
     for j in 0..k {
         let col = &head[j * f..(j + 1) * f];
-        for r in rhs.chunks_exact_mut(f) {
-            let y = r[j] / col[j];
-            r[j] = y;
-            for (r, &l) in r[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                *r -= l * y;
-            }
+        let y = [r0[j] / col[j], r1[j] / col[j], r2[j] / col[j]];
+        (r0[j], r1[j], r2[j]) = (y[0], y[1], y[2]);
+        // The three components in one pass over the column.
+        let below = j + 1..f;
+        let rows = r0[below.clone()]
+            .iter_mut()
+            .zip(&mut r1[below.clone()])
+            .zip(&mut r2[below.clone()]);
+        for (((a, b), c), &l) in rows.zip(&col[below]) {
+            *a -= l * y[0];
+            *b -= l * y[1];
+            *c -= l * y[2];
         }
     }
     for (i, x) in own.iter_mut().enumerate() {
