@@ -599,9 +599,13 @@ impl Multifrontal {
                 (Front::contiguous(buf, f, k), false)
             }
         };
-        // The head whole (the factor's block has zeros above its diagonal); of the
-        // trailing block only the lower triangle is read and written.
-        front.head.fill(0.0);
+        // In place, the head whole (the factor's block has zeros above its
+        // diagonal); else, as of the trailing block, only the lower triangle is read
+        // and written.
+        match inplace {
+            true => front.head.fill(0.0),
+            false => (0..k).for_each(|c| front.head[c * f + c..(c + 1) * f].fill(0.0)),
+        }
         for c in 0..m {
             front.tail_col(k + c).fill(0.0);
         }
