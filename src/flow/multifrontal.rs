@@ -62,7 +62,7 @@ use faer::{Accum, MatMut, Par};
 use rayon::prelude::*;
 
 use super::pattern::Pattern;
-use super::substitution::{Part, Substitution, Value};
+use super::substitution::{Substitution, Value};
 
 /// The factorization plan of one [`Substitution`] plan's structure and one matrix
 /// pattern.
@@ -85,6 +85,8 @@ pub struct Multifrontal {
     by_val: Vec<u32>,
     /// The parent of every supernode (`u32::MAX`: a root).
     parent: Vec<u32>,
+    /// Per part, the most values its stack of update matrices holds.
+    arena_peak: Vec<usize>,
 }
 
 /// The factorization met a pivot that is not positive (or not finite): `A` is not
@@ -236,20 +238,32 @@ impl Multifrontal {
         // of each supernode are the last finished subtrees (postorder) and the part
         // ends with its root; a supernode of the top has only top children and part
         // roots, and every supernode is in exactly one part or the top.
+        // With it, the most update values a part's stack holds at once (fused: with
+        // the right-hand sides' rows), so that its arena is allocated once.
+        let update_len = |s: usize| {
+            let m = sub.nodes[s].rows.len();
+            m * (m + 1) / 2 + 3 * m
+        };
         let mut place = vec![0u8; ns];
         let mut finished = Vec::new();
+        let mut arena_peak = Vec::with_capacity(sub.parts.len());
         for part in &sub.parts {
             finished.clear();
+            let (mut held, mut peak) = (0usize, 0usize);
             for s in part.nodes.clone() {
                 let kids = &children[child_ptr[s]..child_ptr[s + 1]];
                 let from = finished.len().checked_sub(kids.len())?;
                 if finished[from..] != *kids || place[s] != 0 {
                     return None;
                 }
+                let below: usize = kids.iter().map(|&c| update_len(c as usize)).sum();
+                peak = peak.max(held.max(held - below + update_len(s)));
+                held = held - below + update_len(s);
                 finished.truncate(from);
                 finished.push(s as u32);
                 place[s] = 1;
             }
+            arena_peak.push(peak);
             if finished.len() != 1 || finished[0] as usize + 1 != part.nodes.end {
                 return None;
             }
@@ -290,6 +304,7 @@ impl Multifrontal {
             max_size,
             by_val,
             parent,
+            arena_peak,
         })
     }
 
@@ -418,9 +433,10 @@ impl Multifrontal {
         // its children is done, so the top's fronts start while other parts still
         // run (rather than after all of them).
         rayon::scope(|sc| {
-            for ((part, blocks), xl) in sub.parts.iter().zip(part_blocks).zip(part_x) {
+            for (p, (blocks, xl)) in part_blocks.into_iter().zip(part_x).enumerate() {
                 let dag = &dag;
-                sc.spawn(move |sc| match self.factor_part(dag, part, blocks, xl) {
+                let part = &sub.parts[p];
+                sc.spawn(move |sc| match self.factor_part(dag, p, blocks, xl) {
                     Ok(update) => self.finish(dag, sc, part.nodes.end - 1, update),
                     Err(NotPositiveDefinite) => dag.failed.store(true, Relaxed),
                 });
@@ -438,21 +454,22 @@ impl Multifrontal {
         }
     }
 
-    /// Factorizes the supernodes of `part` in order (postorder: each supernode's
+    /// Factorizes the supernodes of part `p` in order (postorder: each supernode's
     /// children left their update matrices on top of the stack); returns the update
     /// matrix of its root.
     fn factor_part<T: Value>(
         &self,
         dag: &Dag<'_, T>,
-        part: &Part,
+        p: usize,
         mut blocks: Vec<&mut [T]>,
         xl: &mut [[f64; 3]],
     ) -> Result<Vec<f64>, NotPositiveDefinite> {
         let (sub, fused) = (dag.sub, dag.fused);
+        let part = &sub.parts[p];
         // The finished subtrees' update matrices, innermost last: (node, offset into
         // `arena`).
         let mut stack: Vec<(usize, usize)> = Vec::new();
-        let mut arena = Vec::new();
+        let mut arena = Vec::with_capacity(self.arena_peak[p]);
         let mut work = self.workspace();
         for (s, block) in part.nodes.clone().zip(blocks.iter_mut()) {
             let nc = self.child_ptr[s + 1] - self.child_ptr[s];
