@@ -18,7 +18,9 @@
 //! * [`normalize`]: area, area-weighted centroid, signed volume, unit-area frame;
 //! * [`solve`]: sparse Cholesky of `A = M − h·L` (symbolic analysis once) and the
 //!   warm-started preconditioned conjugate gradient that reuses one factor;
-//! * [`multifrontal`]: the numeric Cholesky factorization on faer's supernodal
+//! * [`symbolic`]: the supernodal symbolic analysis (elimination tree, column counts,
+//!   supernodes and their rows; faer's structure exactly);
+//! * [`multifrontal`]: the numeric Cholesky factorization on that supernodal
 //!   structure, multifrontal and parallel over subtrees;
 //! * [`substitution`]: forward and back substitution with the supernodal factor on
 //!   three interleaved right-hand sides, parallel over subtrees;

@@ -1,4 +1,5 @@
-//! Numeric Cholesky factorization `A = L Lᵀ` on faer's supernodal structure,
+//! Numeric Cholesky factorization `A = L Lᵀ` on a supernodal structure (faer's,
+//! [`supernodal`](super::symbolic::supernodal)),
 //! multifrontal and parallel over subtrees, for the flow's `A = M − h·L` (`#V×#V`,
 //! symmetric positive definite).
 //!
@@ -16,9 +17,13 @@
 //! its columns, plus its children's *update matrices* added at the places their rows
 //! take in `s`'s (extend-add; a child's rows lie in `s`'s columns and rows, a property
 //! of the elimination tree). The first `k` columns are factorized
-//! (`F₁₁ = L₁₁L₁₁ᵀ`, `L₂₁ = F₂₁L₁₁⁻ᵀ`) and written to the factor in faer's layout
-//! (the `f×k` block at the supernode's value offset); `F₂₂ − L₂₁L₂₁ᵀ` is the update
-//! matrix handed to the parent. Within a part the update matrices form a stack (the
+//! (`F₁₁ = L₁₁L₁₁ᵀ`, `L₂₁ = F₂₁L₁₁⁻ᵀ`) in the factor in faer's layout (the `f×k`
+//! block at the supernode's value offset: a double-precision factor's block is where
+//! the front's first columns are assembled and factorized, beside a separate trailing
+//! block; a single-precision factor's is written from a contiguous front);
+//! `F₂₂ − L₂₁L₂₁ᵀ` is the update matrix handed to the parent. `A`'s entries are
+//! gathered in the order the fronts read them before a factorization (one parallel
+//! pass of independent loads instead of a cache miss inside each front). Within a part the update matrices form a stack (the
 //! supernodes run in postorder, so a supernode's children left theirs on top).
 //!
 //! Most supernodes are small (venus: 12926 for 50 k columns), and on a small front the

@@ -1,16 +1,22 @@
 //! Solving `A X = B` for `A = M − h·L` (`#V×#V`, symmetric positive definite when `M`
 //! is positive and `L` negative semi-definite) and three right-hand sides (`#V×3`).
 //!
-//! faer's sparse Cholesky (`LLᵀ`): the symbolic analysis (fill-reducing ordering,
-//! elimination tree, supernodes) is done once per mesh, since `A`'s pattern is the
-//! mesh's vertex adjacency. The ordering is faer's AMD below [`ND_FROM`] vertices and
-//! the geometric nested dissection of [`nested_dissection`](super::ordering::nested_dissection) from there on.
-//! A supernodal factor is computed by [`Multifrontal`] on faer's structure (parallel
+//! A sparse Cholesky factorization (`LLᵀ`): the symbolic analysis (fill-reducing
+//! ordering, elimination tree, supernodes) is done once per mesh, since `A`'s pattern
+//! is the mesh's vertex adjacency. The ordering is faer's AMD below [`ND_FROM`]
+//! vertices and the geometric nested dissection of
+//! [`nested_dissection`](super::ordering::nested_dissection) from there on; the
+//! supernodal structure is [`supernodal`]'s (faer's, computed in less time: venus
+//! 12–13 → 11 ms, loop1 249 → 178 ms), always supernodal (faer would choose a
+//! simplicial factor for small or very sparse factors, which the multifrontal
+//! factorization beats: crank per step 77 → 27 ms); faer's own analysis only where
+//! an ordering or a plan fails.
+//! A supernodal factor is computed by [`Multifrontal`] on that structure (parallel
 //! over subtrees of the elimination tree: venus 52 → 25–30 ms per factorization; faer's
 //! own numeric factorization parallelizes only inside supernodes, which are small
 //! here, and ran no faster on two threads than on one) and solved by [`Substitution`]
 //! (three interleaved columns per pass, parallel over subtrees: loop1's solves 3.5 →
-//! 2.3 s over five steps). A simplicial factor (small meshes) is computed and solved
+//! 2.3 s over five steps). faer's factor (only without a plan) is computed and solved
 //! by faer with `Par::Seq`, the first two columns and the third as two tasks
 //! (`solve_split`). In cMCF `A_t` changes only on its
 //! diagonal from step to step, so two strategies ([`SolverKind`]):
@@ -242,7 +248,7 @@ impl Solver {
         };
         // meshfix's own symbolic analysis (faer's structure, cheaper: `symbolic`),
         // then the substitution and multifrontal plans on it; faer's analysis only
-        // where those do not apply (a simplicial factor, no custom order).
+        // where those do not apply (no custom order, a plan declined).
         let own = match fwd.is_empty() {
             false => supernodal(&pattern.row_ptr, &pattern.cols, &fwd, &inv),
             true => None,

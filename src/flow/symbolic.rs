@@ -3,12 +3,12 @@
 //! permutation `P`: the elimination tree, the factor's column counts, the supernodes
 //! and each supernode's rows below its diagonal block.
 //!
-//! It computes exactly the structure faer's `factorize_symbolic_cholesky` computes for
-//! a custom ordering (the same fundamental supernodes, the same relaxed amalgamation
-//! with faer's default cutoffs, the same rows in the same order, the same value
-//! layout, and the same choice of a supernodal over a simplicial factor), so a factor
-//! computed on it has the bits it had on faer's; a test compares the two on every
-//! fixture family. It is cheaper (venus: ≈ 12 ms in faer) because it reads the full
+//! It computes exactly the supernodal structure faer's `factorize_symbolic_cholesky`
+//! computes for a custom ordering (the same fundamental supernodes, the same relaxed
+//! amalgamation with faer's default cutoffs, the same rows in the same order, the same
+//! value layout), so a factor computed on it has the bits it had on faer's; a test
+//! compares the two on every fixture family. Unlike faer it never chooses a
+//! simplicial factor ([`supernodal`]). It is cheaper (venus: ≈ 12 ms in faer) because it reads the full
 //! pattern through the permutation instead of materializing `P A Pᵀ`, counts the
 //! columns in time nearly linear in `A`'s entries (Gilbert, Ng & Peyton, "An
 //! efficient algorithm to compute row and column counts for sparse Cholesky
@@ -31,6 +31,7 @@ const RELAX: [(usize, f64); 4] = [(4, 1.0), (16, 0.8), (48, 0.1), (usize::MAX, 0
 
 /// faer's choice of a supernodal factor: when the flops per factor entry exceed this
 /// (`SupernodalThreshold::AUTO` × `CHOLESKY_SUPERNODAL_RATIO_FACTOR`).
+#[cfg(test)]
 const SUPERNODAL_RATIO: f64 = 40.0;
 
 /// A supernodal factor's structure, in faer's layout.
@@ -90,19 +91,26 @@ impl Supernodes {
 /// The supernodal structure of the Cholesky factor of `P A Pᵀ`, where `A` has the
 /// full (both triangles, diagonal included) pattern `row_ptr`/`cols` (row `v`'s
 /// columns `cols[row_ptr[v]..row_ptr[v + 1]]`) and `fwd[k]` is the vertex at permuted
-/// index `k`, `inv` its inverse. `None` where faer would choose a simplicial factor
-/// (few flops per entry: small or very sparse factors), or if the inputs are not a
-/// permutation and a pattern of `fwd.len()` rows.
+/// index `k`, `inv` its inverse; `None` if the inputs are not a permutation and a
+/// pattern of `fwd.len()` rows.
+///
+/// Always supernodal: where faer would choose a simplicial factor (at most 40 flops
+/// per factor entry: small or very sparse factors), the multifrontal factorization on
+/// this structure is as fast or faster (`flow --laplacian cotan --time-step 1e-3
+/// --max-iters 5`, per step, best of 3: crank 77 → 27 ms, drum 15.8 → 6.5 ms, camel
+/// 11.9 → 5.0 ms, block 4.1 → 2.1 ms; meshes faer already factorized supernodally
+/// unchanged).
 pub fn supernodal(
     row_ptr: &[usize],
     cols: &[u32],
     fwd: &[usize],
     inv: &[usize],
 ) -> Option<Supernodes> {
-    supernodal_above(row_ptr, cols, fwd, inv, SUPERNODAL_RATIO)
+    supernodal_above(row_ptr, cols, fwd, inv, 0.0)
 }
 
-/// [`supernodal`], choosing a supernodal factor above `ratio` flops per entry.
+/// [`supernodal`], declining (`None`) at or below `ratio` flops per factor entry
+/// (faer's choice of a simplicial factor at [`SUPERNODAL_RATIO`]).
 fn supernodal_above(
     row_ptr: &[usize],
     cols: &[u32],
@@ -557,11 +565,12 @@ mod tests {
                 for (k, &v) in fwd.iter().enumerate() {
                     inv[v] = k;
                 }
-                let auto = supernodal(&p.row_ptr, &p.cols, &fwd, &inv);
+                let auto =
+                    supernodal_above(&p.row_ptr, &p.cols, &fwd, &inv, SUPERNODAL_RATIO);
                 assert_eq!(auto, faers(&p, &fwd, &inv, false), "{name} {order}");
                 supernodal_seen |= auto.is_some();
                 simplicial_seen |= auto.is_none();
-                let forced = supernodal_above(&p.row_ptr, &p.cols, &fwd, &inv, 0.0);
+                let forced = supernodal(&p.row_ptr, &p.cols, &fwd, &inv);
                 let want = faers(&p, &fwd, &inv, true);
                 assert_eq!(forced, want, "{name} {order} forced");
                 let sn = forced.unwrap();
