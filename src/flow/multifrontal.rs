@@ -23,8 +23,9 @@
 //! block; a single-precision factor's is written from a contiguous front);
 //! `F₂₂ − L₂₁L₂₁ᵀ` is the update matrix handed to the parent. `A`'s entries are
 //! gathered in the order the fronts read them before a factorization (one parallel
-//! pass of independent loads instead of a cache miss inside each front). Within a part the update matrices form a stack (the
-//! supernodes run in postorder, so a supernode's children left theirs on top).
+//! pass of independent loads instead of a cache miss inside each front). Within a part
+//! the update matrices form a stack (the supernodes run in postorder, so a supernode's
+//! children left theirs on top).
 //!
 //! Most supernodes are small (venus: 12926 for 50 k columns), and on a small front the
 //! dispatch of faer's three dense kernels costs more than the arithmetic: below
