@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 
 use super::mass::cross;
-use crate::sum::Sum;
+use crate::sum::{Sum, Sums};
 
 /// Faces per chunk of the parallel sums (fixed: the result must not depend on how
 /// rayon splits the work).
@@ -27,20 +27,18 @@ pub fn area_centroid_into(
 ) -> (f64, [f64; 3]) {
     areas.clear();
     areas.resize(faces.len(), 0.0);
-    let parts: Vec<[Sum; 4]> = faces
+    let parts: Vec<Sums<4>> = faces
         .par_chunks(CHUNK)
         .zip(areas.par_chunks_mut(CHUNK))
         .map(|(chunk, out)| {
-            let mut s = [Sum::new(); 4];
+            let mut s = Sums::new();
             for (f, out) in chunk.iter().zip(out) {
                 let p = f.map(|v| positions[v as usize]);
                 let n = cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0]));
                 let a = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
                 *out = a;
-                s[0].add(a);
-                for k in 0..3 {
-                    s[k + 1].add(a * (p[0][k] + p[1][k] + p[2][k]) / 3.0);
-                }
+                let m = |k: usize| a * (p[0][k] + p[1][k] + p[2][k]) / 3.0;
+                s.add([a, m(0), m(1), m(2)]);
             }
             s
         })
@@ -48,7 +46,7 @@ pub fn area_centroid_into(
     let mut total = [Sum::new(); 4];
     for p in parts {
         for k in 0..4 {
-            total[k].merge(p[k]);
+            total[k].merge(p.get(k));
         }
     }
     let area = total[0].value();
