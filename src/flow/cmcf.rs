@@ -6,7 +6,8 @@
 //!    `flow` already ran on it, when cleaning changed nothing: [`cmcf_tested`]):
 //!    embedded → zero iterations, positions unchanged ([`StopReason::AlreadyEmbedded`]).
 //! 3. Build `L0` once from the normalized input ([`stiffness_matrix`]); the solver's
-//!    symbolic analysis once.
+//!    symbolic analysis once per mesh (a fallback attempt keeps it: the pattern is
+//!    the same).
 //! 4. Each step: `M_t` from the current unit-area iterate `U_t` ([`mass_matrix`]);
 //!    solve `(M_t − h·L0) U_{t+1} = M_t U_t`; recentre and rescale to unit area; check
 //!    for collapse; map to the input frame and test with the one [`SelfIntersector`]
@@ -202,9 +203,18 @@ pub fn cmcf_tested(
     // Whether an embedded iterate can be inside out: a closed mesh with a volume.
     let oriented_volume =
         (is_closed(&work.faces) && input_volume != 0.0).then_some(input_volume);
+    // One solver for every attempt: its analysis (ordering, supernodes, plans)
+    // depends only on the pattern, which the attempts share.
+    let mut solver: Option<Solver> = None;
     for (i, &(laplacian, h)) in sequence.iter().enumerate() {
-        let mut run =
-            ctx.attempt(laplacian, h, intersector.as_mut(), observer, &mut timings);
+        let mut run = ctx.attempt(
+            laplacian,
+            h,
+            &mut solver,
+            intersector.as_mut(),
+            observer,
+            &mut timings,
+        );
         if let (StopReason::Embedded, Some(v0), Some(last)) =
             (run.stop_reason, oriented_volume, run.history.last())
         {
@@ -303,10 +313,13 @@ impl Context<'_> {
         a
     }
 
+    /// One attempt with `laplacian` and step `h`; `solver` is the flow's (made here
+    /// by the first attempt, restarted by later ones).
     fn attempt(
         &self,
         laplacian: Laplacian,
         h: f64,
+        solver: &mut Option<Solver>,
         mut si: Option<&mut SelfIntersector>,
         observer: &mut dyn FlowObserver,
         timings: &mut PhaseTimings,
@@ -334,12 +347,18 @@ impl Context<'_> {
             return run;
         }
         let kind = if p.method == Method::Mcf { SolverKind::Refactor } else { p.solver };
-        let mut solver = match Solver::new(self.pattern, &u, kind) {
-            Ok(s) => s,
-            Err(_) => {
-                run.stop_reason = StopReason::NumericalFailure;
-                return run;
+        let solver = match solver {
+            Some(s) => {
+                s.restart();
+                s
             }
+            None => match Solver::new(self.pattern, &u, kind) {
+                Ok(s) => solver.insert(s),
+                Err(_) => {
+                    run.stop_reason = StopReason::NumericalFailure;
+                    return run;
+                }
+            },
         };
         let initial_share = self.component_areas(&face_areas(&u, faces));
         let mut tested = TriMesh::new(Vec::new(), faces.to_vec());
@@ -384,7 +403,7 @@ impl Context<'_> {
                 }
                 None => u.clone(),
             };
-            let step = self.step(&mut solver, l, &mass, h, &rhs, &guess, timings);
+            let step = self.step(solver, l, &mass, h, &rhs, &guess, timings);
             let Some((x, step_frame, areas)) = step else {
                 run.stop_reason = StopReason::NumericalFailure;
                 break;
@@ -437,17 +456,7 @@ impl Context<'_> {
                 run.stop_reason = StopReason::Embedded;
                 if p.refine > 0 {
                     let si = si.as_deref_mut().expect("tested");
-                    self.refine(
-                        &mut run,
-                        &mut solver,
-                        l,
-                        &mass,
-                        &rhs,
-                        &u_old,
-                        h,
-                        si,
-                        timings,
-                    );
+                    self.refine(&mut run, solver, l, &mass, &rhs, &u_old, h, si, timings);
                 }
                 break;
             }

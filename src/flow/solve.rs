@@ -359,6 +359,16 @@ impl Solver {
         })
     }
 
+    /// Forgets `A`, the factor and the counters, keeping the analysis: the state of
+    /// [`Solver::new`] on the same pattern, for a new flow on it (another stiffness),
+    /// without ordering it again (venus: 50 ms).
+    pub fn restart(&mut self) {
+        self.factored = false;
+        self.stale = true;
+        self.refresh = false;
+        self.stats = SolverStats::default();
+    }
+
     /// Entries in the Cholesky factor.
     pub fn factor_nnz(&self) -> usize {
         self.len_val
@@ -771,6 +781,43 @@ mod tests {
                     assert!((a[c] - b[c]).abs() < 1e-8);
                 }
             }
+        }
+    }
+    #[test]
+    fn a_restarted_solver_is_a_new_one() {
+        // A solver kept across a flow's attempts: after `restart`, the solves of a
+        // second stiffness are those of a solver made for it, to the bit.
+        let m = families::bumpy_sphere();
+        let pattern = Arc::new(Pattern::new(m.positions.len(), &m.faces));
+        let cotan = stiffness_matrix(&m.positions, &m.faces, &pattern, Laplacian::Cotan);
+        let other = stiffness_matrix(
+            &m.positions,
+            &m.faces,
+            &pattern,
+            Laplacian::MollifiedClipped,
+        );
+        let (mass, _) = mass_matrix(&m.positions, &m.faces, Mass::Barycentric);
+        let mass2: Vec<f64> = mass.iter().map(|w| w * 1.1).collect();
+        let rhs: Vec<[f64; 3]> =
+            m.positions.iter().zip(&mass).map(|(p, w)| p.map(|x| x * w)).collect();
+        let bits = |x: Vec<[f64; 3]>| -> Vec<u64> {
+            x.iter().flat_map(|p| p.map(f64::to_bits)).collect()
+        };
+        let run = |s: &mut Solver| {
+            let mut out = Vec::new();
+            for w in [&mass, &mass2] {
+                s.set_matrix(&other, w, 1e-2);
+                out.extend(bits(s.solve(&rhs, &m.positions).unwrap()));
+            }
+            (out, s.stats.factorizations)
+        };
+        for kind in [SolverKind::Refactor, SolverKind::Pcg, SolverKind::PcgF32] {
+            let mut kept = Solver::new(&pattern, &m.positions, kind).unwrap();
+            kept.set_matrix(&cotan, &mass, 1e-2);
+            kept.solve(&rhs, &m.positions).unwrap();
+            kept.restart();
+            let mut fresh = Solver::new(&pattern, &m.positions, kind).unwrap();
+            assert!(run(&mut kept) == run(&mut fresh), "{kind:?}");
         }
     }
 }
