@@ -168,23 +168,43 @@ impl Multifrontal {
         // `A`'s lower triangle (in the relabelled order) by supernode, column by
         // column. Entry (i, j), i ≥ j, is read from the pattern's row `fwd[j]` (the
         // values are exactly symmetric, `SparseSym`): a column's entries are then
-        // adjacent in `a`, one or two cache lines instead of one per entry. Counted
-        // first, then filled node by node in parallel.
+        // adjacent in `a`, one or two cache lines instead of one per entry.
         let mut inv = vec![0u32; n];
         for (new, &old) in sub.fwd.iter().enumerate() {
             inv[old as usize] = new as u32;
         }
-        let inv = &inv;
-        // (i, index into `a`) of column j's lower entries.
-        let column = |j: usize| {
-            let v = sub.fwd[j] as usize;
-            let r = pattern.row_ptr[v]..pattern.row_ptr[v + 1];
-            pattern.cols[r.clone()]
-                .iter()
-                .zip(r)
-                .map(|(&c, k)| (inv[c as usize], k))
-                .filter(move |&(i, _)| i as usize >= j)
-        };
+        if pattern.cols.len() >= u32::MAX as usize {
+            return None;
+        }
+        // (i, index into `a`) of column j's lower entries, at `lower[col_ptr[j]..]`:
+        // counted, then scattered from the pattern's rows in their own order (a gather
+        // through `fwd` is a chain of dependent cache misses per column: venus 8.5 →
+        // ≈ 2 ms on one thread).
+        let row = |v: usize| pattern.row_ptr[v]..pattern.row_ptr[v + 1];
+        let mut col_ptr = vec![0usize; n + 1];
+        for v in 0..n {
+            let j = inv[v];
+            col_ptr[j as usize + 1] =
+                pattern.cols[row(v)].iter().filter(|&&c| inv[c as usize] >= j).count();
+        }
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let mut lower = vec![[0u32; 2]; col_ptr[n]];
+        for v in 0..n {
+            let j = inv[v];
+            let mut at = col_ptr[j as usize];
+            for k in row(v) {
+                let i = inv[pattern.cols[k] as usize];
+                if i >= j {
+                    lower[at] = [i, k as u32];
+                    at += 1;
+                }
+            }
+        }
+        let (col_ptr, lower) = (&col_ptr, &lower);
+        let column =
+            |j: usize| lower[col_ptr[j]..col_ptr[j + 1]].iter().map(|&[i, k]| (i, k));
         // Chunks of supernodes in parallel, each row of a supernode's front found
         // through a position map of its rows (kept per task, reset after use).
         let chunks: Vec<Option<AsmChunk>> = (0..ns.div_ceil(ASM_CHUNK))
@@ -213,8 +233,7 @@ impl Multifrontal {
                                     true => (i - nd.start) as u32,
                                     false => pos[i],
                                 };
-                                let idx = u32::try_from(idx).unwrap_or(u32::MAX);
-                                ok &= row != u32::MAX && idx != u32::MAX;
+                                ok &= row != u32::MAX;
                                 out.push([(base as u32).wrapping_add(row), idx]);
                             }
                         }
