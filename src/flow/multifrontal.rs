@@ -573,8 +573,12 @@ impl Multifrontal {
             return;
         }
         drop(updates);
-        let mut update = Vec::new();
         let nd = &dag.sub.nodes[s];
+        let m = nd.rows.len();
+        // Sized at once (growing it copied the top's widest updates: 0.4 % of a
+        // factorization).
+        let mut update =
+            Vec::with_capacity(m * (m + 1) / 2 + if dag.fused { 3 * m } else { 0 });
         push_update(&mut update, &work, nd.size, nd.rows.len(), dag.fused);
         self.finish(dag, sc, s, update);
     }
