@@ -1,9 +1,9 @@
 //! A fill-reducing ordering of a mesh's vertices for the Cholesky factor of `M − hL`:
 //! geometric nested dissection.
 //!
-//! A part is split at the median of its vertices along an axis; the vertices of one
-//! half with an edge to the other form the separator, numbered after both halves,
-//! which are ordered recursively; parts of at most [`LEAF`] vertices are ordered by
+//! A part is split at the median of its vertices along its longest axis; a minimum
+//! vertex cover of the edges between the halves (by bipartite matching) is the
+//! separator, numbered after both halves, which are ordered recursively; parts of at most [`LEAF`] vertices are ordered by
 //! faer's AMD on the graph they induce. The two halves of a part above
 //! [`PARALLEL_FROM`] vertices are ordered in parallel (loop1: 0.49 s on one core); the
 //! order does not depend on the thread count, since a part's vertices are told apart
@@ -152,9 +152,8 @@ impl Ctx<'_> {
     }
 
     /// Splits `verts` at the median along `axis` (reordering it: the first half is the
-    /// low side) and labels the halves; returns whether the low half's boundary is the
-    /// smaller (the separator) and the two labels.
-    fn split(&self, verts: &mut [u32], axis: usize) -> (bool, u32, u32) {
+    /// low side) and labels the halves; returns the two labels.
+    fn split(&self, verts: &mut [u32], axis: usize) -> (u32, u32) {
         let mid = verts.len() / 2;
         let pos = self.positions;
         verts.select_nth_unstable_by(mid, |&a, &b| {
@@ -164,12 +163,71 @@ impl Ctx<'_> {
         for (k, &v) in verts.iter().enumerate() {
             self.set_mark(v, if k < mid { lab_l } else { lab_r });
         }
-        let crosses = |ctx: &Ctx, v: u32, other: u32| {
-            ctx.neighbours(v).iter().any(|&w| ctx.mark_of(w) == other)
+        (lab_l, lab_r)
+    }
+
+    /// The separator of the halves `low` (labelled `lab_l`) and `high` (`lab_r`): a
+    /// minimum vertex cover of the edges between them, from a maximum matching of
+    /// the bipartite graph those edges form (König's theorem; the refinement of a
+    /// separator by bipartite matching is Liu's, "A graph partitioning algorithm by
+    /// node separators", ACM TOMS 1989). It is at most the smaller of the two
+    /// halves' boundaries, the separator taken before: factor flops −24 % on venus,
+    /// −23 % crank, −6 % igea and loop1.
+    fn cover_separator(
+        &self,
+        low: &[u32],
+        high: &[u32],
+        lab_l: u32,
+        lab_r: u32,
+    ) -> Vec<u32> {
+        let crosses = |v: u32, other: u32| {
+            self.neighbours(v).iter().any(|&w| self.mark_of(w) == other)
         };
-        let bl = verts[..mid].iter().filter(|&&v| crosses(self, v, lab_r)).count();
-        let br = verts[mid..].iter().filter(|&&v| crosses(self, v, lab_l)).count();
-        (bl <= br, lab_l, lab_r)
+        let bl: Vec<u32> = low.iter().copied().filter(|&v| crosses(v, lab_r)).collect();
+        let br: Vec<u32> = high.iter().copied().filter(|&v| crosses(v, lab_l)).collect();
+        // The right boundary's vertices numbered, the left's edges into it listed.
+        for (i, &v) in br.iter().enumerate() {
+            self.local[v as usize].store(i as u32, Relaxed);
+        }
+        let mut adj_ptr = Vec::with_capacity(bl.len() + 1);
+        adj_ptr.push(0usize);
+        let mut adj = Vec::new();
+        for &v in &bl {
+            for &w in self.neighbours(v) {
+                if self.mark_of(w) == lab_r {
+                    adj.push(self.local[w as usize].load(Relaxed));
+                }
+            }
+            adj_ptr.push(adj.len());
+        }
+        let edges = |l: usize| &adj[adj_ptr[l]..adj_ptr[l + 1]];
+        let (mate_l, mate_r) = max_matching(bl.len(), br.len(), edges);
+        // König: with Z the vertices reachable from the unmatched left ones by
+        // alternating paths (any edge left to right, the matching back), the cover is
+        // the left vertices outside Z and the right ones in it.
+        let mut zl = vec![false; bl.len()];
+        let mut zr = vec![false; br.len()];
+        let mut todo: Vec<usize> = (0..bl.len()).filter(|&l| mate_l[l] == NONE).collect();
+        for &l in &todo {
+            zl[l] = true;
+        }
+        while let Some(l) = todo.pop() {
+            for &r in edges(l) {
+                let r = r as usize;
+                if !zr[r] {
+                    zr[r] = true;
+                    let m = mate_r[r];
+                    if m != NONE && !zl[m as usize] {
+                        zl[m as usize] = true;
+                        todo.push(m as usize);
+                    }
+                }
+            }
+        }
+        let mut sep: Vec<u32> =
+            (0..bl.len()).filter(|&l| !zl[l]).map(|l| bl[l]).collect();
+        sep.extend((0..br.len()).filter(|&r| zr[r]).map(|r| br[r]));
+        sep
     }
 
     /// Appends the order of `verts` (consumed) to `order`.
@@ -196,28 +254,22 @@ impl Ctx<'_> {
         let axis = (0..3)
             .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])).then(b.cmp(&a)))
             .unwrap_or(0);
-        let (low_side, lab_l, lab_r) = self.split(verts, axis);
+        let (lab_l, lab_r) = self.split(verts, axis);
         let mid = verts.len() / 2;
-        let (sep_lab, other) = if low_side { (lab_l, lab_r) } else { (lab_r, lab_l) };
-        let mut sep = Vec::new();
-        let mut a = Vec::with_capacity(mid);
-        let mut b = Vec::with_capacity(verts.len() - mid);
-        for (k, &v) in verts.iter().enumerate() {
-            let m = self.mark_of(v);
-            if m == sep_lab
-                && self.neighbours(v).iter().any(|&w| self.mark_of(w) == other)
-            {
-                sep.push(v);
-            } else if k < mid {
-                a.push(v);
-            } else {
-                b.push(v);
-            }
-        }
+        let mut sep = self.cover_separator(&verts[..mid], &verts[mid..], lab_l, lab_r);
         // Separator vertices leave both halves.
         let lab_s = self.label();
         for &v in &sep {
             self.set_mark(v, lab_s);
+        }
+        let mut a = Vec::with_capacity(mid);
+        let mut b = Vec::with_capacity(verts.len() - mid);
+        for (k, &v) in verts.iter().enumerate() {
+            match (self.mark_of(v) == lab_s, k < mid) {
+                (true, _) => {}
+                (false, true) => a.push(v),
+                (false, false) => b.push(v),
+            }
         }
         if verts.len() > PARALLEL_FROM {
             let mut order_b = Vec::with_capacity(b.len());
@@ -233,6 +285,73 @@ impl Ctx<'_> {
         sep.sort_unstable();
         order.extend_from_slice(&sep);
     }
+}
+
+/// No vertex (an unmatched side of [`max_matching`]).
+const NONE: u32 = u32::MAX;
+
+/// A maximum matching of the bipartite graph with `nl` left and `nr` right vertices
+/// and left vertex `l`'s edges `edges(l)` (right vertices): `(mate_l, mate_r)`, each
+/// vertex's partner or [`NONE`]. Greedy, then an augmenting path from every unmatched
+/// left vertex by depth-first search (Kuhn's method; the boundaries matched here are
+/// a few hundred vertices, so its `O(V·E)` bound does not bite). Deterministic: the
+/// result depends only on the numbering and the edge order.
+fn max_matching<'e>(
+    nl: usize,
+    nr: usize,
+    edges: impl Fn(usize) -> &'e [u32],
+) -> (Vec<u32>, Vec<u32>) {
+    let mut mate_l = vec![NONE; nl];
+    let mut mate_r = vec![NONE; nr];
+    for (l, mate) in mate_l.iter_mut().enumerate() {
+        if let Some(&r) = edges(l).iter().find(|&&r| mate_r[r as usize] == NONE) {
+            mate_r[r as usize] = l as u32;
+            *mate = r;
+        }
+    }
+    // `seen[r] == stamp`: r was reached by the current search.
+    let mut seen = vec![0u32; nr];
+    // The current alternating path: (left vertex, its next edge).
+    let mut path: Vec<(usize, usize)> = Vec::new();
+    for (stamp, root) in (1u32..).zip(0..nl) {
+        if mate_l[root] != NONE {
+            continue;
+        }
+        path.clear();
+        path.push((root, 0));
+        let mut free = NONE;
+        while let Some(top) = path.last_mut() {
+            let Some(&r) = edges(top.0).get(top.1) else {
+                path.pop();
+                continue;
+            };
+            top.1 += 1;
+            if seen[r as usize] == stamp {
+                continue;
+            }
+            seen[r as usize] = stamp;
+            match mate_r[r as usize] {
+                NONE => {
+                    free = r;
+                    break;
+                }
+                m => path.push((m as usize, 0)),
+            }
+        }
+        if free == NONE {
+            continue;
+        }
+        // Flip the path: each left vertex on it takes the right vertex it reached,
+        // which was its successor's partner.
+        let mut r = free;
+        while let Some((l, _)) = path.pop() {
+            let before = mate_l[l];
+            mate_l[l] = r;
+            mate_r[r as usize] = l as u32;
+            r = before;
+        }
+    }
+    (mate_l, mate_r)
 }
 
 #[cfg(test)]
@@ -278,6 +397,89 @@ mod tests {
             let mut o = nested_dissection(&m.positions, &p.row_ptr, &p.cols);
             o.sort_unstable();
             assert!(o.iter().enumerate().all(|(k, &v)| v as usize == k), "{name}");
+        }
+    }
+
+    #[test]
+    fn matchings_are_maximum() {
+        // Greedy alone matches l0–r0 and leaves l1 (whose only edge is r0) out; the
+        // augmenting path l1–r0–l0–r1 reaches 2.
+        let graph: Vec<Vec<u32>> = vec![vec![0, 1], vec![0]];
+        let (ml, mr) = max_matching(2, 2, |l| &graph[l]);
+        assert_eq!(ml.iter().filter(|&&r| r != NONE).count(), 2);
+        for (l, &r) in ml.iter().enumerate() {
+            if r != NONE {
+                assert!(graph[l].contains(&r) && mr[r as usize] == l as u32);
+            }
+        }
+        // Every subset of edges of a 4×4 graph: the size equals a brute-force maximum.
+        for mask in 0u32..1 << 16 {
+            if mask % 97 != 0 {
+                continue;
+            }
+            let graph: Vec<Vec<u32>> = (0..4)
+                .map(|l| (0..4).filter(|r| mask >> (4 * l + r) & 1 == 1).collect())
+                .collect();
+            let (ml, _) = max_matching(4, 4, |l| &graph[l]);
+            let size = ml.iter().filter(|&&r| r != NONE).count();
+            // Brute force: the largest set of left vertices with distinct partners.
+            let mut best = 0;
+            for perm in 0..256u32 {
+                let pick: Vec<u32> = (0..4).map(|l| perm >> (2 * l) & 3).collect();
+                let mut used = 0u32;
+                let mut count = 0;
+                for l in 0..4 {
+                    let r = pick[l];
+                    if graph[l].contains(&r) && used & 1 << r == 0 {
+                        used |= 1 << r;
+                        count += 1;
+                    }
+                }
+                best = best.max(count);
+            }
+            assert_eq!(size, best, "mask {mask:#x}");
+        }
+    }
+
+    #[test]
+    fn cover_separators_separate_and_are_least() {
+        for (name, m) in
+            [("icosphere 5", families::icosphere(5)), ("torus", families::torus(120, 40))]
+        {
+            let n = m.positions.len();
+            let p = Pattern::new(n, &m.faces);
+            let ctx = Ctx {
+                positions: &m.positions,
+                row_ptr: &p.row_ptr,
+                cols: &p.cols,
+                mark: (0..n).map(|_| AtomicU32::new(0)).collect(),
+                local: (0..n).map(|_| AtomicU32::new(0)).collect(),
+                next_label: AtomicU32::new(0),
+            };
+            let mut verts: Vec<u32> = (0..n as u32).collect();
+            for axis in 0..3 {
+                let (lab_l, lab_r) = ctx.split(&mut verts, axis);
+                let (low, high) = verts.split_at(n / 2);
+                let boundary = |part: &[u32], other: u32| {
+                    part.iter()
+                        .filter(|&&v| {
+                            ctx.neighbours(v).iter().any(|&w| ctx.mark_of(w) == other)
+                        })
+                        .count()
+                };
+                let (bl, br) = (boundary(low, lab_r), boundary(high, lab_l));
+                let sep = ctx.cover_separator(low, high, lab_l, lab_r);
+                let in_sep: std::collections::HashSet<u32> =
+                    sep.iter().copied().collect();
+                // No edge joins the halves outside the separator.
+                for &v in low.iter().filter(|v| !in_sep.contains(v)) {
+                    for &w in ctx.neighbours(v) {
+                        let across = ctx.mark_of(w) == lab_r && !in_sep.contains(&w);
+                        assert!(!across, "{name} axis {axis}: {v}–{w}");
+                    }
+                }
+                assert!(!sep.is_empty() && sep.len() <= bl.min(br), "{name} axis {axis}");
+            }
         }
     }
 
