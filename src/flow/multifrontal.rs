@@ -205,59 +205,61 @@ impl Multifrontal {
         let (col_ptr, lower) = (&col_ptr, &lower);
         let column =
             |j: usize| lower[col_ptr[j]..col_ptr[j + 1]].iter().map(|&[i, k]| (i, k));
-        // Chunks of supernodes in parallel, each row of a supernode's front found
-        // through a position map of its rows (kept per task, reset after use).
-        let chunks: Vec<Option<AsmChunk>> = (0..ns.div_ceil(ASM_CHUNK))
-            .into_par_iter()
-            .map_init(
-                || vec![u32::MAX; n],
-                |pos, c| {
-                    let nodes = c * ASM_CHUNK..((c + 1) * ASM_CHUNK).min(ns);
-                    let mut lens = Vec::with_capacity(nodes.len());
-                    let mut out = Vec::new();
-                    for s in nodes {
-                        let nd = &sub.nodes[s];
-                        let (k, end) = (nd.size, nd.start + nd.size);
-                        let f = k + nd.rows.len();
-                        let rows = rows_of(s);
-                        for (i, &r) in rows.iter().enumerate() {
-                            pos[r as usize] = (k + i) as u32;
-                        }
-                        let from = out.len();
-                        let mut ok = true;
-                        for j in nd.start..end {
-                            let base = (j - nd.start) * f;
-                            for (i, idx) in column(j) {
-                                let i = i as usize;
-                                let row = match i < end {
-                                    true => (i - nd.start) as u32,
-                                    false => pos[i],
-                                };
-                                ok &= row != u32::MAX;
-                                out.push([(base as u32).wrapping_add(row), idx]);
-                            }
-                        }
-                        for &r in rows {
-                            pos[r as usize] = u32::MAX;
-                        }
-                        if !ok {
-                            return None;
-                        }
-                        lens.push(out.len() - from);
-                    }
-                    Some((lens, out))
-                },
-            )
-            .collect();
+        // Each supernode's entries are its columns' (`asm_ptr`, in node order); chunks
+        // of supernodes fill their parts of `asm` in parallel, each row of a
+        // supernode's front found through a position map of its rows (kept per task,
+        // reset after use).
         let mut asm_ptr = Vec::with_capacity(ns + 1);
         asm_ptr.push(0usize);
-        let mut asm = Vec::new();
-        for chunk in chunks {
-            let (lens, entries) = chunk?;
-            for len in lens {
-                asm_ptr.push(asm_ptr[asm_ptr.len() - 1] + len);
-            }
-            asm.extend_from_slice(&entries);
+        for nd in &sub.nodes {
+            let cols = col_ptr[nd.start + nd.size] - col_ptr[nd.start];
+            asm_ptr.push(asm_ptr[asm_ptr.len() - 1] + cols);
+        }
+        let mut asm = vec![[0u32; 2]; asm_ptr[ns]];
+        let mut chunks = Vec::with_capacity(ns.div_ceil(ASM_CHUNK));
+        let mut rest = &mut asm[..];
+        for c in 0..ns.div_ceil(ASM_CHUNK) {
+            let nodes = c * ASM_CHUNK..((c + 1) * ASM_CHUNK).min(ns);
+            let (out, tail) =
+                rest.split_at_mut(asm_ptr[nodes.end] - asm_ptr[nodes.start]);
+            chunks.push((nodes, out));
+            rest = tail;
+        }
+        let placed = chunks.into_par_iter().map_init(
+            || vec![u32::MAX; n],
+            |pos, (nodes, out)| {
+                let mut at = 0;
+                let mut ok = true;
+                for s in nodes {
+                    let nd = &sub.nodes[s];
+                    let (k, end) = (nd.size, nd.start + nd.size);
+                    let f = k + nd.rows.len();
+                    let rows = rows_of(s);
+                    for (i, &r) in rows.iter().enumerate() {
+                        pos[r as usize] = (k + i) as u32;
+                    }
+                    for j in nd.start..end {
+                        let base = (j - nd.start) * f;
+                        for (i, idx) in column(j) {
+                            let i = i as usize;
+                            let row = match i < end {
+                                true => (i - nd.start) as u32,
+                                false => pos[i],
+                            };
+                            ok &= row != u32::MAX;
+                            out[at] = [(base as u32).wrapping_add(row), idx];
+                            at += 1;
+                        }
+                    }
+                    for &r in rows {
+                        pos[r as usize] = u32::MAX;
+                    }
+                }
+                ok
+            },
+        );
+        if !placed.all(|ok| ok) {
+            return None;
         }
         // The order `factorize` relies on, checked once: within a part, the children
         // of each supernode are the last finished subtrees (postorder) and the part
@@ -813,10 +815,6 @@ struct Workspace {
     rhs: Vec<f64>,
     scratch: MemBuffer,
 }
-
-/// The assembly map of a chunk of supernodes: each one's number of entries, and
-/// the entries (offset in the front, index into `A`'s values).
-type AsmChunk = (Vec<usize>, Vec<[u32; 2]>);
 
 /// The update matrices of a supernode's children: (child, packed values).
 type ChildUpdates = Vec<(usize, Vec<f64>)>;

@@ -78,14 +78,7 @@ pub fn nested_dissection(
 ) -> Vec<u32> {
     let n = positions.len();
     let mut order = Vec::with_capacity(n);
-    let ctx = Ctx {
-        positions,
-        row_ptr,
-        cols,
-        mark: (0..n).map(|_| AtomicU32::new(0)).collect(),
-        local: (0..n).map(|_| AtomicU32::new(0)).collect(),
-        next_label: AtomicU32::new(0),
-    };
+    let ctx = Ctx::new(positions, row_ptr, cols);
     let mut verts: Vec<u32> = (0..n as u32).collect();
     ctx.dissect(&mut verts, &mut order);
     debug_assert_eq!(order.len(), n);
@@ -106,7 +99,20 @@ struct Ctx<'a> {
     next_label: AtomicU32,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    /// Every vertex unlabelled.
+    fn new(positions: &'a [[f64; 3]], row_ptr: &'a [usize], cols: &'a [u32]) -> Self {
+        let n = positions.len();
+        Ctx {
+            positions,
+            row_ptr,
+            cols,
+            mark: (0..n).map(|_| AtomicU32::new(0)).collect(),
+            local: (0..n).map(|_| AtomicU32::new(0)).collect(),
+            next_label: AtomicU32::new(0),
+        }
+    }
+
     fn label(&self) -> u32 {
         self.next_label.fetch_add(1, Relaxed) + 1
     }
@@ -448,14 +454,7 @@ mod tests {
         {
             let n = m.positions.len();
             let p = Pattern::new(n, &m.faces);
-            let ctx = Ctx {
-                positions: &m.positions,
-                row_ptr: &p.row_ptr,
-                cols: &p.cols,
-                mark: (0..n).map(|_| AtomicU32::new(0)).collect(),
-                local: (0..n).map(|_| AtomicU32::new(0)).collect(),
-                next_label: AtomicU32::new(0),
-            };
+            let ctx = Ctx::new(&m.positions, &p.row_ptr, &p.cols);
             let mut verts: Vec<u32> = (0..n as u32).collect();
             for axis in 0..3 {
                 let (lab_l, lab_r) = ctx.split(&mut verts, axis);
