@@ -29,35 +29,83 @@ pub struct Pattern {
 impl Pattern {
     /// The pattern of `faces` over `n` vertices (faces must have distinct indices).
     pub fn new(n: usize, faces: &[[u32; 3]]) -> Pattern {
-        let mut entries: Vec<u64> = faces
-            .par_iter()
-            .flat_map_iter(|&[a, b, c]| {
-                let key = |i: u32, j: u32| (u64::from(i) << 32) | u64::from(j);
-                [key(a, b), key(b, a), key(b, c), key(c, b), key(c, a), key(a, c)]
-            })
-            .chain(
-                (0..n as u32)
-                    .into_par_iter()
-                    .map(|i| (u64::from(i) << 32) | u64::from(i)),
-            )
-            .collect();
-        entries.par_sort_unstable();
-        entries.dedup();
-        let mut row_ptr = vec![0usize; n + 1];
-        for &e in &entries {
-            row_ptr[(e >> 32) as usize + 1] += 1;
+        // Rows bucketed by a counting pass (every face's six directed edges and the
+        // diagonal), then each row sorted and deduplicated on its own: a row holds a
+        // dozen entries, so this is linear in the faces where one sort of all the
+        // `(row, col)` keys was not (venus 22 → 15 ms, loop1 212 → 128 ms).
+        let mut start = vec![0usize; n + 1];
+        for f in faces {
+            for &v in f {
+                start[v as usize + 1] += 2;
+            }
         }
         for i in 0..n {
-            row_ptr[i + 1] += row_ptr[i];
+            start[i + 1] += start[i] + 1;
         }
-        let cols: Vec<u32> = entries.iter().map(|&e| e as u32).collect();
+        let mut raw = vec![0u32; start[n]];
+        let mut at: Vec<usize> = start[..n].to_vec();
+        for (i, a) in at.iter_mut().enumerate() {
+            raw[*a] = i as u32;
+            *a += 1;
+        }
+        for &[a, b, c] in faces {
+            for (u, v, w) in [(a, b, c), (b, c, a), (c, a, b)] {
+                let k = &mut at[u as usize];
+                raw[*k] = v;
+                raw[*k + 1] = w;
+                *k += 2;
+            }
+        }
+        // Each row sorted and its distinct entries moved to its front: their count.
+        let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
+        let mut rest = &mut raw[..];
+        for i in 0..n {
+            let (row, tail) = rest.split_at_mut(start[i + 1] - start[i]);
+            rows.push(row);
+            rest = tail;
+        }
+        let counts: Vec<usize> = rows
+            .par_iter_mut()
+            .with_min_len(1024)
+            .map(|row| {
+                row.sort_unstable();
+                let mut len = 0;
+                for k in 0..row.len() {
+                    if len == 0 || row[k] != row[len - 1] {
+                        row[len] = row[k];
+                        len += 1;
+                    }
+                }
+                len
+            })
+            .collect();
+        let mut row_ptr = Vec::with_capacity(n + 1);
+        row_ptr.push(0usize);
+        let mut cols = Vec::with_capacity(counts.iter().sum());
+        for (i, &len) in counts.iter().enumerate() {
+            cols.extend_from_slice(&raw[start[i]..start[i] + len]);
+            row_ptr.push(cols.len());
+        }
+        drop(raw);
+        // Most rows are short, and a scan finds an entry in them sooner than a
+        // bisection; a long row (a fan's apex) is bisected.
         let find = |i: u32, j: u32| -> usize {
             let (s, e) = (row_ptr[i as usize], row_ptr[i as usize + 1]);
-            s + cols[s..e].binary_search(&j).expect("entry in pattern")
+            let row = &cols[s..e];
+            s + match row.len() <= 16 {
+                true => row.iter().position(|&c| c == j),
+                false => row.binary_search(&j).ok(),
+            }
+            .expect("entry in pattern")
         };
-        let diag = (0..n as u32).map(|i| find(i, i)).collect();
+        let diag = (0..n as u32)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|i| find(i, i))
+            .collect();
         let face_slots = faces
             .par_iter()
+            .with_min_len(4096)
             .map(|f| {
                 std::array::from_fn(|k| {
                     let (u, v) = (f[(k + 1) % 3], f[(k + 2) % 3]);
@@ -65,11 +113,14 @@ impl Pattern {
                 })
             })
             .collect();
-        let edges = entries
-            .iter()
-            .filter(|&&e| ((e >> 32) as u32) < e as u32)
-            .map(|&e| [(e >> 32) as u32, e as u32])
-            .collect();
+        let mut edges = Vec::with_capacity(cols.len().saturating_sub(n) / 2);
+        for i in 0..n {
+            for &j in &cols[row_ptr[i]..row_ptr[i + 1]] {
+                if (i as u32) < j {
+                    edges.push([i as u32, j]);
+                }
+            }
+        }
         Pattern { row_ptr, cols, diag, face_slots, edges }
     }
 
@@ -145,6 +196,66 @@ impl SparseSym {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::flow::substitution::tests::solver_meshes;
+    use std::collections::BTreeSet;
+
+    /// The pattern as its definition states it: per row, the set of the diagonal and
+    /// every vertex sharing a face with it.
+    fn reference(n: usize, faces: &[[u32; 3]]) -> Vec<BTreeSet<u32>> {
+        let mut rows: Vec<BTreeSet<u32>> = (0..n as u32).map(|i| [i].into()).collect();
+        for f in faces {
+            for &u in f {
+                rows[u as usize].extend(f.iter().copied());
+            }
+        }
+        rows
+    }
+
+    /// Rows, diagonal, face slots and edges as defined, on every flow family, an
+    /// unreferenced vertex, and a fan whose apex has more neighbours than a row is
+    /// scanned for (bisected instead).
+    #[test]
+    fn patterns_are_the_definitions() {
+        let mut meshes: Vec<(String, usize, Vec<[u32; 3]>)> = solver_meshes()
+            .into_iter()
+            .map(|(name, m)| (name.to_string(), m.positions.len(), m.faces))
+            .collect();
+        let fan: Vec<[u32; 3]> = (1..40).map(|i| [0, i, i % 39 + 1]).collect();
+        meshes.push(("fan with an unreferenced vertex".into(), 41, fan));
+        let mut long_row = false;
+        for (name, n, faces) in &meshes {
+            let p = Pattern::new(*n, faces);
+            let want = reference(*n, faces);
+            assert_eq!(p.row_ptr.len(), n + 1, "{name}");
+            for (i, row) in want.iter().enumerate() {
+                let got = &p.cols[p.row_ptr[i]..p.row_ptr[i + 1]];
+                assert!(got.iter().copied().eq(row.iter().copied()), "{name}: row {i}");
+                assert_eq!(p.cols[p.diag[i]] as usize, i, "{name}");
+                assert!((p.row_ptr[i]..p.row_ptr[i + 1]).contains(&p.diag[i]));
+                long_row |= row.len() > 16;
+            }
+            for (f, slots) in faces.iter().zip(&p.face_slots) {
+                for k in 0..3 {
+                    let (u, v) = (f[(k + 1) % 3] as usize, f[(k + 2) % 3] as usize);
+                    assert_eq!(p.cols[slots[k][0]] as usize, v, "{name}");
+                    assert!((p.row_ptr[u]..p.row_ptr[u + 1]).contains(&slots[k][0]));
+                    assert_eq!(p.cols[slots[k][1]] as usize, u, "{name}");
+                    assert!((p.row_ptr[v]..p.row_ptr[v + 1]).contains(&slots[k][1]));
+                }
+            }
+            let edges: Vec<[u32; 2]> = want
+                .iter()
+                .enumerate()
+                .flat_map(|(i, row)| {
+                    row.iter()
+                        .filter(move |&&j| j > i as u32)
+                        .map(move |&j| [i as u32, j])
+                })
+                .collect();
+            assert_eq!(p.edges, edges, "{name}");
+        }
+        assert!(long_row);
+    }
 
     #[test]
     fn tetrahedron_pattern_is_full() {
