@@ -93,6 +93,8 @@ pub struct Multifrontal {
     parent: Vec<u32>,
     /// Per part, the most values its stack of update matrices holds.
     arena_peak: Vec<usize>,
+    /// The parts in the order they are spawned ([`spawn_order`]).
+    part_order: Vec<u32>,
 }
 
 /// The factorization met a pivot that is not positive (or not finite): `A` is not
@@ -307,6 +309,7 @@ impl Multifrontal {
             return None;
         }
         let max_size = sub.nodes.iter().map(|nd| nd.size).max().unwrap_or(0);
+        let part_order = spawn_order(sub, &parent);
         let parent = parent.iter().map(|&p| p.try_into().unwrap_or(u32::MAX)).collect();
         let mut by_val: Vec<u32> = (0..ns as u32).collect();
         by_val.sort_unstable_by_key(|&s| sub.nodes[s as usize].val);
@@ -323,6 +326,7 @@ impl Multifrontal {
             return None;
         }
         Some(Multifrontal {
+            part_order,
             child_ptr,
             children,
             rel,
@@ -459,8 +463,11 @@ impl Multifrontal {
         // Every part is a task; a supernode of the top becomes one when the last of
         // its children is done, so the top's fronts start while other parts still
         // run (rather than after all of them).
+        let mut tasks: Vec<_> = part_blocks.into_iter().zip(part_x).map(Some).collect();
         rayon::scope(|sc| {
-            for (p, (blocks, xl)) in part_blocks.into_iter().zip(part_x).enumerate() {
+            for &p in &self.part_order {
+                let p = p as usize;
+                let (blocks, xl) = tasks[p].take().expect("each part spawned once");
                 let dag = &dag;
                 let part = &sub.parts[p];
                 sc.spawn(move |sc| match self.factor_part(dag, p, blocks, xl) {
@@ -814,6 +821,44 @@ struct Workspace {
     /// after the other (the column solves run down contiguous rows).
     rhs: Vec<f64>,
     scratch: MemBuffer,
+}
+
+/// The order in which the parts are spawned: by their level (their own cost plus that
+/// of the supernodes above them up to the root, the longest path of work a part
+/// starts; Adam, Chandy and Dickson 1974), highest first for every thread. A thread
+/// runs its own spawns last-in first-out and others steal them first-in first-out,
+/// so the levels in descending order `d₀ ≥ d₁ ≥ …` are spawned as `d₀ d₂ d₄ … d₅ d₃ d₁`.
+/// In the order of the plan, venus's largest part started last, with the other core
+/// idle for its path to the root (3 ms of a 15 ms factorization).
+fn spawn_order(sub: &Substitution, parent: &[usize]) -> Vec<u32> {
+    // Multiply-adds of a supernode's partial factorization, plus its front's
+    // assembly (zeroing and adding the children's updates: memory traffic).
+    let cost = |s: usize| {
+        let nd = &sub.nodes[s];
+        let (k, m) = (nd.size as f64, nd.rows.len() as f64);
+        k * m * m + k * k * m + k * k * k / 3.0 + (k + m) * (k + m)
+    };
+    let level: Vec<f64> = sub
+        .parts
+        .iter()
+        .map(|part| {
+            let own: f64 = part.nodes.clone().map(cost).sum();
+            let mut above = 0.0;
+            let mut s = parent[part.nodes.end - 1];
+            while s < sub.nodes.len() {
+                above += cost(s);
+                s = parent[s];
+            }
+            own + above
+        })
+        .collect();
+    let mut by_level: Vec<u32> = (0..sub.parts.len() as u32).collect();
+    by_level.sort_by(|&a, &b| {
+        level[b as usize].total_cmp(&level[a as usize]).then(a.cmp(&b))
+    });
+    let even = by_level.iter().step_by(2);
+    let odd = by_level.iter().skip(1).step_by(2).rev();
+    even.chain(odd).copied().collect()
 }
 
 /// The update matrices of a supernode's children: (child, packed values).
@@ -1196,6 +1241,59 @@ mod tests {
             }
         }
         assert!(cut && waves, "the parallel paths are untested: {cut} {waves}");
+    }
+
+    /// Every part is spawned once, and both ends of the spawn order (where the
+    /// spawning thread and a thief start) hold the two highest levels, the rest
+    /// descending towards the middle from either end.
+    #[test]
+    fn parts_are_spawned_by_level_from_both_ends() {
+        let mut seen = false;
+        for (name, m) in &solver_meshes() {
+            let Factored { pattern, symbolic, .. } = factor(m, true);
+            let sub = Substitution::new(&symbolic).expect("supernodal");
+            let mf = Multifrontal::new(&sub, &pattern).expect("a plan");
+            let np = sub.parts.len();
+            let mut sorted = mf.part_order.clone();
+            sorted.sort_unstable();
+            assert!(sorted.iter().copied().eq(0..np as u32), "{name}");
+            let parent: Vec<usize> = mf.parent.iter().map(|&p| p as usize).collect();
+            let level = |p: u32| {
+                let part = &sub.parts[p as usize];
+                let cost = |s: usize| {
+                    let nd = &sub.nodes[s];
+                    let (k, m) = (nd.size as f64, nd.rows.len() as f64);
+                    k * m * m + k * k * m + k * k * k / 3.0 + (k + m) * (k + m)
+                };
+                let mut l: f64 = part.nodes.clone().map(cost).sum();
+                let mut s = parent[part.nodes.end - 1];
+                while s < sub.nodes.len() {
+                    l += cost(s);
+                    s = parent[s];
+                }
+                l
+            };
+            // From the front (thieves) and from the back (the spawning thread), each
+            // sequence of levels descends, and the two first are the two highest.
+            let order = &mf.part_order;
+            let half = order.len().div_ceil(2);
+            let front: Vec<f64> = order[..half].iter().map(|&p| level(p)).collect();
+            let back: Vec<f64> = order[half..].iter().rev().map(|&p| level(p)).collect();
+            assert!(front.windows(2).all(|w| w[0] >= w[1]), "{name}");
+            assert!(back.windows(2).all(|w| w[0] >= w[1]), "{name}");
+            let max = order.iter().map(|&p| level(p)).fold(0.0, f64::max);
+            assert_eq!(front[0], max, "{name}");
+            if np > 2 {
+                seen = true;
+                let second = order
+                    .iter()
+                    .map(|&p| level(p))
+                    .filter(|&l| l < max)
+                    .fold(0.0, f64::max);
+                assert!(back[0] >= second, "{name}");
+            }
+        }
+        assert!(seen, "no plan with more than two parts");
     }
 
     /// The fronts are fixed by the structure, so one thread and four give the same
