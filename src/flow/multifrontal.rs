@@ -831,15 +831,27 @@ struct Workspace {
 /// In the order of the plan, venus's largest part started last, with the other core
 /// idle for its path to the root (3 ms of a 15 ms factorization).
 fn spawn_order(sub: &Substitution, parent: &[usize]) -> Vec<u32> {
-    // Multiply-adds of a supernode's partial factorization, plus its front's
-    // assembly (zeroing and adding the children's updates: memory traffic).
+    let level = part_levels(sub, parent);
+    let mut by_level: Vec<u32> = (0..sub.parts.len() as u32).collect();
+    by_level.sort_by(|&a, &b| {
+        level[b as usize].total_cmp(&level[a as usize]).then(a.cmp(&b))
+    });
+    let even = by_level.iter().step_by(2);
+    let odd = by_level.iter().skip(1).step_by(2).rev();
+    even.chain(odd).copied().collect()
+}
+
+/// Every part's level ([`spawn_order`]), supernode `s`'s parent `parent[s]` (a root's
+/// is out of range). A supernode's cost: the multiply-adds of its partial
+/// factorization (`k³/3 + k²m + km²`) plus its front's assembly (`(k + m)²`: zeroing
+/// and adding the children's updates, memory traffic).
+fn part_levels(sub: &Substitution, parent: &[usize]) -> Vec<f64> {
     let cost = |s: usize| {
         let nd = &sub.nodes[s];
         let (k, m) = (nd.size as f64, nd.rows.len() as f64);
         k * m * m + k * k * m + k * k * k / 3.0 + (k + m) * (k + m)
     };
-    let level: Vec<f64> = sub
-        .parts
+    sub.parts
         .iter()
         .map(|part| {
             let own: f64 = part.nodes.clone().map(cost).sum();
@@ -851,14 +863,7 @@ fn spawn_order(sub: &Substitution, parent: &[usize]) -> Vec<u32> {
             }
             own + above
         })
-        .collect();
-    let mut by_level: Vec<u32> = (0..sub.parts.len() as u32).collect();
-    by_level.sort_by(|&a, &b| {
-        level[b as usize].total_cmp(&level[a as usize]).then(a.cmp(&b))
-    });
-    let even = by_level.iter().step_by(2);
-    let odd = by_level.iter().skip(1).step_by(2).rev();
-    even.chain(odd).copied().collect()
+        .collect()
 }
 
 /// The update matrices of a supernode's children: (child, packed values).
@@ -1258,21 +1263,8 @@ mod tests {
             sorted.sort_unstable();
             assert!(sorted.iter().copied().eq(0..np as u32), "{name}");
             let parent: Vec<usize> = mf.parent.iter().map(|&p| p as usize).collect();
-            let level = |p: u32| {
-                let part = &sub.parts[p as usize];
-                let cost = |s: usize| {
-                    let nd = &sub.nodes[s];
-                    let (k, m) = (nd.size as f64, nd.rows.len() as f64);
-                    k * m * m + k * k * m + k * k * k / 3.0 + (k + m) * (k + m)
-                };
-                let mut l: f64 = part.nodes.clone().map(cost).sum();
-                let mut s = parent[part.nodes.end - 1];
-                while s < sub.nodes.len() {
-                    l += cost(s);
-                    s = parent[s];
-                }
-                l
-            };
+            let levels = part_levels(&sub, &parent);
+            let level = |p: u32| levels[p as usize];
             // From the front (thieves) and from the back (the spawning thread), each
             // sequence of levels descends, and the two first are the two highest.
             let order = &mf.part_order;
