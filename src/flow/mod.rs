@@ -447,7 +447,10 @@ pub enum FlowError {
     NonFinite(u32),
     /// The input's total area is zero or not finite: it cannot be normalized to unit
     /// area. Every face is degenerate (or the coordinates overflow when squared).
-    #[error("the mesh's area is {0}: it cannot be scaled to unit area")]
+    #[error(
+        "the mesh's area is {0} (every face degenerate, or squared coordinates beyond \
+         f64's range, about 1e±154): it cannot be scaled to unit area"
+    )]
     ZeroArea(f64),
     /// A parameter is out of range (`time_step` must be finite and > 0, `tolerance`
     /// ≥ 0).
