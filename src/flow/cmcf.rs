@@ -200,9 +200,18 @@ pub fn cmcf_tested(
         params,
         deadline,
     };
-    // Whether an embedded iterate can be inside out: a closed mesh with a volume.
-    let oriented_volume =
-        (is_closed(&work.faces) && input_volume != 0.0).then_some(input_volume);
+    // Whether an embedded iterate can be inside out: a closed mesh with a volume
+    // (the volume's sign in the normalized frame where the input's volume leaves
+    // f64's range, beyond about 2^±340).
+    let oriented_volume = match input_volume.is_finite() {
+        true => Some(input_volume),
+        false => {
+            let mut u0 = work.positions.clone();
+            frame.to_normalized(&mut u0);
+            Some(signed_volume(&u0, &work.faces))
+        }
+    }
+    .filter(|&v| is_closed(&work.faces) && v != 0.0);
     // One solver for every attempt: its analysis (ordering, supernodes, plans)
     // depends only on the pattern, which the attempts share.
     let mut solver: Option<Solver> = None;
@@ -215,10 +224,12 @@ pub fn cmcf_tested(
             observer,
             &mut timings,
         );
-        if let (StopReason::Embedded, Some(v0), Some(last)) =
-            (run.stop_reason, oriented_volume, run.history.last())
+        // The embedded iterate's volume in the normalized frame (its reported one is
+        // scaled by the frame's scale cubed, which can leave f64's range).
+        if let (StopReason::Embedded, Some(v0), Some(u)) =
+            (run.stop_reason, oriented_volume, run.positions.as_ref())
         {
-            if (last.signed_volume > 0.0) != (v0 > 0.0) {
+            if (signed_volume(u, &work.faces) > 0.0) != (v0 > 0.0) {
                 run.stop_reason = StopReason::Inverted;
             }
         }
@@ -773,6 +784,43 @@ mod tests {
         assert!(
             !crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap()
         );
+    }
+
+    /// A mesh scaled by a power of two flows as the mesh does, to the bit: the same
+    /// steps and stop, outputs scaled by the same power; also where squared
+    /// coordinates leave f64's range (2^±600 and 2^1000: the frame is measured
+    /// rescaled). At 2^-1000 the centroid (≈ 1e-17 here) and small coordinates are
+    /// subnormal, so only the steps and the stop are the same.
+    #[test]
+    fn power_of_two_scales_flow_the_same() {
+        let m = families::poked_sphere();
+        for params in [FlowParams::default(), free(Laplacian::Cotan, 5, 1e-3)] {
+            let want = run(&m, &params);
+            for k in [-1000, -600, 600, 1000] {
+                let s = 2f64.powi(k);
+                let scaled = TriMesh::new(
+                    m.positions.iter().map(|p| p.map(|c| c * s)).collect(),
+                    m.faces.clone(),
+                );
+                let got = run(&scaled, &params);
+                assert_eq!(got.stop_reason, want.stop_reason, "2^{k}");
+                assert_eq!(got.iterations, want.iterations, "2^{k}");
+                assert_eq!(got.embedded, want.embedded, "2^{k}");
+                if k == -1000 {
+                    continue;
+                }
+                let expect: Vec<[f64; 3]> =
+                    want.positions.iter().map(|p| p.map(|c| c * s)).collect();
+                assert!(
+                    got.positions
+                        .iter()
+                        .flatten()
+                        .zip(expect.iter().flatten())
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "2^{k}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -445,12 +445,12 @@ pub enum FlowError {
     /// An input position is NaN or infinite (vertex index given). Fix the file.
     #[error("vertex {0} has a non-finite coordinate")]
     NonFinite(u32),
-    /// The input's total area is zero or not finite: it cannot be normalized to unit
-    /// area. Every face is degenerate (or the coordinates overflow when squared).
-    #[error(
-        "the mesh's area is {0} (every face degenerate, or squared coordinates beyond \
-         f64's range, about 1e±154): it cannot be scaled to unit area"
-    )]
+    /// The input's total area is zero: it cannot be normalized to unit area. Every
+    /// face is degenerate (at any scale: the area is measured at a power-of-two scale
+    /// where squared coordinates stay in f64's range, [`Frame::of`]).
+    ///
+    /// [`Frame::of`]: crate::flow::normalize::Frame::of
+    #[error("the mesh's area is {0}: every face is degenerate, so it cannot be scaled to unit area")]
     ZeroArea(f64),
     /// A parameter is out of range (`time_step` must be finite and > 0, `tolerance`
     /// ≥ 0).

@@ -86,9 +86,32 @@ pub struct Frame {
 impl Frame {
     /// The frame in which `positions` have unit area, centred at their centroid.
     /// `None` when the area is zero or not finite.
+    ///
+    /// Squared coordinates leave f64's range beyond about `2^±511`, so a mesh whose
+    /// largest coordinate lies outside `2^±FRAME_RANGE` is measured scaled by the
+    /// power of two that brings that coordinate into `[1, 2)` — exact, so the frame
+    /// is the unscaled mesh's scaled back, to the bit, and the flow of a mesh scaled by
+    /// `2^k` is the flow of the mesh (the exact test rescales the same way).
     pub fn of(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Option<Frame> {
-        let (area, centre) = area_centroid(positions, faces);
-        (area > 0.0 && area.is_finite()).then(|| Frame { centre, scale: area.sqrt() })
+        let largest = positions.iter().flatten().fold(0.0f64, |m, &c| m.max(c.abs()));
+        let e = match largest > 0.0 && largest.is_finite() {
+            true => largest.log2().floor() as i32,
+            false => 0,
+        };
+        if e.abs() <= FRAME_RANGE {
+            let (area, centre) = area_centroid(positions, faces);
+            return (area > 0.0 && area.is_finite())
+                .then(|| Frame { centre, scale: area.sqrt() });
+        }
+        // 2^−e in two factors: 2^1074 alone is not a double.
+        let (down, up) = (pow2(-e / 2), pow2(-e - (-e / 2)));
+        let scaled: Vec<[f64; 3]> =
+            positions.iter().map(|p| p.map(|c| c * down * up)).collect();
+        let (area, centre) = area_centroid(&scaled, faces);
+        let back = |x: f64| x * pow2(e / 2) * pow2(e - e / 2);
+        let frame = Frame { centre: centre.map(back), scale: back(area.sqrt()) };
+        (area > 0.0 && area.is_finite() && frame.scale > 0.0 && frame.scale.is_finite())
+            .then_some(frame)
     }
 
     /// [`Frame::of`], and the face areas of `positions` mapped into the frame
@@ -127,6 +150,16 @@ impl Frame {
                 .map(|p| std::array::from_fn(|k| p[k] * s + c[k])),
         );
     }
+}
+
+/// Beyond `2^±FRAME_RANGE` in its largest coordinate, a mesh's frame is measured at
+/// a power-of-two scale ([`Frame::of`]): well inside `2^±511`, where squares of
+/// coordinate differences stay normal doubles.
+const FRAME_RANGE: i32 = 400;
+
+/// `2^k` for `|k| ≤ 1022`.
+fn pow2(k: i32) -> f64 {
+    f64::from_bits(((1023 + k) as u64) << 52)
 }
 
 #[inline]
