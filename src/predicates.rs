@@ -548,10 +548,18 @@ fn rescale(points: &mut [[f64; 3]], m: f64) {
 /// is representable) that brings `m` into `[2^299, 2^300)`.
 #[cold]
 fn rescale_factor(m: f64) -> (f64, f64) {
+    power_of_two_factors(m, 299)
+}
+
+/// A power-of-two scale `(2^k1, 2^k2)`, to be applied as two multiplications (each
+/// factor representable: the whole scale may not be), that brings the positive,
+/// finite `m` into `[2^to, 2^(to+1))`; for `|to| ≤ 300`, the reciprocals of the two
+/// factors are doubles too (the scale back).
+pub fn power_of_two_factors(m: f64, to: i32) -> (f64, f64) {
     // exponent of m, computed exactly from the bits (subnormals first scaled up by 2^64)
     let (m2, pre) = if m < f64::MIN_POSITIVE { (m * 2f64.powi(64), 64) } else { (m, 0) };
     let e = ((m2.to_bits() >> 52) & 0x7ff) as i32 - 1023 - pre;
-    let k = 299 - e;
+    let k = to - e;
     let k1 = k / 2;
     let k2 = k - k1;
     (2f64.powi(k1), 2f64.powi(k2))

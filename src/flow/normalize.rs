@@ -6,6 +6,7 @@
 use rayon::prelude::*;
 
 use super::mass::cross;
+use crate::predicates::{max_abs, power_of_two_factors};
 use crate::sum::{Sum, Sums};
 
 /// Faces per chunk of the parallel sums (fixed: the result must not depend on how
@@ -88,27 +89,23 @@ impl Frame {
     /// `None` when the area is zero or not finite.
     ///
     /// Squared coordinates leave f64's range beyond about `2^±511`, so a mesh whose
-    /// largest coordinate lies outside `2^±FRAME_RANGE` is measured scaled by the
+    /// largest coordinate lies outside `2^±400` is measured scaled by the
     /// power of two that brings that coordinate into `[1, 2)` — exact, so the frame
     /// is the unscaled mesh's scaled back, to the bit, and the flow of a mesh scaled by
     /// `2^k` is the flow of the mesh (the exact test rescales the same way).
     pub fn of(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Option<Frame> {
-        let largest = positions.iter().flatten().fold(0.0f64, |m, &c| m.max(c.abs()));
-        let e = match largest > 0.0 && largest.is_finite() {
-            true => largest.log2().floor() as i32,
-            false => 0,
-        };
-        if e.abs() <= FRAME_RANGE {
+        let largest = max_abs(positions);
+        let in_range = (FRAME_MIN..=FRAME_MAX).contains(&largest);
+        if in_range || largest == 0.0 || !largest.is_finite() {
             let (area, centre) = area_centroid(positions, faces);
             return (area > 0.0 && area.is_finite())
                 .then(|| Frame { centre, scale: area.sqrt() });
         }
-        // 2^−e in two factors: 2^1074 alone is not a double.
-        let (down, up) = (pow2(-e / 2), pow2(-e - (-e / 2)));
+        let (down, up) = power_of_two_factors(largest, 0);
         let scaled: Vec<[f64; 3]> =
             positions.iter().map(|p| p.map(|c| c * down * up)).collect();
         let (area, centre) = area_centroid(&scaled, faces);
-        let back = |x: f64| x * pow2(e / 2) * pow2(e - e / 2);
+        let back = |x: f64| x / down / up;
         let frame = Frame { centre: centre.map(back), scale: back(area.sqrt()) };
         (area > 0.0 && area.is_finite() && frame.scale > 0.0 && frame.scale.is_finite())
             .then_some(frame)
@@ -152,15 +149,11 @@ impl Frame {
     }
 }
 
-/// Beyond `2^±FRAME_RANGE` in its largest coordinate, a mesh's frame is measured at
-/// a power-of-two scale ([`Frame::of`]): well inside `2^±511`, where squares of
-/// coordinate differences stay normal doubles.
-const FRAME_RANGE: i32 = 400;
-
-/// `2^k` for `|k| ≤ 1022`.
-fn pow2(k: i32) -> f64 {
-    f64::from_bits(((1023 + k) as u64) << 52)
-}
+/// Outside `FRAME_MIN..=FRAME_MAX` (`2^-400`, `2^400`) in its largest coordinate, a
+/// mesh's frame is measured at a power-of-two scale ([`Frame::of`]): well inside
+/// `2^±511`, where squares of coordinate differences stay normal doubles.
+const FRAME_MIN: f64 = 3.8725919148493183e-121;
+const FRAME_MAX: f64 = 2.5822498780869086e120;
 
 #[inline]
 fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
@@ -171,6 +164,12 @@ fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 mod tests {
     use super::*;
     use crate::flow::families;
+
+    #[test]
+    fn frame_range_is_two_to_the_400() {
+        assert_eq!(FRAME_MIN, 2f64.powi(-400));
+        assert_eq!(FRAME_MAX, 2f64.powi(400));
+    }
 
     #[test]
     fn cube_area_volume_centroid() {
