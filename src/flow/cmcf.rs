@@ -30,8 +30,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::clean::clean;
-use super::components::face_components;
-use super::mass::{barycentric_from_areas, face_areas, mass_matrix};
+use super::components::{face_components, vertex_components};
+use super::mass::{barycentric_from_areas, cross, face_areas, mass_matrix};
 use super::normalize::{signed_volume, Frame};
 use super::pattern::{Pattern, SparseSym};
 use super::solve::{Solver, SolverKind};
@@ -44,6 +44,7 @@ use crate::deadline::Deadline;
 use crate::intersect::SelfIntersector;
 use crate::mesh::TriMesh;
 use crate::predicates::is_degenerate_triangle;
+use crate::sum::Sum;
 
 /// A component whose share of the total area falls below this fraction of its share
 /// in the input has collapsed.
@@ -190,6 +191,7 @@ pub fn cmcf_tested(
     let t = Instant::now();
     let pattern = Arc::new(Pattern::new(work.positions.len(), &work.faces));
     let (components, n_components) = face_components(&work.faces);
+    let (groups, n_groups) = vertex_components(work.positions.len(), &work.faces);
     timings.clean += t.elapsed().as_secs_f64();
     let ctx = Context {
         work: &work,
@@ -197,21 +199,27 @@ pub fn cmcf_tested(
         pattern: &pattern,
         components: &components,
         n_components,
+        groups: &groups,
+        n_groups,
         params,
         deadline,
     };
-    // Whether an embedded iterate can be inside out: a closed mesh with a volume
-    // (the volume's sign in the normalized frame where the input's volume leaves
-    // f64's range, beyond about 2^±340).
-    let oriented_volume = match input_volume.is_finite() {
-        true => Some(input_volume),
-        false => {
-            let mut u0 = work.positions.clone();
-            frame.to_normalized(&mut u0);
-            Some(signed_volume(&u0, &work.faces))
-        }
-    }
-    .filter(|&v| is_closed(&work.faces) && v != 0.0);
+    // Whether an embedded iterate can be inside out: per component (through shared
+    // edges) that is closed, its signed volume in the normalized frame (scale-free:
+    // an input's own volume can leave f64's range beyond about 2^±340), or `None`.
+    // Per component, so that an assembly of parts oriented either way (their volumes
+    // of both signs) is judged part by part, not by the sign of their sum.
+    let oriented: Vec<Option<f64>> = {
+        let mut u0 = work.positions.clone();
+        frame.to_normalized(&mut u0);
+        let volumes = component_volumes(&u0, &work.faces, &components, n_components);
+        let closed = closed_components(&work.faces, &components, n_components);
+        volumes
+            .into_iter()
+            .zip(closed)
+            .map(|(v, closed)| (closed && v != 0.0).then_some(v))
+            .collect()
+    };
     // One solver for every attempt: its analysis (ordering, supernodes, plans)
     // depends only on the pattern, which the attempts share.
     let mut solver: Option<Solver> = None;
@@ -226,11 +234,16 @@ pub fn cmcf_tested(
         );
         // The embedded iterate's volume in the normalized frame (its reported one is
         // scaled by the frame's scale cubed, which can leave f64's range).
-        if let (StopReason::Embedded, Some(v0), Some(u)) =
-            (run.stop_reason, oriented_volume, run.positions.as_ref())
+        if let (StopReason::Embedded, Some(u)) = (run.stop_reason, run.positions.as_ref())
         {
-            if (signed_volume(u, &work.faces) > 0.0) != (v0 > 0.0) {
-                run.stop_reason = StopReason::Inverted;
+            if oriented.iter().any(|v| v.is_some()) {
+                let now = component_volumes(u, &work.faces, &components, n_components);
+                let flipped = |(v0, v): (&Option<f64>, &f64)| {
+                    v0.is_some_and(|v0| (*v > 0.0) != (v0 > 0.0))
+                };
+                if oriented.iter().zip(&now).any(flipped) {
+                    run.stop_reason = StopReason::Inverted;
+                }
             }
         }
         outcome.attempts.push(Attempt {
@@ -300,6 +313,9 @@ struct Context<'a> {
     pattern: &'a Arc<Pattern>,
     components: &'a [u32],
     n_components: usize,
+    /// Per vertex, its component through shared faces ([`vertex_components`]).
+    groups: &'a [u32],
+    n_groups: usize,
     params: &'a FlowParams,
     deadline: &'a Deadline,
 }
@@ -351,11 +367,21 @@ impl Context<'_> {
         self.frame.to_normalized(&mut u);
         timings.normalize += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let l0 = stiffness_matrix(&u, faces, self.pattern, laplacian);
+        let mut l0 = stiffness_matrix(&u, faces, self.pattern, laplacian);
         timings.stiffness += t.elapsed().as_secs_f64();
+        // Non-finite entries (the cotangents of degenerate faces) are allowed only in
+        // components that are held.
+        let mut hold: Option<Hold> = None;
         if !l0.is_finite() {
-            run.stop_reason = StopReason::NumericalFailure;
-            return run;
+            let mut held = Hold::default();
+            let massless = self.massless(&mass_matrix(&u, faces, p.mass).0, &l0, h);
+            held.add(&massless, self.groups, &u);
+            held.release_stiffness(&mut l0);
+            if !l0.is_finite() {
+                run.stop_reason = StopReason::NumericalFailure;
+                return run;
+            }
+            hold = Some(held);
         }
         let kind = if p.method == Method::Mcf { SolverKind::Refactor } else { p.solver };
         let solver = match solver {
@@ -379,23 +405,35 @@ impl Context<'_> {
         let started = |run: &mut Run, u: &Vec<[f64; 3]>| run.positions = Some(u.clone());
         // The face areas of `u`, when the collapse test of the last step has them.
         let mut u_areas: Option<Vec<f64>> = None;
+        let mut retried = false;
         loop {
             if self.deadline.expired() {
                 run.stop_reason = StopReason::Timeout;
                 break;
             }
             let t = Instant::now();
-            let mass = match (p.mass, u_areas.take()) {
+            let mut mass = match (p.mass, u_areas.take()) {
                 (Mass::Barycentric, Some(areas)) => {
                     barycentric_from_areas(u.len(), faces, &areas)
                 }
                 _ => mass_matrix(&u, faces, p.mass).0,
             };
+            // Held vertices (decided on the attempt's first mass) solve to where they
+            // are: unit rows of `A` with a mass of the mesh's mean.
+            let hold = hold.get_or_insert_with(|| {
+                let mut hold = Hold::default();
+                hold.add(&self.massless(&mass, &l0, h), self.groups, &u);
+                hold.release_stiffness(&mut l0);
+                hold
+            });
+            let true_mass = hold.apply_mass(&mut mass);
             timings.mass += t.elapsed().as_secs_f64();
             let l_t;
             let l: &SparseSym = if p.method == Method::Mcf && run.iterations > 0 {
                 let t = Instant::now();
-                l_t = stiffness_matrix(&u, faces, self.pattern, laplacian);
+                let mut l = stiffness_matrix(&u, faces, self.pattern, laplacian);
+                hold.release_stiffness(&mut l);
+                l_t = l;
                 timings.stiffness += t.elapsed().as_secs_f64();
                 &l_t
             } else {
@@ -414,22 +452,45 @@ impl Context<'_> {
                 }
                 None => u.clone(),
             };
-            let step = self.step(solver, l, &mass, h, &rhs, &guess, timings);
+            let step = self.step(solver, l, &mass, h, &rhs, &guess, hold, timings);
             let Some((x, step_frame, areas)) = step else {
+                // A component whose mass has fallen to the rounding level of its
+                // stiffness (a thin part the flow thins further) is held from here
+                // on, and the step taken again; any other failure stops the flow.
+                let now = self.massless(true_mass.as_deref().unwrap_or(&mass), &l0, h);
+                let before = hold.verts.len();
+                hold.add(&now, self.groups, &u);
+                if hold.verts.len() > before {
+                    hold.release_stiffness(&mut l0);
+                    u_areas = None;
+                    continue;
+                }
                 run.stop_reason = StopReason::NumericalFailure;
                 break;
             };
             // Collapse: judged on the new iterate, which is then discarded.
             let t = Instant::now();
-            let collapsed = self.collapsed(&x, &areas, &initial_share);
+            let collapsed = self.collapsed(&x, &areas, &initial_share, hold);
             timings.normalize += t.elapsed().as_secs_f64();
             u_areas = Some(areas);
-            if collapsed {
+            if collapsed.iter().any(|&c| c) {
+                // Components that collapse within the attempt's first step are too
+                // small for its time step: held where they are, the step taken again
+                // (once). A collapse after that stops the flow.
+                let first = run.iterations == 0 && !retried;
+                if let Some(groups) = first.then(|| self.holdable(&collapsed)).flatten() {
+                    hold.add(&groups, self.groups, &u);
+                    hold.release_stiffness(&mut l0);
+                    retried = true;
+                    u_areas = None;
+                    continue;
+                }
                 run.stop_reason = StopReason::Collapsed;
                 break;
             }
             last_frame = Some(step_frame);
-            let delta = rms_displacement(&x, &u, &mass) / h;
+            let delta =
+                rms_displacement(&x, &u, true_mass.as_deref().unwrap_or(&mass)) / h;
             let u_old = std::mem::replace(&mut u, x);
             started(&mut run, &u);
             run.iterations += 1;
@@ -467,7 +528,8 @@ impl Context<'_> {
                 run.stop_reason = StopReason::Embedded;
                 if p.refine > 0 {
                     let si = si.as_deref_mut().expect("tested");
-                    self.refine(&mut run, solver, l, &mass, &rhs, &u_old, h, si, timings);
+                    let last = Last { mass: &mass, rhs: &rhs, u_prev: &u_old, hold, h };
+                    self.refine(&mut run, solver, l, &last, si, timings);
                 }
                 break;
             }
@@ -542,6 +604,7 @@ impl Context<'_> {
         h: f64,
         rhs: &[[f64; 3]],
         guess: &[[f64; 3]],
+        hold: &Hold,
         timings: &mut PhaseTimings,
     ) -> Option<(Vec<[f64; 3]>, Frame, Vec<f64>)> {
         solver.set_matrix(l, mass, h);
@@ -552,31 +615,82 @@ impl Context<'_> {
         if let Some(f) = frame {
             f.to_normalized(&mut x);
         }
+        hold.restore(&mut x);
         timings.normalize += t.elapsed().as_secs_f64();
         let ok = frame.is_some() && x.iter().all(|p| p.iter().all(|c| c.is_finite()));
         frame.filter(|_| ok).map(|f| (x, f, areas))
     }
 
-    /// Whether the normalized iterate `x`, whose face areas are `areas`, has collapsed
-    /// (see [`StopReason::Collapsed`]).
-    fn collapsed(&self, x: &[[f64; 3]], areas: &[f64], initial_share: &[f64]) -> bool {
+    /// Which components (through shared edges) of the normalized iterate `x`, whose
+    /// face areas are `areas`, have collapsed (see [`StopReason::Collapsed`]); held
+    /// ones never (their float areas can be rounding noise, and they do not move).
+    fn collapsed(
+        &self,
+        x: &[[f64; 3]],
+        areas: &[f64],
+        initial_share: &[f64],
+        hold: &Hold,
+    ) -> Vec<bool> {
         let faces = self.faces();
         let share = self.component_areas(areas);
-        if share.iter().zip(initial_share).any(|(&s, &s0)| s < COLLAPSE_SHARE * s0) {
-            return true;
-        }
+        let mut hit: Vec<bool> = share
+            .iter()
+            .zip(initial_share)
+            .map(|(&s, &s0)| s < COLLAPSE_SHARE * s0)
+            .collect();
         let tiny = TINY_FACE / faces.len() as f64;
-        areas.par_iter().enumerate().any(|(f, &a)| {
-            if a > tiny {
-                return false;
+        let newly: Vec<u32> = areas
+            .par_iter()
+            .enumerate()
+            .filter(|&(f, &a)| {
+                if a > tiny {
+                    return false;
+                }
+                let t = faces[f].map(|v| x[v as usize]);
+                if !is_degenerate_triangle(&t[0], &t[1], &t[2]) {
+                    return false;
+                }
+                let [a, b, c] = self.work.triangle(f);
+                !is_degenerate_triangle(&a, &b, &c)
+            })
+            .map(|(f, _)| self.components[f])
+            .collect();
+        for c in newly {
+            hit[c as usize] = true;
+        }
+        if !hold.verts.is_empty() {
+            let mut held = vec![false; x.len()];
+            for &v in &hold.verts {
+                held[v as usize] = true;
             }
-            let t = faces[f].map(|v| x[v as usize]);
-            if !is_degenerate_triangle(&t[0], &t[1], &t[2]) {
-                return false;
+            for (f, t) in faces.iter().enumerate() {
+                if held[t[0] as usize] {
+                    hit[self.components[f] as usize] = false;
+                }
             }
-            let [a, b, c] = self.work.triangle(f);
-            !is_degenerate_triangle(&a, &b, &c)
-        })
+        }
+        hit
+    }
+
+    /// The vertex components to hold so that none of the `collapsed` components
+    /// flows: those made of collapsed components only; `None` if some collapsed
+    /// component shares a vertex with one that did not collapse, or if nothing would
+    /// be left to flow.
+    fn holdable(&self, collapsed: &[bool]) -> Option<Vec<u32>> {
+        let (mut touched, mut kept) =
+            (vec![false; self.n_groups], vec![false; self.n_groups]);
+        for (f, t) in self.faces().iter().enumerate() {
+            let g = self.groups[t[0] as usize] as usize;
+            match collapsed[self.components[f] as usize] {
+                true => touched[g] = true,
+                false => kept[g] = true,
+            }
+        }
+        let groups: Vec<u32> =
+            (0..self.n_groups as u32).filter(|&g| touched[g as usize]).collect();
+        let mixed = groups.iter().any(|&g| kept[g as usize]);
+        let rest = kept.iter().any(|&k| k);
+        (!mixed && rest).then_some(groups)
     }
 
     /// History row for the normalized iterate `u`.
@@ -596,21 +710,52 @@ impl Context<'_> {
         }
     }
 
-    /// Bisects the last step of `run` (which embedded) `refine` times; `rhs`, `mass`
-    /// and `u_prev` (the iterate it started from) are the last step's.
-    #[allow(clippy::too_many_arguments)]
+    /// The vertices to hold for an attempt with stiffness `l` and step `h`, from the
+    /// first iterate `u` and its mass: those of the components (through shared faces)
+    /// whose mass is zero at the rounding level of their stiffness,
+    /// `Σ M_i ≤ ε·h·Σ |L_ii|` (ε = `f64::EPSILON`), or, where that stiffness is not
+    /// finite (the cotangents of degenerate faces), at the rounding level of the whole
+    /// mesh's mass, `Σ M_i ≤ ε·ΣM`. Their block of `M − hL` is singular in double
+    /// precision (its constant vector has no mass), so no factorization of the whole
+    /// can be trusted: components whose every face is degenerate, exactly or by
+    /// rounding, and components too thin for f64 beside their own stiffness. The rest
+    /// of the mesh flows; a held component stays where it is in the input.
+    fn massless(&self, mass: &[f64], l: &SparseSym, h: f64) -> Vec<u32> {
+        let pattern = &l.pattern;
+        let (mut m, mut k) = (vec![0.0; self.n_groups], vec![0.0; self.n_groups]);
+        for (v, &g) in self.groups.iter().enumerate() {
+            m[g as usize] += mass[v];
+            k[g as usize] += l.values[pattern.diag[v]].abs();
+        }
+        let total: f64 = m.iter().sum();
+        // Not above the limit: a NaN mass holds its component too.
+        let held: Vec<bool> = m
+            .iter()
+            .zip(&k)
+            .map(|(&m, &k)| {
+                let limit = match k.is_finite() {
+                    true => f64::EPSILON * h * k,
+                    false => f64::EPSILON * total,
+                };
+                m.partial_cmp(&limit) != Some(std::cmp::Ordering::Greater)
+            })
+            .collect();
+        (0..self.n_groups as u32).filter(|&g| held[g as usize]).collect()
+    }
+
+    /// Bisects the last step of `run` (which embedded) `refine` times from `last`,
+    /// the last step (its mass, right-hand sides, starting iterate, held vertices and
+    /// time step).
     fn refine(
         &self,
         run: &mut Run,
         solver: &mut Solver,
         l: &SparseSym,
-        mass: &[f64],
-        rhs: &[[f64; 3]],
-        u_prev: &[[f64; 3]],
-        h: f64,
+        last: &Last<'_>,
         si: &mut SelfIntersector,
         timings: &mut PhaseTimings,
     ) {
+        let h = last.h;
         let before = run.flow_time - h;
         let (mut lo, mut hi) = (0.0, h);
         let mut tested = TriMesh::new(Vec::new(), self.faces().to_vec());
@@ -619,8 +764,16 @@ impl Context<'_> {
                 break;
             }
             let mid = 0.5 * (lo + hi);
-            let Some((x, _, _)) = self.step(solver, l, mass, mid, rhs, u_prev, timings)
-            else {
+            let Some((x, _, _)) = self.step(
+                solver,
+                l,
+                last.mass,
+                mid,
+                last.rhs,
+                last.u_prev,
+                last.hold,
+                timings,
+            ) else {
                 break;
             };
             let t = Instant::now();
@@ -644,6 +797,87 @@ impl Context<'_> {
     }
 }
 
+/// Vertices held in place during an attempt ([`Context::massless`]): their rows of
+/// `L` are zero and their mass is `mass`, so their rows of `A = M − hL` are `mass·I`
+/// and they solve to where they are; after each normalization they are put back at
+/// their positions `at` in the normalized input frame, so that the written mesh has
+/// them where the input has them.
+#[derive(Default)]
+struct Hold {
+    verts: Vec<u32>,
+    at: Vec<[f64; 3]>,
+    mass: f64,
+}
+
+impl Hold {
+    /// Zeroes the held vertices' rows of `l` (and so their columns: a held
+    /// component's vertices have no neighbours outside it).
+    fn release_stiffness(&self, l: &mut SparseSym) {
+        let pattern = Arc::clone(&l.pattern);
+        for &v in &self.verts {
+            let v = v as usize;
+            l.values[pattern.row_ptr[v]..pattern.row_ptr[v + 1]].fill(0.0);
+        }
+    }
+
+    /// Holds also the vertices of the vertex components `add` (ids into `groups`, one
+    /// per vertex) at their positions in `u`; the mass of all held ones is the mean
+    /// mass of the rest (unit area in the normalized frame).
+    fn add(&mut self, add: &[u32], groups: &[u32], u: &[[f64; 3]]) {
+        let mut take = vec![false; groups.len()];
+        for &v in &self.verts {
+            take[v as usize] = true;
+        }
+        let mut more =
+            vec![false; add.iter().map(|&g| g as usize + 1).max().unwrap_or(0)];
+        for &g in add {
+            more[g as usize] = true;
+        }
+        for (v, &g) in groups.iter().enumerate() {
+            take[v] |= more.get(g as usize).copied().unwrap_or(false);
+        }
+        let at: std::collections::HashMap<u32, [f64; 3]> =
+            self.verts.iter().copied().zip(self.at.iter().copied()).collect();
+        self.verts = (0..groups.len() as u32).filter(|&v| take[v as usize]).collect();
+        self.at = self
+            .verts
+            .iter()
+            .map(|v| at.get(v).copied().unwrap_or(u[*v as usize]))
+            .collect();
+        let rest = (groups.len() - self.verts.len()).max(1);
+        self.mass = 1.0 / rest as f64;
+    }
+
+    /// Gives the held vertices their mass; the true mass (for the step's
+    /// displacement) when there are any.
+    fn apply_mass(&self, mass: &mut [f64]) -> Option<Vec<f64>> {
+        if self.verts.is_empty() {
+            return None;
+        }
+        let true_mass = mass.to_vec();
+        for &v in &self.verts {
+            mass[v as usize] = self.mass;
+        }
+        Some(true_mass)
+    }
+
+    /// Puts the held vertices of the normalized iterate `x` back.
+    fn restore(&self, x: &mut [[f64; 3]]) {
+        for (&v, &p) in self.verts.iter().zip(&self.at) {
+            x[v as usize] = p;
+        }
+    }
+}
+
+/// The last step of an attempt, for [`Context::refine`].
+struct Last<'a> {
+    mass: &'a [f64],
+    rhs: &'a [[f64; 3]],
+    u_prev: &'a [[f64; 3]],
+    hold: &'a Hold,
+    h: f64,
+}
+
 /// `sqrt(Σ M_i |x_i − u_i|² / Σ M_i)`, summed in index order.
 fn rms_displacement(x: &[[f64; 3]], u: &[[f64; 3]], mass: &[f64]) -> f64 {
     let (mut num, mut den) = (0.0, 0.0);
@@ -660,24 +894,52 @@ fn rms_displacement(x: &[[f64; 3]], u: &[[f64; 3]], mass: &[f64]) -> f64 {
 }
 
 /// Whether every edge of `faces` has at least two sides (no boundary edge).
-fn is_closed(faces: &[[u32; 3]]) -> bool {
-    let mut edges: Vec<(u32, u32)> = faces
+/// Per component (`components`: one id per face, `n` of them), whether it is closed:
+/// none of its edges (each in one component only, components being joined through
+/// edges) lies on one face only.
+fn closed_components(faces: &[[u32; 3]], components: &[u32], n: usize) -> Vec<bool> {
+    let mut edges: Vec<(u32, u32, u32)> = faces
         .iter()
-        .flat_map(|f| {
-            (0..3).map(move |k| (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])))
+        .enumerate()
+        .flat_map(|(f, t)| {
+            (0..3).map(move |k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                (a.min(b), a.max(b), f as u32)
+            })
         })
         .collect();
     edges.sort_unstable();
+    let mut closed = vec![true; n];
     let mut i = 0;
     while i < edges.len() {
-        let j =
-            edges[i..].iter().position(|&e| e != edges[i]).map_or(edges.len(), |k| i + k);
+        let e = (edges[i].0, edges[i].1);
+        let j = edges[i..]
+            .iter()
+            .position(|&(a, b, _)| (a, b) != e)
+            .map_or(edges.len(), |k| i + k);
         if j - i < 2 {
-            return false;
+            closed[components[edges[i].2 as usize] as usize] = false;
         }
         i = j;
     }
-    true
+    closed
+}
+
+/// Per component, the signed volume of `u` (as [`signed_volume`]: `a·(b × c) / 6`
+/// over its faces, summed by [`Sum`] in face order).
+fn component_volumes(
+    u: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    components: &[u32],
+    n: usize,
+) -> Vec<f64> {
+    let mut v: Vec<Sum> = (0..n).map(|_| Sum::new()).collect();
+    for (t, &c) in faces.iter().zip(components) {
+        let [a, b, d] = t.map(|i| u[i as usize]);
+        let x = cross(&b, &d);
+        v[c as usize].add((a[0] * x[0] + a[1] * x[1] + a[2] * x[2]) / 6.0);
+    }
+    v.into_iter().map(|s| s.value()).collect()
 }
 
 #[cfg(test)]
@@ -924,6 +1186,126 @@ mod tests {
         }
     }
 
+    /// `m` with stray parts far from it that no flow can move: a face exactly
+    /// degenerate (collinear on an axis), one degenerate only up to rounding, a strip
+    /// of two collinear faces, and with `needle` a needle one billionth as high as it
+    /// is long (too thin for any step: it collapses within the first); and the strays'
+    /// vertices.
+    fn with_strays(mut m: TriMesh, needle: bool) -> (TriMesh, std::ops::Range<usize>) {
+        let first = m.positions.len();
+        let mut add = |pts: &[[f64; 3]], faces: &[[u32; 3]]| {
+            let b = m.positions.len() as u32;
+            m.positions.extend_from_slice(pts);
+            m.faces.extend(faces.iter().map(|f| f.map(|i| i + b)));
+        };
+        add(&[[5.0, 0.0, 0.0], [6.0, 0.0, 0.0], [5.5, 0.0, 0.0]], &[[0, 1, 2]]);
+        add(
+            &[[5.0, 3.0, 1.0], [5.3, 3.7, 1.1], [5.1, 3.0 + 0.7 / 3.0, 1.0 + 0.1 / 3.0]],
+            &[[0, 1, 2]],
+        );
+        add(
+            &[[7.0, 0.0, 0.0], [8.0, 0.0, 0.0], [9.0, 0.0, 0.0], [7.5, 0.0, 0.0]],
+            &[[0, 1, 3], [1, 2, 3]],
+        );
+        if needle {
+            add(
+                &[[5.0, -3.0, 0.0], [6.0, -3.0, 0.0], [5.5, -3.0 + 1e-9, 0.0]],
+                &[[0, 1, 2]],
+            );
+        }
+        let end = m.positions.len();
+        (m, first..end)
+    }
+
+    #[test]
+    fn stray_parts_too_flat_or_thin_to_flow_are_held() {
+        let (m, strays) = with_strays(families::poked_sphere(), true);
+        let p = |v: usize| m.positions[v];
+        // The rounding sliver is not exactly degenerate (its mass is rounding noise).
+        let s = strays.start + 3;
+        assert!(!is_degenerate_triangle(&p(s), &p(s + 1), &p(s + 2)));
+        // gptoolbox's cotangents of the needle are infinite (libigl's area from its
+        // lengths is 0) while its mass is not negligible: cotan fails on it, as on any
+        // degenerate face of a part that flows (`cotan_on_a_zero_area_face_fails_…`).
+        let (flat, flat_strays) = with_strays(families::poked_sphere(), false);
+        let cotan = FlowParams { laplacian: Laplacian::Cotan, ..FlowParams::default() };
+        assert_eq!(run(&m, &cotan).stop_reason, StopReason::NumericalFailure);
+        for laplacian in [Laplacian::Auto, Laplacian::Cotan, Laplacian::Mollified] {
+            let (m, strays) = match laplacian {
+                Laplacian::Cotan => (&flat, flat_strays.clone()),
+                _ => (&m, strays.clone()),
+            };
+            let params = FlowParams { laplacian, ..FlowParams::default() };
+            let alone = run(&families::poked_sphere(), &params);
+            let out = run(m, &params);
+            // Without holding them: a failed factorization (massless blocks of
+            // `M − hL`) or a collapse at the first step.
+            assert_eq!(
+                out.stop_reason,
+                StopReason::Embedded,
+                "{laplacian:?} {:?}",
+                out.attempts
+            );
+            assert_eq!(out.iterations, alone.iterations, "{laplacian:?}");
+            // The flat strays are held from the start, where the input has them; the
+            // needle, with mollified lengths, flows a step (thinning) before it is held
+            // (its factorization fails): it stays a triangle.
+            let flat_end = flat_strays.end;
+            for v in strays.start..flat_end {
+                let (a, b) = (out.positions[v], m.positions[v]);
+                let d = (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max);
+                assert!(d <= 1e-13, "{laplacian:?}: stray vertex {v} moved by {d}");
+            }
+            if strays.end > flat_end {
+                let q = |k: usize| out.positions[flat_end + k];
+                assert!(!is_degenerate_triangle(&q(0), &q(1), &q(2)), "{laplacian:?}");
+            }
+            let flowed = TriMesh::new(out.positions.clone(), out.faces.clone());
+            assert!(!crate::intersect::has_self_intersection(&flowed, &Deadline::none())
+                .unwrap());
+        }
+        // A stray through the sphere is held too, and stays: only pairs between the
+        // components are left.
+        let (mut through, _) = with_strays(families::poked_sphere(), true);
+        let b = through.positions.len() as u32;
+        through.positions.extend([
+            [-2.0, 0.01, 0.02],
+            [2.0, 0.01, 0.02],
+            [0.0, 0.01, 0.02],
+        ]);
+        through.faces.push([b, b + 1, b + 2]);
+        let out = run(&through, &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::BetweenComponents, "{:?}", out.attempts);
+    }
+
+    #[test]
+    fn parts_oriented_either_way_are_not_inside_out() {
+        // An inward-facing unit sphere crossed by two outward ones of radius 0.8: the
+        // total volume is positive and turns negative as the smaller parts shrink
+        // faster, while no part turns inside out.
+        let s = families::icosphere(2);
+        let scaled = |r: f64| {
+            TriMesh::new(
+                s.positions.iter().map(|p| p.map(|c| c * r)).collect(),
+                s.faces.clone(),
+            )
+        };
+        let inward = TriMesh::new(
+            s.positions.clone(),
+            s.faces.iter().map(|&[a, b, c]| [a, c, b]).collect(),
+        );
+        let m = families::translated_union(
+            &families::translated_union(&inward, &scaled(0.8), [0.9, 0.0, 0.0]),
+            &scaled(0.8),
+            [-0.9, 0.0, 0.0],
+        );
+        assert!(signed_volume(&m.positions, &m.faces) > 0.0);
+        let out = run(&m, &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::Embedded, "{:?}", out.attempts);
+        assert!(out.history.last().unwrap().signed_volume < 0.0);
+        // One part turned inside out is still found: the dented sphere below.
+    }
+
     #[test]
     fn interpenetrating_parts_stop_between_components() {
         let m = families::concentric_spheres();
@@ -1016,7 +1398,23 @@ mod tests {
         assert_eq!(out.attempts.len(), Laplacian::AUTO_SEQUENCE.len());
         assert!(out.history.last().unwrap().signed_volume < 0.0);
         // An open mesh has no inside to turn out: the check does not apply.
-        assert!(!is_closed(&dented.faces[1..]));
-        assert!(is_closed(&dented.faces));
+        let closed = |faces: &[[u32; 3]]| {
+            let (c, n) = face_components(faces);
+            closed_components(faces, &c, n)
+        };
+        assert_eq!(closed(&dented.faces[1..]), vec![false]);
+        assert_eq!(closed(&dented.faces), vec![true]);
+        // Judged per part: beside a larger sphere far away (the total volume stays
+        // positive), the box is still found inside out.
+        let far = families::icosphere(3);
+        let far = TriMesh::new(
+            far.positions.iter().map(|p| p.map(|c| 3.0 * c)).collect(),
+            far.faces,
+        );
+        let both = families::translated_union(&dented, &far, [20.0, 0.0, 0.0]);
+        let out = run(&both, &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::Inverted, "{:?}", out.attempts);
+        assert!(out.history.last().unwrap().signed_volume > 0.0);
+        assert_eq!(closed(&both.faces), vec![true, true]);
     }
 }

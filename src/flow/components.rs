@@ -54,6 +54,43 @@ pub fn face_components(faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
     (id, count as usize)
 }
 
+/// `#V` ids of the vertices' connected components through shared faces (vertices
+/// of faces meeting at a vertex only are in one), numbered `0..` in the order of each
+/// component's lowest vertex, and the number of components; a vertex in no face is a
+/// component of its own.
+pub fn vertex_components(n: usize, faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let p = parent[parent[x as usize] as usize];
+            parent[x as usize] = p;
+            x = p;
+        }
+        x
+    }
+    for t in faces {
+        for k in 1..3 {
+            let (a, b) = (root(&mut parent, t[0]), root(&mut parent, t[k]));
+            if a != b {
+                // The smaller id becomes the root: the result does not depend on order.
+                let (lo, hi) = (a.min(b), a.max(b));
+                parent[hi as usize] = lo;
+            }
+        }
+    }
+    let mut id = vec![u32::MAX; n];
+    let mut count = 0u32;
+    for v in 0..n {
+        let r = root(&mut parent, v as u32) as usize;
+        if id[r] == u32::MAX {
+            id[r] = count;
+            count += 1;
+        }
+        id[v] = id[r];
+    }
+    (id, count as usize)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -75,5 +112,10 @@ mod tests {
         let (id, n) = face_components(&faces);
         assert_eq!(n, 3);
         assert_eq!(id, vec![0, 0, 0, 0, 1, 1, 1, 1, 2]);
+        // Through vertices the bowtie joins the first tetrahedron; vertex 10 is in
+        // no face.
+        let (id, n) = vertex_components(11, &faces);
+        assert_eq!(n, 3);
+        assert_eq!(id, vec![0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 2]);
     }
 }
