@@ -21,6 +21,13 @@
 //!    be monotone in the step length: this finds *a* transition point, the smallest
 //!    embedded length among those tried).
 //!
+//! Parts that no step can move are held where they are (their rows of `A` unit rows,
+//! their positions put back after each normalization; `Hold`): parts whose mass is
+//! zero at the rounding level of their stiffness (`Context::massless`: stray
+//! zero-area faces and rounding slivers make `M − hL` singular), parts that collapse
+//! within the attempt's first step, and parts that thin until the factorization
+//! fails. An embedded iterate is inside out when one of its closed parts is.
+//!
 //! `Method::Mcf` rebuilds `L` from `U_t` every step (and refactorizes).
 //! [`Laplacian::Auto`] runs its variants in turn from the input (see there).
 
