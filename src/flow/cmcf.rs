@@ -831,6 +831,9 @@ impl Hold {
     /// per vertex) at their positions in `u`; the mass of all held ones is the mean
     /// mass of the rest (unit area in the normalized frame).
     fn add(&mut self, add: &[u32], groups: &[u32], u: &[[f64; 3]]) {
+        if add.is_empty() {
+            return;
+        }
         let mut take = vec![false; groups.len()];
         for &v in &self.verts {
             take[v as usize] = true;
