@@ -717,16 +717,17 @@ impl Context<'_> {
         }
     }
 
-    /// The vertices to hold for an attempt with stiffness `l` and step `h`, from the
-    /// first iterate `u` and its mass: those of the components (through shared faces)
-    /// whose mass is zero at the rounding level of their stiffness,
+    /// The vertex components (ids into `groups`) to hold for an attempt with
+    /// stiffness `l` and step `h`, given the current `mass`: those whose mass is zero
+    /// at the rounding level of their stiffness,
     /// `Σ M_i ≤ ε·h·Σ |L_ii|` (ε = `f64::EPSILON`), or, where that stiffness is not
     /// finite (the cotangents of degenerate faces), at the rounding level of the whole
     /// mesh's mass, `Σ M_i ≤ ε·ΣM`. Their block of `M − hL` is singular in double
     /// precision (its constant vector has no mass), so no factorization of the whole
     /// can be trusted: components whose every face is degenerate, exactly or by
     /// rounding, and components too thin for f64 beside their own stiffness. The rest
-    /// of the mesh flows; a held component stays where it is in the input.
+    /// of the mesh flows; a held component stays where it is when it is held (where
+    /// the input has it, when held from the attempt's first step).
     fn massless(&self, mass: &[f64], l: &SparseSym, h: f64) -> Vec<u32> {
         let pattern = &l.pattern;
         let (mut m, mut k) = (vec![0.0; self.n_groups], vec![0.0; self.n_groups]);
@@ -807,8 +808,8 @@ impl Context<'_> {
 /// Vertices held in place during an attempt ([`Context::massless`]): their rows of
 /// `L` are zero and their mass is `mass`, so their rows of `A = M − hL` are `mass·I`
 /// and they solve to where they are; after each normalization they are put back at
-/// their positions `at` in the normalized input frame, so that the written mesh has
-/// them where the input has them.
+/// their positions `at` (in the normalized input frame: the written mesh has them
+/// there, where the input has them if they were held from the first step).
 #[derive(Default)]
 struct Hold {
     verts: Vec<u32>,
