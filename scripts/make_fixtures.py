@@ -688,6 +688,26 @@ def build_meshes():
                    area=xa, signed_volume=xvol, bbox=((0, 0, -1), (2, 2, 2)),
                    self_intersecting=True, solid_volume=None))
 
+    # dented_box_stray.obj: the dirty dented box and, far from it, a stray face whose three
+    # corners lie on the x axis (10,0,0), (12,0,0), (11,0,0): exactly zero area, a component
+    # of its own (no mass: the flow holds it where it is and flows the box). V 14 + 3 = 17,
+    # F 23 + 1 = 24, E 35 + 3 = 38 (the stray's edges are boundary edges, one more loop),
+    # chi 3; area and volume unchanged (the stray adds exactly 0 to both).
+    sv = xv + [(10.0, 0.0, 0.0), (12.0, 0.0, 0.0), (11.0, 0.0, 0.0)]
+    st = xt + [(14, 15, 16)]
+    sa, svol = area_volume(sv, st)
+    assert (sa, svol) == (xa, xvol)
+    add_mesh("dented_box_stray.obj",
+             obj_text(sv, st, ["the dirty dented box and a stray zero-area face far from it"]),
+             stats("the dirty dented box and, far from it, a stray zero-area face (collinear "
+                   "corners, a component of its own): the flow holds the stray where it is "
+                   "and embeds the box",
+                   file_vertices=17, vertices=17, faces=24, edges=38, components=2,
+                   degenerate_faces=2, duplicate_faces=1, boundary_edges=8,
+                   boundary_loops=3, non_manifold_edges=4, non_manifold_vertices=5,
+                   area=xa, signed_volume=xvol, bbox=((0, 0, -1), (12, 2, 2)),
+                   self_intersecting=True, solid_volume=None))
+
     # inverted_tet.off ---------------------------------------------------------------------
     # Consistently inward: oriented (no inconsistent edges) but signed volume -1. Its
     # winding number is -1 inside, so the positive-winding region is empty: solid 0.

@@ -57,6 +57,54 @@ fn the_dirty_dented_box_comes_out_embedded_and_re_checks_clean() {
 }
 
 #[test]
+fn a_stray_zero_area_face_is_held_where_it_is_and_the_rest_flows() {
+    let d = tempdir();
+    let name = "dented_box_stray.obj";
+    let (r, exit) =
+        flow(&["--until-embedded", "fixtures/meshes/dented_box_stray.obj"], d.path());
+    expected_got!(0, exit, "exit code: the output is embedded");
+    let fl = file(&r, name).flow.as_ref().expect("flow stats");
+    expected_got!("embedded", fl.stop_reason.as_str(), "stop reason ({fl:?})");
+    // The box flows as it does alone.
+    let alone = tempdir();
+    let (ra, _) =
+        flow(&["--until-embedded", "fixtures/meshes/dented_box_dirty.obj"], alone.path());
+    let fa = file(&ra, "dented_box_dirty.obj").flow.as_ref().expect("flow stats");
+    expected_got!(fa.iterations, fl.iterations, "iterations as the box alone");
+    let out = file(&r, name).output.as_ref().expect("output stats");
+    expected_got!(
+        0,
+        out.stats.self_intersections.expect("re-checked").pairs,
+        "output pairs"
+    );
+    // The stray's three corners are written where the input has them (a flow moved
+    // them onto one point inside the box before they were held).
+    let vertices = |path: &Path| -> Vec<[f64; 3]> {
+        std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .filter_map(|l| l.strip_prefix("v "))
+            .map(|l| {
+                let c: Vec<f64> =
+                    l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                [c[0], c[1], c[2]]
+            })
+            .collect()
+    };
+    let written = vertices(&d.path().join(name));
+    let stray = &written[written.len() - 3..];
+    let want = [[10.0, 0.0, 0.0], [12.0, 0.0, 0.0], [11.0, 0.0, 0.0]];
+    for (got, want) in stray.iter().zip(&want) {
+        for k in 0..3 {
+            assert!(
+                (got[k] - want[k]).abs() <= 1e-12,
+                "stray corner {got:?}, want {want:?}"
+            );
+        }
+    }
+}
+
+#[test]
 fn an_embedded_input_is_written_unchanged_after_zero_steps() {
     let d = tempdir();
     let (r, exit) = flow(&["--until-embedded", "fixtures/meshes/torus.ply"], d.path());
