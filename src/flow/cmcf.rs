@@ -666,12 +666,8 @@ impl Context<'_> {
             hit[c as usize] = true;
         }
         if !hold.verts.is_empty() {
-            let mut held = vec![false; x.len()];
-            for &v in &hold.verts {
-                held[v as usize] = true;
-            }
             for (f, t) in faces.iter().enumerate() {
-                if held[t[0] as usize] {
+                if hold.holds(self.groups[t[0] as usize]) {
                     hit[self.components[f] as usize] = false;
                 }
             }
@@ -815,6 +811,8 @@ struct Hold {
     verts: Vec<u32>,
     at: Vec<[f64; 3]>,
     mass: f64,
+    /// Per vertex component, whether it is held (empty while none is).
+    groups: Vec<bool>,
 }
 
 impl Hold {
@@ -830,33 +828,42 @@ impl Hold {
 
     /// Holds also the vertices of the vertex components `add` (ids into `groups`, one
     /// per vertex) at their positions in `u`; the mass of all held ones is the mean
-    /// mass of the rest (unit area in the normalized frame).
+    /// mass of the rest (unit area in the normalized frame). Components already held
+    /// keep their positions.
     fn add(&mut self, add: &[u32], groups: &[u32], u: &[[f64; 3]]) {
-        if add.is_empty() {
+        let mut new = vec![
+            false;
+            self.groups.len().max(
+                add.iter().map(|&g| g as usize + 1).max().unwrap_or(0)
+            )
+        ];
+        let mut any = false;
+        for &g in add {
+            if !self.groups.get(g as usize).copied().unwrap_or(false) {
+                new[g as usize] = true;
+                any = true;
+            }
+        }
+        if !any {
             return;
         }
-        let mut take = vec![false; groups.len()];
-        for &v in &self.verts {
-            take[v as usize] = true;
-        }
-        let mut more =
-            vec![false; add.iter().map(|&g| g as usize + 1).max().unwrap_or(0)];
-        for &g in add {
-            more[g as usize] = true;
-        }
         for (v, &g) in groups.iter().enumerate() {
-            take[v] |= more.get(g as usize).copied().unwrap_or(false);
+            if new.get(g as usize).copied().unwrap_or(false) {
+                self.verts.push(v as u32);
+                self.at.push(u[v]);
+            }
         }
-        let at: std::collections::HashMap<u32, [f64; 3]> =
-            self.verts.iter().copied().zip(self.at.iter().copied()).collect();
-        self.verts = (0..groups.len() as u32).filter(|&v| take[v as usize]).collect();
-        self.at = self
-            .verts
-            .iter()
-            .map(|v| at.get(v).copied().unwrap_or(u[*v as usize]))
-            .collect();
+        self.groups.resize(new.len(), false);
+        for (held, new) in self.groups.iter_mut().zip(new) {
+            *held |= new;
+        }
         let rest = (groups.len() - self.verts.len()).max(1);
         self.mass = 1.0 / rest as f64;
+    }
+
+    /// Whether vertex component `g` is held.
+    fn holds(&self, g: u32) -> bool {
+        self.groups.get(g as usize).copied().unwrap_or(false)
     }
 
     /// Gives the held vertices their mass; the true mass (for the step's

@@ -10,15 +10,7 @@ use rayon::prelude::*;
 /// and the number of components. Faces are connected when they share an edge (two
 /// vertex indices); faces meeting at a vertex only are not.
 pub fn face_components(faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
-    let mut parent: Vec<u32> = (0..faces.len() as u32).collect();
-    fn root(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let p = parent[parent[x as usize] as usize];
-            parent[x as usize] = p;
-            x = p;
-        }
-        x
-    }
+    let mut sets = Sets::new(faces.len());
     let mut half: Vec<(u64, u32)> = faces
         .par_iter()
         .enumerate()
@@ -33,25 +25,10 @@ pub fn face_components(faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
     half.par_sort_unstable();
     for w in half.windows(2) {
         if w[0].0 == w[1].0 {
-            let (a, b) = (root(&mut parent, w[0].1), root(&mut parent, w[1].1));
-            if a != b {
-                // The smaller id becomes the root: the result does not depend on order.
-                let (lo, hi) = (a.min(b), a.max(b));
-                parent[hi as usize] = lo;
-            }
+            sets.join(w[0].1, w[1].1);
         }
     }
-    let mut id = vec![u32::MAX; faces.len()];
-    let mut count = 0u32;
-    for f in 0..faces.len() {
-        let r = root(&mut parent, f as u32) as usize;
-        if id[r] == u32::MAX {
-            id[r] = count;
-            count += 1;
-        }
-        id[f] = id[r];
-    }
-    (id, count as usize)
+    sets.ids()
 }
 
 /// `#V` ids of the vertices' connected components through shared faces (vertices
@@ -59,36 +36,58 @@ pub fn face_components(faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
 /// component's lowest vertex, and the number of components; a vertex in no face is a
 /// component of its own.
 pub fn vertex_components(n: usize, faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn root(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let p = parent[parent[x as usize] as usize];
-            parent[x as usize] = p;
+    let mut sets = Sets::new(n);
+    for t in faces {
+        sets.join(t[0], t[1]);
+        sets.join(t[0], t[2]);
+    }
+    sets.ids()
+}
+
+/// Disjoint sets of `0..n` (union–find with path halving); the smaller id becomes a
+/// joined set's root, so the result does not depend on the order of the joins.
+struct Sets {
+    parent: Vec<u32>,
+}
+
+impl Sets {
+    fn new(n: usize) -> Self {
+        Sets { parent: (0..n as u32).collect() }
+    }
+
+    fn root(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let p = self.parent[self.parent[x as usize] as usize];
+            self.parent[x as usize] = p;
             x = p;
         }
         x
     }
-    for t in faces {
-        for k in 1..3 {
-            let (a, b) = (root(&mut parent, t[0]), root(&mut parent, t[k]));
-            if a != b {
-                // The smaller id becomes the root: the result does not depend on order.
-                let (lo, hi) = (a.min(b), a.max(b));
-                parent[hi as usize] = lo;
+
+    fn join(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.root(a), self.root(b));
+        if a != b {
+            let (lo, hi) = (a.min(b), a.max(b));
+            self.parent[hi as usize] = lo;
+        }
+    }
+
+    /// Each element's set, numbered `0..` in the order of each set's lowest element,
+    /// and the number of sets.
+    fn ids(mut self) -> (Vec<u32>, usize) {
+        let n = self.parent.len();
+        let mut id = vec![u32::MAX; n];
+        let mut count = 0u32;
+        for x in 0..n {
+            let r = self.root(x as u32) as usize;
+            if id[r] == u32::MAX {
+                id[r] = count;
+                count += 1;
             }
+            id[x] = id[r];
         }
+        (id, count as usize)
     }
-    let mut id = vec![u32::MAX; n];
-    let mut count = 0u32;
-    for v in 0..n {
-        let r = root(&mut parent, v as u32) as usize;
-        if id[r] == u32::MAX {
-            id[r] = count;
-            count += 1;
-        }
-        id[v] = id[r];
-    }
-    (id, count as usize)
 }
 
 #[cfg(test)]
