@@ -57,6 +57,16 @@ use crate::sum::Sum;
 /// in the input has collapsed.
 pub const COLLAPSE_SHARE: f64 = 1e-12;
 
+/// A face whose longest edge falls below this fraction of its longest edge in the
+/// normalized input has collapsed: shrunk a millionfold in size (its area by at
+/// least the component test's 1e12), it is on its way to a point. Found on the
+/// shared meshes: clipped stiffness crushes part of vhacd_camel by 1e-10 within five
+/// steps (far below single precision, and what an STL output stores) while the
+/// exact test calls it embedded, and unclipped stiffness crushes polygirl and
+/// vhacd_cow1 by 1e-12 while their pairs stall; the least ratio of any other
+/// first embedded iterate there is 4e-3 (every stiffness at δ = 1e-3).
+pub const COLLAPSE_SIZE: f64 = 1e-6;
+
 /// Between-component and stall decisions are taken only once this much flow time
 /// (normalized units; a unit-area sphere has radius 0.28) has passed: the number of
 /// intersecting pairs can stay flat for a while before it falls.
@@ -259,7 +269,13 @@ pub fn cmcf_tested(
             iterations: run.iterations,
             stop_reason: run.stop_reason,
         });
-        let last = i + 1 == sequence.len()
+        // An attempt at a fraction of the time step is for a flow that crushed part
+        // of the mesh: it runs only after one that collapsed.
+        let collapsed =
+            outcome.attempts.iter().any(|a| a.stop_reason == StopReason::Collapsed);
+        let next =
+            sequence.get(i + 1).filter(|&&(_, h)| h >= params.time_step || collapsed);
+        let last = next.is_none()
             || run.stop_reason == StopReason::Embedded
             || matches!(
                 run.stop_reason,
@@ -289,6 +305,22 @@ pub fn cmcf_tested(
     }
     outcome.timings = timings;
     Ok(outcome)
+}
+
+/// Per face of `faces`, its longest edge squared at `positions`.
+fn longest_edges2(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
+    faces
+        .par_iter()
+        .with_min_len(4096)
+        .map(|f| longest_edge2(&f.map(|v| positions[v as usize])))
+        .collect()
+}
+
+/// The longest edge of triangle `t`, squared.
+fn longest_edge2(t: &[[f64; 3]; 3]) -> f64 {
+    let d2 =
+        |a: &[f64; 3], b: &[f64; 3]| (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>();
+    d2(&t[0], &t[1]).max(d2(&t[1], &t[2])).max(d2(&t[2], &t[0]))
 }
 
 /// `Auto`'s first variant, or `l`.
@@ -405,6 +437,7 @@ impl Context<'_> {
             },
         };
         let initial_share = self.component_areas(&face_areas(&u, faces));
+        let initial_size = longest_edges2(&u, faces);
         let mut tested = TriMesh::new(Vec::new(), faces.to_vec());
         let mut checkpoint: Option<Checkpoint> = None;
         let mut next_checkpoint = 4u32;
@@ -477,7 +510,8 @@ impl Context<'_> {
             };
             // Collapse: judged on the new iterate, which is then discarded.
             let t = Instant::now();
-            let collapsed = self.collapsed(&x, &areas, &initial_share, hold);
+            let collapsed =
+                self.collapsed(&x, &areas, &initial_share, &initial_size, hold);
             timings.normalize += t.elapsed().as_secs_f64();
             u_areas = Some(areas);
             if collapsed.iter().any(|&c| c) {
@@ -557,7 +591,11 @@ impl Context<'_> {
                     }),
                 };
                 if let Some(before) = &checkpoint {
-                    if now.pairs >= before.pairs && run.flow_time >= STALL_FLOW_TIME {
+                    // An attempt at a fraction of `--time-step` (`auto`'s last) looks
+                    // at that fraction of the flow time: the others have covered the
+                    // rest.
+                    let gate = STALL_FLOW_TIME * (h / p.time_step).min(1.0);
+                    if now.pairs >= before.pairs && run.flow_time >= gate {
                         run.stop_reason = if now.all_between && before.all_between {
                             StopReason::BetweenComponents
                         } else {
@@ -631,11 +669,14 @@ impl Context<'_> {
     /// Which components (through shared edges) of the normalized iterate `x`, whose
     /// face areas are `areas`, have collapsed (see [`StopReason::Collapsed`]); held
     /// ones never (their float areas can be rounding noise, and they do not move).
+    /// `initial_size`: per face, its longest edge squared in the normalized input
+    /// ([`longest_edges2`]).
     fn collapsed(
         &self,
         x: &[[f64; 3]],
         areas: &[f64],
         initial_share: &[f64],
+        initial_size: &[f64],
         hold: &Hold,
     ) -> Vec<bool> {
         let faces = self.faces();
@@ -650,6 +691,14 @@ impl Context<'_> {
             .par_iter()
             .enumerate()
             .filter(|&(f, &a)| {
+                // A triangle's area is at most half its longest edge squared: only
+                // faces that small can have shrunk below `COLLAPSE_SIZE`.
+                let small = COLLAPSE_SIZE * COLLAPSE_SIZE * initial_size[f];
+                if a <= 0.5 * small
+                    && longest_edge2(&faces[f].map(|v| x[v as usize])) < small
+                {
+                    return true;
+                }
                 if a > tiny {
                     return false;
                 }
@@ -1413,7 +1462,8 @@ mod tests {
                 .unwrap();
         assert_eq!(out.stop_reason, StopReason::Inverted, "{:?}", out.attempts);
         assert_eq!(out.embedded, Some(true));
-        assert_eq!(out.attempts.len(), Laplacian::AUTO_SEQUENCE.len());
+        // The fourth (a tenth of the step) runs only after a collapse.
+        assert_eq!(out.attempts.len(), 3);
         assert!(out.history.last().unwrap().signed_volume < 0.0);
         // An open mesh has no inside to turn out: the check does not apply.
         let closed = |faces: &[[u32; 3]]| {

@@ -114,11 +114,20 @@ impl Laplacian {
     /// ([`StopReason::Inverted`]), as every time step does there (and the gptoolbox
     /// port): the flow drags the top through the bottom after the pushed vertex.
     ///
+    /// The fourth takes a tenth of the time step, for a mesh whose flow crushes part
+    /// of it ([`StopReason::Collapsed`]) before the pairs are gone at every step
+    /// above: vhacd_camel with 5 % of its faces removed, with T-junction cracks, or
+    /// beside its mirror image collapses with the first three and embeds in one
+    /// step of 1e-4 (the shared meshes never reach it). Its stall test looks at a
+    /// tenth of the flow time too, so that a flow no step helps ends within about
+    /// 64 of its steps; it runs only after an attempt that collapsed.
+    ///
     /// Each entry is a stiffness and the factor on `--time-step` it runs with.
-    pub const AUTO_SEQUENCE: [(Laplacian, f64); 3] = [
+    pub const AUTO_SEQUENCE: [(Laplacian, f64); 4] = [
         (Laplacian::MollifiedClipped, 1.0),
         (Laplacian::Mollified, 1.0),
         (Laplacian::MollifiedClipped, 30.0),
+        (Laplacian::MollifiedClipped, 0.1),
     ];
 
     /// The `--laplacian` name.
@@ -283,9 +292,10 @@ pub enum StopReason {
     /// finished iterate is returned.
     Timeout,
     /// `"collapsed"`: a component's share of the area fell below 1e-12 of its share in
-    /// the input, or a face that had non-zero area in the input has exactly zero area
-    /// (exact predicate): the flow is shrinking part of the mesh to a point. The
-    /// iterate before the collapsed one is returned.
+    /// the input, a face's longest edge fell below 1e-6 of its length in the
+    /// normalized input, or a face that had non-zero area in the input has exactly
+    /// zero area (exact predicate): the flow is shrinking part of the mesh to a
+    /// point. The iterate before the collapsed one is returned.
     Collapsed,
     /// `"between_components"`: only pairs of faces in different connected components
     /// intersect, and their number stopped decreasing (or the flow converged or ran
