@@ -171,6 +171,23 @@ fn flow_until_embedded_embeds_every_self_intersecting_shared_mesh() {
         }
     }
     expected_got!(0, code(&out), "exit code: every output is embedded");
+
+    // Written in single precision (STL) too: a flow that crushes part of the mesh
+    // far below f32's resolution and calls it embedded (the clipped flow did so to
+    // vhacd_camel) writes a file whose rounded vertices coincide and intersect.
+    let stl_dir = tempdir();
+    let n = args.len();
+    args[n - 1] = stl_dir.path().to_str().unwrap();
+    args.extend(["--format", "stl"]);
+    let r = report(&meshfix(&args));
+    for (name, closed) in &bad {
+        let f = file(&r, &format!("/{name}"));
+        let pairs =
+            f.output.as_ref().expect("output").stats.self_intersections.unwrap().pairs;
+        if *closed {
+            expected_got!(0, pairs, "{name}: pairs of the written STL output");
+        }
+    }
 }
 
 /// Issue #9, `--export-solid`: every closed shared mesh with a solid volume gets a

@@ -1284,6 +1284,49 @@ mod tests {
         (m, first..end)
     }
 
+    /// A face shrunk a millionfold in size about its centroid has collapsed although
+    /// its area is not zero (the clipped flow crushed part of vhacd_camel so before
+    /// the exact test called it embedded); a hundred-thousandfold has not.
+    #[test]
+    fn a_face_shrunk_a_millionfold_has_collapsed() {
+        let m = families::icosphere(1);
+        let frame = Frame::of(&m.positions, &m.faces).unwrap();
+        let mut u = m.positions.clone();
+        frame.to_normalized(&mut u);
+        let pattern = Arc::new(Pattern::new(m.positions.len(), &m.faces));
+        let (components, n_components) = face_components(&m.faces);
+        let (groups, n_groups) = vertex_components(m.positions.len(), &m.faces);
+        let (params, deadline) = (FlowParams::default(), Deadline::none());
+        let ctx = Context {
+            work: &m,
+            frame,
+            pattern: &pattern,
+            components: &components,
+            n_components,
+            groups: &groups,
+            n_groups,
+            params: &params,
+            deadline: &deadline,
+        };
+        let size = longest_edges2(&u, &m.faces);
+        let share = ctx.component_areas(&face_areas(&u, &m.faces));
+        let crushed = |s: f64| {
+            let mut x = u.clone();
+            let f = m.faces[0].map(|v| v as usize);
+            let g: [f64; 3] =
+                std::array::from_fn(|k| f.iter().map(|&v| u[v][k]).sum::<f64>() / 3.0);
+            for v in f {
+                x[v] = std::array::from_fn(|k| g[k] + s * (u[v][k] - g[k]));
+            }
+            let t = f.map(|v| x[v]);
+            assert!(!is_degenerate_triangle(&t[0], &t[1], &t[2]), "{s}");
+            ctx.collapsed(&x, &face_areas(&x, &m.faces), &share, &size, &Hold::default())
+        };
+        assert_eq!(crushed(1e-7), [true]);
+        assert_eq!(crushed(1e-5), [false]);
+        assert_eq!(crushed(1.0), [false]);
+    }
+
     #[test]
     fn stray_parts_too_flat_or_thin_to_flow_are_held() {
         let (m, strays) = with_strays(families::poked_sphere(), true);
