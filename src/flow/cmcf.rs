@@ -63,8 +63,10 @@ pub const COLLAPSE_SHARE: f64 = 1e-12;
 /// shared meshes: clipped stiffness crushes part of vhacd_camel by 1e-10 within five
 /// steps (far below single precision, and what an STL output stores) while the
 /// exact test calls it embedded, and unclipped stiffness crushes polygirl and
-/// vhacd_cow1 by 1e-12 while their pairs stall; the least ratio of any other
-/// first embedded iterate there is 4e-3 (every stiffness at δ = 1e-3).
+/// vhacd_cow1 by 1e-12 while their pairs stall. The least ratio of any other
+/// first embedded iterate there (δ = 1e-3) is 4e-3 with the default stiffness, 3e-4
+/// with cotan, mollified or clipped, but for one face of thingi10k_37621 (10
+/// vertices) under clipped: 5e-6.
 pub const COLLAPSE_SIZE: f64 = 1e-6;
 
 /// Between-component and stall decisions are taken only once this much flow time
