@@ -723,6 +723,27 @@ impl Context<'_> {
                 }
             }
         }
+        if hit.iter().any(|&h| h) {
+            // A part that shares only vertices with a larger part that does not
+            // collapse (a flap at a non-manifold vertex) shrinks onto those vertices
+            // with the flow, where its faces, sharing them, intersect nothing: it may.
+            // Holding it would pin the vertices the rest flows with.
+            let mut group = vec![0u32; self.n_components];
+            for (f, t) in faces.iter().enumerate() {
+                group[self.components[f] as usize] = self.groups[t[0] as usize];
+            }
+            let mut kept = vec![0.0f64; self.n_groups];
+            for (c, &g) in group.iter().enumerate() {
+                if !hit[c] {
+                    kept[g as usize] = kept[g as usize].max(initial_share[c]);
+                }
+            }
+            for (c, &g) in group.iter().enumerate() {
+                if hit[c] && kept[g as usize] > initial_share[c] {
+                    hit[c] = false;
+                }
+            }
+        }
         hit
     }
 
@@ -1327,6 +1348,36 @@ mod tests {
         assert_eq!(crushed(1e-7), [true]);
         assert_eq!(crushed(1e-5), [false]);
         assert_eq!(crushed(1.0), [false]);
+    }
+
+    /// A small flap sharing one vertex with the poked sphere (a non-manifold vertex)
+    /// shrinks onto that vertex within a step or two; it does not stop the flow of
+    /// the rest (before: `collapsed` after one step with every attempt, nothing
+    /// repaired), and it stays attached where it was, smaller.
+    #[test]
+    fn a_flap_at_a_non_manifold_vertex_shrinks_onto_it_and_the_rest_flows() {
+        let mut m = families::poked_sphere();
+        let alone = run(&m, &FlowParams::default());
+        let anchor = m.faces[0][0];
+        let p = m.positions[anchor as usize];
+        let k = m.positions.len() as u32;
+        // Outward (the sphere is centred at the origin), a thousandth of its radius.
+        let s = 1e-3 * p.iter().map(|x| x * x).sum::<f64>().sqrt();
+        m.positions.push(p.map(|x| x * (1.0 + 1e-3)));
+        m.positions.push([p[0] * (1.0 + 1e-3) + s, p[1], p[2] + s]);
+        m.faces.push([anchor, k, k + 1]);
+        assert!(crate::intersect::has_self_intersection(&m, &Deadline::none()).unwrap());
+        let out = run(&m, &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::Embedded, "{:?}", out.attempts);
+        assert_eq!(out.iterations, alone.iterations, "{:?}", out.attempts);
+        let q = |v: u32| out.positions[v as usize];
+        let d =
+            |a: [f64; 3], b: [f64; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>();
+        assert!(d(q(k), q(anchor)) < d(m.positions[k as usize], p), "the flap shrank");
+        let flowed = TriMesh::new(out.positions.clone(), out.faces.clone());
+        assert!(
+            !crate::intersect::has_self_intersection(&flowed, &Deadline::none()).unwrap()
+        );
     }
 
     #[test]
