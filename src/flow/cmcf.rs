@@ -725,12 +725,30 @@ impl Context<'_> {
         }
         if hit.iter().any(|&h| h) {
             // A part that shares only vertices with a larger part that does not
-            // collapse (a flap at a non-manifold vertex) shrinks onto those vertices
-            // with the flow, where its faces, sharing them, intersect nothing: it may.
-            // Holding it would pin the vertices the rest flows with.
+            // collapse, each of its faces one of those vertices (a flap or a fan at a
+            // non-manifold vertex), shrinks onto them with the flow, where its faces,
+            // all sharing them, intersect nothing: it may. Holding it would pin the
+            // vertices the rest flows with. A part with faces away from them (a
+            // strip) would collapse into faces that meet nowhere but coincide.
             let mut group = vec![0u32; self.n_components];
+            let mut owner = vec![u32::MAX; self.groups.len()];
+            let mut shared = vec![false; self.groups.len()];
             for (f, t) in faces.iter().enumerate() {
-                group[self.components[f] as usize] = self.groups[t[0] as usize];
+                let c = self.components[f];
+                group[c as usize] = self.groups[t[0] as usize];
+                for &v in t {
+                    match owner[v as usize] {
+                        u32::MAX => owner[v as usize] = c,
+                        o if o != c => shared[v as usize] = true,
+                        _ => {}
+                    }
+                }
+            }
+            let mut fan = vec![true; self.n_components];
+            for (f, t) in faces.iter().enumerate() {
+                if !t.iter().any(|&v| shared[v as usize]) {
+                    fan[self.components[f] as usize] = false;
+                }
             }
             let mut kept = vec![0.0f64; self.n_groups];
             for (c, &g) in group.iter().enumerate() {
@@ -739,7 +757,7 @@ impl Context<'_> {
                 }
             }
             for (c, &g) in group.iter().enumerate() {
-                if hit[c] && kept[g as usize] > initial_share[c] {
+                if hit[c] && fan[c] && kept[g as usize] > initial_share[c] {
                     hit[c] = false;
                 }
             }
@@ -1348,6 +1366,66 @@ mod tests {
         assert_eq!(crushed(1e-7), [true]);
         assert_eq!(crushed(1e-5), [false]);
         assert_eq!(crushed(1.0), [false]);
+    }
+
+    /// The collapse test lets a part that shares only vertices with a larger part,
+    /// each of its faces one of them (a flap), shrink onto them; not a strip whose
+    /// far faces would collapse into coincident ones, nor the larger part itself.
+    #[test]
+    fn a_flap_may_collapse_onto_its_vertex_a_strip_may_not() {
+        let mut m = families::icosphere(1);
+        let p = |v: u32, m: &TriMesh| m.positions[v as usize];
+        let (a, b) = (m.faces[0][0], m.faces[5][1]);
+        let k = m.positions.len() as u32;
+        // A flap at `a`; a strip of two faces at `b`, its second face away from `b`.
+        let out = |q: [f64; 3], t: f64, o: f64| [q[0] * t + o, q[1] * t, q[2] * t + o];
+        let (pa, pb) = (p(a, &m), p(b, &m));
+        m.positions.extend([out(pa, 1.1, 0.0), out(pa, 1.1, 0.1)]);
+        m.positions.extend([out(pb, 1.1, 0.0), out(pb, 1.1, 0.1), out(pb, 1.2, 0.05)]);
+        m.faces.extend([[a, k, k + 1], [b, k + 2, k + 3], [k + 2, k + 4, k + 3]]);
+        let frame = Frame::of(&m.positions, &m.faces).unwrap();
+        let mut u = m.positions.clone();
+        frame.to_normalized(&mut u);
+        let pattern = Arc::new(Pattern::new(m.positions.len(), &m.faces));
+        let (components, n_components) = face_components(&m.faces);
+        let (groups, n_groups) = vertex_components(m.positions.len(), &m.faces);
+        assert_eq!((n_components, n_groups), (3, 1));
+        let (params, deadline) = (FlowParams::default(), Deadline::none());
+        let ctx = Context {
+            work: &m,
+            frame,
+            pattern: &pattern,
+            components: &components,
+            n_components,
+            groups: &groups,
+            n_groups,
+            params: &params,
+            deadline: &deadline,
+        };
+        let size = longest_edges2(&u, &m.faces);
+        let share = ctx.component_areas(&face_areas(&u, &m.faces));
+        // Shrinks face `f` a hundred-millionfold about its centroid.
+        let crushed = |f: usize| {
+            let mut x = u.clone();
+            let t = m.faces[f].map(|v| v as usize);
+            let g: [f64; 3] =
+                std::array::from_fn(|k| t.iter().map(|&v| u[v][k]).sum::<f64>() / 3.0);
+            for v in t {
+                x[v] = std::array::from_fn(|k| g[k] + 1e-8 * (u[v][k] - g[k]));
+            }
+            let hit = ctx.collapsed(
+                &x,
+                &face_areas(&x, &m.faces),
+                &share,
+                &size,
+                &Hold::default(),
+            );
+            hit[components[f] as usize]
+        };
+        let n = m.faces.len();
+        assert!(!crushed(n - 3), "the flap may collapse onto its vertex");
+        assert!(crushed(n - 1), "the strip's far face may not");
+        assert!(crushed(10), "nor the sphere");
     }
 
     /// A small flap sharing one vertex with the poked sphere (a non-manifold vertex)
