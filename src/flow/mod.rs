@@ -296,9 +296,9 @@ pub enum StopReason {
     /// normalized input, or a face that had non-zero area in the input has exactly
     /// zero area (exact predicate): the flow is shrinking part of the mesh to a
     /// point. A component (through shared edges) that shares only vertices with a
-    /// larger one that has not collapsed (a flap at a non-manifold vertex) may: it
-    /// shrinks onto those vertices. The iterate before the collapsed one is
-    /// returned.
+    /// larger one that has not collapsed, each of its faces one of them (a flap or
+    /// a fan at a non-manifold vertex), may: it shrinks onto those vertices. The
+    /// iterate before the collapsed one is returned.
     Collapsed,
     /// `"between_components"`: only pairs of faces in different connected components
     /// intersect, and their number stopped decreasing (or the flow converged or ran
