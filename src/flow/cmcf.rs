@@ -1325,12 +1325,13 @@ mod tests {
         (m, first..end)
     }
 
-    /// A face shrunk a millionfold in size about its centroid has collapsed although
-    /// its area is not zero (the clipped flow crushed part of vhacd_camel so before
-    /// the exact test called it embedded); a hundred-thousandfold has not.
-    #[test]
-    fn a_face_shrunk_a_millionfold_has_collapsed() {
-        let m = families::icosphere(1);
+    /// The collapse test ([`Context::collapsed`]) of `m`'s normalized input with face
+    /// `f` shrunk by `s` about its centroid: per component, and the shrunk positions.
+    fn collapsed_after_shrinking(
+        m: &TriMesh,
+        f: usize,
+        s: f64,
+    ) -> (Vec<bool>, Vec<[f64; 3]>) {
         let frame = Frame::of(&m.positions, &m.faces).unwrap();
         let mut u = m.positions.clone();
         frame.to_normalized(&mut u);
@@ -1339,7 +1340,7 @@ mod tests {
         let (groups, n_groups) = vertex_components(m.positions.len(), &m.faces);
         let (params, deadline) = (FlowParams::default(), Deadline::none());
         let ctx = Context {
-            work: &m,
+            work: m,
             frame,
             pattern: &pattern,
             components: &components,
@@ -1351,17 +1352,29 @@ mod tests {
         };
         let size = longest_edges2(&u, &m.faces);
         let share = ctx.component_areas(&face_areas(&u, &m.faces));
+        let mut x = u.clone();
+        let t = m.faces[f].map(|v| v as usize);
+        let g: [f64; 3] =
+            std::array::from_fn(|k| t.iter().map(|&v| u[v][k]).sum::<f64>() / 3.0);
+        for v in t {
+            x[v] = std::array::from_fn(|k| g[k] + s * (u[v][k] - g[k]));
+        }
+        let hit =
+            ctx.collapsed(&x, &face_areas(&x, &m.faces), &share, &size, &Hold::default());
+        (hit, x)
+    }
+
+    /// A face shrunk a millionfold in size about its centroid has collapsed although
+    /// its area is not zero (the clipped flow crushed part of vhacd_camel so before
+    /// the exact test called it embedded); a hundred-thousandfold has not.
+    #[test]
+    fn a_face_shrunk_a_millionfold_has_collapsed() {
+        let m = families::icosphere(1);
         let crushed = |s: f64| {
-            let mut x = u.clone();
-            let f = m.faces[0].map(|v| v as usize);
-            let g: [f64; 3] =
-                std::array::from_fn(|k| f.iter().map(|&v| u[v][k]).sum::<f64>() / 3.0);
-            for v in f {
-                x[v] = std::array::from_fn(|k| g[k] + s * (u[v][k] - g[k]));
-            }
-            let t = f.map(|v| x[v]);
+            let (hit, x) = collapsed_after_shrinking(&m, 0, s);
+            let t = m.faces[0].map(|v| x[v as usize]);
             assert!(!is_degenerate_triangle(&t[0], &t[1], &t[2]), "{s}");
-            ctx.collapsed(&x, &face_areas(&x, &m.faces), &share, &size, &Hold::default())
+            hit
         };
         assert_eq!(crushed(1e-7), [true]);
         assert_eq!(crushed(1e-5), [false]);
@@ -1383,45 +1396,12 @@ mod tests {
         m.positions.extend([out(pa, 1.1, 0.0), out(pa, 1.1, 0.1)]);
         m.positions.extend([out(pb, 1.1, 0.0), out(pb, 1.1, 0.1), out(pb, 1.2, 0.05)]);
         m.faces.extend([[a, k, k + 1], [b, k + 2, k + 3], [k + 2, k + 4, k + 3]]);
-        let frame = Frame::of(&m.positions, &m.faces).unwrap();
-        let mut u = m.positions.clone();
-        frame.to_normalized(&mut u);
-        let pattern = Arc::new(Pattern::new(m.positions.len(), &m.faces));
         let (components, n_components) = face_components(&m.faces);
-        let (groups, n_groups) = vertex_components(m.positions.len(), &m.faces);
+        let (_, n_groups) = vertex_components(m.positions.len(), &m.faces);
         assert_eq!((n_components, n_groups), (3, 1));
-        let (params, deadline) = (FlowParams::default(), Deadline::none());
-        let ctx = Context {
-            work: &m,
-            frame,
-            pattern: &pattern,
-            components: &components,
-            n_components,
-            groups: &groups,
-            n_groups,
-            params: &params,
-            deadline: &deadline,
-        };
-        let size = longest_edges2(&u, &m.faces);
-        let share = ctx.component_areas(&face_areas(&u, &m.faces));
         // Shrinks face `f` a hundred-millionfold about its centroid.
-        let crushed = |f: usize| {
-            let mut x = u.clone();
-            let t = m.faces[f].map(|v| v as usize);
-            let g: [f64; 3] =
-                std::array::from_fn(|k| t.iter().map(|&v| u[v][k]).sum::<f64>() / 3.0);
-            for v in t {
-                x[v] = std::array::from_fn(|k| g[k] + 1e-8 * (u[v][k] - g[k]));
-            }
-            let hit = ctx.collapsed(
-                &x,
-                &face_areas(&x, &m.faces),
-                &share,
-                &size,
-                &Hold::default(),
-            );
-            hit[components[f] as usize]
-        };
+        let crushed =
+            |f: usize| collapsed_after_shrinking(&m, f, 1e-8).0[components[f] as usize];
         let n = m.faces.len();
         assert!(!crushed(n - 3), "the flap may collapse onto its vertex");
         assert!(crushed(n - 1), "the strip's far face may not");
