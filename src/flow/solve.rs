@@ -59,6 +59,20 @@ use super::symbolic::supernodal;
 /// against 2.3 M, 50–57 ms against 42 ms (AMD is better below about 100 k vertices).
 pub const ND_FROM: usize = 100_000;
 
+/// The factor's expected entries per entry of `A`'s pattern (both triangles), for the
+/// memory written while AMD runs: venus 6.7, crank 5.3, armadillo 4.7, igea 10; too
+/// few leaves the rest to fault in the first factorization, too many is returned.
+const TOUCH_PER_ENTRY: usize = 6;
+
+/// `len` zeros, each page written (not the lazily mapped zero pages of `vec!`).
+fn vec_touched(len: usize) -> Vec<f64> {
+    let mut v = Vec::new();
+    if v.try_reserve_exact(len).is_ok() {
+        v.resize(len, 0.0);
+    }
+    v
+}
+
 /// `pattern`'s upper triangle in compressed columns with 32-bit indices (column `j`
 /// is row `j`'s prefix up to its diagonal); `None` if it does not fit.
 fn upper_u32(pattern: &Pattern) -> Option<(Vec<u32>, Vec<u32>)> {
@@ -228,23 +242,40 @@ impl Solver {
     ) -> Result<Solver, SolveError> {
         let t = Instant::now();
         let n = pattern.n();
-        let (fwd, inv) = if nd {
-            nested_dissection_permutation(positions, &pattern.row_ptr, &pattern.cols)
+        let kind = kind.resolve(n);
+        let single = kind == SolverKind::PcgF32;
+        let ((fwd, inv), touched) = if nd {
+            // Nested dissection runs its halves on both cores already.
+            let order =
+                nested_dissection_permutation(positions, &pattern.row_ptr, &pattern.cols);
+            (order, Vec::new())
         } else {
             // faer's AMD on a 32-bit upper triangle (the order faer's own
-            // `SymmetricOrdering::Amd` computes, faster: `amd_order`).
-            let (col_ptr, rows) = upper_u32(pattern).unzip();
-            match col_ptr.zip(rows).and_then(|(c, r)| amd_order(n, &c, &r)) {
-                Some(perm) => {
-                    let fwd: Vec<usize> = perm.into_iter().map(|p| p as usize).collect();
-                    let mut inv = vec![0; n];
-                    for (k, &v) in fwd.iter().enumerate() {
-                        inv[v] = k;
+            // `SymmetricOrdering::Amd` computes, faster: `amd_order`) is sequential;
+            // meanwhile the other core writes the factor's likely memory once, so that
+            // the first factorization does not take its page faults (venus: 7.4 k
+            // faults, ≈ 12 ms, in the first of five steps).
+            rayon::join(
+                || {
+                    let (col_ptr, rows) = upper_u32(pattern).unzip();
+                    match col_ptr.zip(rows).and_then(|(c, r)| amd_order(n, &c, &r)) {
+                        Some(perm) => {
+                            let fwd: Vec<usize> =
+                                perm.into_iter().map(|p| p as usize).collect();
+                            let mut inv = vec![0; n];
+                            for (k, &v) in fwd.iter().enumerate() {
+                                inv[v] = k;
+                            }
+                            (fwd, inv)
+                        }
+                        None => (Vec::new(), Vec::new()),
                     }
-                    (fwd, inv)
-                }
-                None => (Vec::new(), Vec::new()),
-            }
+                },
+                || match single {
+                    true => Vec::new(),
+                    false => vec_touched(pattern.nnz().saturating_mul(TOUCH_PER_ENTRY)),
+                },
+            )
         };
         // meshfix's own symbolic analysis (faer's structure, cheaper: `symbolic`),
         // then the substitution and multifrontal plans on it; faer's analysis only
@@ -317,12 +348,17 @@ impl Solver {
             }
             _ => (MemBuffer::new(StackReq::EMPTY), MemBuffer::new(StackReq::EMPTY)),
         };
-        let kind = kind.resolve(n);
-        let single = kind == SolverKind::PcgF32;
         let (factor, factor32) = if single {
             (Vec::new(), vec![0.0f32; len_val])
-        } else {
+        } else if touched.is_empty() {
             (vec![0.0; len_val], Vec::new())
+        } else {
+            // Grown or shrunk in place where the allocator can (a large block is
+            // remapped, not copied), keeping the pages already written.
+            let mut f = touched;
+            f.resize(len_val, 0.0);
+            f.shrink_to_fit();
+            (f, Vec::new())
         };
         let upper_len = if faer_factors { upper_rows.len() } else { 0 };
         let upper_values = vec![0.0; upper_len];
