@@ -269,3 +269,44 @@ fn the_flow_page_shows_input_and_output_and_the_plots() {
     );
     assert!(page.contains("<th data-col=\"7\" data-type=\"num\">iterations</th>"));
 }
+
+#[test]
+fn an_stl_output_that_rounding_makes_intersect_says_why() {
+    // A sphere a millionth across, ten thousand away from the origin: double
+    // precision holds it (and the flow finds it embedded), single precision rounds
+    // its vertices together.
+    let d = tempdir();
+    let input = d.path().join("far_and_tiny.obj");
+    write_obj(&input, &[uv_sphere([1e4, -1e4, 1e4], 1e-6, 12, 8)]);
+    let input = input.to_str().expect("utf-8 temp path");
+    for (format, want_exit, want_loss) in [("stl", 1, true), ("ply", 0, false)] {
+        let out = d.path().join(format!("out-{format}"));
+        let (r, exit) = flow(&["--until-embedded", "--format", format, input], &out);
+        let f = file(&r, "far_and_tiny.obj");
+        expected_got!("ok", f.status.as_str(), "{format}: status ({:?})", f.error);
+        let fl = f.flow.as_ref().expect("flow stats");
+        expected_got!(
+            Some(true),
+            fl.embedded,
+            "{format}: the flow's iterate is embedded"
+        );
+        let written = f.output.as_ref().expect("output").stats.self_intersections;
+        let pairs = written.expect("re-checked").pairs;
+        let loss = f.findings.iter().find(|x| x.code == "PRECISION_LOSS");
+        expected_got!(want_loss, loss.is_some(), "{format}: findings {:?}", f.findings);
+        expected_got!(want_exit, exit, "{format}: exit code");
+        match loss {
+            Some(loss) => {
+                assert!(pairs > 0, "{format}: the rounded output intersects");
+                expected_got!(
+                    pairs as u64,
+                    loss.count,
+                    "{format}: the finding counts pairs"
+                );
+                expected_got!("error", loss.severity.as_str(), "{format}: severity");
+                assert!(loss.message.contains("--format ply"), "{}", loss.message);
+            }
+            None => expected_got!(0, pairs, "{format}: written exactly"),
+        }
+    }
+}

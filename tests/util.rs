@@ -109,6 +109,7 @@ pub struct FileReport {
     pub object: Option<String>,
     pub status: String,
     pub error: Option<ErrorReport>,
+    pub findings: Vec<Finding>,
     pub input: Option<MeshStats>,
     pub elapsed_s: Option<f64>,
     pub timings_s: Option<serde_json::Value>,
@@ -117,6 +118,14 @@ pub struct FileReport {
     pub export_error: Option<ErrorReport>,
     pub flow: Option<FlowStats>,
     pub output: Option<OutputStats>,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct Finding {
+    pub code: String,
+    pub severity: String,
+    pub count: u64,
+    pub message: String,
 }
 
 #[derive(Debug, Deserialize)]

@@ -77,6 +77,10 @@ pub enum Code {
     SelfIntersection,
     /// Faces of different connected components intersect (interpenetrating parts).
     ComponentsIntersect,
+    /// `flow` found an iterate free of self-intersections in double precision, and
+    /// the output format's coordinates (STL's single precision) round it into
+    /// intersections.
+    PrecisionLoss,
     /// Edges used by one face only: the surface has holes.
     OpenBoundary,
     /// Edges used by more than two faces.
@@ -169,6 +173,14 @@ pub const CODES: &[CodeInfo] = &[
         fix: "separate or unite the parts; solid_volume gives the union's volume",
     },
     CodeInfo {
+        code: Code::PrecisionLoss,
+        severity: Severity::Error,
+        meaning: "the flowed mesh is free of self-intersections in double precision, \
+                  but the output format's coordinates (STL: single precision) round it \
+                  into intersecting pairs",
+        fix: "write a double-precision format: --format ply, obj or off",
+    },
+    CodeInfo {
         code: Code::OpenBoundary,
         severity: Severity::Warning,
         meaning: "edges used by one face only: the surface has holes",
@@ -256,6 +268,7 @@ impl Code {
             Code::ExportFailed => "EXPORT_FAILED",
             Code::SelfIntersection => "SELF_INTERSECTION",
             Code::ComponentsIntersect => "COMPONENTS_INTERSECT",
+            Code::PrecisionLoss => "PRECISION_LOSS",
             Code::OpenBoundary => "OPEN_BOUNDARY",
             Code::NonManifoldEdge => "NON_MANIFOLD_EDGE",
             Code::NonManifoldVertex => "NON_MANIFOLD_VERTEX",
@@ -353,6 +366,37 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
             ));
         }
     }
+    // The flow's own test passed on the double-precision iterate, yet the file as
+    // written (read back and re-checked) intersects: only the format's rounding is
+    // left to explain it (meshfix writes PLY, OBJ and OFF coordinates exactly).
+    let flow_embedded = file.flow.as_ref().and_then(|f| f.embedded) == Some(true);
+    if let (true, Some(o), Some(x)) = (flow_embedded, &file.output, s.self_intersections)
+    {
+        if x.pairs > 0 {
+            // Vertices the rounding merged: the flowed mesh's (the welded input's,
+            // less those its cleaning left unused) against the output's, welded.
+            let flowed =
+                file.input.as_ref().zip(file.flow.as_ref()).map(|(i, f)| {
+                    i.vertices.saturating_sub(f.repairs.unreferenced_vertices)
+                });
+            let merged = flowed.map_or(0, |v| v.saturating_sub(s.vertices));
+            let merged = match merged {
+                0 => String::new(),
+                m => format!(" ({m} of its vertices coincide)"),
+            };
+            out.push(Finding::new(
+                Code::PrecisionLoss,
+                x.pairs as u64,
+                format!(
+                    "the flowed mesh is free of self-intersections in double precision, \
+                     but written as {} its rounded coordinates make {} pairs of faces \
+                     intersect{merged}; write it with --format ply, obj or off",
+                    o.format.to_uppercase(),
+                    x.pairs,
+                ),
+            ));
+        }
+    }
     let mut push = |code, count: usize, message: String| {
         if count > 0 {
             out.push(Finding::new(code, count as u64, message));
@@ -435,7 +479,7 @@ mod tests {
             let json = serde_json::to_string(&c.code).unwrap();
             assert_eq!(json, format!("\"{}\"", c.code.as_str()));
         }
-        assert_eq!(seen.len(), 18);
+        assert_eq!(seen.len(), 19);
         assert!(
             Severity::Info < Severity::Warning && Severity::Warning < Severity::Error
         );
