@@ -31,10 +31,13 @@ pub fn nested_dissection_permutation(
     row_ptr: &[usize],
     cols: &[u32],
 ) -> (Vec<usize>, Vec<usize>) {
-    let fwd: Vec<usize> = nested_dissection(positions, row_ptr, cols)
-        .into_iter()
-        .map(|v| v as usize)
-        .collect();
+    permutation(nested_dissection(positions, row_ptr, cols))
+}
+
+/// An elimination `order` (`order[k]` = the vertex eliminated `k`-th) as the
+/// permutation faer takes: `(fwd, inv)`, `fwd[k] = order[k]`, `inv[fwd[k]] = k`.
+pub fn permutation(order: Vec<u32>) -> (Vec<usize>, Vec<usize>) {
+    let fwd: Vec<usize> = order.into_iter().map(|v| v as usize).collect();
     let mut inv = vec![0; fwd.len()];
     for (k, &v) in fwd.iter().enumerate() {
         inv[v] = k;

@@ -46,7 +46,7 @@ use faer::{Conj, Mat, Par, Side};
 use serde::Serialize;
 
 use super::multifrontal::Multifrontal;
-use super::ordering::{amd_order, nested_dissection_permutation};
+use super::ordering::{amd_order, nested_dissection_permutation, permutation};
 use super::pattern::{Pattern, SparseSym};
 use super::substitution::Substitution;
 use super::symbolic::supernodal;
@@ -71,6 +71,16 @@ fn vec_touched(len: usize) -> Vec<f64> {
         v.resize(len, 0.0);
     }
     v
+}
+
+/// faer's AMD order of `pattern` as `(fwd, inv)` ([`permutation`]); both empty if
+/// the pattern does not fit 32-bit indices or AMD fails (faer's own analysis then).
+fn amd_permutation(pattern: &Pattern) -> (Vec<usize>, Vec<usize>) {
+    let (col_ptr, rows) = upper_u32(pattern).unzip();
+    match col_ptr.zip(rows).and_then(|(c, r)| amd_order(pattern.n(), &c, &r)) {
+        Some(order) => permutation(order),
+        None => (Vec::new(), Vec::new()),
+    }
 }
 
 /// `pattern`'s upper triangle in compressed columns with 32-bit indices (column `j`
@@ -256,21 +266,7 @@ impl Solver {
             // the first factorization does not take its page faults (venus: 7.4 k
             // faults, ≈ 12 ms, in the first of five steps).
             rayon::join(
-                || {
-                    let (col_ptr, rows) = upper_u32(pattern).unzip();
-                    match col_ptr.zip(rows).and_then(|(c, r)| amd_order(n, &c, &r)) {
-                        Some(perm) => {
-                            let fwd: Vec<usize> =
-                                perm.into_iter().map(|p| p as usize).collect();
-                            let mut inv = vec![0; n];
-                            for (k, &v) in fwd.iter().enumerate() {
-                                inv[v] = k;
-                            }
-                            (fwd, inv)
-                        }
-                        None => (Vec::new(), Vec::new()),
-                    }
-                },
+                || amd_permutation(pattern),
                 || match single {
                     true => Vec::new(),
                     false => vec_touched(pattern.nnz().saturating_mul(TOUCH_PER_ENTRY)),

@@ -369,16 +369,17 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     // The flow's own test passed on the double-precision iterate, yet the file as
     // written (read back and re-checked) intersects: only the format's rounding is
     // left to explain it (meshfix writes PLY, OBJ and OFF coordinates exactly).
-    let flow_embedded = file.flow.as_ref().and_then(|f| f.embedded) == Some(true);
-    if let (true, Some(o), Some(x)) = (flow_embedded, &file.output, s.self_intersections)
+    let embedded_flow = file.flow.as_ref().filter(|f| f.embedded == Some(true));
+    if let (Some(fl), Some(o), Some(x)) =
+        (embedded_flow, &file.output, s.self_intersections)
     {
         if x.pairs > 0 {
             // Vertices the rounding merged: the flowed mesh's (the welded input's,
             // less those its cleaning left unused) against the output's, welded.
-            let flowed =
-                file.input.as_ref().zip(file.flow.as_ref()).map(|(i, f)| {
-                    i.vertices.saturating_sub(f.repairs.unreferenced_vertices)
-                });
+            let flowed = file
+                .input
+                .as_ref()
+                .map(|i| i.vertices.saturating_sub(fl.repairs.unreferenced_vertices));
             let merged = flowed.map_or(0, |v| v.saturating_sub(s.vertices));
             let merged = match merged {
                 0 => String::new(),
