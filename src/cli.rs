@@ -27,7 +27,11 @@ Exit codes:
   1  something listed in --fail-on was found (by default: a file failed to load or
      an export could not be written, or a mesh self-intersects; for flow, the mesh
      as written)
-  2  usage or fatal error (bad flags, unwritable report)";
+  2  usage or fatal error (bad flags, unwritable report or output folder, two inputs
+     that would write the same output, a folder with no mesh files)
+  130, 143, 129  stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP: the report and the
+     other outputs are written from the files finished so far, with
+     complete: false; a second signal ends the process at once";
 
 /// Diagnose triangle meshes (OBJ, PLY, STL, OFF; the objects of glTF, GLB and 3MF
 /// scenes) in batch — topology, exact self-intersections, area, signed and solid volume
@@ -83,9 +87,29 @@ pub struct RenderArgs {
     /// What sets exit code 1 (as for check) [default: error,intersecting].
     #[arg(long, value_name = "LIST")]
     pub fail_on: Option<String>,
+    /// Read fail-on from this meshfix.toml [default: meshfix.toml in the working
+    /// directory or the nearest folder above].
+    #[arg(long, value_name = "FILE", conflicts_with = "no_config")]
+    pub config: Option<PathBuf>,
+    /// Use no meshfix.toml.
+    #[arg(long)]
+    pub no_config: bool,
     /// No summary on standard error.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+/// The meshfix.toml a command uses: `--config`, none with `--no-config`, else the one
+/// in the working directory or the nearest folder above.
+fn policy_of(config: Option<&std::path::Path>, no_config: bool) -> anyhow::Result<Policy> {
+    Ok(match (config, no_config) {
+        (_, true) => Policy::default(),
+        (Some(p), false) => Policy::load(p)?,
+        (None, false) => match std::env::current_dir().ok().and_then(|d| find(&d)) {
+            Some(p) => Policy::load(&p)?,
+            None => Policy::default(),
+        },
+    })
 }
 
 impl RenderArgs {
@@ -93,10 +117,10 @@ impl RenderArgs {
     /// exit code.
     pub fn run(self) -> anyhow::Result<(meshfix::report::Report, u8)> {
         use meshfix::report::export::{html, json, junit, sarif, ExportManager};
-        let fail_on = match &self.fail_on {
-            Some(list) => meshfix::FailOn::parse(list)?,
-            None => meshfix::FailOn::default(),
-        };
+        // The same discovery as check and flow: --fail-on, else meshfix.toml's.
+        let policy = policy_of(self.config.as_deref(), self.no_config)?;
+        let fail_on = self.fail_on.as_deref().or(policy.fail_on.as_deref());
+        let fail_on = fail_on.map(meshfix::FailOn::parse).transpose()?.unwrap_or_default();
         let report = meshfix::report::read::read_reports(&self.reports)?;
         let outputs: Vec<&PathBuf> = [&self.html, &self.junit, &self.sarif, &self.report]
             .into_iter()
@@ -269,14 +293,7 @@ impl CommonArgs {
             p => ReportTarget::File(PathBuf::from(p)),
         };
         config.jsonl = self.jsonl;
-        config.policy = match (&self.config, self.no_config) {
-            (_, true) => Policy::default(),
-            (Some(p), false) => Policy::load(p)?,
-            (None, false) => match std::env::current_dir().ok().and_then(|d| find(&d)) {
-                Some(p) => Policy::load(&p)?,
-                None => Policy::default(),
-            },
-        };
+        config.policy = policy_of(self.config.as_deref(), self.no_config)?;
         let fail_on = self.fail_on.as_deref().or(config.policy.fail_on.as_deref());
         config.fail_on = fail_on.map(FailOn::parse).transpose()?.unwrap_or_default();
         config.junit = self.junit;
@@ -411,6 +428,18 @@ impl FlowOnlyArgs {
     }
 }
 
+/// One line on standard error. A closed standard error (`meshfix … 2>&1 >/dev/null |
+/// true`) is not an error: the line is dropped (`eprintln!` would panic).
+pub fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
+/// `n` and the noun, singular for 1: `1 file`, `3 files`.
+pub fn count(n: usize, singular: &str, plural: &str) -> String {
+    format!("{n} {}", if n == 1 { singular } else { plural })
+}
+
 /// The progress bar and the summary on standard error (hyperfine's one place for bars).
 pub struct StderrProgress {
     bar: Option<ProgressBar>,
@@ -418,11 +447,16 @@ pub struct StderrProgress {
     multi: Option<MultiProgress>,
     file_bars: Mutex<HashMap<String, ProgressBar>>,
     quiet: bool,
+    /// Whether a failed file's error is printed here: not when the report's lines
+    /// on standard output (`--message-format human`) already show it.
+    errors: bool,
 }
 
 impl StderrProgress {
-    /// A bar only when standard error is a terminal and not `--quiet`.
-    pub fn new(quiet: bool) -> Self {
+    /// A bar only when standard error is a terminal and not `--quiet`; failed files
+    /// named here unless `errors_elsewhere` (the human lines on standard output name
+    /// them).
+    pub fn new(quiet: bool, errors_elsewhere: bool) -> Self {
         let show = !quiet && std::io::stderr().is_terminal();
         let multi =
             show.then(|| MultiProgress::with_draw_target(ProgressDrawTarget::stderr()));
@@ -433,48 +467,99 @@ impl StderrProgress {
             ) {
                 bar.set_style(style);
             }
+            // The clock and spinner move while the first files are still running.
+            bar.enable_steady_tick(std::time::Duration::from_millis(250));
             bar
         });
-        StderrProgress { bar, multi, file_bars: Mutex::new(HashMap::new()), quiet }
+        StderrProgress {
+            bar,
+            multi,
+            file_bars: Mutex::new(HashMap::new()),
+            quiet,
+            errors: !errors_elsewhere,
+        }
     }
 
-    /// One line of totals, unless `--quiet`; then, for the inputs whose solid volume
+    /// One line above the bars (or plain on standard error when there are none).
+    fn line(&self, line: String) {
+        match &self.multi {
+            Some(multi) => {
+                if multi.println(&line).is_err() {
+                    say(&line);
+                }
+            }
+            None => say(&line),
+        }
+    }
+
+    /// Removes every bar from the terminal (the end of a batch, or a signal).
+    pub fn clear(&self) {
+        if let Ok(mut bars) = self.file_bars.lock() {
+            for (_, bar) in bars.drain() {
+                bar.finish_and_clear();
+            }
+        }
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+        if let Some(multi) = &self.multi {
+            let _ = multi.clear();
+        }
+    }
+
+    /// One line of totals, unless `--quiet`; then, for the meshes whose solid volume
     /// differs from the signed volume by more than 1e-9 relative (overlaps counted
-    /// twice, inverted pockets subtracted), both side by side.
+    /// twice, inverted pockets subtracted), both side by side: the output's (as
+    /// written) for `flow`, the input's for `check`.
     pub fn summary(&self, report: &meshfix::report::Report) {
         if self.quiet {
             return;
         }
         let s = &report.summary;
         let time = s.elapsed_s.map(|t| format!(" in {t:.2} s")).unwrap_or_default();
-        eprintln!(
-            "meshfix: {} files: {} ok, {} failed; {} self-intersecting, {} free of \
-             self-intersections{time}",
-            s.files, s.ok, s.failed, s.intersecting, s.embedded
-        );
+        let cut = match (&report.interrupted, report.complete) {
+            (Some(signal), _) => format!(" (interrupted by {signal}: incomplete)"),
+            _ => String::new(),
+        };
+        say(&format!(
+            "meshfix: {}: {} ok, {} failed; {} self-intersecting, {} free of \
+             self-intersections{time}{cut}",
+            count(s.files, "file", "files"),
+            s.ok,
+            s.failed,
+            s.intersecting,
+            s.embedded
+        ));
         const SHOWN: usize = 20;
-        let differ: Vec<(&str, f64, f64)> = report
+        let differ: Vec<(&str, &str, f64, f64)> = report
             .files
             .iter()
             .filter_map(|f| {
-                let i = f.input.as_ref()?;
-                let (signed, solid) = (i.signed_volume?, i.solid_volume?);
+                let (which, stats) = match &f.output {
+                    Some(o) => ("output", &o.stats),
+                    None => ("", f.input.as_ref()?),
+                };
+                let (signed, solid) = (stats.signed_volume?, stats.solid_volume?);
                 let scale = signed.abs().max(solid.abs());
                 ((signed - solid).abs() > 1e-9 * scale).then_some((
                     f.path.as_str(),
+                    which,
                     signed,
                     solid,
                 ))
             })
             .collect();
-        for (path, signed, solid) in differ.iter().take(SHOWN) {
-            eprintln!("meshfix: {path}: signed volume {signed}, solid volume {solid}");
+        for (path, which, signed, solid) in differ.iter().take(SHOWN) {
+            let which = if which.is_empty() { String::new() } else { format!(" {which}") };
+            say(&format!(
+                "meshfix: {path}:{which} signed volume {signed}, solid volume {solid}"
+            ));
         }
         if differ.len() > SHOWN {
-            eprintln!(
+            say(&format!(
                 "meshfix: … and {} more whose solid and signed volumes differ",
                 differ.len() - SHOWN
-            );
+            ));
         }
     }
 }
@@ -504,9 +589,17 @@ impl Progress for StderrProgress {
         bar.set_message(status.to_string());
     }
 
+    fn suspend(&self, work: &mut dyn FnMut()) {
+        match &self.multi {
+            Some(multi) => multi.suspend(work),
+            None => work(),
+        }
+    }
+
     fn file_done(&self, r: &FileReport) {
-        if let Some(bar) = self.file_bars.lock().ok().and_then(|mut b| b.remove(&r.path))
-        {
+        // A scene's objects report as `FILE#OBJECT`; its bar is the file's.
+        let file = r.path.split_once('#').map_or(r.path.as_str(), |(f, _)| f);
+        if let Some(bar) = self.file_bars.lock().ok().and_then(|mut b| b.remove(file)) {
             bar.finish_and_clear();
             if let Some(multi) = &self.multi {
                 multi.remove(&bar);
@@ -516,19 +609,13 @@ impl Progress for StderrProgress {
             bar.set_message(r.path.clone());
             bar.inc(1);
         }
-        if r.status == Status::Failed && !self.quiet {
+        if r.status == Status::Failed && !self.quiet && self.errors {
             let msg = r.error.as_ref().map_or("failed", |e| e.message.as_str());
-            let line = format!("meshfix: error: {msg}");
-            match &self.bar {
-                Some(bar) => bar.println(line),
-                None => eprintln!("{line}"),
-            }
+            self.line(format!("meshfix: error: {msg}"));
         }
     }
 
     fn end(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
+        self.clear();
     }
 }

@@ -58,6 +58,7 @@ const FAIL_ON_GROUPS: &[(&str, &[Code])] = &[
             Code::NumericalFailure,
             Code::InternalError,
             Code::ExportFailed,
+            Code::Interrupted,
         ],
     ),
     ("intersecting", &[Code::SelfIntersection, Code::ComponentsIntersect]),
@@ -387,6 +388,20 @@ impl Config {
         self.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok())
     }
 
+    /// Folders meshfix writes into besides the report, with the flag that names each
+    /// (`--out`, `--export-intersections`, `--export-solid`).
+    pub fn output_dirs_named(&self) -> Vec<(&'static str, &Path)> {
+        match &self.command {
+            CommandConfig::Check(c) => c
+                .export_intersections
+                .iter()
+                .map(|p| ("--export-intersections", p.as_path()))
+                .chain(c.export_solid.iter().map(|p| ("--export-solid", p.as_path())))
+                .collect(),
+            CommandConfig::Flow(c) => vec![("--out", c.out.as_path())],
+        }
+    }
+
     /// Folders meshfix writes into besides the report (`--export-intersections`); the
     /// directory walk does not enter them, so outputs never become inputs.
     pub fn output_dirs(&self) -> Vec<&Path> {
@@ -631,6 +646,45 @@ pub enum ConfigError {
     /// `--out` is empty. Name a folder.
     #[error("--out must name a folder")]
     EmptyOut,
+    /// Two inputs of one run would write the same output file (two folders that both
+    /// hold `m.off`, or two files of the same name given as arguments, mirrored into
+    /// one `--out`). Nothing is written: run them separately, with separate output
+    /// folders, or rename one.
+    #[error(
+        "{first} and {second} would both write {output}: run them separately or with \
+         separate output folders, or rename one"
+    )]
+    OutputClash {
+        /// The output both would write.
+        output: String,
+        /// The first input (in the sorted file list).
+        first: String,
+        /// The second input.
+        second: String,
+    },
+    /// A directory given as an input holds no mesh file meshfix reads. Name a folder
+    /// with .obj .ply .stl .off .gltf .glb or .3mf files (meshfix's own outputs,
+    /// `*.intersections.*` and `*.solid.ply`, are skipped by the walk; name such a
+    /// file explicitly to read it).
+    #[error(
+        "{path}: no mesh files in this folder (meshfix reads .obj .ply .stl .off .gltf \
+         .glb .3mf; its own *.intersections.* and *.solid.ply outputs and the output \
+         folders are skipped)"
+    )]
+    NoMeshFiles {
+        /// The folder.
+        path: String,
+    },
+    /// An output folder cannot be created or written. Name a writable folder.
+    #[error("cannot create or write the output folder {path} ({flag}): {reason}")]
+    OutputFolder {
+        /// The flag that names it (`--out`, `--export-intersections`, …).
+        flag: &'static str,
+        /// The folder.
+        path: String,
+        /// The operating system's reason.
+        reason: String,
+    },
     /// An unknown `--laplacian`, `--mass`, `--method` or `--format` value. Use one of
     /// the values listed.
     #[error("unknown {option} '{value}' (expected {expected})")]

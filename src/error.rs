@@ -31,6 +31,9 @@ pub enum ErrorKind {
     Timeout,
     /// A bug in meshfix (a caught panic). Please report it with the file.
     Internal,
+    /// The batch was stopped by a signal (Ctrl-C, SIGTERM) while this file was being
+    /// processed: its results are unknown (an output it wrote is listed, unchecked).
+    Interrupted,
     /// A usage error ([`Error::InvalidConfig`]): fatal for the whole run (exit code
     /// 2), so it never appears as a file's `error.kind`.
     Usage,
@@ -46,6 +49,7 @@ impl ErrorKind {
             ErrorKind::Numerical => "numerical",
             ErrorKind::Timeout => "timeout",
             ErrorKind::Internal => "internal",
+            ErrorKind::Interrupted => "interrupted",
             ErrorKind::Usage => "usage",
         }
     }
@@ -206,6 +210,10 @@ pub enum Error {
     /// The message names the option; fix it as the [`ConfigError`] variant says.
     #[error(transparent)]
     InvalidConfig(#[from] ConfigError),
+    /// The batch was stopped by a signal and its outputs were written by
+    /// [`crate::pipeline::interrupt`] (the run's result; never a file's error).
+    #[error("the batch was interrupted")]
+    Interrupted,
 }
 
 impl Error {
@@ -230,6 +238,7 @@ impl Error {
             Error::Flow { .. } | Error::NoSolid { .. } => ErrorKind::InvalidMesh,
             Error::Internal { .. } => ErrorKind::Internal,
             Error::InvalidConfig(_) => ErrorKind::Usage,
+            Error::Interrupted => ErrorKind::Interrupted,
         }
     }
 

@@ -3,15 +3,16 @@
 mod cli;
 
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use clap::Parser;
 
 fn main() -> ExitCode {
     if let Some(missing) = missing_cpu_features() {
-        eprintln!(
+        cli::say(&format!(
             "meshfix: this build is compiled for x86-64-v3 and this CPU lacks {missing}; \
              rebuild it with RUSTFLAGS=\"-C target-cpu=x86-64\" cargo build --release"
-        );
+        ));
         return ExitCode::from(2);
     }
     match run() {
@@ -25,7 +26,7 @@ fn main() -> ExitCode {
             }) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("meshfix: {err:#}");
+            cli::say(&format!("meshfix: {err:#}"));
             ExitCode::from(2)
         }
     }
@@ -41,14 +42,73 @@ fn run() -> anyhow::Result<u8> {
     if let cli::Command::Render(r) = command {
         let quiet = r.quiet;
         let (report, code) = r.run()?;
-        cli::StderrProgress::new(quiet).summary(&report);
+        cli::StderrProgress::new(quiet, false).summary(&report);
         return Ok(code);
     }
     let (config, quiet) = command.into_config()?;
-    let progress = cli::StderrProgress::new(quiet);
-    let outcome = meshfix::pipeline::run_batch(&config, &progress)?;
+    // The human lines on standard output name failed files; JSON does not.
+    let human_lines = config.message_format == meshfix::config::MessageFormat::Human
+        && config.report == meshfix::pipeline::ReportTarget::Stdout
+        && !config.jsonl;
+    let progress = Arc::new(cli::StderrProgress::new(quiet, human_lines));
+    handle_signals(progress.clone());
+    let outcome = meshfix::pipeline::run_batch(&config, &*progress)?;
     progress.summary(&outcome.report);
     Ok(outcome.exit_code)
+}
+
+/// On SIGINT (Ctrl-C), SIGTERM or SIGHUP: the running batch's outputs are written from
+/// what is known ([`meshfix::pipeline::interrupt`]: `"complete": false`, every
+/// finished file, the files in flight as `interrupted`), the bars cleared, a line
+/// says so, and the process exits with 128 + the signal's number. A second signal
+/// exits at once. Signals that cannot be hooked leave the default behaviour.
+fn handle_signals(progress: Arc<cli::StderrProgress>) {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])
+    else {
+        return;
+    };
+    std::thread::spawn(move || {
+        let mut first = true;
+        for signal in signals.forever() {
+            let code = 128 + signal;
+            if !first {
+                std::process::exit(code);
+            }
+            first = false;
+            let name = match signal {
+                SIGINT => "SIGINT",
+                SIGTERM => "SIGTERM",
+                _ => "SIGHUP",
+            };
+            let progress = progress.clone();
+            // Written on a thread of its own, so that this loop sees a second signal.
+            std::thread::spawn(move || {
+                let written = meshfix::pipeline::interrupt(name);
+                progress.clear();
+                match written {
+                    Some((cut, result)) => {
+                        let done = cut.report.files.iter().filter(|f| {
+                            f.error.as_ref().is_none_or(|e| {
+                                e.kind != meshfix::error::ErrorKind::Interrupted
+                            })
+                        });
+                        cli::say(&format!(
+                            "meshfix: interrupted by {name}: {} of {} finished; the \
+                             report says \"complete\": false",
+                            done.count(),
+                            cli::count(cut.files, "file", "files"),
+                        ));
+                        if let Err(e) = result {
+                            cli::say(&format!("meshfix: {}", e.message()));
+                        }
+                    }
+                    None => cli::say(&format!("meshfix: interrupted by {name}")),
+                }
+                std::process::exit(code);
+            });
+        }
+    });
 }
 
 /// The instruction-set extensions this build was compiled to use (`.cargo/config.toml`

@@ -29,6 +29,7 @@ use crate::report::summarize;
 use crate::report::{ErrorReport, FileReport, Report, Status, Timings, Tool};
 
 pub use crate::config::{Config, FailOn, ReportTarget};
+use crate::config::ConfigError;
 
 /// Observes a batch as it runs (the binary draws a progress bar with it).
 pub trait Progress: Sync {
@@ -44,6 +45,12 @@ pub trait Progress: Sync {
     /// One file finished.
     fn file_done(&self, report: &FileReport) {
         let _ = report;
+    }
+    /// Runs `work`, which prints lines to standard output, with the progress display
+    /// out of the way (indicatif's `suspend`), so that a bar drawn on the same terminal
+    /// neither overwrites those lines nor is left broken by them.
+    fn suspend(&self, work: &mut dyn FnMut()) {
+        work();
     }
     /// The batch finished.
     fn end(&self) {}
@@ -166,7 +173,7 @@ fn catch_internal<T>(path: &Path, work: impl FnOnce() -> Result<T>) -> Result<T>
 /// object of a scene file. Never panics: a panic inside becomes a `failed` entry of
 /// kind `internal`.
 pub fn process_file(file: &InputFile, config: &Config) -> Vec<FileReport> {
-    process_input(step_for(config).as_ref(), file, 0, config, &NoProgress)
+    process_input(step_for(config).as_ref(), file, 0, config, &NoProgress, &|_| {})
 }
 
 /// One file's reports: a mesh file's one, or a scene file's one per object (each
@@ -178,9 +185,11 @@ fn process_input(
     index: usize,
     config: &Config,
     progress: &dyn Progress,
+    written: &(dyn Fn(&Path) + Sync),
 ) -> Vec<FileReport> {
+    let ctx = Shared { config, progress, written };
     let Some(format) = crate::io::SceneFormat::from_path(&file.path) else {
-        return vec![run_step(step, file, index, None, None, config, progress)];
+        return vec![run_step(step, file, index, None, None, &ctx)];
     };
     let start = Instant::now();
     let objects =
@@ -189,7 +198,7 @@ fn process_input(
     match objects {
         Ok(objects) => objects
             .par_iter()
-            .map(|o| run_step(step, file, index, Some(o), Some(load), config, progress))
+            .map(|o| run_step(step, file, index, Some(o), Some(load), &ctx))
             .collect(),
         Err(e) => {
             let mut r = empty_report(file, None, config);
@@ -203,6 +212,14 @@ fn process_input(
             vec![r]
         }
     }
+}
+
+/// What every file of a batch is processed with.
+struct Shared<'a> {
+    config: &'a Config,
+    progress: &'a dyn Progress,
+    /// Told of every output a step wrote (for [`interrupt`]).
+    written: &'a (dyn Fn(&Path) + Sync),
 }
 
 /// The report of `file` (or of its `object`) before any result.
@@ -229,9 +246,9 @@ fn run_step(
     index: usize,
     object: Option<&SceneObject>,
     load: Option<f64>,
-    config: &Config,
-    progress: &dyn Progress,
+    shared: &Shared<'_>,
 ) -> FileReport {
+    let (config, progress) = (shared.config, shared.progress);
     let start = Instant::now();
     let mut timings = Timings { load, ..Timings::default() };
     let ctx = FileContext {
@@ -241,6 +258,7 @@ fn run_step(
         progress,
         object,
         thumbnail: config.html.is_some() && index < crate::render::MAX_THUMBNAIL_FILES,
+        written: shared.written,
     };
     let result = catch_internal(&file.path, || step.process(&ctx, &mut timings));
     let mut report = empty_report(file, object, config);
@@ -270,11 +288,70 @@ fn run_step(
 /// cannot be written, a closed standard output): exit code 2, except that the binary
 /// treats a closed standard output as success.
 pub fn run_batch(config: &Config, progress: &dyn Progress) -> Result<Outcome> {
-    config.validate()?;
-    let files = collect_files(&config.inputs, &config.output_dirs());
+    let (step, files) = plan(config)?;
     let exporters =
         ExportManager::for_config(config, &assemble(config, Vec::new(), None))?;
-    run_files(config, files, progress, exporters)
+    run_files(config, step, files, progress, exporters)
+}
+
+/// Everything a run checks before it writes anything: the configuration, the file
+/// list (a folder that yields no mesh is a usage error), outputs that two inputs
+/// would share, and output folders that cannot be created or written.
+fn plan(config: &Config) -> Result<(Box<dyn Step>, Vec<InputFile>)> {
+    config.validate()?;
+    let files = collect_files(&config.inputs, &config.output_dirs());
+    if let Some(dir) = config
+        .inputs
+        .iter()
+        .find(|i| i.is_dir() && !files.iter().any(|f| f.path.starts_with(i)))
+    {
+        return Err(ConfigError::NoMeshFiles { path: display_path(dir) }.into());
+    }
+    let step = step_for(config);
+    refuse_shared_outputs(step.as_ref(), &files)?;
+    if !files.is_empty() {
+        for (flag, dir) in config.output_dirs_named() {
+            prove_writable(flag, dir)?;
+        }
+    }
+    Ok((step, files))
+}
+
+/// `Err(OutputClash)` naming both inputs when two of `files` would write one path
+/// (all files, before sharding: the shards of one run share their output folder).
+fn refuse_shared_outputs(step: &dyn Step, files: &[InputFile]) -> Result<()> {
+    let mut seen: std::collections::HashMap<PathBuf, &InputFile> =
+        std::collections::HashMap::new();
+    for file in files {
+        for out in step.outputs(file) {
+            if let Some(first) = seen.get(&out) {
+                return Err(ConfigError::OutputClash {
+                    output: display_path(&out),
+                    first: display_path(&first.path),
+                    second: display_path(&file.path),
+                }
+                .into());
+            }
+            seen.insert(out, file);
+        }
+    }
+    Ok(())
+}
+
+/// Creates `dir` and proves that a file can be created in it (a probe, created
+/// exclusively and removed), so that a read-only mount fails the run at once with the
+/// folder named instead of failing every file after all the work.
+fn prove_writable(flag: &'static str, dir: &Path) -> Result<()> {
+    let fail = |e: std::io::Error| ConfigError::OutputFolder {
+        flag,
+        path: display_path(dir),
+        reason: e.to_string(),
+    };
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let probe = dir.join(format!(".meshfix-probe-{}", std::process::id()));
+    std::fs::OpenOptions::new().write(true).create_new(true).open(&probe).map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)?;
+    Ok(())
 }
 
 /// [`run_batch`] with the exporters given (for a library user's own formats, or a
@@ -284,20 +361,19 @@ pub fn run_batch_with(
     progress: &dyn Progress,
     exporters: ExportManager,
 ) -> Result<Outcome> {
-    config.validate()?;
-    let files = collect_files(&config.inputs, &config.output_dirs());
-    run_files(config, files, progress, exporters)
+    let (step, files) = plan(config)?;
+    run_files(config, step, files, progress, exporters)
 }
 
 fn run_files(
     config: &Config,
+    step: Box<dyn Step>,
     files: Vec<InputFile>,
     progress: &dyn Progress,
     exporters: ExportManager,
 ) -> Result<Outcome> {
     let start = Instant::now();
     let files = shard(files, config.shard);
-    let step = step_for(config);
     progress.begin(files.len());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.jobs.max(1))
@@ -306,8 +382,16 @@ fn run_files(
             path: PathBuf::from("<thread pool>"),
             message: e.to_string(),
         })?;
-    // The exporters and the reports finished so far (for partial rewrites).
-    let sink = Mutex::new((exporters, Vec::<FileReport>::new()));
+    let sink = std::sync::Arc::new(Mutex::new(Sink {
+        exporters,
+        done: Vec::new(),
+        in_flight: std::collections::BTreeMap::new(),
+        ended: false,
+    }));
+    let running = Running { sink: sink.clone(), config: config.clone(), files: files.len() };
+    if let Ok(mut slot) = RUNNING.lock() {
+        *slot = Some(running);
+    }
     let stop = AtomicBool::new(false);
     let reports: Vec<FileReport> = pool.install(|| {
         files
@@ -317,21 +401,45 @@ fn run_files(
                 if stop.load(Ordering::Relaxed) {
                     return Vec::new();
                 }
+                if let Ok(mut s) = sink.lock() {
+                    if s.ended {
+                        return Vec::new();
+                    }
+                    s.in_flight.insert(index, (f.clone(), Vec::new()));
+                }
+                let written = |p: &Path| {
+                    if let Ok(mut s) = sink.lock() {
+                        if let Some((_, outputs)) = s.in_flight.get_mut(&index) {
+                            outputs.push(display_path(p));
+                        }
+                    }
+                };
                 let mut reports =
-                    process_input(step.as_ref(), f, index, config, progress);
-                for r in &mut reports {
-                    if let Ok(mut guard) = sink.lock() {
-                        let (exporters, done) = &mut *guard;
+                    process_input(step.as_ref(), f, index, config, progress, &written);
+                if let Ok(mut guard) = sink.lock() {
+                    let s = &mut *guard;
+                    s.in_flight.remove(&index);
+                    for r in &mut reports {
+                        if s.ended {
+                            break;
+                        }
                         // The partial reports never show pictures: keep one copy of
                         // the thumbnails, in `reports`.
                         let pictures = std::mem::take(&mut r.thumbnails);
-                        done.push(r.clone());
+                        s.done.push(r.clone());
                         r.thumbnails = pictures;
-                        exporters.file_done(r, &|| assemble(config, done.clone(), None));
-                        if exporters.closed() {
+                        let (exporters, done) = (&mut s.exporters, &s.done);
+                        // Lines printed through the progress bars, not under them.
+                        progress.suspend(&mut || {
+                            exporters
+                                .file_done(r, &|| assemble(config, done.clone(), None))
+                        });
+                        if s.exporters.closed() {
                             stop.store(true, Ordering::Relaxed);
                         }
                     }
+                }
+                for r in &reports {
                     progress.file_done(r);
                 }
                 reports
@@ -339,11 +447,108 @@ fn run_files(
             .collect()
     });
     progress.end();
-    let report = assemble(config, reports, (!config.no_timings).then(|| seconds(start)));
+    let mut report =
+        assemble(config, reports, (!config.no_timings).then(|| seconds(start)));
+    report.complete = true;
     let exit_code = u8::from(report.files.iter().any(|f| config.fail_on.triggered_by(f)));
-    let (exporters, _) = sink.into_inner().unwrap_or_else(|p| p.into_inner());
-    exporters.finish(&report)?;
+    if let Ok(mut slot) = RUNNING.lock() {
+        *slot = None;
+    }
+    let mut guard = sink.lock().unwrap_or_else(|p| p.into_inner());
+    if guard.ended {
+        // A signal ended the batch and wrote its outputs: the process is exiting.
+        return Err(Error::Interrupted);
+    }
+    guard.ended = true;
+    guard.exporters.finish(&report)?;
     Ok(Outcome { report, exit_code })
+}
+
+/// What the workers of a batch share: the exporters, the reports finished so far
+/// (for partial rewrites and for [`interrupt`]) and the files being processed.
+struct Sink {
+    exporters: ExportManager,
+    done: Vec<FileReport>,
+    /// The files started and not finished, by their index in the list, with the
+    /// outputs each has written so far.
+    in_flight: std::collections::BTreeMap<usize, (InputFile, Vec<String>)>,
+    /// Whether the batch's outputs were written for the last time (at its end or by
+    /// [`interrupt`]): nothing is written after that.
+    ended: bool,
+}
+
+/// The batch running now, for [`interrupt`].
+struct Running {
+    sink: std::sync::Arc<Mutex<Sink>>,
+    config: Config,
+    files: usize,
+}
+
+static RUNNING: Mutex<Option<Running>> = Mutex::new(None);
+
+/// What [`interrupt`] wrote.
+#[derive(Debug)]
+pub struct Interrupted {
+    /// The report as written, `complete: false`.
+    pub report: Report,
+    /// How many files the batch had.
+    pub files: usize,
+}
+
+/// Ends the running batch's outputs after a `signal` (`"SIGINT"`, `"SIGTERM"`): the
+/// report (and JSONL, HTML, JUnit, SARIF) is written from what is known now, with
+/// `complete: false` and `interrupted: signal`; every file finished is in it, and
+/// every file being processed is a `failed` entry of kind `interrupted` that lists
+/// the outputs it had written. Nothing is written by the batch after this. Call it
+/// from a signal-handling thread, then end the process. `None` when no batch runs
+/// (or it has ended). An error of an exporter is returned with the report.
+pub fn interrupt(signal: &str) -> Option<(Interrupted, Result<()>)> {
+    let (sink, config, files) = {
+        let slot = RUNNING.lock().ok()?;
+        let r = slot.as_ref()?;
+        (r.sink.clone(), r.config.clone(), r.files)
+    };
+    let mut guard = sink.lock().unwrap_or_else(|p| p.into_inner());
+    let s = &mut *guard;
+    if s.ended {
+        return None;
+    }
+    s.ended = true;
+    let cut: Vec<FileReport> = s
+        .in_flight
+        .values()
+        .map(|(file, outputs)| {
+            let mut r = empty_report(file, None, &config);
+            r.status = Status::Failed;
+            let written = if outputs.is_empty() {
+                String::new()
+            } else {
+                format!(" (written, not re-checked: {})", outputs.join(", "))
+            };
+            r.error = Some(ErrorReport {
+                kind: crate::error::ErrorKind::Interrupted,
+                message: format!(
+                    "{}: interrupted by {signal} before it finished{written}",
+                    display_path(&file.path)
+                ),
+                line: None,
+                offset: None,
+            });
+            r.exports = outputs.clone();
+            r.timings_s = None;
+            r.findings = config.policy.apply(&file.path, findings_of(&r));
+            r
+        })
+        .collect();
+    for r in &cut {
+        s.done.push(r.clone());
+        let (exporters, done) = (&mut s.exporters, &s.done);
+        exporters.file_done(r, &|| assemble(&config, done.clone(), None));
+    }
+    let mut report = assemble(&config, s.done.clone(), None);
+    report.interrupted = Some(signal.to_string());
+    let result = s.exporters.finish(&report);
+    Some((Interrupted { report, files }, result))
 }
 
 /// The report of `files` (sorted here by path) under `config`; with no files, the
@@ -361,6 +566,8 @@ pub fn assemble(
         tool: Tool::default(),
         command: config.command.name().to_string(),
         settings: config.settings().to_sorted(),
+        complete: false,
+        interrupted: None,
         summary,
         files,
     }

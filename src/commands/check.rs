@@ -23,6 +23,24 @@ pub struct Check {
 }
 
 impl Step for Check {
+    fn outputs(&self, file: &crate::pipeline::InputFile) -> Vec<PathBuf> {
+        let stem = super::planned_stem(file);
+        let named = |dir: &std::path::Path, suffix: &str| {
+            let mut name = dir.join(&stem).into_os_string();
+            name.push(suffix);
+            PathBuf::from(name)
+        };
+        let mut paths = Vec::new();
+        if let Some(dir) = &self.config.export_intersections {
+            paths.push(named(dir, ".intersections.ply"));
+            paths.push(named(dir, ".intersections.json"));
+        }
+        if let Some(dir) = &self.config.export_solid {
+            paths.push(named(dir, ".solid.ply"));
+        }
+        paths
+    }
+
     fn process(
         &self,
         ctx: &FileContext<'_>,
@@ -64,7 +82,12 @@ impl Step for Check {
                     &ctx.output_stem(),
                     &self.inputs,
                 ) {
-                    Ok(paths) => outcome.exports = paths,
+                    Ok(paths) => {
+                        for p in &paths {
+                            (ctx.written)(std::path::Path::new(p));
+                        }
+                        outcome.exports = paths;
+                    }
                     Err(e) => outcome.export_error = Some(ErrorReport::from(&e)),
                 }
                 timings.write = Some(t.elapsed().as_secs_f64());
@@ -85,6 +108,7 @@ impl Step for Check {
             });
             match written {
                 Ok(stats) => {
+                    (ctx.written)(std::path::Path::new(&stats.path));
                     outcome.exports.push(stats.path.clone());
                     outcome.solid_mesh = Some(stats);
                 }

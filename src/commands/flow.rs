@@ -30,6 +30,26 @@ pub struct Flow {
 }
 
 impl Step for Flow {
+    fn outputs(&self, file: &crate::pipeline::InputFile) -> Vec<PathBuf> {
+        let stem = super::planned_stem(file);
+        let scene = crate::io::SceneFormat::from_path(&file.path).is_some();
+        let format = match self.config.format {
+            OutputFormat::Same if scene => Format::Ply,
+            OutputFormat::Same => match Format::from_path(&file.path) {
+                Some(f) => f,
+                // It fails as unsupported and writes nothing.
+                None => return Vec::new(),
+            },
+            OutputFormat::Format(f) => f,
+        };
+        let out = output_path(&self.config.out, &stem, format);
+        let mut paths = vec![out.clone()];
+        if self.config.save_steps {
+            paths.push(steps_folder(&out).join(format!("*.{}", format.extension())));
+        }
+        paths
+    }
+
     fn process(
         &self,
         ctx: &FileContext<'_>,
@@ -101,6 +121,7 @@ impl Step for Flow {
         let flowed = TriMesh::new(outcome.positions, outcome.faces);
         drop(input.welded);
         write_mesh(&out_path, &flowed, format)?;
+        (ctx.written)(&out_path);
         drop(flowed);
         // Re-checked as written: read back from disk, welded, diagnosed.
         let written = diagnose_file(ctx, &out_path)?;
@@ -231,7 +252,10 @@ impl FlowObserver for Observer<'_, '_> {
         ));
         let mesh = TriMesh::new(positions.to_vec(), steps.faces.clone());
         match write_mesh(&path, &mesh, steps.format) {
-            Ok(()) => steps.written.push(display_path(&path)),
+            Ok(()) => {
+                (self.ctx.written)(&path);
+                steps.written.push(display_path(&path));
+            }
             Err(e) => steps.error = Some(ErrorReport::from(&e)),
         }
     }

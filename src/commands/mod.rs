@@ -39,6 +39,9 @@ pub struct FileContext<'a> {
     /// Whether to render thumbnails (`--html`, and the file among the first
     /// [`crate::render::MAX_THUMBNAIL_FILES`] of the sorted list).
     pub thumbnail: bool,
+    /// Told of every file the step writes (an output, an export), so that a batch
+    /// cut short by a signal can list it.
+    pub written: &'a (dyn Fn(&std::path::Path) + Sync),
 }
 
 impl FileContext<'_> {
@@ -108,6 +111,29 @@ pub trait Step: Sync {
         ctx: &FileContext<'_>,
         timings: &mut Timings,
     ) -> Result<FileOutcome>;
+
+    /// The files this step writes for `file` besides the report, as paths that two
+    /// files of one run must never share: the runner refuses a run in which two
+    /// inputs would write the same one, before anything is written. A scene file's
+    /// objects are written under its whole file name (`car.glb.<object>`), so its
+    /// entry ends in `.*`, a name no mesh output has.
+    fn outputs(&self, file: &InputFile) -> Vec<PathBuf> {
+        let _ = file;
+        Vec::new()
+    }
+}
+
+/// The stem of `file`'s outputs before its objects are known: its relative path
+/// without extension for a mesh file ([`FileContext::output_stem`]), its relative
+/// path with extension and `.*` for a scene file (see [`Step::outputs`]).
+pub(crate) fn planned_stem(file: &InputFile) -> PathBuf {
+    if crate::io::SceneFormat::from_path(&file.path).is_some() {
+        let mut name = file.relative.as_os_str().to_os_string();
+        name.push(".*");
+        PathBuf::from(name)
+    } else {
+        file.relative.with_extension("")
+    }
 }
 
 /// The step of `config`'s command.

@@ -73,6 +73,8 @@ pub enum Code {
     InternalError,
     /// An export beside the report could not be written.
     ExportFailed,
+    /// The batch was interrupted (a signal) while the file was being processed.
+    Interrupted,
     /// Faces of the same connected component intersect.
     SelfIntersection,
     /// Faces of different connected components intersect (interpenetrating parts).
@@ -158,6 +160,13 @@ pub const CODES: &[CodeInfo] = &[
         severity: Severity::Error,
         meaning: "an export beside the report could not be written",
         fix: "check the export folder",
+    },
+    CodeInfo {
+        code: Code::Interrupted,
+        severity: Severity::Error,
+        meaning: "the batch was interrupted (Ctrl-C, SIGTERM) while this file was \
+                  being processed; an output it wrote is listed but was not re-checked",
+        fix: "run the file again",
     },
     CodeInfo {
         code: Code::SelfIntersection,
@@ -251,6 +260,7 @@ impl CodeInfo {
                 | Code::Timeout
                 | Code::NumericalFailure
                 | Code::InternalError
+                | Code::Interrupted
         )
     }
 }
@@ -266,6 +276,7 @@ impl Code {
             Code::NumericalFailure => "NUMERICAL_FAILURE",
             Code::InternalError => "INTERNAL_ERROR",
             Code::ExportFailed => "EXPORT_FAILED",
+            Code::Interrupted => "INTERRUPTED",
             Code::SelfIntersection => "SELF_INTERSECTION",
             Code::ComponentsIntersect => "COMPONENTS_INTERSECT",
             Code::PrecisionLoss => "PRECISION_LOSS",
@@ -299,6 +310,7 @@ impl Code {
             ErrorKind::InvalidMesh => Code::InvalidMesh,
             ErrorKind::Numerical => Code::NumericalFailure,
             ErrorKind::Timeout => Code::Timeout,
+            ErrorKind::Interrupted => Code::Interrupted,
             // Usage errors are fatal for the run and never a file's error.
             ErrorKind::Internal | ErrorKind::Usage => Code::InternalError,
         }
@@ -348,9 +360,11 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
                 Code::SelfIntersection,
                 within as u64,
                 format!(
-                    "{within} pairs of faces of {which} intersect within a connected \
-                     component ({} faces in some intersecting pair)",
-                    x.faces
+                    "{} of faces of {which} {} within a connected component ({} in \
+                     some intersecting pair)",
+                    n(within, "pair", "pairs"),
+                    verb(within, "intersects", "intersect"),
+                    n(x.faces, "face", "faces"),
                 ),
             ));
         }
@@ -359,9 +373,11 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
                 Code::ComponentsIntersect,
                 x.between_components as u64,
                 format!(
-                    "{} pairs of faces in different connected components of {which} \
-                     intersect ({} components)",
-                    x.between_components, s.components
+                    "{} of faces in different connected components of {which} {} \
+                     ({})",
+                    n(x.between_components, "pair", "pairs"),
+                    verb(x.between_components, "intersects", "intersect"),
+                    n(s.components, "component", "components"),
                 ),
             ));
         }
@@ -383,17 +399,18 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
             let merged = flowed.map_or(0, |v| v.saturating_sub(s.vertices));
             let merged = match merged {
                 0 => String::new(),
-                m => format!(" ({m} of its vertices coincide)"),
+                1 => " (2 of its vertices coincide)".to_string(),
+                m => format!(" ({m} of its vertices coincide with others)"),
             };
             out.push(Finding::new(
                 Code::PrecisionLoss,
                 x.pairs as u64,
                 format!(
                     "the flowed mesh is free of self-intersections in double precision, \
-                     but written as {} its rounded coordinates make {} pairs of faces \
+                     but written as {} its rounded coordinates make {} of faces \
                      intersect{merged}; write it with --format ply, obj or off",
                     o.format.to_uppercase(),
-                    x.pairs,
+                    n(x.pairs, "pair", "pairs"),
                 ),
             ));
         }
@@ -406,34 +423,45 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     push(
         Code::OpenBoundary,
         s.boundary_edges,
-        format!("{} boundary edges in {} loops", s.boundary_edges, s.boundary_loops),
+        format!(
+            "{} in {}",
+            n(s.boundary_edges, "boundary edge", "boundary edges"),
+            n(s.boundary_loops, "loop", "loops")
+        ),
     );
     push(
         Code::NonManifoldEdge,
         s.non_manifold_edges,
-        format!("{} edges are used by more than two faces", s.non_manifold_edges),
+        format!(
+            "{} used by more than two faces",
+            n(s.non_manifold_edges, "edge is", "edges are")
+        ),
     );
     push(
         Code::NonManifoldVertex,
         s.non_manifold_vertices,
-        format!("{} vertices are not manifold", s.non_manifold_vertices),
+        format!("{} not manifold", n(s.non_manifold_vertices, "vertex is", "vertices are")),
     );
     push(
         Code::DegenerateFace,
         s.degenerate_faces,
-        format!("{} faces have zero area", s.degenerate_faces),
+        format!("{} zero area", n(s.degenerate_faces, "face has", "faces have")),
     );
     push(
         Code::DuplicateFace,
         s.duplicate_faces,
-        format!("{} faces repeat an earlier face's vertices", s.duplicate_faces),
+        format!(
+            "{} an earlier face's vertices",
+            n(s.duplicate_faces, "face repeats", "faces repeat")
+        ),
     );
     push(
         Code::InconsistentOrientation,
         s.inconsistent_edges,
         format!(
-            "{} edges are traversed in the same direction by both their faces",
-            s.inconsistent_edges
+            "{} traversed in the same direction by both {} faces",
+            n(s.inconsistent_edges, "edge is", "edges are"),
+            if s.inconsistent_edges == 1 { "its" } else { "their" }
         ),
     );
     let inverted = s.closed
@@ -454,17 +482,32 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     push(
         Code::UnreferencedVertex,
         s.unreferenced_vertices,
-        format!("{} vertices are used by no face", s.unreferenced_vertices),
+        format!("{} used by no face", n(s.unreferenced_vertices, "vertex is", "vertices are")),
     );
     push(
         Code::DuplicateVertex,
         s.duplicate_vertices,
         format!(
-            "{} vertices repeat an earlier vertex's position (merged)",
-            s.duplicate_vertices
+            "{} an earlier vertex's position (merged)",
+            n(s.duplicate_vertices, "vertex repeats", "vertices repeat")
         ),
     );
     out
+}
+
+/// `count` and the words that follow it, in the singular for 1: `1 edge is`,
+/// `3 edges are`.
+fn n(count: usize, singular: &str, plural: &str) -> String {
+    format!("{count} {}", if count == 1 { singular } else { plural })
+}
+
+/// The verb of a count: `intersects` for 1, `intersect` otherwise.
+fn verb(count: usize, singular: &'static str, plural: &'static str) -> &'static str {
+    if count == 1 {
+        singular
+    } else {
+        plural
+    }
 }
 
 #[cfg(test)]

@@ -41,10 +41,23 @@ pub struct Report {
     pub command: String,
     /// Every effective option, keys sorted (see [`crate::config::Config::settings`]).
     pub settings: BTreeMap<String, serde_json::Value>,
+    /// Whether the batch ran to its end. `false` in the report file while the batch
+    /// runs (so a run killed outright leaves a report that says it is partial) and in
+    /// the report written when a signal stopped it; a report without the key (older
+    /// meshfix) is taken as complete.
+    #[serde(default = "complete_by_default")]
+    pub complete: bool,
+    /// The signal that stopped the batch (`"SIGINT"`, `"SIGTERM"`), when one did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interrupted: Option<String>,
     /// One entry per input file, sorted by path.
     pub files: Vec<FileReport>,
     /// Totals over `files`.
     pub summary: Summary,
+}
+
+fn complete_by_default() -> bool {
+    true
 }
 
 /// The program's name and version.

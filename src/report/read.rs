@@ -12,23 +12,45 @@ pub const MAX_REPORT_BYTES: u64 = 4 << 30;
 
 /// The reports in `paths`, merged: every file entry of each (a JSON report's `files`,
 /// or one FileReport per non-empty line of a JSONL file), sorted by path, and the
-/// summary recomputed (without `elapsed_s`: the runs were separate). The reports must
-/// come from the same command; the first JSON report's `settings` are kept.
+/// summary recomputed (without `elapsed_s`: the runs were separate). The first JSON
+/// report's `settings` are kept; the merge is complete only when every JSON report in
+/// it is.
+///
+/// Refused, naming the files: a report given twice (the same file under two names
+/// too), two reports that hold the same file entry (a shard merged twice), and
+/// reports of different commands — a JSONL stream carries no command, so its command
+/// is read from its entries: a successful `flow` entry always has `flow`, a
+/// successful `check` entry never has.
 pub fn read_reports(paths: &[PathBuf]) -> Result<Report> {
     let mut command: Option<(String, &Path)> = None;
     let mut settings = None;
+    let mut complete = true;
+    let mut interrupted = None;
     let mut files: Vec<FileReport> = Vec::new();
+    // Where each entry came from, by path, to name both reports of a repeated entry.
+    let mut origin: std::collections::HashMap<String, &Path> =
+        std::collections::HashMap::new();
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
     for path in paths {
-        let (cmd, s, mut f) = read_one(path)?;
+        let same = path.canonicalize().unwrap_or_else(|_| path.clone());
+        if let Some((_, first)) = seen.iter().find(|(c, _)| *c == same) {
+            return Err(invalid(
+                path,
+                format!("given twice (also as {}): each report is merged once", first.display()),
+            ));
+        }
+        seen.push((same, path));
+        let one = read_one(path)?;
+        let cmd = one.command.clone().or_else(|| command_of_entries(&one.files));
         if let Some(cmd) = cmd {
             match &command {
                 Some((c, first)) if *c != cmd => {
-                    return Err(Error::format(
+                    return Err(invalid(
                         path,
-                        FormatError::invalid(format!(
+                        format!(
                             "a `{cmd}` report cannot be merged with the `{c}` report {}",
                             first.display()
-                        )),
+                        ),
                     ))
                 }
                 Some(_) => {}
@@ -36,14 +58,29 @@ pub fn read_reports(paths: &[PathBuf]) -> Result<Report> {
             }
         }
         if settings.is_none() {
-            settings = s;
+            settings = one.settings;
         }
-        files.append(&mut f);
+        complete &= one.complete;
+        interrupted = interrupted.or(one.interrupted);
+        for f in one.files {
+            if let Some(first) = origin.insert(f.path.clone(), path) {
+                let also = if first == path.as_path() {
+                    "twice in it".to_string()
+                } else {
+                    format!("also in {}", first.display())
+                };
+                return Err(invalid(
+                    path,
+                    format!(
+                        "the entry {} is {also}: a report or shard is merged once",
+                        f.path
+                    ),
+                ));
+            }
+            files.push(f);
+        }
     }
-    // A JSONL stream carries no command: a flow entry has `flow`.
-    let command = command.map(|(c, _)| c).unwrap_or_else(|| {
-        if files.iter().any(|f| f.flow.is_some()) { "flow" } else { "check" }.to_string()
-    });
+    let command = command.map_or_else(|| "check".to_string(), |(c, _)| c);
     files.sort_by(|a, b| a.path.cmp(&b.path));
     let summary = summarize(&files);
     Ok(Report {
@@ -51,16 +88,45 @@ pub fn read_reports(paths: &[PathBuf]) -> Result<Report> {
         tool: Tool::default(),
         command,
         settings: settings.unwrap_or_default(),
+        complete,
+        interrupted,
         files,
         summary,
     })
 }
 
-type One = (
-    Option<String>,
-    Option<std::collections::BTreeMap<String, serde_json::Value>>,
-    Vec<FileReport>,
-);
+fn invalid(path: &Path, message: String) -> Error {
+    Error::format(path, FormatError::invalid(message))
+}
+
+/// The command of a JSONL stream's entries: `flow` when one has flow statistics or an
+/// output, `check` when a successful one has neither, unknown when every entry failed
+/// before either command did anything of its own.
+fn command_of_entries(files: &[FileReport]) -> Option<String> {
+    if files.iter().any(|f| f.flow.is_some() || f.output.is_some()) {
+        Some("flow".into())
+    } else if files.iter().any(|f| f.status == super::Status::Ok) {
+        Some("check".into())
+    } else {
+        None
+    }
+}
+
+/// One report file's contents.
+struct One {
+    command: Option<String>,
+    settings: Option<std::collections::BTreeMap<String, serde_json::Value>>,
+    complete: bool,
+    interrupted: Option<String>,
+    files: Vec<FileReport>,
+}
+
+impl One {
+    /// A JSONL stream's entries (no command, no settings; taken as complete).
+    fn lines(files: Vec<FileReport>) -> One {
+        One { command: None, settings: None, complete: true, interrupted: None, files }
+    }
+}
 
 fn read_one(path: &Path) -> Result<One> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
@@ -73,14 +139,20 @@ fn read_one(path: &Path) -> Result<One> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let first = text.trim_start();
     if first.is_empty() {
-        return Ok((None, None, Vec::new()));
+        return Ok(One::lines(Vec::new()));
     }
     // A JSON report (compact or pretty) parses whole; otherwise a file whose first
     // line is a complete JSON value is a JSONL stream, one FileReport per line.
     let whole: std::result::Result<Report, _> = serde_json::from_str(&text);
     let first_line = first.lines().next().unwrap_or("");
     match whole {
-        Ok(r) => Ok((Some(r.command), Some(r.settings), r.files)),
+        Ok(r) => Ok(One {
+            command: Some(r.command),
+            settings: Some(r.settings),
+            complete: r.complete,
+            interrupted: r.interrupted,
+            files: r.files,
+        }),
         Err(_) if serde_json::from_str::<serde_json::Value>(first_line).is_ok() => {
             let mut files = Vec::new();
             for (i, line) in text.lines().enumerate() {
@@ -96,7 +168,7 @@ fn read_one(path: &Path) -> Result<One> {
                 })?;
                 files.push(f);
             }
-            Ok((None, None, files))
+            Ok(One::lines(files))
         }
         Err(e) => Err(Error::format(
             path,

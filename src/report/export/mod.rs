@@ -126,7 +126,7 @@ impl ExportManager {
 
     /// Hands the whole report to every exporter that has not failed, and returns the
     /// first error of the run, if any.
-    pub fn finish(mut self, report: &Report) -> Result<()> {
+    pub fn finish(&mut self, report: &Report) -> Result<()> {
         for i in 0..self.exporters.len() {
             let slot = &mut self.exporters[i];
             if slot.failed {
@@ -137,7 +137,7 @@ impl ExportManager {
                 self.record(e);
             }
         }
-        self.first_error.map_or(Ok(()), Err)
+        self.first_error.take().map_or(Ok(()), Err)
     }
 
     fn record(&mut self, e: Error) {

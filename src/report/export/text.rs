@@ -44,8 +44,15 @@ impl Exporter for TextExporter {
 pub fn render(file: &FileReport, color: bool) -> String {
     let mut s = String::new();
     for f in &file.findings {
-        let message = f.message.replace('\n', " ");
         let (path, severity) = (file.path.as_str(), f.severity.as_str());
+        // A file's error names the file first (the JSON message stands alone); the
+        // line names it already.
+        let file_name = path.split_once('#').map_or(path, |(file, _)| file);
+        let message = f.message.replace('\n', " ");
+        let message = message
+            .strip_prefix(file_name)
+            .and_then(|m| m.strip_prefix(": "))
+            .unwrap_or(&message);
         let code = f.code.as_str();
         if color {
             // Bold path; red, yellow, cyan severities as compilers and linters use.
