@@ -101,7 +101,10 @@ pub struct RenderArgs {
 
 /// The meshfix.toml a command uses: `--config`, none with `--no-config`, else the one
 /// in the working directory or the nearest folder above.
-fn policy_of(config: Option<&std::path::Path>, no_config: bool) -> anyhow::Result<Policy> {
+fn policy_of(
+    config: Option<&std::path::Path>,
+    no_config: bool,
+) -> anyhow::Result<Policy> {
     Ok(match (config, no_config) {
         (_, true) => Policy::default(),
         (Some(p), false) => Policy::load(p)?,
@@ -120,7 +123,8 @@ impl RenderArgs {
         // The same discovery as check and flow: --fail-on, else meshfix.toml's.
         let policy = policy_of(self.config.as_deref(), self.no_config)?;
         let fail_on = self.fail_on.as_deref().or(policy.fail_on.as_deref());
-        let fail_on = fail_on.map(meshfix::FailOn::parse).transpose()?.unwrap_or_default();
+        let fail_on =
+            fail_on.map(meshfix::FailOn::parse).transpose()?.unwrap_or_default();
         let report = meshfix::report::read::read_reports(&self.reports)?;
         let outputs: Vec<&PathBuf> = [&self.html, &self.junit, &self.sarif, &self.report]
             .into_iter()
@@ -550,7 +554,8 @@ impl StderrProgress {
             })
             .collect();
         for (path, which, signed, solid) in differ.iter().take(SHOWN) {
-            let which = if which.is_empty() { String::new() } else { format!(" {which}") };
+            let which =
+                if which.is_empty() { String::new() } else { format!(" {which}") };
             say(&format!(
                 "meshfix: {path}:{which} signed volume {signed}, solid volume {solid}"
             ));

@@ -28,8 +28,8 @@ use crate::report::findings::findings_of;
 use crate::report::summarize;
 use crate::report::{ErrorReport, FileReport, Report, Status, Timings, Tool};
 
-pub use crate::config::{Config, FailOn, ReportTarget};
 use crate::config::ConfigError;
+pub use crate::config::{Config, FailOn, ReportTarget};
 
 /// Observes a batch as it runs (the binary draws a progress bar with it).
 pub trait Progress: Sync {
@@ -349,7 +349,11 @@ fn prove_writable(flag: &'static str, dir: &Path) -> Result<()> {
     };
     std::fs::create_dir_all(dir).map_err(fail)?;
     let probe = dir.join(format!(".meshfix-probe-{}", std::process::id()));
-    std::fs::OpenOptions::new().write(true).create_new(true).open(&probe).map_err(fail)?;
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .map_err(fail)?;
     std::fs::remove_file(&probe).map_err(fail)?;
     Ok(())
 }
@@ -388,7 +392,8 @@ fn run_files(
         in_flight: std::collections::BTreeMap::new(),
         ended: false,
     }));
-    let running = Running { sink: sink.clone(), config: config.clone(), files: files.len() };
+    let running =
+        Running { sink: sink.clone(), config: config.clone(), files: files.len() };
     if let Ok(mut slot) = RUNNING.lock() {
         *slot = Some(running);
     }
@@ -748,5 +753,76 @@ mod tests {
         assert!(!config.fail_on.triggered_by(&repaired));
         let s = summarize(&[r, repaired]);
         assert_eq!((s.intersecting, s.embedded), (1, 1));
+    }
+
+    /// Every exporter write runs inside `Progress::suspend`, so that lines printed on
+    /// standard output are not drawn over by the bars on the same terminal.
+    #[test]
+    fn exporters_write_with_the_progress_suspended() {
+        use std::sync::atomic::AtomicUsize;
+        use std::sync::Arc;
+        struct Suspending(Arc<AtomicBool>);
+        impl Progress for Suspending {
+            fn suspend(&self, work: &mut dyn FnMut()) {
+                self.0.store(true, Ordering::SeqCst);
+                work();
+                self.0.store(false, Ordering::SeqCst);
+            }
+        }
+        struct Checking(Arc<AtomicBool>, Arc<AtomicUsize>);
+        impl crate::report::export::Exporter for Checking {
+            fn file_done(
+                &mut self,
+                _: &FileReport,
+                _: &dyn Fn() -> Report,
+            ) -> Result<()> {
+                assert!(self.0.load(Ordering::SeqCst), "written while the bars are up");
+                self.1.fetch_add(1, Ordering::SeqCst);
+                Ok(())
+            }
+            fn finish(&mut self, _: &Report) -> Result<()> {
+                Ok(())
+            }
+        }
+        let config = Config::check(vec![fixtures("meshes")]);
+        let flag = Arc::new(AtomicBool::new(false));
+        let calls = Arc::new(AtomicUsize::new(0));
+        let mut exporters = ExportManager::new();
+        exporters.add(Box::new(Checking(flag.clone(), calls.clone())));
+        let outcome = run_batch_with(&config, &Suspending(flag), exporters).unwrap();
+        assert_eq!(calls.load(Ordering::SeqCst), outcome.report.files.len());
+        assert!(outcome.report.complete, "a batch that ran to its end is complete");
+        assert!(outcome.report.interrupted.is_none());
+        // With no batch running there is nothing to interrupt.
+        assert!(interrupt("SIGINT").is_none());
+        // The report a file starts as is not complete.
+        assert!(!assemble(&config, Vec::new(), None).complete);
+    }
+
+    /// Two inputs whose outputs would coincide are refused before anything runs, and
+    /// the message names both.
+    #[test]
+    fn shared_outputs_are_refused_naming_both_inputs() {
+        let dir = tempfile::tempdir().unwrap();
+        for sub in ["a", "b"] {
+            std::fs::create_dir(dir.path().join(sub)).unwrap();
+            std::fs::write(dir.path().join(sub).join("m.off"), "OFF\n").unwrap();
+        }
+        let mut config = Config::new(
+            vec![dir.path().join("a"), dir.path().join("b")],
+            crate::config::CommandConfig::Flow(crate::config::FlowConfig {
+                out: dir.path().join("out"),
+                ..Default::default()
+            }),
+        );
+        config.jobs = 1;
+        let err = run_batch(&config, &NoProgress).expect_err("refused");
+        assert_eq!(err.kind(), crate::error::ErrorKind::Usage);
+        let msg = err.message();
+        assert!(msg.contains("a/m.off") && msg.contains("b/m.off"), "{msg}");
+        assert!(!dir.path().join("out").exists());
+        // Each into its own folder is fine: only the refusal differs.
+        config.inputs.pop();
+        assert!(run_batch(&config, &NoProgress).is_ok());
     }
 }

@@ -42,7 +42,18 @@ fn pairs_and_faces(s: &str) -> (usize, Option<usize>) {
     (pairs, faces)
 }
 
+/// On CI (`CI=true`) the folder is there, so the tests above it must run there, not be
+/// ignored: a build that could not see it fails here.
 #[test]
+fn ci_runs_the_shared_mesh_tests() {
+    let built_with_them = cfg!(shared_meshes);
+    if std::env::var("CI").as_deref() == Ok("true") && !built_with_them {
+        panic!("CI=true but ../shared/meshes was absent when the tests were built");
+    }
+}
+
+#[test]
+#[cfg_attr(not(shared_meshes), ignore = "needs ../shared/meshes (absent)")]
 fn shared_meshes_match_sources_and_volumes() {
     let Some(dir) = shared_meshes("shared_meshes_match_sources_and_volumes") else {
         return;
@@ -133,6 +144,7 @@ fn shared_meshes_match_sources_and_volumes() {
 /// output re-checks (read back from disk, exact test) with zero pairs; the open ones
 /// too where the flow embeds them, and none fails.
 #[test]
+#[cfg_attr(not(shared_meshes), ignore = "needs ../shared/meshes (absent)")]
 fn flow_until_embedded_embeds_every_self_intersecting_shared_mesh() {
     let Some(dir) =
         shared_meshes("flow_until_embedded_embeds_every_self_intersecting_shared_mesh")
@@ -195,6 +207,7 @@ fn flow_until_embedded_embeds_every_self_intersecting_shared_mesh() {
 /// without non-manifold edges and free of intersecting pairs, with libigl's self-union volume to 1e-9 (VOLUMES.md) —
 /// the CAD meshes with coplanar contacts (drum, crank) and the Thingi10K parts included.
 #[test]
+#[cfg_attr(not(shared_meshes), ignore = "needs ../shared/meshes (absent)")]
 fn export_solid_of_every_closed_shared_mesh_rechecks() {
     let Some(dir) = shared_meshes("export_solid_of_every_closed_shared_mesh_rechecks")
     else {

@@ -1492,6 +1492,7 @@ mod tests {
 
     /// SOURCES.md: self-intersecting pairs (faces) of the small Thingi10K STL meshes.
     #[test]
+    #[cfg_attr(not(shared_meshes), ignore = "needs ../shared/meshes (absent)")]
     fn real_stl_meshes_match_sources() {
         let Some(dir) = real::meshes_dir("real_stl_meshes_match_sources") else {
             return;
@@ -1514,6 +1515,7 @@ mod tests {
     /// SOURCES.md: `vhacd_drum.off` 160 pairs (88 faces), `igltut_cow.off` 83 (81).
     /// Runs in `cargo test` (the dev profile is optimized), on both meshes.
     #[test]
+    #[cfg_attr(not(shared_meshes), ignore = "needs ../shared/meshes (absent)")]
     fn real_off_meshes_match_sources() {
         let Some(dir) = real::meshes_dir("real_off_meshes_match_sources") else {
             return;

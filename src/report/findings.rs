@@ -440,7 +440,10 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     push(
         Code::NonManifoldVertex,
         s.non_manifold_vertices,
-        format!("{} not manifold", n(s.non_manifold_vertices, "vertex is", "vertices are")),
+        format!(
+            "{} not manifold",
+            n(s.non_manifold_vertices, "vertex is", "vertices are")
+        ),
     );
     push(
         Code::DegenerateFace,
@@ -482,7 +485,10 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     push(
         Code::UnreferencedVertex,
         s.unreferenced_vertices,
-        format!("{} used by no face", n(s.unreferenced_vertices, "vertex is", "vertices are")),
+        format!(
+            "{} used by no face",
+            n(s.unreferenced_vertices, "vertex is", "vertices are")
+        ),
     );
     push(
         Code::DuplicateVertex,
@@ -523,9 +529,31 @@ mod tests {
             let json = serde_json::to_string(&c.code).unwrap();
             assert_eq!(json, format!("\"{}\"", c.code.as_str()));
         }
-        assert_eq!(seen.len(), 19);
+        assert_eq!(seen.len(), 20);
         assert!(
             Severity::Info < Severity::Warning && Severity::Warning < Severity::Error
         );
+    }
+
+    #[test]
+    fn counts_of_one_are_singular() {
+        assert_eq!(n(1, "edge is", "edges are"), "1 edge is");
+        assert_eq!(n(0, "edge is", "edges are"), "0 edges are");
+        assert_eq!(n(3, "vertex repeats", "vertices repeat"), "3 vertices repeat");
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/meshes");
+        let config = crate::Config::check(vec![dir.join("dented_box.off")]);
+        let files = crate::pipeline::collect_files(&config.inputs, &[]);
+        let mut file = crate::pipeline::process_file(&files[0], &config).remove(0);
+        let s = file.input.as_mut().expect("stats");
+        (s.boundary_edges, s.boundary_loops) = (1, 1);
+        (s.non_manifold_edges, s.duplicate_vertices) = (1, 1);
+        let text: Vec<String> =
+            findings_of(&file).into_iter().map(|f| f.message).collect();
+        let all = text.join("\n");
+        assert!(all.contains("1 boundary edge in 1 loop"), "{all}");
+        assert!(all.contains("1 edge is used"), "{all}");
+        assert!(all.contains("1 vertex repeats"), "{all}");
+        assert!(!all.contains("1 edges") && !all.contains("1 vertices"), "{all}");
     }
 }

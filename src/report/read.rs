@@ -36,7 +36,10 @@ pub fn read_reports(paths: &[PathBuf]) -> Result<Report> {
         if let Some((_, first)) = seen.iter().find(|(c, _)| *c == same) {
             return Err(invalid(
                 path,
-                format!("given twice (also as {}): each report is merged once", first.display()),
+                format!(
+                    "given twice (also as {}): each report is merged once",
+                    first.display()
+                ),
             ));
         }
         seen.push((same, path));
