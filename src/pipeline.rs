@@ -748,6 +748,7 @@ mod tests {
             path: "out.ply".into(),
             format: "ply".into(),
             stats: out,
+            moved: None,
         });
         repaired.findings = findings_of(&repaired);
         assert!(!config.fail_on.triggered_by(&repaired));

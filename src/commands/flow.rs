@@ -142,6 +142,7 @@ impl Step for Flow {
                 path: display_path(&out_path),
                 format: format.extension().to_string(),
                 stats: written,
+                moved: None,
             }),
             exports: steps.as_ref().map_or_else(Vec::new, |s| s.written.clone()),
             export_error: steps.and_then(|s| s.error),

@@ -8,6 +8,7 @@
 //! [`families`] generates the small meshes that tests loop over.
 
 mod connectivity;
+pub mod distance;
 pub mod families;
 mod stats;
 mod weld;

@@ -209,6 +209,22 @@ pub struct OutputStats {
     /// Statistics of the mesh as read back from `path`.
     #[serde(flatten)]
     pub stats: MeshStats,
+    /// How far the mesh as written lies from the input (`flow`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub moved: Option<Moved>,
+}
+
+/// How far an output lies from its input: the symmetric Hausdorff distance between
+/// the two surfaces, measured at the vertices and face centroids of each to the other
+/// ([`crate::mesh::distance::hausdorff`]: a lower bound of the continuous distance,
+/// equal to it when the farthest point is a vertex or centroid).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Moved {
+    /// The distance, in the input's units.
+    pub hausdorff: Option<f64>,
+    /// The distance over the input's bounding-box diagonal (`null` for an input
+    /// whose box is a point).
+    pub relative: Option<f64>,
 }
 
 /// The solid mesh written by `--export-solid`, as meshfix's own check found it.
