@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::flow::{self, FlowObserver, StopReason};
 use crate::io::{self, display_path, refuse_input, Format};
 use crate::mesh::TriMesh;
-use crate::report::{ErrorReport, FlowStats, OutputStats, Timings};
+use crate::report::{ErrorReport, FlowStats, Moved, OutputStats, Timings};
 
 /// The `flow` step.
 #[derive(Clone, Debug)]
@@ -119,13 +119,16 @@ impl Step for Flow {
 
         let t = Instant::now();
         let flowed = TriMesh::new(outcome.positions, outcome.faces);
-        drop(input.welded);
         write_mesh(&out_path, &flowed, format)?;
         (ctx.written)(&out_path);
         drop(flowed);
         // Re-checked as written: read back from disk, welded, diagnosed.
         let written = diagnose_file(ctx, &out_path)?;
         timings.write = Some(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let moved = moved(&input.welded.mesh, &written.welded.mesh, &input.stats);
+        drop(input.welded);
+        timings.distance = Some(t.elapsed().as_secs_f64());
         if ctx.thumbnail {
             let t = Instant::now();
             thumbnails.push(written.thumbnail("output"));
@@ -142,7 +145,7 @@ impl Step for Flow {
                 path: display_path(&out_path),
                 format: format.extension().to_string(),
                 stats: written,
-                moved: None,
+                moved: Some(moved),
             }),
             exports: steps.as_ref().map_or_else(Vec::new, |s| s.written.clone()),
             export_error: steps.and_then(|s| s.error),
@@ -190,6 +193,19 @@ fn diagnose_file(ctx: &FileContext<'_>, path: &Path) -> Result<Diagnosis> {
 
 fn flow_error(path: &Path, e: flow::FlowError) -> Error {
     Error::Flow { path: path.to_path_buf(), source: e }
+}
+
+/// How far `output` (the mesh as written, read back) lies from `input` (the welded
+/// input), absolute and over the input's bounding-box diagonal.
+fn moved(input: &TriMesh, output: &TriMesh, stats: &crate::report::MeshStats) -> Moved {
+    let h = crate::mesh::distance::hausdorff(input, output);
+    let diagonal =
+        crate::geometry::norm(&crate::geometry::sub(&stats.bbox.max, &stats.bbox.min));
+    let finite = |x: f64| x.is_finite().then_some(x);
+    Moved {
+        hausdorff: finite(h),
+        relative: (diagonal > 0.0).then(|| h / diagonal).and_then(finite),
+    }
 }
 
 /// `--save-steps`: every iterate written beside the output.

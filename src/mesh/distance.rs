@@ -34,41 +34,117 @@ pub fn hausdorff(a: &TriMesh, b: &TriMesh) -> f64 {
         return f64::INFINITY;
     }
     let (to_a, to_b) = (FaceTree::new(a), FaceTree::new(b));
-    let ab = one_sided(a, &to_b);
-    let ba = one_sided(b, &to_a);
+    let ab = one_sided(a, b, &to_b);
+    let ba = one_sided(b, a, &to_a);
     ab.max(ba)
 }
 
+/// Samples per chunk of [`one_sided`]'s parallel loop: fixed, so that which samples
+/// are skipped, and so the result's last bit, does not depend on the thread count.
+const CHUNK: usize = 2048;
+
 /// `h(from → to)`: the largest distance from a vertex or face centroid of `from` to
-/// the surface `to` is the tree of.
-fn one_sided(from: &TriMesh, to: &FaceTree<'_>) -> f64 {
+/// the surface of `to`, whose tree `tree` is.
+///
+/// Two things make it cheap where the surfaces agree and where they are far apart. A
+/// vertex at a position `to` also has, and a centroid of a face that `to` also has (the
+/// same three positions), is at distance 0 and cannot raise the maximum: it is not
+/// queried. The others are visited in Morton order, and a sample `p` after a sample
+/// `q` at distance `d(q)` is at most `d(q) + |p − q|` from `to` (the triangle
+/// inequality): when that bound does not exceed the chunk's maximum so far, `p`
+/// cannot raise it and is not queried either.
+fn one_sided(from: &TriMesh, to: &TriMesh, tree: &FaceTree<'_>) -> f64 {
+    use std::collections::HashSet;
+    let key = |p: &[f64; 3]| p.map(|c| (c + 0.0).to_bits());
+    let at_to: HashSet<[u64; 3]> =
+        to.faces.iter().flatten().map(|&v| key(&to.positions[v as usize])).collect();
+    let face_key = |m: &TriMesh, f: &[u32; 3]| {
+        let mut k = f.map(|v| key(&m.positions[v as usize]));
+        k.sort_unstable();
+        k
+    };
+    let faces_of_to: HashSet<[[u64; 3]; 3]> =
+        to.faces.iter().map(|f| face_key(to, f)).collect();
     let mut used = vec![false; from.positions.len()];
     for f in &from.faces {
         for &v in f {
             used[v as usize] = true;
         }
     }
-    let vertices = from
+    let mut samples: Vec<[f64; 3]> = from
         .positions
-        .par_iter()
-        .zip(used.par_iter())
-        .filter(|(_, &u)| u)
-        .map(|(p, _)| to.distance_squared(p))
-        .reduce(|| 0.0, f64::max);
-    let centroids = from
-        .faces
-        .par_iter()
-        .map(|&[i, j, k]| {
-            let (p, q, r) = (
-                from.positions[i as usize],
-                from.positions[j as usize],
-                from.positions[k as usize],
-            );
-            let c = [0, 1, 2].map(|d| (p[d] + q[d] + r[d]) / 3.0);
-            to.distance_squared(&c)
+        .iter()
+        .zip(&used)
+        .filter(|(p, &u)| u && !at_to.contains(&key(p)))
+        .map(|(p, _)| *p)
+        .collect();
+    samples.extend(
+        from.faces.iter().filter(|f| !faces_of_to.contains(&face_key(from, f))).map(
+            |&[i, j, k]| {
+                let (p, q, r) = (
+                    from.positions[i as usize],
+                    from.positions[j as usize],
+                    from.positions[k as usize],
+                );
+                [0, 1, 2].map(|d| (p[d] + q[d] + r[d]) / 3.0)
+            },
+        ),
+    );
+    if samples.is_empty() {
+        return 0.0;
+    }
+    morton_sort(&mut samples);
+    samples
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut max = 0.0f64;
+            let mut last: Option<([f64; 3], f64)> = None;
+            for p in chunk {
+                if let Some((q, dq)) = last {
+                    let e = sub(p, &q);
+                    if dq + dot(&e, &e).sqrt() <= max {
+                        continue;
+                    }
+                }
+                let d = tree.distance_squared(p).sqrt();
+                max = max.max(d);
+                last = Some((*p, d));
+            }
+            max
         })
-        .reduce(|| 0.0, f64::max);
-    vertices.max(centroids).sqrt()
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Sorts `points` along a Morton (Z-order) curve of their bounding box, so that
+/// neighbours in the list are near in space.
+fn morton_sort(points: &mut [[f64; 3]]) {
+    let (mut min, mut max) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in points.iter() {
+        for d in 0..3 {
+            min[d] = min[d].min(p[d]);
+            max[d] = max[d].max(p[d]);
+        }
+    }
+    let spread = |c: f64, d: usize| -> u64 {
+        let w = max[d] - min[d];
+        let t = if w > 0.0 && w.is_finite() {
+            ((c - min[d]) / w).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let mut x = (t * 2097151.0) as u64; // 21 bits
+        x = (x | (x << 32)) & 0x1f00000000ffff;
+        x = (x | (x << 16)) & 0x1f0000ff0000ff;
+        x = (x | (x << 8)) & 0x100f00f00f00f00f;
+        x = (x | (x << 4)) & 0x10c30c30c30c30c3;
+        (x | (x << 2)) & 0x1249249249249249
+    };
+    points.sort_by_cached_key(|p| {
+        (
+            spread(p[0], 0) | spread(p[1], 1) << 1 | spread(p[2], 2) << 2,
+            p.map(f64::to_bits),
+        )
+    });
 }
 
 /// Faces per leaf of [`FaceTree`].
@@ -313,5 +389,39 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert_eq!(tree.distance_squared(&p), brute);
         }
+    }
+
+    /// The skipped samples (shared positions, the triangle-inequality bound) never
+    /// change the result: equal to the maximum over every sample, queried by brute
+    /// force, on a sphere with some vertices moved.
+    #[test]
+    fn skipping_samples_keeps_the_maximum() {
+        let a = crate::mesh::families::icosphere(3);
+        let mut b = a.clone();
+        for (i, p) in b.positions.iter_mut().enumerate() {
+            if i % 7 == 0 {
+                let s = 1.0 + 0.05 * ((i % 5) as f64);
+                *p = p.map(|c| c * s);
+            }
+        }
+        let brute = |from: &TriMesh, to: &TriMesh| {
+            let nearest = |p: &[f64; 3]| {
+                (0..to.faces.len())
+                    .map(|f| point_triangle_squared(p, &to.triangle(f)))
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt()
+            };
+            let v = from.positions.iter().map(nearest).fold(0.0, f64::max);
+            let c = (0..from.faces.len())
+                .map(|f| {
+                    let t = from.triangle(f);
+                    nearest(&[0, 1, 2].map(|d| (t[0][d] + t[1][d] + t[2][d]) / 3.0))
+                })
+                .fold(0.0, f64::max);
+            v.max(c)
+        };
+        let want = brute(&a, &b).max(brute(&b, &a));
+        assert!(want > 0.04);
+        assert_eq!(hausdorff(&a, &b), want);
     }
 }

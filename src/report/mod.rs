@@ -298,6 +298,9 @@ pub struct Timings {
     /// Writing outputs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub write: Option<f64>,
+    /// How far the output moved from the input ([`OutputStats::moved`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
     /// Rendering and encoding the thumbnails (`--html` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub thumbnails: Option<f64>,
