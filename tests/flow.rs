@@ -30,9 +30,14 @@ fn the_dirty_dented_box_comes_out_embedded_and_re_checks_clean() {
     expected_got!("embedded", fl.stop_reason.as_str(), "stop reason ({fl:?})");
     expected_got!(Some(true), fl.embedded, "embedded");
     expected_got!(
-        Repairs { repeated_index_faces: 0, duplicate_faces: 1, unreferenced_vertices: 0 },
+        Repairs {
+            repeated_index_faces: 0,
+            duplicate_faces: 2,
+            cancelled_pairs: 1,
+            unreferenced_vertices: 0
+        },
         fl.repairs,
-        "cleaning drops the duplicate face"
+        "cleaning drops the duplicate face and the face it reverses (they cancel)"
     );
     assert!(fl.iterations >= 1, "it had to flow");
     expected_got!(fl.iterations as usize + 1, fl.history.len(), "history rows");
@@ -43,7 +48,11 @@ fn the_dirty_dented_box_comes_out_embedded_and_re_checks_clean() {
         out.stats.self_intersections.expect("re-checked").pairs,
         "output pairs"
     );
-    expected_got!(input.faces - 1, out.stats.faces, "faces kept: all but the duplicate");
+    expected_got!(
+        input.faces - 2,
+        out.stats.faces,
+        "faces kept: all but the cancelled pair"
+    );
     expected_got!("obj", out.format.as_str(), "format same as the input");
     let written = d.path().join("dented_box_dirty.obj");
     assert!(written.is_file(), "output at {}", written.display());

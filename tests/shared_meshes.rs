@@ -259,3 +259,38 @@ fn export_solid_of_every_closed_shared_mesh_rechecks() {
     }
     assert!(written >= 20, "{written} solid meshes written");
 }
+
+/// Issue #27: vhacd_crank.off is closed and has 12 doubled walls (a face and its
+/// reverse). Cleaning cancels each pair instead of keeping one face of it, so the
+/// flowed output stays closed, is embedded, and has a solid volume.
+#[test]
+fn flow_keeps_the_closed_crank_closed() {
+    let Some(dir) = shared_meshes("flow_keeps_the_closed_crank_closed") else {
+        return;
+    };
+    let out_dir = tempdir();
+    let crank = dir.join("vhacd_crank.off");
+    let out = meshfix(&[
+        "flow",
+        "--until-embedded",
+        "--no-timings",
+        "-q",
+        crank.to_str().unwrap(),
+        "--out",
+        out_dir.path().to_str().unwrap(),
+    ]);
+    let r = report(&out);
+    let f = file(&r, "/vhacd_crank.off");
+    expected_got!("ok", f.status.as_str(), "status ({:?})", f.error);
+    let input = f.input.as_ref().expect("input stats");
+    assert!(input.closed, "the crank is closed");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!(12, fl.repairs.cancelled_pairs, "opposite pairs cancelled");
+    expected_got!(24, fl.repairs.duplicate_faces, "faces removed");
+    let o = &f.output.as_ref().expect("output").stats;
+    expected_got!(0, o.boundary_edges, "boundary edges of the output");
+    expected_got!(true, o.closed, "closed output");
+    expected_got!(0, o.self_intersections.expect("tested").pairs, "output pairs");
+    assert!(o.solid_volume.is_some(), "a solid volume: {:?}", o.solid_volume_note);
+    expected_got!(input.faces - 24, o.faces, "faces kept");
+}

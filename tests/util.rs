@@ -157,6 +157,7 @@ pub struct FlowStats {
 pub struct Repairs {
     pub repeated_index_faces: usize,
     pub duplicate_faces: usize,
+    pub cancelled_pairs: usize,
     pub unreferenced_vertices: usize,
 }
 

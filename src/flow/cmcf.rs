@@ -1247,8 +1247,11 @@ mod tests {
         let out = run(&families::repeated_index(), &FlowParams::default());
         assert_eq!(out.repairs.repeated_index_faces, 1);
         assert_eq!(out.faces.len(), 12);
+        // The duplicate is the cube's face reversed: the pair cancels.
         let out = run(&families::duplicate_face(), &FlowParams::default());
-        assert_eq!(out.repairs.duplicate_faces, 1);
+        assert_eq!(out.repairs.duplicate_faces, 2);
+        assert_eq!(out.repairs.cancelled_pairs, 1);
+        assert_eq!(out.faces.len(), 11);
     }
 
     #[test]
