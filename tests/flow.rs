@@ -319,3 +319,169 @@ fn an_stl_output_that_rounding_makes_intersect_says_why() {
         }
     }
 }
+
+/// `mesh` as OBJ text with a `vt` per face corner (index `3f + k + 1`, a value made
+/// from `f` and `k`, spelled `0.50` as a rewrite would not) and one `vn` per vertex,
+/// faces `a/t/n`, after a comment.
+fn obj_with_uvs_and_normals(mesh: &meshfix::mesh::TriMesh) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("# hand made, with texture coordinates\n");
+    for p in &mesh.positions {
+        let _ = writeln!(s, "v {} {} {}", p[0], p[1], p[2]);
+    }
+    for f in 0..mesh.faces.len() {
+        for k in 0..3 {
+            let _ = writeln!(s, "vt {:.2} 0.50", (f * 3 + k) as f64 / 128.0);
+        }
+    }
+    for _ in &mesh.positions {
+        s.push_str("vn 0 0 1.0\n");
+    }
+    for (f, face) in mesh.faces.iter().enumerate() {
+        let c: Vec<String> = (0..3)
+            .map(|k| format!("{}/{}/{}", face[k] + 1, 3 * f + k + 1, face[k] + 1))
+            .collect();
+        let _ = writeln!(s, "f {}", c.join(" "));
+    }
+    s
+}
+
+/// The `vt` index of every corner of every `f` line of OBJ `text`.
+fn face_vt(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .filter(|l| l.starts_with("f "))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|c| c.split('/').nth(1).unwrap_or("").to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// Issue #27: an OBJ's texture coordinates and normals through `flow --until-embedded`.
+/// Embedded already (the cube): the output is the input's bytes. Flowed (the dirty
+/// dented box, whose cleaning removes a face and its reverse): every `vt` line is
+/// kept and every kept face's corners keep their `vt` indices; the normals, stale once
+/// the vertices moved, are dropped.
+#[test]
+fn obj_texture_coordinates_survive_the_flow() {
+    let d = tempdir();
+    let src = d.path().join("in");
+    std::fs::create_dir_all(&src).unwrap();
+    let cube = meshfix::io::read(&fixture("meshes/cube.obj")).expect("cube");
+    let dented =
+        meshfix::io::read(&fixture("meshes/dented_box_dirty.obj")).expect("dirty");
+    let cube_text = obj_with_uvs_and_normals(&cube);
+    let dented_text = obj_with_uvs_and_normals(&dented);
+    std::fs::write(src.join("cube_uv.obj"), &cube_text).unwrap();
+    std::fs::write(src.join("dented_uv.obj"), &dented_text).unwrap();
+    let out = d.path().join("out");
+    let (r, exit) = flow(&["--until-embedded", src.to_str().unwrap()], &out);
+    expected_got!(0, exit, "exit code");
+
+    let f = file(&r, "/cube_uv.obj");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!("already_embedded", fl.stop_reason.as_str(), "cube: stop reason");
+    let written = std::fs::read_to_string(out.join("cube_uv.obj")).expect("cube output");
+    assert!(written == cube_text, "an embedded input is copied byte for byte");
+
+    let f = file(&r, "/dented_uv.obj");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!("embedded", fl.stop_reason.as_str(), "dented: stop reason");
+    assert!(fl.iterations > 0, "the dented box is flowed");
+    let written = std::fs::read_to_string(out.join("dented_uv.obj")).expect("output");
+    let vt = |t: &str| t.lines().filter(|l| l.starts_with("vt ")).count();
+    expected_got!(3 * dented.faces.len(), vt(&written), "vt lines kept");
+    let values = |t: &str| -> Vec<[f64; 2]> {
+        t.lines()
+            .filter(|l| l.starts_with("vt "))
+            .map(|l| {
+                let v: Vec<f64> =
+                    l.split_whitespace().skip(1).map(|x| x.parse().unwrap()).collect();
+                [v[0], v[1]]
+            })
+            .collect()
+    };
+    expected_got!(values(&dented_text), values(&written), "vt values kept, in order");
+    // The faces cleaning keeps: all but the two on the same three vertices.
+    let key = |f: &[u32; 3]| {
+        let mut k = *f;
+        k.sort_unstable();
+        k
+    };
+    let kept: Vec<Vec<String>> = face_vt(&dented_text)
+        .into_iter()
+        .zip(&dented.faces)
+        .filter(|(_, f)| dented.faces.iter().filter(|g| key(g) == key(f)).count() == 1)
+        .map(|(vt, _)| vt)
+        .collect();
+    expected_got!(dented.faces.len() - 2, kept.len(), "faces kept");
+    expected_got!(kept, face_vt(&written), "each kept corner's vt index");
+    expected_got!(
+        0,
+        written.lines().filter(|l| l.starts_with("vn ")).count(),
+        "vn dropped"
+    );
+}
+
+/// Issue #27: a PLY's per-vertex colours and texture coordinates through the flow,
+/// each face corner keeping its vertex's values; an embedded PLY is copied as it is.
+#[test]
+fn ply_colours_and_texture_coordinates_survive_the_flow() {
+    use meshfix::mesh::Attributes;
+    let d = tempdir();
+    let src = d.path().join("in");
+    std::fs::create_dir_all(&src).unwrap();
+    let ply = |m: &meshfix::mesh::TriMesh| {
+        let mut s = format!(
+            "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+             property float z\nproperty float s\nproperty float t\nproperty uchar red\n\
+             property uchar green\nproperty uchar blue\nelement face {}\n\
+             property list uchar int vertex_indices\nend_header\n",
+            m.positions.len(),
+            m.faces.len()
+        );
+        for (i, p) in m.positions.iter().enumerate() {
+            s += &format!(
+                "{} {} {} {} 0.25 {} {} 7\n",
+                p[0],
+                p[1],
+                p[2],
+                i as f64 / 64.0,
+                (i * 17) % 256,
+                255 - i
+            );
+        }
+        for f in &m.faces {
+            s += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
+        }
+        s
+    };
+    let cube = meshfix::io::read(&fixture("meshes/cube.obj")).expect("cube");
+    let dented = meshfix::io::read(&fixture("meshes/dented_box.off")).expect("dented");
+    std::fs::write(src.join("cube_c.ply"), ply(&cube)).unwrap();
+    std::fs::write(src.join("dented_c.ply"), ply(&dented)).unwrap();
+    let out = d.path().join("out");
+    let (r, exit) = flow(&["--until-embedded", src.to_str().unwrap()], &out);
+    expected_got!(0, exit, "exit code");
+    let same = std::fs::read(src.join("cube_c.ply")).unwrap()
+        == std::fs::read(out.join("cube_c.ply")).unwrap();
+    assert!(same, "an embedded PLY is copied byte for byte");
+    let fl = file(&r, "/dented_c.ply").flow.as_ref().expect("flow stats");
+    assert!(fl.iterations > 0, "the dented box is flowed");
+
+    let corner_values = |path: &Path| {
+        let (m, a): (_, Attributes) = meshfix::io::read_attributed(path).expect("read");
+        let uv = a.uv.expect("uv kept");
+        let c = a.colors.expect("colours kept");
+        expected_got!(meshfix::mesh::ColorType::UChar, c.kind, "colours stay uchar");
+        (0..m.faces.len())
+            .flat_map(|f| (0..3).map(move |k| (f, k)))
+            .map(|(f, k)| (*uv.get(f, k).unwrap(), *c.table.get(f, k).unwrap()))
+            .collect::<Vec<_>>()
+    };
+    let before = corner_values(&src.join("dented_c.ply"));
+    let after = corner_values(&out.join("dented_c.ply"));
+    expected_got!(before, after, "every corner's uv and colour");
+}

@@ -294,3 +294,28 @@ fn flow_keeps_the_closed_crank_closed() {
     assert!(o.solid_volume.is_some(), "a solid volume: {:?}", o.solid_volume_note);
     expected_got!(input.faces - 24, o.faces, "faces kept");
 }
+
+/// Issue #27: c3d_spot.obj is embedded already; its output keeps its 3225 texture
+/// coordinates (the file's bytes), and written as PLY it keeps them as vertex
+/// properties, the seams' vertices split again (3225 vertices).
+#[test]
+fn flow_keeps_spots_texture_coordinates() {
+    let Some(dir) = shared_meshes("flow_keeps_spots_texture_coordinates") else {
+        return;
+    };
+    let spot = dir.join("c3d_spot.obj");
+    let out_dir = tempdir();
+    let out = out_dir.path().to_str().unwrap();
+    let args = ["flow", "--until-embedded", "--no-timings", "-q", spot.to_str().unwrap()];
+    let r = report(&meshfix(&[&args[..], &["--out", out]].concat()));
+    let f = file(&r, "/c3d_spot.obj");
+    expected_got!("already_embedded", f.flow.as_ref().unwrap().stop_reason.as_str(), "");
+    let text = std::fs::read_to_string(out_dir.path().join("c3d_spot.obj")).unwrap();
+    expected_got!(3225, text.lines().filter(|l| l.starts_with("vt ")).count(), "vt");
+    let r = report(&meshfix(&[&args[..], &["--out", out, "--format", "ply"]].concat()));
+    expected_got!("ok", file(&r, "/c3d_spot.obj").status.as_str(), "ply status");
+    let (m, a) = meshfix::io::read_attributed(&out_dir.path().join("c3d_spot.ply"))
+        .expect("the PLY output");
+    expected_got!(3225, m.positions.len(), "vertices, seams split");
+    expected_got!(3225, a.uv.expect("uv").values.len(), "uv rows");
+}

@@ -6,7 +6,7 @@ use std::time::Instant;
 use super::FileContext;
 use crate::error::Result;
 use crate::intersect::{SelfIntersectionCounts, SelfIntersector};
-use crate::mesh::{mesh_stats, weld, Connectivity, Welded};
+use crate::mesh::{mesh_stats, weld, Attributes, Connectivity, Welded};
 use crate::render::{self, Thumbnail, THUMBNAIL_SIZE};
 use crate::report::{MeshStats, SelfIntersections, Timings};
 use crate::volume;
@@ -35,6 +35,9 @@ pub struct Diagnosis {
     /// What the solid volume settled (when asked for and it has a value), with the
     /// connectivity it used: what the solid mesh is built from.
     pub labels: Option<(volume::Labels, Connectivity)>,
+    /// What the file carries beside the geometry, indexed by its faces (which welding
+    /// keeps): empty unless asked for ([`diagnose_attributed`]).
+    pub attributes: Attributes,
 }
 
 impl Diagnosis {
@@ -63,8 +66,32 @@ pub fn diagnose(
     self_intersections: bool,
     want_labels: bool,
 ) -> Result<Diagnosis> {
+    diagnose_inner(ctx, timings, self_intersections, want_labels, false)
+}
+
+/// [`diagnose`], keeping the file's [`Attributes`] (what `flow` writes back).
+pub fn diagnose_attributed(
+    ctx: &FileContext<'_>,
+    timings: &mut Timings,
+    self_intersections: bool,
+    want_labels: bool,
+) -> Result<Diagnosis> {
+    diagnose_inner(ctx, timings, self_intersections, want_labels, true)
+}
+
+fn diagnose_inner(
+    ctx: &FileContext<'_>,
+    timings: &mut Timings,
+    self_intersections: bool,
+    want_labels: bool,
+    keep_attributes: bool,
+) -> Result<Diagnosis> {
     let t = Instant::now();
-    let raw = ctx.load()?;
+    let (raw, attributes) = if keep_attributes {
+        ctx.load_attributed()?
+    } else {
+        (ctx.load()?, Attributes::default())
+    };
     if ctx.object.is_none() {
         // A scene object's load time is its scene's, set by the runner.
         timings.load = Some(t.elapsed().as_secs_f64());
@@ -151,5 +178,14 @@ pub fn diagnose(
         Vec::new()
     };
     let labels = labels.map(|l| (l, connectivity));
-    Ok(Diagnosis { welded, stats, intersector, counts, pairs, boundary, labels })
+    Ok(Diagnosis {
+        welded,
+        stats,
+        intersector,
+        counts,
+        pairs,
+        boundary,
+        labels,
+        attributes,
+    })
 }

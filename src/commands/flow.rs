@@ -2,6 +2,17 @@
 //! ([`crate::flow::cmcf()`]), write the flowed mesh under `--out` (mirroring the
 //! input's relative path, never over an input, atomically) and re-check it as written.
 //!
+//! What the output keeps of the input's attributes (issue #27): an input that was
+//! embedded already and that cleaning left as it was is copied byte for byte when
+//! it is written in its own format (a single-mesh file, not a scene object): nothing
+//! the format carries is lost, not even what meshfix does not read. Otherwise the
+//! cleaned mesh is written with the attributes the output format holds
+//! ([`io::write_attributed`]), taken through cleaning by its face map; once the flow
+//! has moved a vertex the normals are dropped, not recomputed: they described the
+//! input's surface, and a smooth normal made up from the flowed one would claim
+//! shading (and hard edges lost) the file never had; any viewer recomputes missing
+//! normals. Texture coordinates and colours stay: the connectivity is the input's.
+//!
 //! The output statistics are those of the file read back from disk: STL stores f32,
 //! so an output that rounding makes intersect again is reported as intersecting
 //! (and makes the exit code 1 under `--fail-on intersecting`), whatever the flow saw.
@@ -9,13 +20,13 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::diagnose::{diagnose, Diagnosis};
+use super::diagnose::{diagnose, diagnose_attributed, Diagnosis};
 use super::{FileContext, FileOutcome, Step};
 use crate::config::{FlowConfig, OutputFormat};
 use crate::error::{Error, Result};
 use crate::flow::{self, FlowObserver, StopReason};
 use crate::io::{self, display_path, refuse_input, Format};
-use crate::mesh::TriMesh;
+use crate::mesh::{Attributes, TriMesh};
 use crate::report::{ErrorReport, FlowStats, OutputStats, Timings};
 
 /// The `flow` step.
@@ -36,7 +47,8 @@ impl Step for Flow {
         timings: &mut Timings,
     ) -> Result<FileOutcome> {
         let file = ctx.file;
-        let mut input = diagnose(ctx, timings, true, false)?;
+        let mut input = diagnose_attributed(ctx, timings, true, false)?;
+        let attributes = std::mem::take(&mut input.attributes);
         let mut thumbnails = Vec::new();
         let mut thumbnail_s = 0.0;
         if ctx.thumbnail {
@@ -98,10 +110,29 @@ impl Step for Flow {
         let flow_stats = FlowStats::new(&self.config.params, &outcome, self.timings);
 
         let t = Instant::now();
-        let flowed = TriMesh::new(outcome.positions, outcome.faces);
+        let welded = &input.welded.mesh;
+        let moved = outcome
+            .vertex_map
+            .iter()
+            .zip(&outcome.positions)
+            .any(|(&v, p)| welded.positions.get(v as usize) != Some(p));
+        let copy = outcome.stop_reason == StopReason::AlreadyEmbedded
+            && !moved
+            && outcome.repairs == flow::Repairs::default()
+            && ctx.object.is_none()
+            && Format::from_path(&file.path) == Some(format);
         drop(input.welded);
-        write_mesh(&out_path, &flowed, format)?;
-        drop(flowed);
+        if copy {
+            copy_file(&file.path, &out_path)?;
+        } else {
+            let mut kept = attributes.select(&outcome.face_map);
+            if moved {
+                kept.normals = None;
+            }
+            drop(attributes);
+            let flowed = TriMesh::new(outcome.positions, outcome.faces);
+            write_mesh(&out_path, &flowed, &kept, format)?;
+        }
         // Re-checked as written: read back from disk, welded, diagnosed.
         let written = diagnose_file(ctx, &out_path)?;
         timings.write = Some(t.elapsed().as_secs_f64());
@@ -145,12 +176,31 @@ fn steps_folder(out_path: &Path) -> PathBuf {
     out_path.with_file_name(format!("{}.steps", stem.unwrap_or_default()))
 }
 
-/// Writes `mesh` to `path` as `format`, atomically, creating the folder.
-fn write_mesh(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
+/// Writes `mesh` with `attributes` to `path` as `format`, atomically, creating the
+/// folder.
+fn write_mesh(
+    path: &Path,
+    mesh: &TriMesh,
+    attributes: &Attributes,
+    format: Format,
+) -> Result<()> {
+    create_folder(path)?;
+    io::write_attributed(path, mesh, attributes, format)
+}
+
+/// Copies the bytes of the input file `from` to `to`, atomically, creating the folder.
+fn copy_file(from: &Path, to: &Path) -> Result<()> {
+    let bytes = std::fs::read(from).map_err(|e| Error::io(from, e))?;
+    create_folder(to)?;
+    io::write_atomic(to, |w| w.write_all(&bytes))
+}
+
+/// Creates the folder `path` goes in.
+fn create_folder(path: &Path) -> Result<()> {
     if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(folder).map_err(|e| Error::io(folder, e))?;
     }
-    io::write(path, mesh, format)
+    Ok(())
 }
 
 /// The statistics of the mesh file at `path` (an output), with the exact
@@ -230,7 +280,7 @@ impl FlowObserver for Observer<'_, '_> {
             steps.format.extension()
         ));
         let mesh = TriMesh::new(positions.to_vec(), steps.faces.clone());
-        match write_mesh(&path, &mesh, steps.format) {
+        match write_mesh(&path, &mesh, &Attributes::default(), steps.format) {
             Ok(()) => steps.written.push(display_path(&path)),
             Err(e) => steps.error = Some(ErrorReport::from(&e)),
         }

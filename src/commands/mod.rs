@@ -50,6 +50,17 @@ impl FileContext<'_> {
         }
     }
 
+    /// [`FileContext::load`] with the file's attributes (none for a scene object).
+    pub fn load_attributed(
+        &self,
+    ) -> Result<(std::borrow::Cow<'_, TriMesh>, crate::mesh::Attributes)> {
+        match self.object {
+            Some(o) => Ok((std::borrow::Cow::Borrowed(&o.mesh), Default::default())),
+            None => crate::io::read_attributed(&self.file.path)
+                .map(|(m, a)| (std::borrow::Cow::Owned(m), a)),
+        }
+    }
+
     /// Where this input's outputs go, relative to an output folder and without an
     /// extension: `sub/car` for `sub/car.obj`, `sub/car.glb.Body` for the object
     /// `Body` of `sub/car.glb` (the source extension is kept so that `car.glb` and

@@ -147,6 +147,7 @@ pub fn cmcf_tested(
         positions: work.positions.clone(),
         faces: work.faces.clone(),
         vertex_map: cleaned.vertex_map,
+        face_map: cleaned.face_map,
         repairs: cleaned.repairs,
         laplacian: first_variant(params.laplacian),
         attempts: Vec::new(),

@@ -393,6 +393,10 @@ pub struct FlowOutcome {
     pub faces: Vec<[u32; 3]>,
     /// For every vertex of `positions`, its index in the mesh given to [`cmcf()`].
     pub vertex_map: Vec<u32>,
+    /// For every face of `faces`, its index in the mesh given to [`cmcf()`] (what
+    /// carries a file's per-corner attributes to the output).
+    #[serde(skip)]
+    pub face_map: Vec<u32>,
     /// What cleaning removed.
     pub repairs: Repairs,
     /// The stiffness that produced `positions` (never `Auto`).

@@ -24,7 +24,7 @@ pub use atomic::write_atomic;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, FormatError, Result};
-use crate::mesh::TriMesh;
+use crate::mesh::{Attributes, TriMesh};
 
 /// A mesh file format.
 #[derive(
@@ -177,6 +177,31 @@ pub fn read(path: &Path) -> Result<TriMesh> {
     read_bytes(&bytes, format).map_err(|e| Error::format(path, e))
 }
 
+/// [`read`], with the attributes the file carries ([`Attributes`]: OBJ `vt`/`vn`,
+/// PLY vertex normals, texture coordinates and colours; none for STL and OFF).
+pub fn read_attributed(path: &Path) -> Result<(TriMesh, Attributes)> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(folder_error(path));
+    }
+    let format = Format::from_path(path)
+        .ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_bytes_attributed(&bytes, format).map_err(|e| Error::format(path, e))
+}
+
+/// [`read_bytes`], with the attributes ([`read_attributed`]).
+pub fn read_bytes_attributed(
+    bytes: &[u8],
+    format: Format,
+) -> Result<(TriMesh, Attributes), FormatError> {
+    match format {
+        Format::Obj if !bytes.is_empty() => obj::read_attributed(bytes),
+        Format::Ply if !bytes.is_empty() => ply::read_attributed(bytes),
+        _ => read_bytes(bytes, format).map(|m| (m, Attributes::default())),
+    }
+}
+
 /// Parses `bytes` as `format`.
 pub fn read_bytes(bytes: &[u8], format: Format) -> Result<TriMesh, FormatError> {
     if bytes.is_empty() {
@@ -199,13 +224,35 @@ pub fn write(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
 /// Writes `mesh` as `format` to any writer (OBJ and OFF as text, STL as binary, PLY as
 /// binary little-endian with double coordinates).
 pub fn write_to(
-    mut w: &mut dyn std::io::Write,
+    w: &mut dyn std::io::Write,
     mesh: &TriMesh,
     format: Format,
 ) -> std::io::Result<()> {
+    write_to_attributed(w, mesh, &Attributes::default(), format)
+}
+
+/// [`write()`] with the attributes `format` can hold: OBJ the texture coordinates and
+/// normals ([`obj::write_attributed`]), PLY all three ([`ply::write_attributed`]);
+/// STL and OFF none (README "What a written mesh keeps").
+pub fn write_attributed(
+    path: &Path,
+    mesh: &TriMesh,
+    attributes: &Attributes,
+    format: Format,
+) -> Result<()> {
+    write_atomic(path, |w| write_to_attributed(w, mesh, attributes, format))
+}
+
+/// [`write_to`] with the attributes ([`write_attributed`]).
+pub fn write_to_attributed(
+    mut w: &mut dyn std::io::Write,
+    mesh: &TriMesh,
+    attributes: &Attributes,
+    format: Format,
+) -> std::io::Result<()> {
     match format {
-        Format::Obj => obj::write(&mut w, mesh),
-        Format::Ply => ply::write(&mut w, mesh),
+        Format::Obj => obj::write_attributed(&mut w, mesh, attributes),
+        Format::Ply => ply::write_attributed(&mut w, mesh, attributes),
         Format::Stl => stl::write(&mut w, mesh),
         Format::Off => off::write(&mut w, mesh),
     }

@@ -18,6 +18,14 @@
 //! so the synthetic face is valid wherever the `v` lines are; negative (relative)
 //! indices are resolved as the file has them.
 //!
+//! [`read_attributed`] also keeps the texture coordinates and normals: `tobj` renumbers
+//! them by first use and fills a corner without one from the previous corner, so they
+//! are read here instead, in one more pass over the lines: every `vt` and `vn` line in
+//! file order and, per face corner (fan-triangulated as `tobj` does, `0 i i+1`), the
+//! file's own indices. A written file then has the input's `vt`/`vn` lines and face
+//! indices. The optional `w` of `vt` and the vertex colours of `v x y z r g b` are not
+//! kept.
+//!
 //! `tobj` errors carry no line number, so on an error (and for a non-finite
 //! coordinate, which `tobj` accepts) a cheap scan of the lines finds the offending one.
 //! Messages number vertices and faces from 1, as OBJ itself does.
@@ -29,7 +37,7 @@ use tobj::{LoadError, LoadOptions};
 use super::text::{lines, non_finite, parse_f64, show, tokens};
 use crate::error::FormatError;
 use crate::geometry::is_finite_point;
-use crate::mesh::TriMesh;
+use crate::mesh::{Attributes, Corners, TriMesh, NO_VALUE};
 
 /// The first token of `line`.
 fn keyword(line: &[u8]) -> &[u8] {
@@ -136,6 +144,92 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
         .map(|c| [c[0], c[1], c[2]])
         .collect();
     Ok(TriMesh { positions, faces })
+}
+
+/// [`read`], with the texture coordinates and normals ([`Attributes::uv`],
+/// [`Attributes::normals`]) per face corner, indexed as the file indexes them.
+pub fn read_attributed(bytes: &[u8]) -> Result<(TriMesh, Attributes), FormatError> {
+    let mesh = read(bytes)?;
+    let attributes = corner_attributes(bytes, mesh.faces.len())?;
+    Ok((mesh, attributes))
+}
+
+/// The `vt` and `vn` tables and every triangle's corner indices into them (see the
+/// module docs); `nf` is the number of triangles [`read`] found.
+fn corner_attributes(bytes: &[u8], nf: usize) -> Result<Attributes, FormatError> {
+    let mut uv = Corners::<2>::default();
+    let mut normals = Corners::<3>::default();
+    let mut corners: Vec<[u32; 2]> = Vec::new();
+    for (no, _, line) in lines(bytes) {
+        let kw = keyword(line);
+        if kw == b"vt" {
+            let mut t = [0.0; 2];
+            for (k, tok) in tokens(line).skip(1).take(2).enumerate() {
+                t[k] = parse_f64(tok, || "'vt' line".to_owned())
+                    .map_err(|e| e.at_line(no))?;
+            }
+            uv.values.push(t);
+        } else if kw == b"vn" {
+            let mut n = [0.0; 3];
+            for (k, tok) in tokens(line).skip(1).take(3).enumerate() {
+                n[k] = parse_f64(tok, || "'vn' line".to_owned())
+                    .map_err(|e| e.at_line(no))?;
+            }
+            normals.values.push(n);
+        } else if kw == b"f" {
+            corners.clear();
+            for corner in tokens(line).skip(1) {
+                let mut parts = corner.split(|&b| b == b'/').skip(1);
+                let t =
+                    resolve(parts.next(), uv.values.len()).map_err(|e| e.at_line(no))?;
+                let n = resolve(parts.next(), normals.values.len())
+                    .map_err(|e| e.at_line(no))?;
+                corners.push([t, n]);
+            }
+            for w in corners.get(1..).unwrap_or_default().windows(2) {
+                let tri = [corners[0], w[0], w[1]];
+                uv.corners.push(tri.map(|c| c[0]));
+                normals.corners.push(tri.map(|c| c[1]));
+            }
+        }
+    }
+    if uv.corners.len() != nf {
+        return Err(FormatError::parse(format!(
+            "internal: {} triangles with texture coordinates for {nf} faces",
+            uv.corners.len()
+        )));
+    }
+    let fits = |c: &[[u32; 3]], n: usize| {
+        c.iter().flatten().all(|&i| i == NO_VALUE || (i as usize) < n)
+    };
+    if !fits(&uv.corners, uv.values.len())
+        || !fits(&normals.corners, normals.values.len())
+    {
+        return Err(FormatError::invalid(
+            "a face refers to a texture coordinate or normal the file does not have",
+        ));
+    }
+    Ok(Attributes {
+        uv: (!uv.values.is_empty()).then_some(uv),
+        normals: (!normals.values.is_empty()).then_some(normals),
+        ..Attributes::default()
+    })
+}
+
+/// A corner's `vt` or `vn` index (`part` of `v/vt/vn`), 0-based: a negative index is
+/// relative to the `so_far` values read before the face; missing or empty is
+/// [`NO_VALUE`].
+fn resolve(part: Option<&[u8]>, so_far: usize) -> Result<u32, FormatError> {
+    let Some(part) = part.filter(|p| !p.is_empty()) else { return Ok(NO_VALUE) };
+    let x =
+        std::str::from_utf8(part).ok().and_then(|s| s.parse::<i64>().ok()).ok_or_else(
+            || FormatError::parse(format!("'{}' is not a valid index", show(part))),
+        )?;
+    let i = if x < 0 { so_far as i64 + x } else { x - 1 };
+    u32::try_from(i)
+        .ok()
+        .filter(|&i| i != NO_VALUE)
+        .ok_or_else(|| FormatError::invalid(format!("index {x} is out of range")))
 }
 
 /// The synthetic first face that makes `tobj` number the vertices as the file does.
@@ -296,12 +390,53 @@ fn bad_face(bytes: &[u8]) -> Option<(u64, String)> {
 /// Writes `mesh` as OBJ: `v x y z` with full f64 precision (`{}` round-trips), then
 /// `f a b c` with 1-based indices.
 pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
+    write_attributed(w, mesh, &Attributes::default())
+}
+
+/// Writes `mesh` as OBJ with its texture coordinates and normals: the `v` lines, then
+/// every `vt u v` and `vn x y z` of the tables (full precision), then the faces, each
+/// `a/t/n`, `a/t`, `a//n` or `a` by which of them all three of its corners have.
+/// Colours are not written (OBJ has no standard place for them).
+///
+/// Fails with `InvalidInput` when `attributes` does not fit `mesh`
+/// ([`Attributes::fits`]).
+pub fn write_attributed<W: Write>(
+    w: &mut W,
+    mesh: &TriMesh,
+    attributes: &Attributes,
+) -> std::io::Result<()> {
+    if !attributes.fits(mesh.faces.len()) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "the attributes do not fit the mesh's faces",
+        ));
+    }
     writeln!(w, "# written by meshfix")?;
     for [x, y, z] in &mesh.positions {
         writeln!(w, "v {x} {y} {z}")?;
     }
-    for [a, b, c] in &mesh.faces {
-        writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
+    let uv = attributes.uv.as_ref();
+    let normals = attributes.normals.as_ref();
+    for [u, v] in uv.map_or(&[][..], |c| &c.values[..]) {
+        writeln!(w, "vt {u} {v}")?;
+    }
+    for [x, y, z] in normals.map_or(&[][..], |c| &c.values[..]) {
+        writeln!(w, "vn {x} {y} {z}")?;
+    }
+    for (f, face) in mesh.faces.iter().enumerate() {
+        let t = uv.filter(|c| c.face_has(f)).map(|c| c.corners[f]);
+        let n = normals.filter(|c| c.face_has(f)).map(|c| c.corners[f]);
+        w.write_all(b"f")?;
+        for k in 0..3 {
+            let a = face[k] + 1;
+            match (t, n) {
+                (Some(t), Some(n)) => write!(w, " {a}/{}/{}", t[k] + 1, n[k] + 1)?,
+                (Some(t), None) => write!(w, " {a}/{}", t[k] + 1)?,
+                (None, Some(n)) => write!(w, " {a}//{}", n[k] + 1)?,
+                (None, None) => write!(w, " {a}")?,
+            }
+        }
+        w.write_all(b"\n")?;
     }
     Ok(())
 }

@@ -23,10 +23,15 @@ use ply_rs_bw::ply::{
 
 use super::text::{lines, non_finite};
 use crate::error::FormatError;
-use crate::mesh::TriMesh;
+use crate::mesh::{Attributes, ColorType, Colors, Corners, TriMesh, NO_VALUE};
 
-/// A `vertex` record: only x, y, z are kept.
-struct Vertex([f64; 3]);
+/// A `vertex` record: x y z, then the attributes [`read_attributed`] keeps (nx ny nz,
+/// a texture coordinate pair, red green blue alpha); other properties are ignored.
+struct Vertex([f64; 12]);
+
+/// The texture coordinate property pairs read, in order of preference.
+const UV_NAMES: [[&str; 2]; 4] =
+    [["u", "v"], ["s", "t"], ["texture_u", "texture_v"], ["texture_s", "texture_t"]];
 
 impl Vertex {
     fn set(&mut self, name: &str, v: f64) -> PropertyAccessResult {
@@ -34,6 +39,15 @@ impl Vertex {
             "x" => 0,
             "y" => 1,
             "z" => 2,
+            "nx" => 3,
+            "ny" => 4,
+            "nz" => 5,
+            "u" | "s" | "texture_u" | "texture_s" => 6,
+            "v" | "t" | "texture_v" | "texture_t" => 7,
+            "red" => 8,
+            "green" => 9,
+            "blue" => 10,
+            "alpha" => 11,
             _ => return PropertyAccessResult::Ignored,
         };
         self.0[i] = v;
@@ -43,7 +57,7 @@ impl Vertex {
 
 impl PropertyAccess for Vertex {
     fn new() -> Self {
-        Vertex([0.0; 3])
+        Vertex([0.0; 12])
     }
     fn set_char(&mut self, name: &str, v: i8) -> PropertyAccessResult {
         self.set(name, v.into())
@@ -313,6 +327,50 @@ fn read_header(bytes: &[u8]) -> Result<(Header, &[u8]), FormatError> {
 /// Returns the `vertex` element's x y z in file order and the faces (polygons
 /// fan-triangulated, strips decoded); no welding, unreferenced vertices kept.
 pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
+    read_inner(bytes, false).map(|(m, _)| m)
+}
+
+/// [`read`], with the per-vertex normals (`nx ny nz`), texture coordinates (the first
+/// of `u v`, `s t`, `texture_u texture_v`, `texture_s texture_t` the vertex element
+/// has) and colours (`red green blue`, `alpha` if present) as [`Attributes`]: each a
+/// table of the file's vertices, each face corner indexing its vertex's row.
+pub fn read_attributed(bytes: &[u8]) -> Result<(TriMesh, Attributes), FormatError> {
+    read_inner(bytes, true)
+}
+
+/// Which attributes a vertex element has.
+#[derive(Clone, Copy, Default)]
+struct Layout {
+    /// `nx ny nz`.
+    normals: bool,
+    /// The texture coordinates' property names.
+    uv: Option<[&'static str; 2]>,
+    /// The colours' type, and whether there is an alpha channel.
+    colors: Option<(ColorType, bool)>,
+}
+
+/// The [`Layout`] of the vertex element `vdef`.
+fn attribute_layout(vdef: &ElementDef) -> Layout {
+    let scalar = |n: &str| match vdef.properties.get(n).map(|p| &p.data_type) {
+        Some(PropertyType::Scalar(t)) => Some(t.clone()),
+        _ => None,
+    };
+    let normals = ["nx", "ny", "nz"].iter().all(|n| scalar(n).is_some());
+    let uv = UV_NAMES.into_iter().find(|pair| pair.iter().all(|n| scalar(n).is_some()));
+    let colors = match (scalar("red"), scalar("green"), scalar("blue")) {
+        (Some(t), Some(_), Some(_)) => {
+            let kind = match t {
+                ScalarType::Float | ScalarType::Double => ColorType::Float,
+                _ => ColorType::UChar,
+            };
+            Some((kind, scalar("alpha").is_some()))
+        }
+        _ => None,
+    };
+    Layout { normals, uv, colors }
+}
+
+fn read_inner(bytes: &[u8], keep: bool) -> Result<(TriMesh, Attributes), FormatError> {
     let (header, body_bytes) = read_header(bytes)?;
     let encoding = header.encoding;
     let header_len = bytes.len() - body_bytes.len();
@@ -358,6 +416,9 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
             }
         }
     }
+    let layout = if keep { attribute_layout(vdef) } else { Layout::default() };
+    let Layout { normals: has_normals, uv: uv_names, colors: color_layout } = layout;
+    let (mut normals, mut uvs, mut colors) = (Vec::new(), Vec::new(), Vec::new());
     let nv = vdef.count;
     if nv > u32::MAX as usize {
         return Err(FormatError::invalid(format!("too many vertices ({nv})")));
@@ -401,11 +462,22 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
             positions.reserve_exact(def.count);
             for k in 0..def.count {
                 let at = body.offset();
-                let Vertex(p) = body.record(&vparser, def, k)?;
+                let Vertex(r) = body.record(&vparser, def, k)?;
+                let p = [r[0], r[1], r[2]];
                 if !crate::geometry::is_finite_point(&p) {
                     return Err(body.locate(non_finite(k, p), at));
                 }
                 positions.push(p);
+                if has_normals {
+                    normals.push([r[3], r[4], r[5]]);
+                }
+                if uv_names.is_some() {
+                    uvs.push([r[6], r[7]]);
+                }
+                if let Some((kind, alpha)) = color_layout {
+                    let opaque = if kind == ColorType::UChar { 255.0 } else { 1.0 };
+                    colors.push([r[8], r[9], r[10], if alpha { r[11] } else { opaque }]);
+                }
             }
         } else if is_faces {
             let strips = def.name == "tristrips";
@@ -460,7 +532,22 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
     if faces.is_empty() {
         return Err(FormatError::invalid("the file has no faces"));
     }
-    Ok(TriMesh { positions, faces })
+    let attributes = Attributes {
+        normals: has_normals.then(|| per_vertex(normals, &faces)),
+        uv: uv_names.map(|_| per_vertex(uvs, &faces)),
+        colors: color_layout.map(|(kind, alpha)| Colors {
+            table: per_vertex(colors, &faces),
+            kind,
+            alpha,
+        }),
+        uv_names,
+    };
+    Ok((TriMesh { positions, faces }, attributes))
+}
+
+/// Per-vertex values as per-corner ones: each corner indexes its vertex's row.
+fn per_vertex<const N: usize>(values: Vec<[f64; N]>, faces: &[[u32; 3]]) -> Corners<N> {
+    Corners { values, corners: faces.to_vec() }
 }
 
 /// Appends the triangles of strip `s`: `(s[i], s[i+1], s[i+2])`, every other one
@@ -538,6 +625,154 @@ fn write_binary<W: Write>(
 /// `int` list `vertex_indices` (`uint` beyond `i32::MAX` vertices). Lossless.
 pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
     write_binary(w, mesh, None)
+}
+
+/// Writes `mesh` as binary little-endian PLY with its attributes as vertex properties:
+/// `double` x y z, then `double` nx ny nz, `double` texture coordinates (named as the
+/// input PLY named them, else `u v`), and `red green blue [alpha]` as `uchar` or
+/// `float` as the input had them. PLY holds one value per vertex, so a vertex whose
+/// corners carry different values (a UV seam, which the input had as several
+/// vertices at one position) is written once per value, at the same position; a
+/// corner without a value gets zeros. Without attributes this is [`write`].
+///
+/// Fails with `InvalidInput` when `attributes` does not fit `mesh`
+/// ([`Attributes::fits`]).
+pub fn write_attributed<W: Write>(
+    w: &mut W,
+    mesh: &TriMesh,
+    attributes: &Attributes,
+) -> std::io::Result<()> {
+    if attributes.is_empty() {
+        return write(w, mesh);
+    }
+    if !attributes.fits(mesh.faces.len()) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "the attributes do not fit the mesh's faces",
+        ));
+    }
+    let (sources, faces) = split_vertices(mesh, attributes);
+    let a = attributes;
+    let index = if sources.len() > i32::MAX as usize { "uint" } else { "int" };
+    write!(
+        w,
+        "ply\nformat binary_little_endian 1.0\ncomment written by meshfix\n\
+         element vertex {}\nproperty double x\nproperty double y\nproperty double z\n",
+        sources.len()
+    )?;
+    if a.normals.is_some() {
+        w.write_all(b"property double nx\nproperty double ny\nproperty double nz\n")?;
+    }
+    let [un, vn] = a.uv_names.unwrap_or(UV_NAMES[0]);
+    if a.uv.is_some() {
+        write!(w, "property double {un}\nproperty double {vn}\n")?;
+    }
+    if let Some(c) = &a.colors {
+        let t = if c.kind == ColorType::UChar { "uchar" } else { "float" };
+        let names: &[&str] = if c.alpha {
+            &["red", "green", "blue", "alpha"]
+        } else {
+            &["red", "green", "blue"]
+        };
+        for n in names {
+            writeln!(w, "property {t} {n}")?;
+        }
+    }
+    write!(
+        w,
+        "element face {}\nproperty list uchar {index} vertex_indices\nend_header\n",
+        faces.len()
+    )?;
+    fn row<const N: usize>(c: &Corners<N>, i: u32) -> [f64; N] {
+        c.values.get(i as usize).copied().unwrap_or([0.0; N])
+    }
+    for &(v, key) in &sources {
+        for c in mesh.positions[v as usize] {
+            w.write_all(&c.to_le_bytes())?;
+        }
+        if let Some(n) = &a.normals {
+            for c in row(n, key[1]) {
+                w.write_all(&c.to_le_bytes())?;
+            }
+        }
+        if let Some(t) = &a.uv {
+            for c in row(t, key[0]) {
+                w.write_all(&c.to_le_bytes())?;
+            }
+        }
+        if let Some(colors) = &a.colors {
+            let rgba = row(&colors.table, key[2]);
+            for &c in &rgba[..if colors.alpha { 4 } else { 3 }] {
+                match colors.kind {
+                    ColorType::UChar => {
+                        w.write_all(&[c.round().clamp(0.0, 255.0) as u8])?
+                    }
+                    ColorType::Float => w.write_all(&(c as f32).to_le_bytes())?,
+                }
+            }
+        }
+    }
+    for face in &faces {
+        let mut rec = [0u8; 13];
+        rec[0] = 3;
+        for (k, v) in face.iter().enumerate() {
+            rec[1 + 4 * k..5 + 4 * k].copy_from_slice(&v.to_le_bytes());
+        }
+        w.write_all(&rec)?;
+    }
+    Ok(())
+}
+
+/// A vertex to write: a vertex of the mesh and the (uv, normal, colour) indices of its
+/// values.
+type Source = (u32, [u32; 3]);
+
+/// The vertices to write for `mesh` with `attributes` ([`Source`]), and the faces renumbered into them:
+/// vertex `v` keeps index `v` with the values of its first corner; a corner with other
+/// values gets a further vertex at the same position (one per distinct value triple).
+fn split_vertices(
+    mesh: &TriMesh,
+    attributes: &Attributes,
+) -> (Vec<Source>, Vec<[u32; 3]>) {
+    fn index<const N: usize>(c: Option<&Corners<N>>, f: usize, k: usize) -> u32 {
+        c.and_then(|c| c.corners.get(f)).map_or(NO_VALUE, |t| t[k])
+    }
+    let colors = attributes.colors.as_ref().map(|c| &c.table);
+    let n = mesh.positions.len();
+    let mut first: Vec<Option<[u32; 3]>> = vec![None; n];
+    let mut sources: Vec<Source> = (0..n as u32).map(|v| (v, [NO_VALUE; 3])).collect();
+    let mut extra: std::collections::HashMap<(u32, [u32; 3]), u32> = Default::default();
+    let faces = mesh
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(f, face)| {
+            let mut out = *face;
+            for (k, slot) in out.iter_mut().enumerate() {
+                let v = face[k];
+                let key = [
+                    index(attributes.uv.as_ref(), f, k),
+                    index(attributes.normals.as_ref(), f, k),
+                    index(colors, f, k),
+                ];
+                match first[v as usize] {
+                    None => {
+                        first[v as usize] = Some(key);
+                        sources[v as usize].1 = key;
+                    }
+                    Some(k0) if k0 == key => {}
+                    Some(_) => {
+                        *slot = *extra.entry((v, key)).or_insert_with(|| {
+                            sources.push((v, key));
+                            (sources.len() - 1) as u32
+                        });
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    (sources, faces)
 }
 
 /// Writes `mesh` as binary PLY with a `red green blue` (uchar) colour per face, e.g. to

@@ -5,13 +5,17 @@
 //! [`Connectivity`] holds the welded mesh's edges, adjacency, components and fans (built
 //! once, shared by the statistics and the self-intersection test), and [`mesh_stats`]
 //! describes the welded mesh ([`MeshStats`]; the report's type is made from it).
-//! [`families`] generates the small meshes that tests loop over.
+//! [`families`] generates the small meshes that tests loop over. [`Attributes`] holds
+//! what a file carries beside the geometry (texture coordinates, normals, colours),
+//! per face corner, outside the mesh.
 
+mod attributes;
 mod connectivity;
 pub mod families;
 mod stats;
 mod weld;
 
+pub use attributes::{Attributes, ColorType, Colors, Corners, NO_VALUE};
 pub(crate) use connectivity::{face_adjacency_from_corners, sort_corners_with_ends};
 pub use connectivity::{Connectivity, Topology, NONE};
 pub use stats::{mesh_stats, MeshStats};
