@@ -565,4 +565,48 @@ mod tests {
     fn round_trip() {
         crate::io::test_util::assert_bit_exact(write, read);
     }
+
+    #[test]
+    fn keeps_texture_coordinates_and_normals_per_corner() {
+        let (m, a) = read_attributed(QUADS).expect("valid");
+        assert_eq!(m, read(QUADS).expect("valid"));
+        let n = NO_VALUE;
+        let uv = a.uv.expect("uv");
+        assert_eq!(uv.values, vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]);
+        // The quad fanned as its positions are; `v//vn` and `v` faces have no uv.
+        assert_eq!(uv.corners, vec![[0, 1, 2], [0, 2, 0], [n; 3], [n; 3]]);
+        let normals = a.normals.expect("normals");
+        assert_eq!(normals.values, vec![[0.0, 0.0, 1.0]]);
+        assert_eq!(normals.corners, vec![[0; 3], [0; 3], [0; 3], [n; 3]]);
+        assert!(a.colors.is_none());
+        let (_, none) = read_attributed(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        assert!(none.is_empty());
+    }
+
+    #[test]
+    fn attributes_round_trip_with_the_file_indices() {
+        let src = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0.1 0.2\nvt 0.3 0.4\n\
+            vt 0.5 0.6\nvt 0.7 0.8 0.9\nvn 0 0 1\nf 1/-4/1 2/-3/1 3/-2/1\nf 2/4 4/4 3/3\n\
+            f 1//1 3//1 4//1\n";
+        let (m, a) = read_attributed(src).expect("valid");
+        let mut buf = Vec::new();
+        write_attributed(&mut buf, &m, &a).expect("write");
+        let text = String::from_utf8(buf.clone()).unwrap();
+        assert!(
+            text.contains("f 1/1/1 2/2/1 3/3/1\nf 2/4 4/4 3/3\nf 1//1 3//1 4//1\n"),
+            "{text}"
+        );
+        assert_eq!(read_attributed(&buf).expect("read back"), (m.clone(), a));
+        // Attributes that do not fit the faces are refused, not written wrongly.
+        let bad = Attributes {
+            uv: Some(Corners { values: vec![[0.0; 2]], corners: vec![[0, 0, 1]; 3] }),
+            ..Attributes::default()
+        };
+        assert!(write_attributed(&mut Vec::new(), &m, &bad).is_err());
+    }
+
+    #[test]
+    fn attributed_garbage_never_panics() {
+        assert_robust(|b| read_attributed(b).map(|(m, _)| m), QUADS);
+    }
 }

@@ -1057,4 +1057,62 @@ mod tests {
         let mut buf = Vec::new();
         assert!(write_with_face_colors(&mut buf, &m, &colors[..2]).is_err());
     }
+
+    /// A square of two triangles whose vertex 3 repeats vertex 1's position with other
+    /// values (a seam), with normals, `texture_u texture_v` and `uchar` RGBA.
+    const SEAM: &[u8] = b"ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\n\
+        property float y\nproperty float z\nproperty float nx\nproperty float ny\n\
+        property float nz\nproperty float texture_u\nproperty float texture_v\n\
+        property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n\
+        element face 2\nproperty list uchar int vertex_indices\nend_header\n\
+        0 0 0 0 0 1 0 0 255 0 0 255\n1 0 0 0 0 1 1 0 0 255 0 128\n\
+        0 1 0 0 0 1 0 1 0 0 255 255\n1 0 0 0 1 0 0.5 0.5 9 9 9 9\n\
+        1 1 0 0 0 1 1 1 1 2 3 4\n3 0 1 2\n3 3 4 2\n";
+
+    #[test]
+    fn keeps_vertex_attributes_and_splits_welded_seams() {
+        let (m, a) = read_attributed(SEAM).expect("valid");
+        assert_eq!(m, read(SEAM).expect("valid"));
+        assert_eq!(a.uv_names, Some(["texture_u", "texture_v"]));
+        let c = a.colors.as_ref().expect("colours");
+        assert_eq!((c.kind, c.alpha), (ColorType::UChar, true));
+        assert_eq!(c.table.get(0, 1), Some(&[0.0, 255.0, 0.0, 128.0]));
+        // Welding merges vertices 1 and 3; the corners keep their values.
+        let w = crate::mesh::weld(&m);
+        assert_eq!(w.mesh.positions.len(), 4);
+        let mut buf = Vec::new();
+        write_attributed(&mut buf, &w.mesh, &a).expect("write");
+        let (back, b) = read_attributed(&buf).expect("read back");
+        assert_eq!(back.positions.len(), 5, "the seam vertex is written twice");
+        assert_eq!(back.positions[4], back.positions[1]);
+        assert_eq!(b.uv_names, a.uv_names);
+        for f in 0..2 {
+            for k in 0..3 {
+                let (ua, ub) = (a.uv.as_ref().unwrap(), b.uv.as_ref().unwrap());
+                assert_eq!(ua.get(f, k), ub.get(f, k), "uv {f} {k}");
+                let (na, nb) = (a.normals.as_ref().unwrap(), b.normals.as_ref().unwrap());
+                assert_eq!(na.get(f, k), nb.get(f, k), "normal {f} {k}");
+                let cb = &b.colors.as_ref().unwrap().table;
+                assert_eq!(c.table.get(f, k), cb.get(f, k), "colour {f} {k}");
+            }
+        }
+        // Without attributes it is the plain writer; float colours stay float.
+        let mut plain = Vec::new();
+        write_attributed(&mut plain, &m, &Attributes::default()).unwrap();
+        let mut w2 = Vec::new();
+        write(&mut w2, &m).unwrap();
+        assert_eq!(plain, w2);
+        let float = String::from_utf8_lossy(SEAM)
+            .replace("uchar red", "float red")
+            .replace("uchar green", "float green")
+            .replace("uchar blue", "float blue")
+            .replace("uchar alpha", "float alpha");
+        let (_, f) = read_attributed(float.as_bytes()).expect("float colours");
+        assert_eq!(f.colors.map(|c| c.kind), Some(ColorType::Float));
+    }
+
+    #[test]
+    fn attributed_garbage_never_panics() {
+        assert_robust(|b| read_attributed(b).map(|(m, _)| m), SEAM);
+    }
 }
