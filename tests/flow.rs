@@ -213,8 +213,9 @@ fn stl_outputs_are_re_checked_after_f32_rounding_and_steps_can_be_saved() {
     let out = f.output.as_ref().expect("output");
     expected_got!("stl", out.format.as_str(), "format");
     assert!(d.path().join("dented_box_dirty.stl").is_file());
-    // STL is a soup: the re-check welds it again, so the face count survives.
-    expected_got!(22, out.stats.faces, "faces as written");
+    // STL is a soup: the re-check welds it again, so the face count survives (23
+    // less the face and its reverse that cleaning cancels).
+    expected_got!(21, out.stats.faces, "faces as written");
     let n = f.flow.as_ref().unwrap().iterations as usize;
     expected_got!(n, f.exports.len(), "one saved step per iteration");
     for e in &f.exports {

@@ -3,7 +3,9 @@
 //!
 //! Every reader takes the whole file as bytes and returns the mesh exactly as the file
 //! has it (polygons fan-triangulated, no welding), or a [`FormatError`] with the line
-//! or byte offset. Readers never open another file (OBJ `mtllib` is refused), never
+//! or byte offset; [`read_attributed`] also returns what the file carries beside the
+//! geometry ([`Attributes`]), and [`write_attributed`] writes what of it a format
+//! holds. Readers never open another file (OBJ `mtllib` is refused), never
 //! allocate more than the remaining bytes can hold, and never panic on bad input.
 //! Writers go through [`write()`], which writes a temporary file beside the target and
 //! renames it into place, so an interrupted run never leaves a half-written mesh.

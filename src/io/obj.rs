@@ -49,7 +49,7 @@ fn keyword(line: &[u8]) -> &[u8] {
 /// Returns the `v` lines in file order and the faces fan-triangulated (`f v`, `f v/vt`,
 /// `f v//vn`, `f v/vt/vn`, negative indices relative to the vertices read so far); no
 /// welding, unreferenced vertices kept. Points, lines, texture coordinates, normals and
-/// materials are ignored.
+/// materials are ignored ([`read_attributed`] keeps texture coordinates and normals).
 pub fn read(bytes: &[u8]) -> Result<TriMesh, FormatError> {
     // OBJ is text: a NUL or another control byte means binary data (a mislabelled or
     // corrupt file), which would otherwise "parse" as an OBJ without faces. Bytes ≥ 0x80
