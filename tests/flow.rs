@@ -378,7 +378,8 @@ fn obj_texture_coordinates_survive_the_flow() {
     std::fs::write(src.join("cube_uv.obj"), &cube_text).unwrap();
     std::fs::write(src.join("dented_uv.obj"), &dented_text).unwrap();
     let out = d.path().join("out");
-    let (r, exit) = flow(&["--until-embedded", src.to_str().unwrap()], &out);
+    let (r, exit) =
+        flow(&["--until-embedded", "--save-steps", src.to_str().unwrap()], &out);
     expected_got!(0, exit, "exit code");
 
     let f = file(&r, "/cube_uv.obj");
@@ -419,6 +420,9 @@ fn obj_texture_coordinates_survive_the_flow() {
         .collect();
     expected_got!(dented.faces.len() - 2, kept.len(), "faces kept");
     expected_got!(kept, face_vt(&written), "each kept corner's vt index");
+    let step = std::fs::read_to_string(out.join("dented_uv.steps/dented_uv.0001.obj"))
+        .expect("the first saved step");
+    expected_got!(kept, face_vt(&step), "a saved step's vt indices");
     expected_got!(
         0,
         written.lines().filter(|l| l.starts_with("vn ")).count(),

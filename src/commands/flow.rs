@@ -73,6 +73,7 @@ impl Step for Flow {
             max_iters: self.config.params.max_iters,
             steps: self.config.save_steps.then(|| Steps {
                 faces: Vec::new(),
+                attributes: Attributes::default(),
                 folder: steps_folder(&out_path),
                 format,
                 error: None,
@@ -81,11 +82,13 @@ impl Step for Flow {
             }),
         };
         if let Some(steps) = &mut observer.steps {
-            // The faces of every iterate are the cleaned input's, as cmcf cleans.
-            steps.faces = flow::clean(&input.welded.mesh)
-                .map_err(|e| flow_error(&file.path, e))?
-                .mesh
-                .faces;
+            // The faces of every iterate are the cleaned input's, as cmcf cleans; so are
+            // its attributes, but the normals (the iterates have moved).
+            let cleaned =
+                flow::clean(&input.welded.mesh).map_err(|e| flow_error(&file.path, e))?;
+            steps.attributes = attributes.select(&cleaned.face_map);
+            steps.attributes.normals = None;
+            steps.faces = cleaned.mesh.faces;
         }
         // The input's exact test, done above, is the flow's first (`--until-embedded`).
         let tested = match (input.intersector.take(), &input.counts) {
@@ -223,6 +226,8 @@ fn flow_error(path: &Path, e: flow::FlowError) -> Error {
 /// `--save-steps`: every iterate written beside the output.
 struct Steps {
     faces: Vec<[u32; 3]>,
+    /// What every iterate keeps of the input's attributes.
+    attributes: Attributes,
     folder: PathBuf,
     format: Format,
     /// The first write that failed (the flow goes on; the file reports it).
@@ -280,7 +285,7 @@ impl FlowObserver for Observer<'_, '_> {
             steps.format.extension()
         ));
         let mesh = TriMesh::new(positions.to_vec(), steps.faces.clone());
-        match write_mesh(&path, &mesh, &Attributes::default(), steps.format) {
+        match write_mesh(&path, &mesh, &steps.attributes, steps.format) {
             Ok(()) => steps.written.push(display_path(&path)),
             Err(e) => steps.error = Some(ErrorReport::from(&e)),
         }
