@@ -86,7 +86,7 @@ impl Step for Flow {
             // its attributes, but the normals (the iterates have moved).
             let cleaned =
                 flow::clean(&input.welded.mesh).map_err(|e| flow_error(&file.path, e))?;
-            steps.attributes = attributes.select(&cleaned.face_map);
+            steps.attributes = attributes.clone().select(&cleaned.face_map);
             steps.attributes.normals = None;
             steps.faces = cleaned.mesh.faces;
         }
@@ -126,13 +126,13 @@ impl Step for Flow {
             && Format::from_path(&file.path) == Some(format);
         drop(input.welded);
         if copy {
+            drop(attributes);
             copy_file(&file.path, &out_path)?;
         } else {
             let mut kept = attributes.select(&outcome.face_map);
             if moved {
                 kept.normals = None;
             }
-            drop(attributes);
             let flowed = TriMesh::new(outcome.positions, outcome.faces);
             write_mesh(&out_path, &flowed, &kept, format)?;
         }

@@ -36,11 +36,12 @@ impl<const N: usize> Corners<N> {
     }
 
     /// The attribute of the faces `face_map` keeps: face `i` of the result is face
-    /// `face_map[i]` of `self`. The table is kept whole (its indices do not change).
-    pub fn select(&self, face_map: &[u32]) -> Self {
+    /// `face_map[i]` of `self`. The table is kept whole (its indices do not change),
+    /// moved, not copied.
+    pub fn select(self, face_map: &[u32]) -> Self {
         let none = [NO_VALUE; 3];
         Corners {
-            values: self.values.clone(),
+            values: self.values,
             corners: face_map
                 .iter()
                 .map(|&f| self.corners.get(f as usize).copied().unwrap_or(none))
@@ -98,11 +99,11 @@ impl Attributes {
     }
 
     /// The attributes of the faces `face_map` keeps ([`Corners::select`]).
-    pub fn select(&self, face_map: &[u32]) -> Self {
+    pub fn select(self, face_map: &[u32]) -> Self {
         Attributes {
-            uv: self.uv.as_ref().map(|c| c.select(face_map)),
-            normals: self.normals.as_ref().map(|c| c.select(face_map)),
-            colors: self.colors.as_ref().map(|c| Colors {
+            uv: self.uv.map(|c| c.select(face_map)),
+            normals: self.normals.map(|c| c.select(face_map)),
+            colors: self.colors.map(|c| Colors {
                 table: c.table.select(face_map),
                 kind: c.kind,
                 alpha: c.alpha,
@@ -138,7 +139,7 @@ mod tests {
         };
         let a = Attributes { uv: Some(uv), ..Attributes::default() };
         assert!(a.fits(2) && !a.fits(3));
-        let s = a.select(&[1]);
+        let s = a.clone().select(&[1]);
         let uv = s.uv.as_ref().unwrap();
         assert_eq!(uv.corners, vec![[2, 1, NO_VALUE]]);
         assert!(!uv.face_has(0));
