@@ -10,7 +10,10 @@
 //! Accepted: `x y z` of any scalar type; faces in an element `face` with a list named
 //! `vertex_indices` or `vertex_index` of any integer type (fan-triangulated), triangle
 //! strips in an element `tristrips` (as `common-3d-test-models/igea.ply` has; `-1`
-//! restarts a strip); every other property and element is ignored. `ply-rs-bw` does not
+//! restarts a strip); every other property and element is ignored, but for the
+//! vertex normals, texture coordinates and colours that [`read_attributed`] keeps
+//! (and [`write_attributed`] writes back, splitting a welded vertex whose corners
+//! disagree). `ply-rs-bw` does not
 //! range-check indices, so we do.
 
 use std::io::Write;
