@@ -13,8 +13,7 @@
 //! restarts a strip); every other property and element is ignored, but for the
 //! vertex normals, texture coordinates and colours that [`read_attributed`] keeps
 //! (and [`write_attributed`] writes back, splitting a welded vertex whose corners
-//! disagree). `ply-rs-bw` does not
-//! range-check indices, so we do.
+//! disagree). `ply-rs-bw` does not range-check indices, so we do.
 
 use std::io::Write;
 
