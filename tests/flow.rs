@@ -30,9 +30,14 @@ fn the_dirty_dented_box_comes_out_embedded_and_re_checks_clean() {
     expected_got!("embedded", fl.stop_reason.as_str(), "stop reason ({fl:?})");
     expected_got!(Some(true), fl.embedded, "embedded");
     expected_got!(
-        Repairs { repeated_index_faces: 0, duplicate_faces: 1, unreferenced_vertices: 0 },
+        Repairs {
+            repeated_index_faces: 0,
+            duplicate_faces: 2,
+            cancelled_pairs: 1,
+            unreferenced_vertices: 0
+        },
         fl.repairs,
-        "cleaning drops the duplicate face"
+        "cleaning drops the duplicate face and the face it reverses (they cancel)"
     );
     assert!(fl.iterations >= 1, "it had to flow");
     expected_got!(fl.iterations as usize + 1, fl.history.len(), "history rows");
@@ -43,7 +48,11 @@ fn the_dirty_dented_box_comes_out_embedded_and_re_checks_clean() {
         out.stats.self_intersections.expect("re-checked").pairs,
         "output pairs"
     );
-    expected_got!(input.faces - 1, out.stats.faces, "faces kept: all but the duplicate");
+    expected_got!(
+        input.faces - 2,
+        out.stats.faces,
+        "faces kept: all but the cancelled pair"
+    );
     expected_got!("obj", out.format.as_str(), "format same as the input");
     let written = d.path().join("dented_box_dirty.obj");
     assert!(written.is_file(), "output at {}", written.display());
@@ -204,8 +213,9 @@ fn stl_outputs_are_re_checked_after_f32_rounding_and_steps_can_be_saved() {
     let out = f.output.as_ref().expect("output");
     expected_got!("stl", out.format.as_str(), "format");
     assert!(d.path().join("dented_box_dirty.stl").is_file());
-    // STL is a soup: the re-check welds it again, so the face count survives.
-    expected_got!(22, out.stats.faces, "faces as written");
+    // STL is a soup: the re-check welds it again, so the face count survives (23
+    // less the face and its reverse that cleaning cancels).
+    expected_got!(21, out.stats.faces, "faces as written");
     let n = f.flow.as_ref().unwrap().iterations as usize;
     expected_got!(n, f.exports.len(), "one saved step per iteration");
     for e in &f.exports {
@@ -309,4 +319,174 @@ fn an_stl_output_that_rounding_makes_intersect_says_why() {
             None => expected_got!(0, pairs, "{format}: written exactly"),
         }
     }
+}
+
+/// `mesh` as OBJ text with a `vt` per face corner (index `3f + k + 1`, a value made
+/// from `f` and `k`, spelled `0.50` as a rewrite would not) and one `vn` per vertex,
+/// faces `a/t/n`, after a comment.
+fn obj_with_uvs_and_normals(mesh: &meshfix::mesh::TriMesh) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("# hand made, with texture coordinates\n");
+    for p in &mesh.positions {
+        let _ = writeln!(s, "v {} {} {}", p[0], p[1], p[2]);
+    }
+    for f in 0..mesh.faces.len() {
+        for k in 0..3 {
+            let _ = writeln!(s, "vt {:.2} 0.50", (f * 3 + k) as f64 / 128.0);
+        }
+    }
+    for _ in &mesh.positions {
+        s.push_str("vn 0 0 1.0\n");
+    }
+    for (f, face) in mesh.faces.iter().enumerate() {
+        let c: Vec<String> = (0..3)
+            .map(|k| format!("{}/{}/{}", face[k] + 1, 3 * f + k + 1, face[k] + 1))
+            .collect();
+        let _ = writeln!(s, "f {}", c.join(" "));
+    }
+    s
+}
+
+/// The `vt` index of every corner of every `f` line of OBJ `text`.
+fn face_vt(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .filter(|l| l.starts_with("f "))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|c| c.split('/').nth(1).unwrap_or("").to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// Issue #27: an OBJ's texture coordinates and normals through `flow --until-embedded`.
+/// Embedded already (the cube): the output is the input's bytes. Flowed (the dirty
+/// dented box, whose cleaning removes a face and its reverse): every `vt` line is
+/// kept and every kept face's corners keep their `vt` indices; the normals, stale once
+/// the vertices moved, are dropped.
+#[test]
+fn obj_texture_coordinates_survive_the_flow() {
+    let d = tempdir();
+    let src = d.path().join("in");
+    std::fs::create_dir_all(&src).unwrap();
+    let cube = meshfix::io::read(&fixture("meshes/cube.obj")).expect("cube");
+    let dented =
+        meshfix::io::read(&fixture("meshes/dented_box_dirty.obj")).expect("dirty");
+    let cube_text = obj_with_uvs_and_normals(&cube);
+    let dented_text = obj_with_uvs_and_normals(&dented);
+    std::fs::write(src.join("cube_uv.obj"), &cube_text).unwrap();
+    std::fs::write(src.join("dented_uv.obj"), &dented_text).unwrap();
+    let out = d.path().join("out");
+    let (r, exit) =
+        flow(&["--until-embedded", "--save-steps", src.to_str().unwrap()], &out);
+    expected_got!(0, exit, "exit code");
+
+    let f = file(&r, "/cube_uv.obj");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!("already_embedded", fl.stop_reason.as_str(), "cube: stop reason");
+    let written = std::fs::read_to_string(out.join("cube_uv.obj")).expect("cube output");
+    assert!(written == cube_text, "an embedded input is copied byte for byte");
+
+    let f = file(&r, "/dented_uv.obj");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!("embedded", fl.stop_reason.as_str(), "dented: stop reason");
+    assert!(fl.iterations > 0, "the dented box is flowed");
+    let written = std::fs::read_to_string(out.join("dented_uv.obj")).expect("output");
+    let vt = |t: &str| t.lines().filter(|l| l.starts_with("vt ")).count();
+    expected_got!(3 * dented.faces.len(), vt(&written), "vt lines kept");
+    let values = |t: &str| -> Vec<[f64; 2]> {
+        t.lines()
+            .filter(|l| l.starts_with("vt "))
+            .map(|l| {
+                let v: Vec<f64> =
+                    l.split_whitespace().skip(1).map(|x| x.parse().unwrap()).collect();
+                [v[0], v[1]]
+            })
+            .collect()
+    };
+    expected_got!(values(&dented_text), values(&written), "vt values kept, in order");
+    // The faces cleaning keeps: all but the two on the same three vertices.
+    let key = |f: &[u32; 3]| {
+        let mut k = *f;
+        k.sort_unstable();
+        k
+    };
+    let kept: Vec<Vec<String>> = face_vt(&dented_text)
+        .into_iter()
+        .zip(&dented.faces)
+        .filter(|(_, f)| dented.faces.iter().filter(|g| key(g) == key(f)).count() == 1)
+        .map(|(vt, _)| vt)
+        .collect();
+    expected_got!(dented.faces.len() - 2, kept.len(), "faces kept");
+    expected_got!(kept, face_vt(&written), "each kept corner's vt index");
+    let step = std::fs::read_to_string(out.join("dented_uv.steps/dented_uv.0001.obj"))
+        .expect("the first saved step");
+    expected_got!(kept, face_vt(&step), "a saved step's vt indices");
+    expected_got!(
+        0,
+        written.lines().filter(|l| l.starts_with("vn ")).count(),
+        "vn dropped"
+    );
+}
+
+/// Issue #27: a PLY's per-vertex colours and texture coordinates through the flow,
+/// each face corner keeping its vertex's values; an embedded PLY is copied as it is.
+#[test]
+fn ply_colours_and_texture_coordinates_survive_the_flow() {
+    use meshfix::mesh::Attributes;
+    let d = tempdir();
+    let src = d.path().join("in");
+    std::fs::create_dir_all(&src).unwrap();
+    let ply = |m: &meshfix::mesh::TriMesh| {
+        let mut s = format!(
+            "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+             property float z\nproperty float s\nproperty float t\nproperty uchar red\n\
+             property uchar green\nproperty uchar blue\nelement face {}\n\
+             property list uchar int vertex_indices\nend_header\n",
+            m.positions.len(),
+            m.faces.len()
+        );
+        for (i, p) in m.positions.iter().enumerate() {
+            s += &format!(
+                "{} {} {} {} 0.25 {} {} 7\n",
+                p[0],
+                p[1],
+                p[2],
+                i as f64 / 64.0,
+                (i * 17) % 256,
+                255 - i
+            );
+        }
+        for f in &m.faces {
+            s += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
+        }
+        s
+    };
+    let cube = meshfix::io::read(&fixture("meshes/cube.obj")).expect("cube");
+    let dented = meshfix::io::read(&fixture("meshes/dented_box.off")).expect("dented");
+    std::fs::write(src.join("cube_c.ply"), ply(&cube)).unwrap();
+    std::fs::write(src.join("dented_c.ply"), ply(&dented)).unwrap();
+    let out = d.path().join("out");
+    let (r, exit) = flow(&["--until-embedded", src.to_str().unwrap()], &out);
+    expected_got!(0, exit, "exit code");
+    let same = std::fs::read(src.join("cube_c.ply")).unwrap()
+        == std::fs::read(out.join("cube_c.ply")).unwrap();
+    assert!(same, "an embedded PLY is copied byte for byte");
+    let fl = file(&r, "/dented_c.ply").flow.as_ref().expect("flow stats");
+    assert!(fl.iterations > 0, "the dented box is flowed");
+
+    let corner_values = |path: &Path| {
+        let (m, a): (_, Attributes) = meshfix::io::read_attributed(path).expect("read");
+        let uv = a.uv.expect("uv kept");
+        let c = a.colors.expect("colours kept");
+        expected_got!(meshfix::mesh::ColorType::UChar, c.kind, "colours stay uchar");
+        (0..m.faces.len())
+            .flat_map(|f| (0..3).map(move |k| (f, k)))
+            .map(|(f, k)| (*uv.get(f, k).unwrap(), *c.table.get(f, k).unwrap()))
+            .collect::<Vec<_>>()
+    };
+    let before = corner_values(&src.join("dented_c.ply"));
+    let after = corner_values(&out.join("dented_c.ply"));
+    expected_got!(before, after, "every corner's uv and colour");
 }

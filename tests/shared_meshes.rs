@@ -272,3 +272,63 @@ fn export_solid_of_every_closed_shared_mesh_rechecks() {
     }
     assert!(written >= 20, "{written} solid meshes written");
 }
+
+/// Issue #27: vhacd_crank.off is closed and has 12 doubled walls (a face and its
+/// reverse). Cleaning cancels each pair instead of keeping one face of it, so the
+/// flowed output stays closed, is embedded, and has a solid volume.
+#[test]
+fn flow_keeps_the_closed_crank_closed() {
+    let Some(dir) = shared_meshes("flow_keeps_the_closed_crank_closed") else {
+        return;
+    };
+    let out_dir = tempdir();
+    let crank = dir.join("vhacd_crank.off");
+    let out = meshfix(&[
+        "flow",
+        "--until-embedded",
+        "--no-timings",
+        "-q",
+        crank.to_str().unwrap(),
+        "--out",
+        out_dir.path().to_str().unwrap(),
+    ]);
+    let r = report(&out);
+    let f = file(&r, "/vhacd_crank.off");
+    expected_got!("ok", f.status.as_str(), "status ({:?})", f.error);
+    let input = f.input.as_ref().expect("input stats");
+    assert!(input.closed, "the crank is closed");
+    let fl = f.flow.as_ref().expect("flow stats");
+    expected_got!(12, fl.repairs.cancelled_pairs, "opposite pairs cancelled");
+    expected_got!(24, fl.repairs.duplicate_faces, "faces removed");
+    let o = &f.output.as_ref().expect("output").stats;
+    expected_got!(0, o.boundary_edges, "boundary edges of the output");
+    expected_got!(true, o.closed, "closed output");
+    expected_got!(0, o.self_intersections.expect("tested").pairs, "output pairs");
+    assert!(o.solid_volume.is_some(), "a solid volume: {:?}", o.solid_volume_note);
+    expected_got!(input.faces - 24, o.faces, "faces kept");
+}
+
+/// Issue #27: c3d_spot.obj is embedded already; its output keeps its 3225 texture
+/// coordinates (the file's bytes), and written as PLY it keeps them as vertex
+/// properties, the seams' vertices split again (3225 vertices).
+#[test]
+fn flow_keeps_spots_texture_coordinates() {
+    let Some(dir) = shared_meshes("flow_keeps_spots_texture_coordinates") else {
+        return;
+    };
+    let spot = dir.join("c3d_spot.obj");
+    let out_dir = tempdir();
+    let out = out_dir.path().to_str().unwrap();
+    let args = ["flow", "--until-embedded", "--no-timings", "-q", spot.to_str().unwrap()];
+    let r = report(&meshfix(&[&args[..], &["--out", out]].concat()));
+    let f = file(&r, "/c3d_spot.obj");
+    expected_got!("already_embedded", f.flow.as_ref().unwrap().stop_reason.as_str(), "");
+    let text = std::fs::read_to_string(out_dir.path().join("c3d_spot.obj")).unwrap();
+    expected_got!(3225, text.lines().filter(|l| l.starts_with("vt ")).count(), "vt");
+    let r = report(&meshfix(&[&args[..], &["--out", out, "--format", "ply"]].concat()));
+    expected_got!("ok", file(&r, "/c3d_spot.obj").status.as_str(), "ply status");
+    let (m, a) = meshfix::io::read_attributed(&out_dir.path().join("c3d_spot.ply"))
+        .expect("the PLY output");
+    expected_got!(3225, m.positions.len(), "vertices, seams split");
+    expected_got!(3225, a.uv.expect("uv").values.len(), "uv rows");
+}

@@ -2,6 +2,17 @@
 //! ([`crate::flow::cmcf()`]), write the flowed mesh under `--out` (mirroring the
 //! input's relative path, never over an input, atomically) and re-check it as written.
 //!
+//! What the output keeps of the input's attributes (issue #27): an input that was
+//! embedded already and that cleaning left as it was is copied byte for byte when
+//! it is written in its own format (a single-mesh file, not a scene object): nothing
+//! the format carries is lost, not even what meshfix does not read. Otherwise the
+//! cleaned mesh is written with the attributes the output format holds
+//! ([`io::write_attributed`]), taken through cleaning by its face map; once the flow
+//! has moved a vertex the normals are dropped, not recomputed: they described the
+//! input's surface, and a smooth normal made up from the flowed one would claim
+//! shading (and hard edges lost) the file never had; any viewer recomputes missing
+//! normals. Texture coordinates and colours stay: the connectivity is the input's.
+//!
 //! The output statistics are those of the file read back from disk: STL stores f32,
 //! so an output that rounding makes intersect again is reported as intersecting
 //! (and makes the exit code 1 under `--fail-on intersecting`), whatever the flow saw.
@@ -9,13 +20,13 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::diagnose::{diagnose, Diagnosis};
+use super::diagnose::{diagnose, diagnose_attributed, Diagnosis};
 use super::{FileContext, FileOutcome, Step};
 use crate::config::{FlowConfig, OutputFormat};
 use crate::error::{Error, Result};
 use crate::flow::{self, FlowObserver, StopReason};
 use crate::io::{self, display_path, refuse_input, Format};
-use crate::mesh::TriMesh;
+use crate::mesh::{Attributes, TriMesh};
 use crate::report::{ErrorReport, FlowStats, Moved, OutputStats, Timings};
 
 /// The `flow` step.
@@ -56,7 +67,8 @@ impl Step for Flow {
         timings: &mut Timings,
     ) -> Result<FileOutcome> {
         let file = ctx.file;
-        let mut input = diagnose(ctx, timings, true, false)?;
+        let mut input = diagnose_attributed(ctx, timings, true, false)?;
+        let attributes = std::mem::take(&mut input.attributes);
         let mut thumbnails = Vec::new();
         let mut thumbnail_s = 0.0;
         if ctx.thumbnail {
@@ -81,6 +93,7 @@ impl Step for Flow {
             max_iters: self.config.params.max_iters,
             steps: self.config.save_steps.then(|| Steps {
                 faces: Vec::new(),
+                attributes: Attributes::default(),
                 folder: steps_folder(&out_path),
                 format,
                 error: None,
@@ -89,11 +102,13 @@ impl Step for Flow {
             }),
         };
         if let Some(steps) = &mut observer.steps {
-            // The faces of every iterate are the cleaned input's, as cmcf cleans.
-            steps.faces = flow::clean(&input.welded.mesh)
-                .map_err(|e| flow_error(&file.path, e))?
-                .mesh
-                .faces;
+            // The faces of every iterate are the cleaned input's, as cmcf cleans; so are
+            // its attributes, but the normals (the iterates have moved).
+            let cleaned =
+                flow::clean(&input.welded.mesh).map_err(|e| flow_error(&file.path, e))?;
+            steps.attributes = attributes.clone().select(&cleaned.face_map);
+            steps.attributes.normals = None;
+            steps.faces = cleaned.mesh.faces;
         }
         // The input's exact test, done above, is the flow's first (`--until-embedded`).
         let tested = match (input.intersector.take(), &input.counts) {
@@ -118,15 +133,36 @@ impl Step for Flow {
         let flow_stats = FlowStats::new(&self.config.params, &outcome, self.timings);
 
         let t = Instant::now();
-        let flowed = TriMesh::new(outcome.positions, outcome.faces);
-        write_mesh(&out_path, &flowed, format)?;
-        (ctx.written)(&out_path);
-        drop(flowed);
+        let welded = &input.welded.mesh;
+        let any_moved = outcome
+            .vertex_map
+            .iter()
+            .zip(&outcome.positions)
+            .any(|(&v, p)| welded.positions.get(v as usize) != Some(p));
+        let copy = outcome.stop_reason == StopReason::AlreadyEmbedded
+            && !any_moved
+            && outcome.repairs == flow::Repairs::default()
+            && ctx.object.is_none()
+            && Format::from_path(&file.path) == Some(format);
+        if copy {
+            drop(attributes);
+            copy_file(&file.path, &out_path)?;
+            (ctx.written)(&out_path);
+        } else {
+            let mut kept = attributes.select(&outcome.face_map);
+            if any_moved {
+                kept.normals = None;
+            }
+            let flowed = TriMesh::new(outcome.positions, outcome.faces);
+            write_mesh(&out_path, &flowed, &kept, format)?;
+            (ctx.written)(&out_path);
+        }
         // Re-checked as written: read back from disk, welded, diagnosed.
         let written = diagnose_file(ctx, &out_path)?;
         timings.write = Some(t.elapsed().as_secs_f64());
         let t = Instant::now();
-        let moved = moved(&input.welded.mesh, &written.welded.mesh, &input.stats);
+        let moved =
+            distance_moved(&input.welded.mesh, &written.welded.mesh, &input.stats);
         drop(input.welded);
         timings.distance = Some(t.elapsed().as_secs_f64());
         if ctx.thumbnail {
@@ -170,12 +206,31 @@ fn steps_folder(out_path: &Path) -> PathBuf {
     out_path.with_file_name(format!("{}.steps", stem.unwrap_or_default()))
 }
 
-/// Writes `mesh` to `path` as `format`, atomically, creating the folder.
-fn write_mesh(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
+/// Writes `mesh` with `attributes` to `path` as `format`, atomically, creating the
+/// folder.
+fn write_mesh(
+    path: &Path,
+    mesh: &TriMesh,
+    attributes: &Attributes,
+    format: Format,
+) -> Result<()> {
+    create_folder(path)?;
+    io::write_attributed(path, mesh, attributes, format)
+}
+
+/// Copies the bytes of the input file `from` to `to`, atomically, creating the folder.
+fn copy_file(from: &Path, to: &Path) -> Result<()> {
+    let bytes = std::fs::read(from).map_err(|e| Error::io(from, e))?;
+    create_folder(to)?;
+    io::write_atomic(to, |w| w.write_all(&bytes))
+}
+
+/// Creates the folder `path` goes in.
+fn create_folder(path: &Path) -> Result<()> {
     if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(folder).map_err(|e| Error::io(folder, e))?;
     }
-    io::write(path, mesh, format)
+    Ok(())
 }
 
 /// The statistics of the mesh file at `path` (an output), with the exact
@@ -197,7 +252,11 @@ fn flow_error(path: &Path, e: flow::FlowError) -> Error {
 
 /// How far `output` (the mesh as written, read back) lies from `input` (the welded
 /// input), absolute and over the input's bounding-box diagonal.
-fn moved(input: &TriMesh, output: &TriMesh, stats: &crate::report::MeshStats) -> Moved {
+fn distance_moved(
+    input: &TriMesh,
+    output: &TriMesh,
+    stats: &crate::report::MeshStats,
+) -> Moved {
     let h = crate::mesh::distance::hausdorff(input, output);
     let diagonal =
         crate::geometry::norm(&crate::geometry::sub(&stats.bbox.max, &stats.bbox.min));
@@ -211,6 +270,8 @@ fn moved(input: &TriMesh, output: &TriMesh, stats: &crate::report::MeshStats) ->
 /// `--save-steps`: every iterate written beside the output.
 struct Steps {
     faces: Vec<[u32; 3]>,
+    /// What every iterate keeps of the input's attributes.
+    attributes: Attributes,
     folder: PathBuf,
     format: Format,
     /// The first write that failed (the flow goes on; the file reports it).
@@ -268,7 +329,7 @@ impl FlowObserver for Observer<'_, '_> {
             steps.format.extension()
         ));
         let mesh = TriMesh::new(positions.to_vec(), steps.faces.clone());
-        match write_mesh(&path, &mesh, steps.format) {
+        match write_mesh(&path, &mesh, &steps.attributes, steps.format) {
             Ok(()) => {
                 (self.ctx.written)(&path);
                 steps.written.push(display_path(&path));
