@@ -534,6 +534,27 @@ impl StderrProgress {
             s.intersecting,
             s.embedded
         ));
+        // How far the flow moved the meshes it wrote (changed ones only).
+        let mut moved: Vec<(f64, &str)> = report
+            .files
+            .iter()
+            .filter_map(|f| {
+                let r = f.output.as_ref()?.moved?.relative?;
+                (r > 0.0).then_some((r, f.path.as_str()))
+            })
+            .collect();
+        if !moved.is_empty() {
+            moved.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let median = moved[(moved.len() - 1) / 2].0;
+            let (max, far) = moved[moved.len() - 1];
+            say(&format!(
+                "meshfix: {} moved from their inputs by a median {:.2} % of their bounding-box \
+                 diagonals, at most {:.2} % ({far})",
+                count(moved.len(), "output", "outputs"),
+                100.0 * median,
+                100.0 * max,
+            ));
+        }
         const SHOWN: usize = 20;
         let differ: Vec<(&str, &str, f64, f64)> = report
             .files

@@ -33,9 +33,10 @@ pub fn hausdorff(a: &TriMesh, b: &TriMesh) -> f64 {
     if a.faces.is_empty() || b.faces.is_empty() {
         return f64::INFINITY;
     }
-    let (to_a, to_b) = (FaceTree::new(a), FaceTree::new(b));
-    let ab = one_sided(a, b, &to_b);
-    let ba = one_sided(b, a, &to_a);
+    if a == b {
+        return 0.0;
+    }
+    let (ab, ba) = rayon::join(|| one_sided(a, b), || one_sided(b, a));
     ab.max(ba)
 }
 
@@ -43,8 +44,11 @@ pub fn hausdorff(a: &TriMesh, b: &TriMesh) -> f64 {
 /// are skipped, and so the result's last bit, does not depend on the thread count.
 const CHUNK: usize = 2048;
 
+/// One sample in this many is queried first, for the bound every chunk starts from.
+const SEED_EVERY: usize = 64;
+
 /// `h(from → to)`: the largest distance from a vertex or face centroid of `from` to
-/// the surface of `to`, whose tree `tree` is.
+/// the surface of `to`.
 ///
 /// Two things make it cheap where the surfaces agree and where they are far apart. A
 /// vertex at a position `to` also has, and a centroid of a face that `to` also has (the
@@ -53,8 +57,8 @@ const CHUNK: usize = 2048;
 /// `q` at distance `d(q)` is at most `d(q) + |p − q|` from `to` (the triangle
 /// inequality): when that bound does not exceed the chunk's maximum so far, `p`
 /// cannot raise it and is not queried either.
-fn one_sided(from: &TriMesh, to: &TriMesh, tree: &FaceTree<'_>) -> f64 {
-    use std::collections::HashSet;
+fn one_sided(from: &TriMesh, to: &TriMesh) -> f64 {
+    type HashSet<K> = std::collections::HashSet<K, std::hash::BuildHasherDefault<Mix>>;
     let key = |p: &[f64; 3]| p.map(|c| (c + 0.0).to_bits());
     let at_to: HashSet<[u64; 3]> =
         to.faces.iter().flatten().map(|&v| key(&to.positions[v as usize])).collect();
@@ -93,26 +97,61 @@ fn one_sided(from: &TriMesh, to: &TriMesh, tree: &FaceTree<'_>) -> f64 {
     if samples.is_empty() {
         return 0.0;
     }
+    let tree = FaceTree::new(to);
     morton_sort(&mut samples);
+    // A distance attained by every 64th sample: a lower bound of the maximum that
+    // lets every chunk skip from its start.
+    let seed = samples
+        .par_iter()
+        .step_by(SEED_EVERY)
+        .map(|p| tree.distance_squared(p).sqrt())
+        .reduce(|| 0.0, f64::max);
     samples
         .par_chunks(CHUNK)
         .map(|chunk| {
-            let mut max = 0.0f64;
+            let mut max = seed;
             let mut last: Option<([f64; 3], f64)> = None;
             for p in chunk {
+                let mut bound = f64::INFINITY;
                 if let Some((q, dq)) = last {
                     let e = sub(p, &q);
-                    if dq + dot(&e, &e).sqrt() <= max {
+                    bound = dq + dot(&e, &e).sqrt();
+                    if bound <= max {
                         continue;
                     }
                 }
-                let d = tree.distance_squared(p).sqrt();
+                // At most `bound` (so the search starts pruned), and once a face within
+                // `max` is found `p` cannot raise the maximum: the search stops there
+                // with an upper bound of `p`'s distance, which is all `last` needs.
+                let d = tree.bounded_squared(p, bound * bound, max * max).sqrt();
                 max = max.max(d);
                 last = Some((*p, d));
             }
             max
         })
         .reduce(|| 0.0, f64::max)
+}
+
+/// A multiplicative hash of 64-bit words (the keys are coordinate bits, not chosen
+/// by an adversary who could exploit collisions: a mesh file only slows its own
+/// measurement), several times cheaper than SipHash here.
+#[derive(Default)]
+struct Mix(u64);
+
+impl std::hash::Hasher for Mix {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
 }
 
 /// Sorts `points` along a Morton (Z-order) curve of their bounding box, so that
@@ -228,7 +267,14 @@ impl<'a> FaceTree<'a> {
 
     /// The squared distance from `p` to the nearest face.
     fn distance_squared(&self, p: &[f64; 3]) -> f64 {
-        let mut best = f64::INFINITY;
+        self.bounded_squared(p, f64::INFINITY, -1.0)
+    }
+
+    /// The squared distance from `p` to the nearest face when it is above `stop`, else
+    /// a value in `[that distance, stop]`; `upper` is an upper bound of the distance
+    /// known beforehand (returned when no face beats it).
+    fn bounded_squared(&self, p: &[f64; 3], upper: f64, stop: f64) -> f64 {
+        let mut best = upper;
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             let node = self.nodes[n];
@@ -240,6 +286,9 @@ impl<'a> FaceTree<'a> {
                 for &f in &self.order[range] {
                     best = best
                         .min(point_triangle_squared(p, &self.mesh.triangle(f as usize)));
+                }
+                if best <= stop {
+                    return best;
                 }
             } else {
                 // Nearer child last, so it is popped first.
