@@ -1136,8 +1136,12 @@ fn export_solid_writes_checked_solids_and_says_why_not() {
     assert!(open["input"]["area"].as_f64().is_some(), "its results are kept");
     assert!(!dir.path().join("open_box.solid.ply").exists());
     // The solids are meshfix's own outputs: a walk over the folder skips them.
-    let walk = report(&meshfix(&["check", d, "-q", "--fail-on", "none"]));
-    expected_got!(0, walk.files.len(), "files read from the export folder");
+    // The walk skips meshfix's own outputs: the export folder yields no mesh, a usage
+    // error that says why.
+    let walk = meshfix(&["check", d, "-q", "--fail-on", "none"]);
+    expected_got!(2, code(&walk), "a folder of exports only");
+    let why = String::from_utf8_lossy(&walk.stderr);
+    assert!(why.contains("no mesh files") && why.contains("*.solid.ply"), "{why}");
 }
 
 /// The solid mesh is the same bytes for any thread count, on meshes large enough to
