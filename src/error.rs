@@ -114,6 +114,45 @@ impl fmt::Display for FormatError {
 
 impl std::error::Error for FormatError {}
 
+/// A coordinate of a mesh that a writer would store as a non-finite number
+/// ([`crate::io::representable`]): a non-finite `f64` (no format holds it), or, for
+/// STL, a finite one beyond single precision (`|x|` over `f32::MAX` ≈ 3.4e38 rounds
+/// to ±inf, IEEE 754 §4.3). A written file then holds a vertex at infinity that
+/// every reader, meshfix's own included, rejects.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unrepresentable {
+    /// The vertex (0-based, in the mesh given to the writer).
+    pub vertex: usize,
+    /// Its offending coordinate.
+    pub value: f64,
+    /// The format it was to be written as.
+    pub format: crate::io::Format,
+}
+
+impl fmt::Display for Unrepresentable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (vertex, value) = (self.vertex, self.value);
+        if !value.is_finite() {
+            return write!(
+                f,
+                "vertex {vertex} has a non-finite coordinate ({value}), which no mesh \
+                 format stores"
+            );
+        }
+        write!(
+            f,
+            "vertex {vertex} has the coordinate {value:e}, beyond single precision \
+             (|x| > {:e}): {} stores f32 and would write it as {}inf; PLY, OBJ and OFF \
+             keep double precision (--format ply)",
+            f32::MAX,
+            self.format.extension().to_ascii_uppercase(),
+            if value < 0.0 { "-" } else { "" },
+        )
+    }
+}
+
+impl std::error::Error for Unrepresentable {}
+
 /// The library's error: always names the file it is about (except
 /// [`Error::InvalidConfig`], which is about the whole run).
 ///
@@ -149,6 +188,17 @@ pub enum Error {
     UnsupportedFormat {
         /// The file.
         path: PathBuf,
+    },
+    /// An output mesh has a coordinate its format cannot store ([`Unrepresentable`]):
+    /// nothing was written. Write a format that keeps it (PLY, OBJ or OFF keep
+    /// double precision), or fix the input whose flow went that far.
+    #[error("{}: not written", path.display())]
+    Unrepresentable {
+        /// The output file.
+        path: PathBuf,
+        /// Which vertex, which coordinate, which format.
+        #[source]
+        source: Unrepresentable,
     },
     /// An output would overwrite an input. Choose another `--out` folder.
     #[error("{}: refusing to overwrite an input file", path.display())]
@@ -222,7 +272,9 @@ impl Error {
     /// The report `error.kind` of this error.
     pub fn kind(&self) -> ErrorKind {
         match self {
-            Error::Io { .. } | Error::WouldOverwriteInput { .. } => ErrorKind::Io,
+            Error::Io { .. }
+            | Error::WouldOverwriteInput { .. }
+            | Error::Unrepresentable { .. } => ErrorKind::Io,
             Error::Format { source, .. } => source.kind,
             Error::UnsupportedFormat { .. } => ErrorKind::Parse,
             Error::Timeout { .. } => ErrorKind::Timeout,

@@ -4,6 +4,7 @@ mod util;
 
 mod cli;
 mod flow;
+mod fuzz;
 mod intersect;
 mod scenes;
 mod shared_meshes;

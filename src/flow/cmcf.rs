@@ -12,8 +12,9 @@
 //!    solve `(M_t − h·L0) U_{t+1} = M_t U_t`; recentre and rescale to unit area; check
 //!    for collapse; map to the input frame and test with the one [`SelfIntersector`]
 //!    (refitted, early exit). At checkpoints (iterations 4, 8, 16, …) while
-//!    intersecting, all pairs are listed; once [`STALL_FLOW_TIME`] has passed, a count
-//!    that did not fall since the previous checkpoint stops the flow:
+//!    intersecting, the pairs are counted (up to [`STALL_PAIRS_PER_FACE`] per face);
+//!    once [`STALL_FLOW_TIME`] has passed, a count that did not fall since the
+//!    previous checkpoint stops the flow:
 //!    [`StopReason::BetweenComponents`] when both checkpoints had only pairs between
 //!    different components, else [`StopReason::Stalled`].
 //! 5. With `refine = K`, the embedding step is bisected K times for the least step
@@ -73,6 +74,18 @@ pub const COLLAPSE_SIZE: f64 = 1e-6;
 /// (normalized units; a unit-area sphere has radius 0.28) has passed: the number of
 /// intersecting pairs can stay flat for a while before it falls.
 pub const STALL_FLOW_TIME: f64 = 0.05;
+
+/// A stall checkpoint counts the intersecting pairs of an iterate up to this many
+/// per face (`16·#F`; [`SelfIntersector::count_up_to`]), and any number over that
+/// bound compares as equal to any other: two such checkpoints in a row are a count
+/// that did not fall. An iterate with that many pairs is crushed, not folded: a
+/// local fold or a self-touching part meets a few faces per face (thingi10k_679615,
+/// the densest shared mesh, has 161 pairs on 94 faces; a shell doubled onto itself
+/// about 7 per face: each face meets its twin and the twin's neighbours), while a
+/// blob has about #F/2 per face (issue 27: 30 M pairs on 7.7 k faces, counted at
+/// every checkpoint, 102 s of exact tests in 88 steps). The bound keeps a checkpoint
+/// linear in #F, like the step's own `any` test.
+pub const STALL_PAIRS_PER_FACE: u64 = 16;
 
 /// Faces whose normalized area is below `TINY_FACE / #F` are checked exactly for
 /// degeneracy (the float area of an exactly degenerate face is rounding noise).
@@ -363,7 +376,10 @@ struct Context<'a> {
 
 /// The intersecting pairs at a checkpoint.
 struct Checkpoint {
-    pairs: usize,
+    /// Their number, or `bound + 1` for any number over the bound
+    /// ([`STALL_PAIRS_PER_FACE`]).
+    pairs: u64,
+    /// Whether every one lies between different components.
     all_between: bool,
 }
 
@@ -441,7 +457,7 @@ impl Context<'_> {
         let initial_share = self.component_areas(&face_areas(&u, faces));
         let initial_size = longest_edges2(&u, faces);
         let mut tested = TriMesh::new(Vec::new(), faces.to_vec());
-        let mut checkpoint: Option<Checkpoint> = None;
+        let mut last_checkpoint: Option<Checkpoint> = None;
         let mut next_checkpoint = 4u32;
         let mut last_frame: Option<Frame> = None;
         let started = |run: &mut Run, u: &Vec<[f64; 3]>| run.positions = Some(u.clone());
@@ -580,19 +596,13 @@ impl Context<'_> {
                 next_checkpoint *= 2;
                 let si = si.as_deref_mut().expect("tested");
                 let t = Instant::now();
-                let pairs = si.all_pairs(&tested, self.deadline);
+                let now = checkpoint(si, &tested, self.components, self.deadline);
                 timings.self_intersections += t.elapsed().as_secs_f64();
-                let Ok(pairs) = pairs else {
+                let Ok(now) = now else {
                     run.stop_reason = StopReason::Timeout;
                     break;
                 };
-                let now = Checkpoint {
-                    pairs: pairs.len(),
-                    all_between: pairs.iter().all(|&[f, g]| {
-                        self.components[f as usize] != self.components[g as usize]
-                    }),
-                };
-                if let Some(before) = &checkpoint {
+                if let Some(before) = &last_checkpoint {
                     // An attempt at a fraction of `--time-step` (`auto`'s last) looks
                     // at that fraction of the flow time: the others have covered the
                     // rest.
@@ -606,7 +616,7 @@ impl Context<'_> {
                         break;
                     }
                 }
-                checkpoint = Some(now);
+                last_checkpoint = Some(now);
             }
             if delta < p.tolerance {
                 run.stop_reason = StopReason::Converged;
@@ -624,13 +634,10 @@ impl Context<'_> {
         );
         if let (true, Some(false), Some(si)) = (ended, run.embedded, si) {
             let t = Instant::now();
-            if let Ok(pairs) = si.all_pairs(&tested, self.deadline) {
-                let between = |&[f, g]: &[u32; 2]| {
-                    self.components[f as usize] != self.components[g as usize]
-                };
-                if !pairs.is_empty() && pairs.iter().all(between) {
-                    run.stop_reason = StopReason::BetweenComponents;
-                }
+            // The last iterate intersects (`embedded` is `Some(false)`): an assembly
+            // when no pair lies within one part (the first such pair ends the test).
+            if let Ok(false) = si.any_within(&tested, self.deadline, self.components) {
+                run.stop_reason = StopReason::BetweenComponents;
             }
             timings.self_intersections += t.elapsed().as_secs_f64();
         }
@@ -984,6 +991,28 @@ struct Last<'a> {
     u_prev: &'a [[f64; 3]],
     hold: &'a Hold,
     h: f64,
+}
+
+/// The intersecting pairs of the iterate `tested` (refitted into `si`; `components`
+/// per face), counted up to [`STALL_PAIRS_PER_FACE`] per face: a checkpoint over that
+/// bound is a crushed iterate, whose count is not worth finishing (about n²/2 pairs),
+/// and two such checkpoints in a row compare as a count that did not fall. Whether
+/// all pairs lie between components is then asked on its own
+/// ([`SelfIntersector::any_within`], which stops at the first pair within one).
+fn checkpoint(
+    si: &SelfIntersector,
+    tested: &TriMesh,
+    components: &[u32],
+    deadline: &Deadline,
+) -> Result<Checkpoint, crate::deadline::TimedOut> {
+    let bound = STALL_PAIRS_PER_FACE.saturating_mul(tested.faces.len() as u64);
+    Ok(match si.count_up_to(tested, deadline, components, bound)? {
+        Some(c) => Checkpoint { pairs: c.pairs, all_between: c.across_groups == c.pairs },
+        None => Checkpoint {
+            pairs: bound.saturating_add(1),
+            all_between: !si.any_within(tested, deadline, components)?,
+        },
+    })
 }
 
 /// `sqrt(Σ M_i |x_i − u_i|² / Σ M_i)`, summed in index order.
@@ -1538,6 +1567,64 @@ mod tests {
         // centre while the pair is rescaled about theirs.
         let out = run(&families::two_overlapping_spheres(), &FlowParams::default());
         assert_eq!(out.stop_reason, StopReason::Embedded);
+    }
+
+    /// `k` copies of an icosphere, each turned a thousandth of a radian further about
+    /// `z`: every copy lies on the same sphere, its faces' chords crossing the others'
+    /// all over it (about four pairs per face and other copy).
+    fn turned_copies(k: u32) -> TriMesh {
+        let one = families::icosphere(3);
+        let mut m = TriMesh::new(Vec::new(), Vec::new());
+        for c in 0..k {
+            let (sin, cos) = (1e-3 * f64::from(c)).sin_cos();
+            let turned = TriMesh::new(
+                one.positions
+                    .iter()
+                    .map(|p| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1], p[2]])
+                    .collect(),
+                one.faces.clone(),
+            );
+            m = families::translated_union(&m, &turned, [0.0; 3]);
+        }
+        m
+    }
+
+    #[test]
+    fn a_stall_checkpoint_counts_to_its_bound_then_asks_for_a_pair_within_a_part() {
+        let none = Deadline::none();
+        let at = |m: &TriMesh| {
+            let si = SelfIntersector::new(m);
+            let (components, _) = face_components(&m.faces);
+            let all = si.all_pairs(m, &none).unwrap();
+            let c = checkpoint(&si, m, &components, &none).unwrap();
+            (c.pairs, c.all_between, all.len() as u64, 16 * m.faces.len() as u64)
+        };
+        // Under the bound the count is exact: three copies, all pairs between.
+        let (pairs, between, all, bound) = at(&turned_copies(3));
+        assert!(all > 0 && all <= bound, "{all} pairs, bound {bound}");
+        assert_eq!((pairs, between), (all, true));
+        // Twenty copies are over it: the count stops at bound + 1, and no pair lies
+        // within one copy.
+        let (pairs, between, all, bound) = at(&turned_copies(20));
+        assert!(all > bound, "{all} pairs, bound {bound}");
+        assert_eq!((pairs, between), (bound + 1, true));
+        // One part crushed into a blob (the icosphere's vertices scattered in a unit
+        // cube): over the bound, and its pairs lie within the part.
+        let mut blob = families::icosphere(2);
+        let mut s = 1u64;
+        for p in &mut blob.positions {
+            *p = [0; 3].map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            });
+        }
+        let (pairs, between, all, bound) = at(&blob);
+        assert!(all > bound, "{all} pairs");
+        assert_eq!((pairs, between), (bound + 1, false));
+        // An assembly over the bound still ends between components.
+        let out = run(&turned_copies(20), &FlowParams::default());
+        assert_eq!(out.stop_reason, StopReason::BetweenComponents, "{:?}", out.attempts);
+        assert_eq!(out.embedded, Some(false));
     }
 
     #[test]

@@ -25,7 +25,7 @@
 //! the BVH serves any query over the faces of a mesh, certificates or not.
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crate::deadline::{Deadline, TimedOut};
 use crate::mesh::TriMesh;
@@ -308,18 +308,9 @@ impl Bvh {
         if self.nodes.is_empty() {
             return Ok(Vec::new());
         }
-        let ctx = Traversal {
-            nodes: &self.nodes,
-            shared: &self.shared,
-            skip,
-            test: &test,
-            first_only,
-            marks: None,
-            groups: None,
-            found: AtomicBool::new(false),
-            deadline,
-            timed_out: AtomicBool::new(false),
-        };
+        let limit = if first_only { 0 } else { u64::MAX };
+        let ctx = Traversal::new(&self.nodes, &self.shared, skip, &test, limit, deadline);
+        let ctx = Traversal { collect: true, ..ctx };
         let mut out = ctx.self_node(0, PARALLEL_DEPTH).pairs;
         if ctx.timed_out.load(Ordering::Relaxed) {
             return Err(TimedOut);
@@ -350,23 +341,47 @@ impl Bvh {
         if self.nodes.is_empty() {
             return Ok(PairCount::default());
         }
-        let ctx = Traversal {
-            nodes: &self.nodes,
-            shared: &self.shared,
-            skip,
-            test: &test,
-            first_only: false,
-            marks: Some(marks),
-            groups,
-            found: AtomicBool::new(false),
-            deadline,
-            timed_out: AtomicBool::new(false),
-        };
+        let ctx =
+            Traversal::new(&self.nodes, &self.shared, skip, &test, u64::MAX, deadline);
+        let ctx = Traversal { marks: Some(marks), groups, ..ctx };
         let hits = ctx.self_node(0, PARALLEL_DEPTH);
         if ctx.timed_out.load(Ordering::Relaxed) {
             return Err(TimedOut);
         }
         Ok(PairCount { pairs: hits.count, across_groups: hits.across_groups })
+    }
+
+    /// [`Bvh::count_pairs`] without the marks, up to a bound: `None` once more than
+    /// `limit` pairs intersect, and the traversal stops there. A mesh crushed into a
+    /// blob has about n²/2 intersecting pairs (30 M for 7.7 k faces, issue 27): a
+    /// caller that only needs to know whether the count is small (the flow's stall
+    /// checkpoints) then pays for about `limit` exact tests, not n²/2. Which pairs
+    /// are found first depends on the schedule, whether more than `limit` exist does
+    /// not: the answer is deterministic.
+    pub fn count_pairs_up_to<T>(
+        &self,
+        test: T,
+        skip: Skip<'_>,
+        groups: Option<&[u32]>,
+        limit: u64,
+        deadline: &Deadline,
+    ) -> Result<Option<PairCount>, TimedOut>
+    where
+        T: Fn(u32, u32) -> bool + Sync,
+    {
+        if self.nodes.is_empty() {
+            return Ok(Some(PairCount::default()));
+        }
+        let ctx = Traversal::new(&self.nodes, &self.shared, skip, &test, limit, deadline);
+        let ctx = Traversal { groups, ..ctx };
+        let hits = ctx.self_node(0, PARALLEL_DEPTH);
+        if ctx.timed_out.load(Ordering::Relaxed) {
+            return Err(TimedOut);
+        }
+        if ctx.found.load(Ordering::Relaxed) > limit {
+            return Ok(None);
+        }
+        Ok(Some(PairCount { pairs: hits.count, across_groups: hits.across_groups }))
     }
 }
 
@@ -580,20 +595,49 @@ struct Traversal<'a, T> {
     shared: &'a [[u32; 2]],
     skip: Skip<'a>,
     test: &'a T,
-    first_only: bool,
-    /// Counting mode: mark faces instead of storing pairs.
+    /// The traversal stops once more than this many pairs are found (`0`: at the
+    /// first; `u64::MAX`: never).
+    limit: u64,
+    /// Whether to store the pairs found.
+    collect: bool,
+    /// Counting mode: mark the faces in a pair.
     marks: Option<&'a [AtomicBool]>,
     /// Counting mode: a label per face; pairs across labels are counted apart.
     groups: Option<&'a [u32]>,
-    found: AtomicBool,
+    /// The pairs found so far, by all tasks (kept only under a `limit`).
+    found: AtomicU64,
     deadline: &'a Deadline,
     timed_out: AtomicBool,
 }
 
-impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
+impl<'a, T: Fn(u32, u32) -> bool + Sync> Traversal<'a, T> {
+    /// A traversal that counts, stores nothing and stops after `limit` pairs.
+    fn new(
+        nodes: &'a [Node],
+        shared: &'a [[u32; 2]],
+        skip: Skip<'a>,
+        test: &'a T,
+        limit: u64,
+        deadline: &'a Deadline,
+    ) -> Self {
+        Traversal {
+            nodes,
+            shared,
+            skip,
+            test,
+            limit,
+            collect: false,
+            marks: None,
+            groups: None,
+            found: AtomicU64::new(0),
+            deadline,
+            timed_out: AtomicBool::new(false),
+        }
+    }
+
     #[inline]
     fn stop(&self) -> bool {
-        (self.first_only && self.found.load(Ordering::Relaxed))
+        (self.limit != u64::MAX && self.found.load(Ordering::Relaxed) > self.limit)
             || self.timed_out.load(Ordering::Relaxed)
     }
 
@@ -725,20 +769,20 @@ impl<T: Fn(u32, u32) -> bool + Sync> Traversal<'_, T> {
         if na.leaf && nb.leaf {
             let (f, g) = (na.index, nb.index);
             if (self.test)(f, g) {
-                match self.marks {
-                    Some(marks) => {
-                        marks[f as usize].store(true, Ordering::Relaxed);
-                        marks[g as usize].store(true, Ordering::Relaxed);
-                    }
-                    None => out.pairs.push([f.min(g), f.max(g)]),
+                if let Some(marks) = self.marks {
+                    marks[f as usize].store(true, Ordering::Relaxed);
+                    marks[g as usize].store(true, Ordering::Relaxed);
+                }
+                if self.collect {
+                    out.pairs.push([f.min(g), f.max(g)]);
                 }
                 if let Some(groups) = self.groups {
                     out.across_groups +=
                         (groups[f as usize] != groups[g as usize]) as u64;
                 }
                 out.count += 1;
-                if self.first_only {
-                    self.found.store(true, Ordering::Relaxed);
+                if self.limit != u64::MAX {
+                    self.found.fetch_add(1, Ordering::Relaxed);
                 }
             }
             *budget -= 1;
@@ -882,6 +926,52 @@ mod tests {
             .self_pairs(|_, _| true, Skip::default(), true, &Deadline::none())
             .unwrap();
         assert_eq!(got.len(), 1);
+    }
+
+    #[test]
+    fn a_bounded_count_is_exact_below_its_bound_and_stops_above_it() {
+        use std::sync::atomic::AtomicU64;
+        let mesh = soup(2000, 5);
+        let bvh = Bvh::new(&mesh);
+        let all = brute_force(&mesh).len() as u64;
+        let groups: Vec<u32> = (0..2000).map(|f| f % 3).collect();
+        let across = brute_force(&mesh)
+            .iter()
+            .filter(|[f, g]| groups[*f as usize] != groups[*g as usize])
+            .count() as u64;
+        let none = Deadline::none();
+        for limit in [all, all + 1, u64::MAX - 1] {
+            let c = bvh
+                .count_pairs_up_to(
+                    |_, _| true,
+                    Skip::default(),
+                    Some(&groups),
+                    limit,
+                    &none,
+                )
+                .unwrap();
+            assert_eq!(c, Some(PairCount { pairs: all, across_groups: across }));
+        }
+        // Over the bound: `None` after about `limit` tests, not all of them (every
+        // box pair of a blob intersects: n²/2 tests).
+        let blob = TriMesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], {
+            vec![[0, 1, 2]; 3000]
+        });
+        let bvh = Bvh::new(&blob);
+        let tests = AtomicU64::new(0);
+        let counting = |_: u32, _: u32| {
+            tests.fetch_add(1, Ordering::Relaxed);
+            true
+        };
+        for limit in [0, 1, 1000, 48_000] {
+            tests.store(0, Ordering::Relaxed);
+            let c = bvh.count_pairs_up_to(&counting, Skip::default(), None, limit, &none);
+            assert_eq!(c.unwrap(), None, "limit {limit}");
+            let done = tests.load(Ordering::Relaxed);
+            // Each parallel task stops at its next node once the bound is passed.
+            assert!(done > limit && done <= limit + 4096, "limit {limit}: {done} tests");
+        }
+        assert!(all < 3000 * 2999 / 2);
     }
 
     #[test]

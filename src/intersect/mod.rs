@@ -8,7 +8,7 @@
 //! shares a vertex whose star is proven embedded ([`star`]) is not tested. The topology
 //! both certificates need (vertex fans, face adjacency) comes from the mesh's
 //! [`Connectivity`], which `check` builds once for the statistics and hands on
-//! ([`SelfIntersector::with_connectivity`]). Three entry points serve the uses:
+//! ([`SelfIntersector::with_connectivity`]). These entry points serve the uses:
 //!
 //! * [`SelfIntersector::count`]: the number of intersecting pairs, of faces in one and
 //!   of pairs between components, without storing the pairs — what the report shows
@@ -18,7 +18,11 @@
 //!   each pair's segment);
 //! * [`SelfIntersector::any`]: stops at the first intersecting pair — the flow's
 //!   "is it embedded yet?" test after every step, on a mesh whose positions change and
-//!   whose faces do not, so the tree is built once and [refitted](SelfIntersector::refit).
+//!   whose faces do not, so the tree is built once and [refitted](SelfIntersector::refit);
+//! * [`SelfIntersector::count_up_to`] and [`SelfIntersector::any_within`]: the
+//!   flow's stall checkpoints, a count that stops at a bound and the first pair
+//!   within one component, so that an iterate crushed into a blob (n²/2 pairs) costs
+//!   no more than a bounded number of exact tests.
 
 pub mod bvh;
 pub mod patch;
@@ -208,6 +212,48 @@ impl SelfIntersector {
         })
     }
 
+    /// How many pairs intersect and how many of them lie between faces of different
+    /// `groups` (one label per face), or `None` once more than `bound` pairs
+    /// intersect: the traversal stops there. The flow's stall checkpoints only need
+    /// to know whether a count fell, and an iterate crushed into a blob has about
+    /// n²/2 intersecting pairs (issue 27: 30 M pairs of a 7.7 k-face mesh, 102 s of
+    /// exact tests in 88 steps); bounded, a checkpoint costs about `bound` tests.
+    /// `groups` of another length than the faces count no pair as between.
+    pub fn count_up_to(
+        &self,
+        mesh: &TriMesh,
+        deadline: &Deadline,
+        groups: &[u32],
+        bound: u64,
+    ) -> Result<Option<PairCount>, TimedOut> {
+        let groups = (groups.len() == mesh.faces.len()).then_some(groups);
+        self.with_certificates(mesh, |skip, test| {
+            self.bvh.count_pairs_up_to(test, skip, groups, bound, deadline)
+        })
+    }
+
+    /// Whether an intersecting pair has both faces in the same `groups` label (one
+    /// per face); stops at the first, and tests only such pairs exactly. The flow
+    /// asks it to tell an assembly of interpenetrating parts (every pair between
+    /// parts) from a part that intersects itself, without listing the pairs.
+    /// `groups` of another length than the faces are one label ([`Self::any`]).
+    pub fn any_within(
+        &self,
+        mesh: &TriMesh,
+        deadline: &Deadline,
+        groups: &[u32],
+    ) -> Result<bool, TimedOut> {
+        if groups.len() != mesh.faces.len() {
+            return self.any(mesh, deadline);
+        }
+        let pairs = self.with_certificates(mesh, |skip, test| {
+            let within =
+                |f: u32, g: u32| groups[f as usize] == groups[g as usize] && test(f, g);
+            self.bvh.self_pairs(within, skip, true, deadline)
+        })?;
+        Ok(!pairs.is_empty())
+    }
+
     /// Whether any pair intersects; returns as soon as one is found.
     pub fn any(&self, mesh: &TriMesh, deadline: &Deadline) -> Result<bool, TimedOut> {
         let pairs = self.with_certificates(mesh, |skip, test| {
@@ -323,5 +369,30 @@ mod tests {
         let shared = SelfIntersector::with_connectivity(&m, &c).count(&m, &none).unwrap();
         assert_eq!(si.count(&m, &none).unwrap(), shared);
         assert_eq!(shared.between_components, all.len() as u64);
+    }
+
+    #[test]
+    fn bounded_counts_and_pairs_within_groups_agree_with_the_full_list() {
+        let none = Deadline::none();
+        for (m, assembly) in [
+            (families::interpenetrating_cubes(), true),
+            (families::folded_fan(), false),
+            (families::poked_sphere(), false),
+        ] {
+            let si = SelfIntersector::new(&m);
+            let groups = Connectivity::new(&m).face_components;
+            let all = si.all_pairs(&m, &none).unwrap();
+            let n = all.len() as u64;
+            assert!(n > 0);
+            let across = all
+                .iter()
+                .filter(|[f, g]| groups[*f as usize] != groups[*g as usize])
+                .count() as u64;
+            let want = PairCount { pairs: n, across_groups: across };
+            assert_eq!(si.count_up_to(&m, &none, &groups, n).unwrap(), Some(want));
+            assert_eq!(si.count_up_to(&m, &none, &groups, n - 1).unwrap(), None);
+            assert_eq!(si.any_within(&m, &none, &groups).unwrap(), !assembly);
+            assert_eq!(across == n, assembly);
+        }
     }
 }

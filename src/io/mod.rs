@@ -192,17 +192,61 @@ pub fn read_bytes(bytes: &[u8], format: Format) -> Result<TriMesh, FormatError> 
 
 /// Writes `mesh` to `path` as `format`, atomically: a temporary file in the same folder,
 /// then a rename over the target (see [`write_atomic`]).
+///
+/// A mesh with a coordinate `format` cannot store ([`representable`]) is refused
+/// before anything is written: [`Error::Unrepresentable`], naming `path`, the vertex
+/// and the formats that keep it.
 pub fn write(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
+    representable(mesh, format)
+        .map_err(|source| Error::Unrepresentable { path: path.to_path_buf(), source })?;
     write_atomic(path, |w| write_to(w, mesh, format))
 }
 
+/// Whether every coordinate of `mesh` is finite as `format` stores it, else the first
+/// vertex that is not. Every reader rejects a non-finite coordinate, so a file
+/// holding one is no output (issue 27: a flow of a mesh whose corrupted coordinates
+/// span 1e36 wrote an STL vertex at −inf and its own re-check rejected it). Exact:
+/// STL's rounding to `f32` is the `as` cast the writer does (round to nearest), so a
+/// coordinate that rounds down to `f32::MAX` passes. STL writes only the corners of
+/// faces, so only vertices that faces use are checked there; the other formats write
+/// every vertex.
+pub fn representable(
+    mesh: &TriMesh,
+    format: Format,
+) -> std::result::Result<(), crate::error::Unrepresentable> {
+    let bad = |p: &[f64; 3]| match format {
+        Format::Stl => p.iter().copied().find(|&c| !(c as f32).is_finite()),
+        Format::Obj | Format::Ply | Format::Off => {
+            p.iter().copied().find(|c| !c.is_finite())
+        }
+    };
+    let first = match format {
+        Format::Stl => mesh.faces.iter().flatten().find_map(|&v| {
+            let p = mesh.positions.get(v as usize)?;
+            bad(p).map(|c| (v as usize, c))
+        }),
+        Format::Obj | Format::Ply | Format::Off => {
+            mesh.positions.iter().enumerate().find_map(|(v, p)| bad(p).map(|c| (v, c)))
+        }
+    };
+    match first {
+        Some((vertex, value)) => {
+            Err(crate::error::Unrepresentable { vertex, value, format })
+        }
+        None => Ok(()),
+    }
+}
+
 /// Writes `mesh` as `format` to any writer (OBJ and OFF as text, STL as binary, PLY as
-/// binary little-endian with double coordinates).
+/// binary little-endian with double coordinates); a coordinate `format` cannot store
+/// ([`representable`]) is an `InvalidInput` error before anything is written.
 pub fn write_to(
     mut w: &mut dyn std::io::Write,
     mesh: &TriMesh,
     format: Format,
 ) -> std::io::Result<()> {
+    representable(mesh, format)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
     match format {
         Format::Obj => obj::write(&mut w, mesh),
         Format::Ply => ply::write(&mut w, mesh),
@@ -372,6 +416,42 @@ mod tests {
             .map(|e| e.file_name().to_string_lossy().into_owned())
             .collect();
         assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+    }
+
+    #[test]
+    fn a_coordinate_a_format_cannot_store_is_refused_before_writing() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut m = sample();
+        // Beyond f32::MAX by more than half an ulp: STL would store −inf.
+        m.positions[3][1] = -3.5e38;
+        for format in [Format::Obj, Format::Ply, Format::Off] {
+            let path = dir.path().join(format!("far.{}", format.extension()));
+            write(&path, &m, format).expect("double precision keeps it");
+            let back = read(&path).expect("reads back");
+            assert!(back.positions.iter().flatten().all(|c| c.is_finite()));
+        }
+        let path = dir.path().join("far.stl");
+        let e = write(&path, &m, Format::Stl).expect_err("STL overflows");
+        assert_eq!(e.kind(), crate::ErrorKind::Io);
+        let message = e.message();
+        for part in ["far.stl", "not written", "vertex 3", "-3.5e38", "-inf", "PLY, OBJ"]
+        {
+            assert!(message.contains(part), "{part}: {message}");
+        }
+        assert!(!path.exists(), "nothing is written");
+        let mut buf = Vec::new();
+        let e = write_to(&mut buf, &m, Format::Stl).expect_err("the writer refuses too");
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+        assert!(buf.is_empty());
+        // Rounding to nearest: a value that rounds down to f32::MAX is stored.
+        m.positions[3][1] = -(f32::MAX as f64) * (1.0 + f64::EPSILON);
+        write(&path, &m, Format::Stl).expect("rounds to -f32::MAX");
+        assert!(read(&path).is_ok());
+        // An unused vertex is not written in STL, and is refused in the others.
+        m.positions.push([f64::INFINITY, 0.0, 0.0]);
+        write(&path, &m, Format::Stl).expect("STL writes the faces' corners only");
+        let e = write(&dir.path().join("inf.ply"), &m, Format::Ply).expect_err("inf");
+        assert!(e.message().contains("vertex 4 has a non-finite coordinate (inf)"));
     }
 
     #[test]

@@ -1,6 +1,11 @@
 //! The flow's plots as inline SVG: one small chart per quantity of the report's
-//! `flow.history` (area, signed volume; whether the mesh still intersects, as a
-//! band), against the iteration, with the stop reason written at the last step.
+//! `flow.history` (the signed volume; whether the mesh still intersects, as a band),
+//! against the iteration, with the stop reason written at the last step; and bars
+//! comparing one quantity of the input and the output ([`bars`]).
+//!
+//! Every text stays inside the picture: the chart's caption takes two lines of at
+//! most [`CAPTION_CHARS`] characters each, which fit its width at the font size
+//! used (a digit of a sans-serif font at 10 px is at most 6 px wide).
 
 use std::fmt::Write;
 
@@ -12,9 +17,13 @@ pub struct Series<'a> {
     pub points: Vec<(f64, f64)>,
 }
 
-const W: f64 = 220.0;
+const W: f64 = 260.0;
 const H: f64 = 90.0;
 const PAD: f64 = 6.0;
+/// The height below the plot area: two caption lines.
+const FOOT: f64 = 30.0;
+/// The most characters of one caption line: `(W − 2·PAD) / 6 px`.
+pub const CAPTION_CHARS: usize = 41;
 
 /// An SVG chart of `series` (a line with its first and last values labelled), the
 /// iterations where the mesh was still intersecting as a red band along the bottom
@@ -29,8 +38,8 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{}\" \
          viewBox=\"0 0 {W} {}\" role=\"img\"><title>{}</title>",
-        H + 28.0,
-        H + 28.0,
+        18.0 + H + FOOT,
+        18.0 + H + FOOT,
         escape(series.name)
     );
     let _ = write!(
@@ -88,19 +97,70 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
     }
     s.push_str("\"/>");
     let (first, last) = (pts[0], pts[pts.len() - 1]);
+    let values = format!("{} → {}", short(first.1), short(last.1));
+    let steps = fit(&format!("after {} steps, {stop}", last.0));
     let _ = write!(
         s,
         "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"#2b6cb0\"/>\
-         <text x=\"{PAD}\" y=\"{}\" font-size=\"10\">{} → {} after {} steps, {}</text></svg>",
+         <text x=\"{PAD}\" y=\"{}\" font-size=\"10\">{}</text>\
+         <text x=\"{PAD}\" y=\"{}\" font-size=\"10\">{}</text></svg>",
         sx(last.0),
         sy(last.1),
-        top + H + 9.0,
-        short(first.1),
-        short(last.1),
-        last.0,
-        escape(stop)
+        top + H + 12.0,
+        escape(&values),
+        top + H + 25.0,
+        escape(&steps),
     );
     s
+}
+
+/// An SVG of one horizontal bar per `(label, value)`, scaled to the largest, each
+/// with its value written: the input against the output of one quantity (the
+/// bounding-box diagonal). Non-finite or negative values are left out.
+pub fn bars(name: &str, bars: &[(&str, f64)]) -> String {
+    const ROW: f64 = 22.0;
+    const LABEL: f64 = 52.0;
+    let shown: Vec<(&str, f64)> =
+        bars.iter().copied().filter(|(_, v)| v.is_finite() && *v >= 0.0).collect();
+    let height = 18.0 + ROW * shown.len() as f64 + PAD;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{height}\" \
+         viewBox=\"0 0 {W} {height}\" role=\"img\"><title>{}</title>\
+         <text x=\"{PAD}\" y=\"12\" font-size=\"11\">{}</text>",
+        escape(name),
+        escape(name)
+    );
+    let max = shown.iter().map(|b| b.1).fold(0.0, f64::max);
+    // Room on the right for the value (`short` writes at most 12 characters).
+    let span = W - LABEL - PAD - 74.0;
+    for (k, (label, v)) in shown.iter().enumerate() {
+        let y = 18.0 + ROW * k as f64;
+        let len = if max > 0.0 { v / max * span } else { 0.0 };
+        let _ = write!(
+            s,
+            "<text x=\"{PAD}\" y=\"{:.1}\" font-size=\"10\">{}</text>\
+             <rect x=\"{LABEL}\" y=\"{:.1}\" width=\"{len:.1}\" height=\"12\" fill=\"#2b6cb0\"/>\
+             <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">{}</text>",
+            y + 10.0,
+            escape(label),
+            y + 1.0,
+            LABEL + len + 4.0,
+            y + 10.0,
+            short(*v)
+        );
+    }
+    s.push_str("</svg>");
+    s
+}
+
+/// `text` cut to [`CAPTION_CHARS`] characters (an ellipsis marks the cut).
+fn fit(text: &str) -> String {
+    if text.chars().count() <= CAPTION_CHARS {
+        return text.to_string();
+    }
+    let mut t: String = text.chars().take(CAPTION_CHARS - 1).collect();
+    t.push('…');
+    t
 }
 
 /// A number in 4 significant digits.
@@ -142,5 +202,49 @@ mod tests {
         assert!(svg.contains("after 2 steps, embedded"));
         let empty = chart(&Series { name: "x", points: vec![] }, &[], "");
         assert!(empty.ends_with("</svg>"));
+    }
+
+    /// The text nodes of `svg` and the `y` of each.
+    fn texts(svg: &str) -> Vec<(f64, String)> {
+        svg.split("<text ")
+            .skip(1)
+            .map(|t| {
+                let y = t.split("y=\"").nth(1).and_then(|r| r.split('"').next());
+                let body = t.split('>').nth(1).and_then(|r| r.split('<').next());
+                (y.unwrap().parse().unwrap(), body.unwrap().to_string())
+            })
+            .collect()
+    }
+
+    /// The height of `svg`'s viewBox.
+    fn view_height(svg: &str) -> f64 {
+        let v = svg.split("viewBox=\"").nth(1).unwrap().split('"').next().unwrap();
+        v.split(' ').nth(3).unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn captions_stay_inside_the_picture() {
+        // The longest caption: 300 steps of a value of full width, between components.
+        let s = Series {
+            name: "signed volume",
+            points: (0..=300)
+                .map(|i| (f64::from(i), -1.234_567e-300 * f64::from(i)))
+                .collect(),
+        };
+        let svg = chart(&s, &[], "between_components");
+        let height = view_height(&svg);
+        for (y, text) in texts(&svg) {
+            assert!(y + 3.0 <= height, "{text} at y = {y} below {height}");
+            let room = ((W - 2.0 * PAD) / 6.0) as usize;
+            assert!(text.chars().count() <= room, "{text}: wider than {W} px");
+        }
+        assert!(svg.contains("after 300 steps, between_components"));
+        let b = bars("bounding-box diagonal", &[("input", 2.5e37), ("output", 1.0)]);
+        let height = view_height(&b);
+        assert_eq!(b.matches("<rect").count(), 2);
+        for (y, text) in texts(&b) {
+            assert!(y + 3.0 <= height, "{text} at y = {y} below {height}");
+        }
+        assert!(b.contains(">2.5000e37<") && b.contains(">input<"));
     }
 }

@@ -59,7 +59,8 @@ impl Severity {
 )]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum Code {
-    /// The file could not be read (missing, unreadable, a folder).
+    /// The file could not be read (missing, unreadable, a folder), or its output not
+    /// written.
     IoError,
     /// The file is malformed.
     ParseError,
@@ -119,8 +120,11 @@ pub const CODES: &[CodeInfo] = &[
     CodeInfo {
         code: Code::IoError,
         severity: Severity::Error,
-        meaning: "the file could not be read (missing, unreadable, a folder)",
-        fix: "check the path and its permissions",
+        meaning: "the file could not be read (missing, unreadable, a folder), or its \
+                  output not written (flow: also a coordinate the output format cannot \
+                  store, as STL's single precision)",
+        fix: "check the path and its permissions; for a coordinate out of range, write \
+              PLY, OBJ or OFF (--format ply)",
     },
     CodeInfo {
         code: Code::ParseError,

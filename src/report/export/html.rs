@@ -5,7 +5,8 @@
 //!
 //! The page: the summary (files, ok, failed, intersecting, embedded; the volumes where
 //! signed and solid differ), then one row per FileReport with status, findings,
-//! faces, pairs, signed and solid volume, flow iterations and stop reason, time, and
+//! faces, pairs, signed and solid volume, for `flow` its iterations, stop reason and
+//! the output's pairs and volumes (as written), time, and
 //! the thumbnails (input; for `flow` input and output side by side). A failed file's
 //! row carries its error message with the line or byte offset; a flowed file's row
 //! opens on the flow's plots. The table sorts on any column header, filters by text
@@ -25,7 +26,7 @@ use serde_json::Value;
 use super::Exporter;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
-use crate::render::plot::{chart, escape, Series};
+use crate::render::plot::{bars, chart, escape, Series};
 use crate::render::{base64, Thumbnail};
 use crate::report::{FileReport, Report};
 
@@ -183,6 +184,8 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
             ("iterations", "num"),
             ("stop", "text"),
             ("output pairs", "num"),
+            ("output signed volume", "num"),
+            ("output solid volume", "num"),
         ]);
     }
     headers.extend([("seconds", "num"), ("pictures", "none")]);
@@ -276,14 +279,7 @@ fn row(
     let faces = num(&input["faces"]);
     cell(h, faces, &fmt_num(faces), "n");
     cell(h, pairs, &fmt_num(pairs), if intersecting { "n bad" } else { "n" });
-    let signed = num(&input["signed_volume"]);
-    cell(h, signed, &fmt_num(signed), "n");
-    let solid = num(&input["solid_volume"]);
-    let solid_text = match (solid, input["solid_volume_note"].as_str()) {
-        (None, Some(note)) => format!("<span title=\"{}\">—</span>", escape(note)),
-        _ => fmt_num(solid),
-    };
-    cell(h, solid, &solid_text, "n");
+    volumes(h, input);
     if flow {
         let fs = &f["flow"];
         let it = num(&fs["iterations"]);
@@ -294,13 +290,17 @@ fn row(
             let _ = write!(
                 stop_cell,
                 "<details><summary>plots</summary>{}</details>",
-                plots(history, stop)
+                plots(f, history, stop)
             );
         }
         cell(h, None, &stop_cell, "");
-        let out_pairs = num(&f["output"]["self_intersections"]["pairs"]);
+        let output = &f["output"];
+        let out_pairs = num(&output["self_intersections"]["pairs"]);
         let bad = out_pairs.is_some_and(|p| p > 0.0);
         cell(h, out_pairs, &fmt_num(out_pairs), if bad { "n bad" } else { "n" });
+        // The output's volumes as written (re-read from disk): the flow rescales to
+        // the input's area, not its volume, so these are what it changed.
+        volumes(h, output);
     }
     let secs = num(&f["elapsed_s"]);
     cell(h, secs, &secs.map_or("—".into(), |s| format!("{s:.3}")), "n");
@@ -321,13 +321,45 @@ fn row(
             s = crate::render::THUMBNAIL_SIZE
         );
     }
+    if !pics.is_empty() {
+        // A wrapping row: the output goes below the input when the column is narrow.
+        pics = format!("<div class=\"thumbs\">{pics}</div>");
+    }
     cell(h, None, &pics, "pics");
     h.push_str("</tr>\n");
 }
 
-/// The flow's charts: area and signed volume per iteration, the intersecting steps
-/// marked.
-fn plots(history: &[Value], stop: &str) -> String {
+/// The signed and solid volume cells of mesh statistics `stats` (an input's or an
+/// output's), the solid volume's note as the tooltip of a missing one.
+fn volumes(h: &mut String, stats: &Value) {
+    let signed = num(&stats["signed_volume"]);
+    cell(h, signed, &fmt_num(signed), "n");
+    let solid = num(&stats["solid_volume"]);
+    let solid_text = match (solid, stats["solid_volume_note"].as_str()) {
+        (None, Some(note)) => format!("<span title=\"{}\">—</span>", escape(note)),
+        _ => fmt_num(solid),
+    };
+    cell(h, solid, &solid_text, "n");
+}
+
+/// The length of the diagonal of the bounding box in mesh statistics `stats`.
+fn bbox_diagonal(stats: &Value) -> Option<f64> {
+    let corner = |k: &str| -> Option<[f64; 3]> {
+        let c = stats["bbox"][k].as_array()?;
+        Some([num(c.first()?)?, num(c.get(1)?)?, num(c.get(2)?)?])
+    };
+    let (lo, hi) = (corner("min")?, corner("max")?);
+    let d = (0..3).map(|k| (hi[k] - lo[k]) * (hi[k] - lo[k])).sum::<f64>().sqrt();
+    d.is_finite().then_some(d)
+}
+
+/// The flow's charts of what it changes: the signed volume per iteration, the
+/// intersecting steps marked, and the bounding-box diagonal of the input against the
+/// output as written. Not the area: each iterate is rescaled to the input's area
+/// (cMCF's normalization to unit area, mapped back to the input's frame), so its plot
+/// was a flat line. The report holds no distance moved per step (only the last step's
+/// rate, `final_delta`), so none is drawn.
+fn plots(f: &Value, history: &[Value], stop: &str) -> String {
     let it = |e: &Value| num(&e["iteration"]).unwrap_or(f64::NAN);
     let series = |key: &str, name: &'static str| Series {
         name,
@@ -336,8 +368,14 @@ fn plots(history: &[Value], stop: &str) -> String {
     let flags: Vec<Option<bool>> =
         history.iter().map(|e| e["intersecting"].as_bool()).collect();
     let mut s = String::from("<div class=\"plots\">");
-    s.push_str(&chart(&series("area", "area"), &flags, stop));
     s.push_str(&chart(&series("signed_volume", "signed volume"), &flags, stop));
+    let diagonals: Vec<(&str, f64)> = [("input", &f["input"]), ("output", &f["output"])]
+        .into_iter()
+        .filter_map(|(label, stats)| Some((label, bbox_diagonal(stats)?)))
+        .collect();
+    if !diagonals.is_empty() {
+        s.push_str(&bars("bounding-box diagonal", &diagonals));
+    }
     if flags.iter().any(|f| f.is_some()) {
         let tracked = Series {
             name: "intersecting (1) or not (0)",
@@ -363,17 +401,17 @@ h1{font-size:1.4em;margin:0}.tool{color:#666;margin:.2em 0 1em}\
 #summary .bad dd{color:#c00}\
 .controls{margin:.5em 0;display:flex;gap:.6em;align-items:center;flex-wrap:wrap}\
 table{border-collapse:collapse;width:100%}\
-th{position:sticky;top:0;background:#f4f4f4;cursor:pointer;text-align:left;padding:.3em .5em;border-bottom:2px solid #ccc;white-space:nowrap}\
+th{position:sticky;top:0;background:#f4f4f4;cursor:pointer;text-align:left;padding:.3em .5em;border-bottom:2px solid #ccc;vertical-align:bottom}\
 th[data-type=none]{cursor:default}th.asc::after{content:' ▲'}th.desc::after{content:' ▼'}\
 td{padding:.3em .5em;border-bottom:1px solid #eee;vertical-align:top}\
 td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}td.bad{color:#c00;font-weight:600}\
-.path{font-family:ui-monospace,monospace;word-break:break-all;display:inline-block;min-width:14em;max-width:28em}\
-td.pics{white-space:nowrap}\
+.path{font-family:ui-monospace,monospace;word-break:break-all;display:inline-block;min-width:10em;max-width:22em}\
+.thumbs{display:flex;flex-wrap:wrap;gap:.3em}\
 .st{padding:0 .4em;border-radius:3px}.st.ok{background:#e6f4ea}.st.failed{background:#fde8e8;color:#a00}\
 .f{display:inline-block;font:11px ui-monospace,monospace;border-radius:3px;padding:0 .3em;margin:1px}\
 .f.error{background:#fde8e8;color:#a00}.f.warning{background:#fff4d6;color:#8a5a00}.f.info{background:#eef;color:#446}\
 .err{color:#a00;font-family:ui-monospace,monospace;font-size:12px;margin-top:.3em}\
-figure{display:inline-block;margin:0 .3em 0 0;text-align:center}figcaption{font-size:11px;color:#666}\
+figure{margin:0;text-align:center}figcaption{font-size:11px;color:#666}\
 img{border:1px solid #ddd;width:120px;height:120px}.plots svg{display:block;margin:.3em 0}\
 tr.hidden{display:none}";
 
@@ -485,5 +523,57 @@ mod tests {
                     == html.matches("xmlns=\"http://www.w3.org/2000/svg\"").count()
         );
         assert_eq!(page(&report, &pics), html, "deterministic");
+    }
+
+    #[test]
+    fn a_flow_row_shows_the_outputs_volumes_and_plots_what_changes() {
+        let history = json!([
+            {"iteration": 0, "intersecting": true, "area": 6.0, "signed_volume": 0.75},
+            {"iteration": 1, "intersecting": true, "area": 6.0, "signed_volume": 0.5},
+            {"iteration": 2, "intersecting": false, "area": 6.0, "signed_volume": 0.375}
+        ]);
+        let report = json!({
+            "command": "flow",
+            "tool": {"version": "0.1"},
+            "summary": {"files": 1, "ok": 1, "failed": 0, "intersecting": 0, "embedded": 1},
+            "files": [{
+                "path": "dented.obj", "status": "ok", "findings": [],
+                "input": {"faces": 12, "signed_volume": 0.75, "solid_volume": 0.625,
+                          "self_intersections": {"pairs": 3},
+                          "bbox": {"min": [0.0, 0.0, 0.0], "max": [1.0, 2.0, 2.0]}},
+                "flow": {"iterations": 2, "stop_reason": "embedded", "history": history},
+                "output": {"faces": 12, "signed_volume": 0.375, "solid_volume": 0.3125,
+                           "self_intersections": {"pairs": 0},
+                           "bbox": {"min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 1.5]}}
+            }]
+        });
+        let html = page(&report, &[]);
+        for header in ["output pairs", "output signed volume", "output solid volume"] {
+            assert!(html.contains(&format!("num\">{header}</th>")), "{header}");
+        }
+        // The input's volumes, then the output's, as written.
+        let row = &html[html.find("<tr data-tags=").unwrap()..];
+        let (i, o) =
+            (row.find("data-v=\"0.625\"").unwrap(), row.find("data-v=\"0.3125\""));
+        assert!(i < o.expect("the output's solid volume"));
+        assert!(row.contains("data-v=\"0.375\""), "the output's signed volume");
+        // The area is the input's at every step: no plot of it; the volume and the
+        // bounding-box diagonals (3 against 1.5) instead.
+        assert!(!html.contains("<title>area</title>"), "no area plot");
+        assert!(html.contains("<title>signed volume</title>"));
+        assert!(html.contains("<title>bounding-box diagonal</title>"));
+        assert!(html.contains(">3.0000<") && html.contains(">1.5000<"), "diagonals");
+        // Both thumbnails in one wrapping row.
+        let pngs = [
+            Thumbnail { label: "input", png: vec![1] },
+            Thumbnail { label: "output", png: vec![2] },
+        ];
+        let html = page(&report, &[&pngs[..]]);
+        let thumbs = &html[html.find("<div class=\"thumbs\">").expect("wrapping row")..];
+        assert!(
+            thumbs.find("alt=\"input of").unwrap()
+                < thumbs.find("alt=\"output of").unwrap()
+        );
+        assert!(STYLE.contains(".thumbs{display:flex;flex-wrap:wrap"));
     }
 }
