@@ -156,6 +156,57 @@ fn mutants_of_the_fixtures_through_flow_never_write_a_non_finite_coordinate() {
 }
 
 #[test]
+fn a_sphere_with_coordinates_spanning_1e36_flows_to_stl_within_its_bounds() {
+    // Issue 27's case: a 7.7 k-face STL whose corrupted coordinates span 1e36 (it
+    // still parses). Here a 7 680-face sphere, a few vertices pushed out by factors
+    // up to 1e36, one vertex poked through so that the flow starts; as STL with one
+    // vertex at 3e38 (single precision still holds it), and as PLY with one at 1e39
+    // (only double precision does: its STL output must be refused).
+    let d = tempdir();
+    let (mut p, f) = uv_sphere([0.0; 3], 1.0, 96, 41);
+    for (k, s) in [(17, 1e12), (901, 1e24), (2222, 1e36), (3000, -1e36)] {
+        p[k] = p[k].map(|c| c * s);
+    }
+    p[640] = p[640].map(|c| -1.2 * c);
+    let mut refused = 0;
+    for (name, far, format) in
+        [("spiky.stl", 3e38, Format::Stl), ("spiky.ply", 1e39, Format::Ply)]
+    {
+        let mut p = p.clone();
+        p[1500][2] = far;
+        let input = d.path().join(name);
+        io::write(&input, &TriMesh::new(p, f.clone()), format).expect("a valid input");
+        let out = d.path().join(format!("out-{}", format.extension()));
+        // A deterministic work bound (40 steps per stiffness) and a time limit that
+        // must not trigger.
+        let args = [
+            "--until-embedded",
+            "--format",
+            "stl",
+            "--max-iters",
+            "40",
+            "--timeout",
+            "10",
+        ];
+        let r = flow(&input, &out, &args);
+        let entry = file(&r, name);
+        if check_entry(entry, &out, d.path()) {
+            let e = entry.error.as_ref().expect("its error");
+            expected_got!("io", e.kind.as_str(), "{name}: {}", e.message);
+            assert!(e.message.contains("not written: vertex"), "{}", e.message);
+            refused += 1;
+            // The flow cannot start on it (numerical failure: the input is kept), so
+            // its 1e39 reaches the writer.
+            assert!(name.ends_with(".ply"), "{name}: refused");
+        }
+        if let Some(fl) = &entry.flow {
+            assert!(fl.attempts.iter().all(|a| a.iterations <= 40), "{:?}", fl.attempts);
+        }
+    }
+    expected_got!(1, refused, "the PLY input's STL output is refused");
+}
+
+#[test]
 fn non_finite_input_coordinates_are_refused_at_read() {
     let d = tempdir();
     let cases: [(&str, &[u8]); 4] = [
