@@ -17,13 +17,13 @@ pub struct Series<'a> {
     pub points: Vec<(f64, f64)>,
 }
 
-const W: f64 = 260.0;
+const W: f64 = 230.0;
 const H: f64 = 90.0;
 const PAD: f64 = 6.0;
 /// The height below the plot area: two caption lines.
 const FOOT: f64 = 30.0;
 /// The most characters of one caption line: `(W − 2·PAD) / 6 px`.
-pub const CAPTION_CHARS: usize = 41;
+pub const CAPTION_CHARS: usize = 36;
 
 /// An SVG chart of `series` (a line with its first and last values labelled), the
 /// iterations where the mesh was still intersecting as a red band along the bottom

@@ -393,7 +393,7 @@ fn plots(f: &Value, history: &[Value], stop: &str) -> String {
 }
 
 const STYLE: &str = "\
-body{font:14px/1.4 system-ui,-apple-system,'Segoe UI',sans-serif;margin:1.5em;color:#222}\
+body{font:14px/1.4 system-ui,-apple-system,'Segoe UI',sans-serif;margin:1em;color:#222}\
 h1{font-size:1.4em;margin:0}.tool{color:#666;margin:.2em 0 1em}\
 #summary dl{display:flex;flex-wrap:wrap;gap:1em;margin:0 0 1em}\
 #summary dl div{border:1px solid #ddd;border-radius:6px;padding:.4em .9em;min-width:6em}\
@@ -401,11 +401,11 @@ h1{font-size:1.4em;margin:0}.tool{color:#666;margin:.2em 0 1em}\
 #summary .bad dd{color:#c00}\
 .controls{margin:.5em 0;display:flex;gap:.6em;align-items:center;flex-wrap:wrap}\
 table{border-collapse:collapse;width:100%}\
-th{position:sticky;top:0;background:#f4f4f4;cursor:pointer;text-align:left;padding:.3em .5em;border-bottom:2px solid #ccc;vertical-align:bottom}\
+th{position:sticky;top:0;background:#f4f4f4;cursor:pointer;text-align:left;padding:.3em .35em;border-bottom:2px solid #ccc;vertical-align:bottom}\
 th[data-type=none]{cursor:default}th.asc::after{content:' ▲'}th.desc::after{content:' ▼'}\
-td{padding:.3em .5em;border-bottom:1px solid #eee;vertical-align:top}\
+td{padding:.3em .35em;border-bottom:1px solid #eee;vertical-align:top}\
 td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}td.bad{color:#c00;font-weight:600}\
-.path{font-family:ui-monospace,monospace;word-break:break-all;display:inline-block;min-width:10em;max-width:22em}\
+.path{font-family:ui-monospace,monospace;word-break:break-all;display:inline-block;min-width:7em;max-width:22em}\
 .thumbs{display:flex;flex-wrap:wrap;gap:.3em}\
 .st{padding:0 .4em;border-radius:3px}.st.ok{background:#e6f4ea}.st.failed{background:#fde8e8;color:#a00}\
 .f{display:inline-block;font:11px ui-monospace,monospace;border-radius:3px;padding:0 .3em;margin:1px}\
