@@ -965,7 +965,7 @@ mod tests {
         };
         for limit in [0, 1, 1000, 48_000] {
             tests.store(0, Ordering::Relaxed);
-            let c = bvh.count_pairs_up_to(&counting, Skip::default(), None, limit, &none);
+            let c = bvh.count_pairs_up_to(counting, Skip::default(), None, limit, &none);
             assert_eq!(c.unwrap(), None, "limit {limit}");
             let done = tests.load(Ordering::Relaxed);
             // Each parallel task stops at its next node once the bound is passed.
