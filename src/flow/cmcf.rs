@@ -79,12 +79,13 @@ pub const STALL_FLOW_TIME: f64 = 0.05;
 /// per face (`16·#F`; [`SelfIntersector::count_up_to`]), and any number over that
 /// bound compares as equal to any other: two such checkpoints in a row are a count
 /// that did not fall. An iterate with that many pairs is crushed, not folded: a
-/// local fold or a self-touching part meets a few faces per face (thingi10k_679615,
-/// the densest shared mesh, has 161 pairs on 94 faces; a shell doubled onto itself
-/// about 7 per face: each face meets its twin and the twin's neighbours), while a
-/// blob has about #F/2 per face (issue 27: 30 M pairs on 7.7 k faces, counted at
-/// every checkpoint, 102 s of exact tests in 88 steps). The bound keeps a checkpoint
-/// linear in #F, like the step's own `any` test.
+/// local fold or a self-touching part meets a few faces per face (the densest input
+/// of the shared meshes, thingi10k_679615, has 161 pairs on 94 faces, 1.7 per face;
+/// the next, mannequin-devil, 0.06; two copies of a sphere turned onto each other,
+/// whose chords cross all over it, about 4), while a blob has about #F/2 per face
+/// (issue 27: 30 M pairs on 7.7 k faces, counted at every checkpoint, 102 s of exact
+/// tests in 88 steps). The bound keeps a checkpoint linear in #F, like the step's
+/// own `any` test, and is a tenfold margin over the densest real count.
 pub const STALL_PAIRS_PER_FACE: u64 = 16;
 
 /// Faces whose normalized area is below `TINY_FACE / #F` are checked exactly for
