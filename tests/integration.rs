@@ -5,6 +5,7 @@ mod util;
 mod batch;
 mod cli;
 mod flow;
+mod fuzz;
 mod intersect;
 mod scenes;
 mod shared_meshes;
