@@ -268,6 +268,12 @@ fn the_flow_page_shows_input_and_output_and_the_plots() {
         "stop reason marked"
     );
     assert!(page.contains("<th data-col=\"7\" data-type=\"num\">iterations</th>"));
+    // The output's volumes as written, and plots of what the flow changes: not the
+    // area, which it keeps.
+    assert!(page.contains("data-type=\"num\">output signed volume</th>"));
+    assert!(page.contains("data-type=\"num\">output solid volume</th>"));
+    assert!(!page.contains("<title>area</title>"), "no area plot");
+    assert!(page.contains("<title>bounding-box diagonal</title>"));
 }
 
 #[test]
