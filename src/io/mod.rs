@@ -284,6 +284,8 @@ pub fn write_attributed(
     attributes: &Attributes,
     format: Format,
 ) -> Result<()> {
+    representable(mesh, format)
+        .map_err(|source| Error::Unrepresentable { path: path.to_path_buf(), source })?;
     write_atomic(path, |w| write_to_attributed(w, mesh, attributes, format))
 }
 
