@@ -186,6 +186,7 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
             ("output pairs", "num"),
             ("output signed volume", "num"),
             ("output solid volume", "num"),
+            ("moved % of diagonal", "num"),
         ]);
     }
     headers.extend([("seconds", "num"), ("pictures", "none")]);
@@ -214,6 +215,9 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
     );
     h
 }
+
+/// A distance moved over this fraction of the diagonal is shown as bad.
+const MOVED_FAR: f64 = 0.02;
 
 fn row(
     h: &mut String,
@@ -301,6 +305,12 @@ fn row(
         // The output's volumes as written (re-read from disk): the flow rescales to
         // the input's area, not its volume, so these are what it changed.
         volumes(h, output);
+        // How far the written mesh lies from the input (Hausdorff over the input's
+        // bounding-box diagonal): what a repair is judged by besides its pairs.
+        let moved = num(&output["moved"]["relative"]);
+        let far = moved.is_some_and(|m| m > MOVED_FAR);
+        let text = moved.map_or("—".into(), |m| format!("{:.2}", 100.0 * m));
+        cell(h, moved, &text, if far { "n bad" } else { "n" });
     }
     let secs = num(&f["elapsed_s"]);
     cell(h, secs, &secs.map_or("—".into(), |s| format!("{s:.3}")), "n");
@@ -544,11 +554,17 @@ mod tests {
                 "flow": {"iterations": 2, "stop_reason": "embedded", "history": history},
                 "output": {"faces": 12, "signed_volume": 0.375, "solid_volume": 0.3125,
                            "self_intersections": {"pairs": 0},
-                           "bbox": {"min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 1.5]}}
+                           "bbox": {"min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 1.5]},
+                           "moved": {"hausdorff": 0.75, "relative": 0.25}}
             }]
         });
         let html = page(&report, &[]);
-        for header in ["output pairs", "output signed volume", "output solid volume"] {
+        for header in [
+            "output pairs",
+            "output signed volume",
+            "output solid volume",
+            "moved % of diagonal",
+        ] {
             assert!(html.contains(&format!("num\">{header}</th>")), "{header}");
         }
         // The input's volumes, then the output's, as written.
@@ -557,6 +573,7 @@ mod tests {
             (row.find("data-v=\"0.625\"").unwrap(), row.find("data-v=\"0.3125\""));
         assert!(i < o.expect("the output's solid volume"));
         assert!(row.contains("data-v=\"0.375\""), "the output's signed volume");
+        assert!(row.contains("data-v=\"0.25\"") && row.contains(">25.00<"), "moved");
         // The area is the input's at every step: no plot of it; the volume and the
         // bounding-box diagonals (3 against 1.5) instead.
         assert!(!html.contains("<title>area</title>"), "no area plot");
