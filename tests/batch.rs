@@ -252,13 +252,7 @@ fn render_uses_the_same_meshfix_toml_as_check() {
     let dir = tempdir();
     std::fs::write(dir.path().join("meshfix.toml"), "fail-on = \"none\"\n").unwrap();
     let bad = fixture("bad").to_string_lossy().into_owned();
-    let run = |args: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_meshfix"))
-            .args(args)
-            .current_dir(dir.path())
-            .output()
-            .unwrap()
-    };
+    let run = |args: &[&str]| meshfix_in(dir.path(), args);
     let check = run(&["check", &bad, "--report", "r.json", "-q"]);
     expected_got!(0, code(&check), "{}", stderr(&check));
     let render = run(&["render", "r.json", "-q"]);

@@ -782,13 +782,7 @@ fn meshfix_toml_changes_severities_per_path() {
          [[override]]\npaths = [\"assets/legacy/**\"]\nseverity = { OPEN_BOUNDARY = \"info\" }\n",
     )
     .unwrap();
-    let run = |args: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_meshfix"))
-            .args(args)
-            .current_dir(dir.path())
-            .output()
-            .unwrap()
-    };
+    let run = |args: &[&str]| meshfix_in(dir.path(), args);
     let legacy = run(&["check", "assets/legacy", "-q", "--no-timings"]);
     expected_got!(0, code(&legacy), "legacy open boxes are info: no warning trips");
     let v: serde_json::Value = serde_json::from_slice(&legacy.stdout).unwrap();

@@ -50,6 +50,15 @@ pub fn meshfix(args: &[&str]) -> Output {
         .expect("the meshfix binary runs")
 }
 
+/// Runs `meshfix ARGS` in `dir` (where a `meshfix.toml` may be found).
+pub fn meshfix_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_meshfix"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the meshfix binary runs")
+}
+
 /// The exit code, stdout and stderr of a run.
 pub fn code(out: &Output) -> i32 {
     out.status.code().expect("exited normally, not by a signal")

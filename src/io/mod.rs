@@ -169,6 +169,13 @@ pub fn refuse_input(out: &Path, inputs: &[PathBuf]) -> Result<()> {
 /// existing file with an extension meshfix does not read is
 /// [`Error::UnsupportedFormat`].
 pub fn read(path: &Path) -> Result<TriMesh> {
+    let (bytes, format) = mesh_file(path)?;
+    read_bytes(&bytes, format).map_err(|e| Error::format(path, e))
+}
+
+/// The bytes of the mesh file at `path` and its format by extension, with the errors
+/// [`read`] documents.
+fn mesh_file(path: &Path) -> Result<(Vec<u8>, Format)> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         return Err(folder_error(path));
@@ -176,19 +183,13 @@ pub fn read(path: &Path) -> Result<TriMesh> {
     let format = Format::from_path(path)
         .ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    read_bytes(&bytes, format).map_err(|e| Error::format(path, e))
+    Ok((bytes, format))
 }
 
 /// [`read`], with the attributes the file carries ([`Attributes`]: OBJ `vt`/`vn`,
 /// PLY vertex normals, texture coordinates and colours; none for STL and OFF).
 pub fn read_attributed(path: &Path) -> Result<(TriMesh, Attributes)> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if meta.is_dir() {
-        return Err(folder_error(path));
-    }
-    let format = Format::from_path(path)
-        .ok_or_else(|| Error::UnsupportedFormat { path: path.into() })?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (bytes, format) = mesh_file(path)?;
     read_bytes_attributed(&bytes, format).map_err(|e| Error::format(path, e))
 }
 
