@@ -635,7 +635,7 @@ pub fn write<W: Write>(w: &mut W, mesh: &TriMesh) -> std::io::Result<()> {
 /// `float` as the input had them. PLY holds one value per vertex, so a vertex whose
 /// corners carry different values (a UV seam, which the input had as several
 /// vertices at one position) is written once per value, at the same position; a
-/// corner without a value gets zeros. Without attributes this is [`write`].
+/// corner without a value gets zeros. Without attributes this is [`write()`].
 ///
 /// Fails with `InvalidInput` when `attributes` does not fit `mesh`
 /// ([`Attributes::fits`]).

@@ -84,6 +84,9 @@ pub enum Code {
     /// the output format's coordinates (STL's single precision) round it into
     /// intersections.
     PrecisionLoss,
+    /// `flow` wrote a mesh farther from its input than [`MOVED_FAR`] of the input's
+    /// bounding-box diagonal (Hausdorff distance): the repair changed the shape.
+    MovedFar,
     /// Edges used by one face only: the surface has holes.
     OpenBoundary,
     /// Edges used by more than two faces.
@@ -194,6 +197,15 @@ pub const CODES: &[CodeInfo] = &[
         fix: "write a double-precision format: --format ply, obj or off",
     },
     CodeInfo {
+        code: Code::MovedFar,
+        severity: Severity::Warning,
+        meaning: "flow: the mesh as written lies more than 2 % of the input's \
+                  bounding-box diagonal from the input (Hausdorff distance): the \
+                  repair changed the shape",
+        fix: "compare the output with the input (output.moved); a smaller \
+              --time-step or --refine flows less",
+    },
+    CodeInfo {
         code: Code::OpenBoundary,
         severity: Severity::Warning,
         meaning: "edges used by one face only: the surface has holes",
@@ -284,6 +296,7 @@ impl Code {
             Code::SelfIntersection => "SELF_INTERSECTION",
             Code::ComponentsIntersect => "COMPONENTS_INTERSECT",
             Code::PrecisionLoss => "PRECISION_LOSS",
+            Code::MovedFar => "MOVED_FAR",
             Code::OpenBoundary => "OPEN_BOUNDARY",
             Code::NonManifoldEdge => "NON_MANIFOLD_EDGE",
             Code::NonManifoldVertex => "NON_MANIFOLD_VERTEX",
@@ -419,6 +432,22 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
             ));
         }
     }
+    // Judged by the file as written against the input: a repair that embeds by
+    // crushing or reshaping the mesh must not pass silently.
+    if let Some(r) = file.output.as_ref().and_then(|o| o.moved?.relative) {
+        if r > MOVED_FAR {
+            out.push(Finding::new(
+                Code::MovedFar,
+                1,
+                format!(
+                    "the mesh as written lies {:.2} % of the input's bounding-box diagonal \
+                     from the input (Hausdorff distance; more than {} %)",
+                    100.0 * r,
+                    100.0 * MOVED_FAR
+                ),
+            ));
+        }
+    }
     let mut push = |code, count: usize, message: String| {
         if count > 0 {
             out.push(Finding::new(code, count as u64, message));
@@ -505,6 +534,10 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     out
 }
 
+/// The distance moved, over the input's bounding-box diagonal, above which a flowed
+/// output gets [`Code::MovedFar`].
+pub const MOVED_FAR: f64 = 0.02;
+
 /// `count` and the words that follow it, in the singular for 1: `1 edge is`,
 /// `3 edges are`.
 fn n(count: usize, singular: &str, plural: &str) -> String {
@@ -533,7 +566,7 @@ mod tests {
             let json = serde_json::to_string(&c.code).unwrap();
             assert_eq!(json, format!("\"{}\"", c.code.as_str()));
         }
-        assert_eq!(seen.len(), 20);
+        assert_eq!(seen.len(), 21);
         assert!(
             Severity::Info < Severity::Warning && Severity::Warning < Severity::Error
         );
@@ -559,5 +592,34 @@ mod tests {
         assert!(all.contains("1 edge is used"), "{all}");
         assert!(all.contains("1 vertex repeats"), "{all}");
         assert!(!all.contains("1 edges") && !all.contains("1 vertices"), "{all}");
+    }
+
+    /// A flowed output farther than 2 % of the diagonal from its input is a warning;
+    /// one nearer is not.
+    #[test]
+    fn an_output_that_moved_far_is_a_warning() {
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/meshes");
+        let config = crate::Config::check(vec![dir.join("cube.obj")]);
+        let files = crate::pipeline::collect_files(&config.inputs, &[]);
+        let mut file = crate::pipeline::process_file(&files[0], &config).remove(0);
+        let stats = file.input.clone().expect("stats");
+        for (relative, warned) in [(0.05, true), (0.02, false), (0.001, false)] {
+            file.output = Some(crate::report::OutputStats {
+                path: "out/cube.obj".into(),
+                format: "obj".into(),
+                stats: stats.clone(),
+                moved: Some(crate::report::Moved {
+                    hausdorff: Some(relative),
+                    relative: Some(relative),
+                }),
+            });
+            let found = findings_of(&file).into_iter().find(|f| f.code == Code::MovedFar);
+            assert_eq!(found.is_some(), warned, "{relative}");
+            if let Some(f) = found {
+                assert_eq!(f.severity, Severity::Warning);
+                assert!(f.message.contains("5.00 %"), "{}", f.message);
+            }
+        }
     }
 }

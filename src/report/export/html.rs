@@ -216,9 +216,6 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
     h
 }
 
-/// A distance moved over this fraction of the diagonal is shown as bad.
-const MOVED_FAR: f64 = 0.02;
-
 fn row(
     h: &mut String,
     f: &Value,
@@ -308,7 +305,7 @@ fn row(
         // How far the written mesh lies from the input (Hausdorff over the input's
         // bounding-box diagonal): what a repair is judged by besides its pairs.
         let moved = num(&output["moved"]["relative"]);
-        let far = moved.is_some_and(|m| m > MOVED_FAR);
+        let far = moved.is_some_and(|m| m > crate::report::findings::MOVED_FAR);
         let text = moved.map_or("—".into(), |m| format!("{:.2}", 100.0 * m));
         cell(h, moved, &text, if far { "n bad" } else { "n" });
     }
