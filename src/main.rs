@@ -52,7 +52,15 @@ fn run() -> anyhow::Result<u8> {
         && !config.jsonl;
     let progress = Arc::new(cli::StderrProgress::new(quiet, human_lines));
     handle_signals(progress.clone());
-    let outcome = meshfix::pipeline::run_batch(&config, &*progress)?;
+    let outcome = match meshfix::pipeline::run_batch(&config, &*progress) {
+        Ok(outcome) => outcome,
+        // A signal ended the batch: its thread wrote the outputs and ends the process
+        // with the signal's exit code; this thread must not exit first.
+        Err(meshfix::error::Error::Interrupted) => loop {
+            std::thread::park();
+        },
+        Err(e) => return Err(e.into()),
+    };
     progress.summary(&outcome.report);
     Ok(outcome.exit_code)
 }

@@ -525,11 +525,19 @@ pub fn interrupt(signal: &str) -> Option<(Interrupted, Result<()>)> {
         .map(|(file, outputs)| {
             let mut r = empty_report(file, None, &config);
             r.status = Status::Failed;
-            let written = if outputs.is_empty() {
-                String::new()
-            } else {
-                format!(" (written, not re-checked: {})", outputs.join(", "))
+            // Outputs are announced before their rename: one may still be on its way.
+            let (done, going): (Vec<&String>, Vec<&String>) =
+                outputs.iter().partition(|p| Path::new(p.as_str()).exists());
+            let list = |v: &[&String]| {
+                v.iter().map(|p| p.as_str()).collect::<Vec<_>>().join(", ")
             };
+            let mut written = String::new();
+            if !done.is_empty() {
+                written += &format!(" (written, not re-checked: {})", list(&done));
+            }
+            if !going.is_empty() {
+                written += &format!(" (being written: {})", list(&going));
+            }
             r.error = Some(ErrorReport {
                 kind: crate::error::ErrorKind::Interrupted,
                 message: format!(

@@ -156,9 +156,15 @@ fn an_interrupted_batch_says_so_and_lists_every_written_output() {
     }
     let early = read_json(&rep);
     expected_got!(Some(false), early["complete"].as_bool(), "the empty report");
-    while std::fs::read_dir(&out).map_or(0, |d| d.count()) == 0
-        && started.elapsed().as_secs() < 60
-    {
+    // Until the first output is in place (its temporary file does not count).
+    let outputs = |dir: &Path| {
+        std::fs::read_dir(dir).map_or(0, |d| {
+            d.flatten()
+                .filter(|e| e.path().extension().is_some_and(|x| x == "obj"))
+                .count()
+        })
+    };
+    while outputs(&out) == 0 && started.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
     let pid = child.id().to_string();

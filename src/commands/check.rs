@@ -25,11 +25,7 @@ pub struct Check {
 impl Step for Check {
     fn outputs(&self, file: &crate::pipeline::InputFile) -> Vec<PathBuf> {
         let stem = super::planned_stem(file);
-        let named = |dir: &std::path::Path, suffix: &str| {
-            let mut name = dir.join(&stem).into_os_string();
-            name.push(suffix);
-            PathBuf::from(name)
-        };
+        let named = |dir: &std::path::Path, suffix: &str| export_path(dir, &stem, suffix);
         let mut paths = Vec::new();
         if let Some(dir) = &self.config.export_intersections {
             paths.push(named(dir, ".intersections.ply"));
@@ -74,6 +70,10 @@ impl Step for Check {
                     pair_count: counts.pairs,
                     pairs: pairs.as_deref(),
                 };
+                // Announced before the writes (a signal in between still lists them).
+                for suffix in [".intersections.ply", ".intersections.json"] {
+                    (ctx.written)(&export_path(dir, &ctx.output_stem(), suffix));
+                }
                 // A failed export keeps the file's results: it is reported beside them.
                 match export::write_intersections(
                     &welded.mesh,
@@ -82,12 +82,7 @@ impl Step for Check {
                     &ctx.output_stem(),
                     &self.inputs,
                 ) {
-                    Ok(paths) => {
-                        for p in &paths {
-                            (ctx.written)(std::path::Path::new(p));
-                        }
-                        outcome.exports = paths;
-                    }
+                    Ok(paths) => outcome.exports = paths,
                     Err(e) => outcome.export_error = Some(ErrorReport::from(&e)),
                 }
                 timings.write = Some(t.elapsed().as_secs_f64());
@@ -96,6 +91,7 @@ impl Step for Check {
         if let Some(dir) = &self.config.export_solid {
             let t = Instant::now();
             let written = solid_mesh_of(ctx, &d).and_then(|c| {
+                (ctx.written)(&export_path(dir, &ctx.output_stem(), ".solid.ply"));
                 let path =
                     export::write_solid(&c.mesh, dir, &ctx.output_stem(), &self.inputs)?;
                 Ok(SolidMeshStats {
@@ -108,7 +104,6 @@ impl Step for Check {
             });
             match written {
                 Ok(stats) => {
-                    (ctx.written)(std::path::Path::new(&stats.path));
                     outcome.exports.push(stats.path.clone());
                     outcome.solid_mesh = Some(stats);
                 }
@@ -125,6 +120,14 @@ impl Step for Check {
         outcome.input = Some(d.stats);
         Ok(outcome)
     }
+}
+
+/// `dir/<stem><suffix>`: where [`export`] writes an export of the file whose output
+/// stem is `stem`.
+fn export_path(dir: &std::path::Path, stem: &std::path::Path, suffix: &str) -> PathBuf {
+    let mut name = dir.join(stem).into_os_string();
+    name.push(suffix);
+    PathBuf::from(name)
 }
 
 /// The checked solid mesh of the diagnosed mesh ([`solid_mesh::checked`]), or why

@@ -144,10 +144,11 @@ impl Step for Flow {
             && outcome.repairs == flow::Repairs::default()
             && ctx.object.is_none()
             && Format::from_path(&file.path) == Some(format);
+        // Announced before the rename, so that a signal in between still lists it.
+        (ctx.written)(&out_path);
         if copy {
             drop(attributes);
             copy_file(&file.path, &out_path)?;
-            (ctx.written)(&out_path);
         } else {
             let mut kept = attributes.select(&outcome.face_map);
             if any_moved {
@@ -155,7 +156,6 @@ impl Step for Flow {
             }
             let flowed = TriMesh::new(outcome.positions, outcome.faces);
             write_mesh(&out_path, &flowed, &kept, format)?;
-            (ctx.written)(&out_path);
         }
         // Re-checked as written: read back from disk, welded, diagnosed.
         let written = diagnose_file(ctx, &out_path)?;
@@ -329,11 +329,9 @@ impl FlowObserver for Observer<'_, '_> {
             steps.format.extension()
         ));
         let mesh = TriMesh::new(positions.to_vec(), steps.faces.clone());
+        (self.ctx.written)(&path);
         match write_mesh(&path, &mesh, &steps.attributes, steps.format) {
-            Ok(()) => {
-                (self.ctx.written)(&path);
-                steps.written.push(display_path(&path));
-            }
+            Ok(()) => steps.written.push(display_path(&path)),
             Err(e) => steps.error = Some(ErrorReport::from(&e)),
         }
     }

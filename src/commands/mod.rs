@@ -39,8 +39,8 @@ pub struct FileContext<'a> {
     /// Whether to render thumbnails (`--html`, and the file among the first
     /// [`crate::render::MAX_THUMBNAIL_FILES`] of the sorted list).
     pub thumbnail: bool,
-    /// Told of every file the step writes (an output, an export), so that a batch
-    /// cut short by a signal can list it.
+    /// Told of every file the step writes (an output, an export) before its final
+    /// rename, so that a batch cut short by a signal lists every file it wrote.
     pub written: &'a (dyn Fn(&std::path::Path) + Sync),
 }
 
