@@ -227,7 +227,7 @@ pub fn read_bytes(bytes: &[u8], format: Format) -> Result<TriMesh, FormatError> 
 pub fn write(path: &Path, mesh: &TriMesh, format: Format) -> Result<()> {
     representable(mesh, format)
         .map_err(|source| Error::Unrepresentable { path: path.to_path_buf(), source })?;
-    write_atomic(path, |w| write_to(w, mesh, format))
+    write_atomic(path, |w| write_checked(w, mesh, &Attributes::default(), format))
 }
 
 /// Whether every coordinate of `mesh` is finite as `format` stores it, else the first
@@ -287,18 +287,29 @@ pub fn write_attributed(
 ) -> Result<()> {
     representable(mesh, format)
         .map_err(|source| Error::Unrepresentable { path: path.to_path_buf(), source })?;
-    write_atomic(path, |w| write_to_attributed(w, mesh, attributes, format))
+    write_atomic(path, |w| write_checked(w, mesh, attributes, format))
 }
 
 /// [`write_to`] with the attributes ([`write_attributed`]).
 pub fn write_to_attributed(
-    mut w: &mut dyn std::io::Write,
+    w: &mut dyn std::io::Write,
     mesh: &TriMesh,
     attributes: &Attributes,
     format: Format,
 ) -> std::io::Result<()> {
     representable(mesh, format)
         .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
+    write_checked(w, mesh, attributes, format)
+}
+
+/// The writers' dispatch, for a mesh [`representable`] already accepted (the path
+/// writers check it once, with the typed error).
+fn write_checked(
+    mut w: &mut dyn std::io::Write,
+    mesh: &TriMesh,
+    attributes: &Attributes,
+    format: Format,
+) -> std::io::Result<()> {
     match format {
         Format::Obj => obj::write_attributed(&mut w, mesh, attributes),
         Format::Ply => ply::write_attributed(&mut w, mesh, attributes),
