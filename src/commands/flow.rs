@@ -117,9 +117,13 @@ impl Step for Flow {
             }
             _ => None,
         };
+        // Every exact test that accepts an iterate runs on the coordinates as the
+        // output format will store them.
+        let params =
+            flow::FlowParams { rounding: rounding_of(format), ..self.config.params };
         let outcome = flow::cmcf::cmcf_tested(
             &input.welded.mesh,
-            &self.config.params,
+            &params,
             &ctx.deadline,
             &mut observer,
             tested,
@@ -130,7 +134,7 @@ impl Step for Flow {
             // `--timeout` makes the file a `failed` entry, as for `check`.
             return Err(ctx.timed_out(crate::deadline::TimedOut));
         }
-        let flow_stats = FlowStats::new(&self.config.params, &outcome, self.timings);
+        let flow_stats = FlowStats::new(&params, &outcome, self.timings);
 
         let t = Instant::now();
         let welded = &input.welded.mesh;
@@ -144,6 +148,19 @@ impl Step for Flow {
             && outcome.repairs == flow::Repairs::default()
             && ctx.object.is_none()
             && Format::from_path(&file.path) == Some(format);
+        let returned = {
+            let rounding = rounding_of(format);
+            let back = outcome
+                .vertex_map
+                .iter()
+                .zip(&outcome.positions)
+                .filter(|&(&v, &p)| {
+                    welded.positions.get(v as usize) == Some(&rounding.apply(p))
+                })
+                .count();
+            (!outcome.positions.is_empty())
+                .then(|| back as f64 / outcome.positions.len() as f64)
+        };
         // Announced before the rename, so that a signal in between still lists it.
         (ctx.written)(&out_path);
         if copy {
@@ -161,8 +178,12 @@ impl Step for Flow {
         let written = diagnose_file(ctx, &out_path)?;
         timings.write = Some(t.elapsed().as_secs_f64());
         let t = Instant::now();
-        let moved =
-            distance_moved(&input.welded.mesh, &written.welded.mesh, &input.stats);
+        let moved = distance_moved(
+            &input.welded.mesh,
+            &written.welded.mesh,
+            &input.stats,
+            returned,
+        );
         drop(input.welded);
         timings.distance = Some(t.elapsed().as_secs_f64());
         if ctx.thumbnail {
@@ -256,6 +277,7 @@ fn distance_moved(
     input: &TriMesh,
     output: &TriMesh,
     stats: &crate::report::MeshStats,
+    returned: Option<f64>,
 ) -> Moved {
     let h = crate::mesh::distance::hausdorff(input, output);
     let diagonal =
@@ -264,6 +286,15 @@ fn distance_moved(
     Moved {
         hausdorff: finite(h),
         relative: (diagonal > 0.0).then(|| h / diagonal).and_then(finite),
+        returned,
+    }
+}
+
+/// How `format`'s writer stores an `f64` coordinate.
+fn rounding_of(format: Format) -> flow::Rounding {
+    match format {
+        Format::Stl => flow::Rounding::Single,
+        _ => flow::Rounding::Exact,
     }
 }
 

@@ -176,8 +176,10 @@ pub fn cmcf_tested(
             intersecting: None,
             area: input_area,
             signed_volume: input_volume,
+            moved: 0.0,
         }],
         final_delta: 0.0,
+        reinflation: None,
         timings: PhaseTimings::default(),
     };
 
@@ -227,8 +229,13 @@ pub fn cmcf_tested(
     let (components, n_components) = face_components(&work.faces);
     let (groups, n_groups) = vertex_components(work.positions.len(), &work.faces);
     timings.clean += t.elapsed().as_secs_f64();
+    let mut u0 = work.positions.clone();
+    frame.to_normalized(&mut u0);
+    let diagonal = bbox_diagonal(&u0);
     let ctx = Context {
         work: &work,
+        u0: &u0,
+        diagonal,
         frame,
         pattern: &pattern,
         components: &components,
@@ -244,8 +251,6 @@ pub fn cmcf_tested(
     // Per component, so that an assembly of parts oriented either way (their volumes
     // of both signs) is judged part by part, not by the sign of their sum.
     let oriented: Vec<Option<f64>> = {
-        let mut u0 = work.positions.clone();
-        frame.to_normalized(&mut u0);
         let volumes = component_volumes(&u0, &work.faces, &components, n_components);
         let closed = closed_components(&work.faces, &components, n_components);
         volumes
@@ -324,6 +329,36 @@ pub fn cmcf_tested(
     Ok(outcome)
 }
 
+/// The bounding-box diagonal of `positions` (0 when empty).
+pub(crate) fn bbox_diagonal(positions: &[[f64; 3]]) -> f64 {
+    let Some(first) = positions.first() else { return 0.0 };
+    let (mut lo, mut hi) = (*first, *first);
+    for p in positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    crate::geometry::norm(&crate::geometry::sub(&hi, &lo))
+}
+
+/// The largest distance between `a[v]` and `b[v]` over `diagonal` (0 when the
+/// diagonal is).
+pub(crate) fn largest_move(a: &[[f64; 3]], b: &[[f64; 3]], diagonal: f64) -> f64 {
+    if diagonal <= 0.0 {
+        return 0.0;
+    }
+    let d2 = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| {
+            let d = crate::geometry::sub(p, q);
+            d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        })
+        .fold(0.0f64, f64::max);
+    d2.sqrt() / diagonal
+}
+
 /// Per face of `faces`, its longest edge squared at `positions`.
 fn longest_edges2(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
     faces
@@ -365,6 +400,10 @@ struct Run {
 struct Context<'a> {
     /// The cleaned input, input frame.
     work: &'a TriMesh,
+    /// Its positions in the normalized frame.
+    u0: &'a [[f64; 3]],
+    /// Their bounding-box diagonal (0 for a point).
+    diagonal: f64,
     frame: Frame,
     pattern: &'a Arc<Pattern>,
     components: &'a [u32],
@@ -809,6 +848,7 @@ impl Context<'_> {
             intersecting,
             area: s * s,
             signed_volume: signed_volume(u, self.faces()) * s * s * s,
+            moved: largest_move(self.u0, u, self.diagonal),
         }
     }
 

@@ -52,6 +52,7 @@ pub mod multifrontal;
 pub mod normalize;
 pub mod ordering;
 pub mod pattern;
+pub mod reinflate;
 pub mod solve;
 pub mod stiffness;
 pub mod substitution;
@@ -252,6 +253,44 @@ pub struct FlowParams {
     /// falls below this. Scale-free, unlike gptoolbox's `1e-13` on
     /// `trace(((U−U')ᵀM(U−U')).^2)`, which is met after one tiny step. Möbius drift (vertices sliding tangentially on the limit sphere) can keep the measure above it for a long time {1e-3}.
     pub tolerance: f64,
+    /// With `until_embedded`: move the first embedded iterate back toward the input
+    /// ([`reinflate`](mod@reinflate)) {false}.
+    pub reinflate: bool,
+    /// How the output format stores coordinates: every exact test that accepts an
+    /// iterate runs on them, so that "embedded" holds for the file as written
+    /// {exact}.
+    pub rounding: Rounding,
+}
+
+/// How a format stores coordinates (the writer's rounding of an `f64`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rounding {
+    /// Every `f64` as it is: double PLY, and OBJ/OFF's shortest round-trip decimals.
+    #[default]
+    Exact,
+    /// Single precision, round to nearest (STL, float PLY).
+    Single,
+}
+
+impl Rounding {
+    /// `p` as the format stores it.
+    #[inline]
+    pub fn apply(self, p: [f64; 3]) -> [f64; 3] {
+        match self {
+            Rounding::Exact => p,
+            Rounding::Single => p.map(|c| c as f32 as f64),
+        }
+    }
+
+    /// Rounds every position in place.
+    pub fn apply_all(self, positions: &mut [[f64; 3]]) {
+        if self == Rounding::Single {
+            for p in positions {
+                *p = self.apply(*p);
+            }
+        }
+    }
 }
 
 impl Default for FlowParams {
@@ -266,6 +305,8 @@ impl Default for FlowParams {
             method: Method::Cmcf,
             solver: SolverKind::Auto,
             tolerance: 1e-3,
+            reinflate: false,
+            rounding: Rounding::Exact,
         }
     }
 }
@@ -350,6 +391,11 @@ pub struct HistoryEntry {
     pub area: f64,
     /// Signed volume, input frame.
     pub signed_volume: f64,
+    /// The largest distance of a vertex from its input position, over the input's
+    /// bounding-box diagonal (cleaned input). It bounds the symmetric Hausdorff
+    /// distance between the iterate and the input from above (every point of a face
+    /// is the same barycentric combination of its corners in both), 0 for the input.
+    pub moved: f64,
 }
 
 /// Seconds spent per phase (summed over steps and attempts).
@@ -369,6 +415,9 @@ pub struct PhaseTimings {
     pub normalize: f64,
     /// Exact self-intersection tests.
     pub self_intersections: f64,
+    /// The re-inflation (its local flows and exact tests included).
+    #[serde(default)]
+    pub reinflate: f64,
 }
 
 /// One run of the loop for one stiffness variant ([`Laplacian::Auto`] may make two).
@@ -420,6 +469,9 @@ pub struct FlowOutcome {
     /// The last step's convergence measure (see [`FlowParams::tolerance`]); 0 before
     /// any step.
     pub final_delta: f64,
+    /// What the re-inflation did (`None`: not asked for, or nothing embedded to
+    /// start from).
+    pub reinflation: Option<reinflate::Reinflation>,
     /// Seconds per phase.
     pub timings: PhaseTimings,
 }

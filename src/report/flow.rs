@@ -40,6 +40,9 @@ pub struct FlowStats {
     pub final_delta: Option<f64>,
     /// The output attempt's states, row 0 the input.
     pub history: Vec<HistoryEntry>,
+    /// What `--reinflate` did; left out without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reinflation: Option<Reinflation>,
     /// Seconds per phase; left out under `--no-timings`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timings_s: Option<PhaseTimings>,
@@ -71,6 +74,34 @@ pub struct HistoryEntry {
     pub area: Option<f64>,
     /// Signed volume, input frame.
     pub signed_volume: Option<f64>,
+    /// The largest distance of a vertex from its input position over the input's
+    /// bounding-box diagonal: an upper bound of the symmetric Hausdorff distance
+    /// between this state and the input (0 for the input).
+    #[serde(default)]
+    pub moved: Option<f64>,
+}
+
+/// What `--reinflate` did to the flow's first embedded iterate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reinflation {
+    /// `"local"`: the embedded target is a local flow of the conflict regions, the
+    /// rest held at the input; `"flow"`: the flow's first embedded iterate.
+    pub target: Cow<'static, str>,
+    /// Vertices free to move (the conflict regions).
+    pub region: usize,
+    /// Local flow steps taken to reach the target.
+    pub steps: u32,
+    /// Rounds of moving back toward the input.
+    pub rounds: u32,
+    /// Exact self-intersection tests run.
+    pub tests: u32,
+    /// Vertices at their input coordinates exactly, as the output format stores them.
+    pub returned: usize,
+    /// The mesh's vertices (cleaned).
+    pub vertices: usize,
+    /// The largest distance of a vertex from its input position over the input's
+    /// bounding-box diagonal (an upper bound of the symmetric Hausdorff distance).
+    pub moved: Option<f64>,
 }
 
 impl FlowStats {
@@ -107,8 +138,19 @@ impl FlowStats {
                     intersecting: h.intersecting,
                     area: finite(h.area),
                     signed_volume: finite(h.signed_volume),
+                    moved: finite(h.moved),
                 })
                 .collect(),
+            reinflation: outcome.reinflation.as_ref().map(|r| Reinflation {
+                target: Cow::Borrowed(r.target.as_str()),
+                region: r.region,
+                steps: r.steps,
+                rounds: r.rounds,
+                tests: r.tests,
+                returned: r.returned,
+                vertices: r.vertices,
+                moved: finite(r.moved),
+            }),
             timings_s: timings.then(|| outcome.timings.clone()),
         }
     }

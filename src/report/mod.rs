@@ -225,6 +225,10 @@ pub struct Moved {
     /// The distance over the input's bounding-box diagonal (`null` for an input
     /// whose box is a point).
     pub relative: Option<f64>,
+    /// The share of the output's vertices at their input coordinates exactly (as
+    /// written: after the format's rounding), 0 … 1.
+    #[serde(default)]
+    pub returned: Option<f64>,
 }
 
 /// The solid mesh written by `--export-solid`, as meshfix's own check found it.
