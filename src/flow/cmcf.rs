@@ -1415,6 +1415,8 @@ mod tests {
         let (params, deadline) = (FlowParams::default(), Deadline::none());
         let ctx = Context {
             work: m,
+            u0: &u,
+            diagonal: bbox_diagonal(&u),
             frame,
             pattern: &pattern,
             components: &components,

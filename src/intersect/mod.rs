@@ -25,6 +25,7 @@
 //!   no more than a bounded number of exact tests.
 
 pub mod bvh;
+pub mod moving;
 pub mod patch;
 pub mod star;
 pub mod tri_tri;

@@ -612,6 +612,7 @@ mod tests {
                 moved: Some(crate::report::Moved {
                     hausdorff: Some(relative),
                     relative: Some(relative),
+                    returned: None,
                 }),
             });
             let found = findings_of(&file).into_iter().find(|f| f.code == Code::MovedFar);
