@@ -363,6 +363,11 @@ pub struct FlowOnlyArgs {
     /// (exact test).
     #[arg(long)]
     pub until_embedded: bool,
+    /// Then move the embedded mesh back toward the input: conflict regions flowed
+    /// locally, every vertex back to its input position where the exact test allows
+    /// (needs --until-embedded).
+    #[arg(long)]
+    pub reinflate: bool,
     /// Time step in unit-area units (the mesh is scaled to unit area first)
     /// [default: 1e-3].
     #[arg(long, visible_alias = "delta", value_name = "H")]
@@ -405,6 +410,7 @@ impl FlowOnlyArgs {
         let defaults = FlowParams::default();
         let params = FlowParams {
             until_embedded: self.until_embedded,
+            reinflate: self.reinflate,
             time_step: self.time_step.unwrap_or(defaults.time_step),
             max_iters: self.max_iters.unwrap_or(defaults.max_iters),
             refine: self.refine,

@@ -375,6 +375,9 @@ impl Config {
                 if c.params.refine > 0 && !c.params.until_embedded {
                     return Err(ConfigError::RefineWithoutUntilEmbedded);
                 }
+                if c.params.reinflate && !c.params.until_embedded {
+                    return Err(ConfigError::ReinflateWithoutUntilEmbedded);
+                }
                 if c.out.as_os_str().is_empty() {
                     return Err(ConfigError::EmptyOut);
                 }
@@ -428,6 +431,7 @@ impl Config {
             }),
             CommandConfig::Flow(c) => CommandSettings::Flow(FlowSettings {
                 until_embedded: c.params.until_embedded,
+                reinflate: c.params.reinflate,
                 time_step: c.params.time_step,
                 max_iters: c.params.max_iters,
                 refine: c.params.refine,
@@ -532,6 +536,8 @@ pub enum CommandSettings {
 pub struct FlowSettings {
     /// `--until-embedded`.
     pub until_embedded: bool,
+    /// `--reinflate`.
+    pub reinflate: bool,
     /// `--time-step`, unit-area units.
     pub time_step: f64,
     /// `--max-iters`.
@@ -643,6 +649,12 @@ pub enum ConfigError {
     /// `--refine` bisects the step that embedded, so it needs `--until-embedded`.
     #[error("--refine needs --until-embedded (it bisects the step that embeds)")]
     RefineWithoutUntilEmbedded,
+    /// `--reinflate` starts from the first embedded iterate, so it needs
+    /// `--until-embedded`.
+    #[error(
+        "--reinflate needs --until-embedded (it starts from the first embedded iterate)"
+    )]
+    ReinflateWithoutUntilEmbedded,
     /// `--out` is empty. Name a folder.
     #[error("--out must name a folder")]
     EmptyOut,

@@ -186,14 +186,21 @@ pub fn cmcf_tested(
     let mut intersector = None;
     if params.until_embedded {
         let t = Instant::now();
+        // The input as the output format stores it: the test that says "already
+        // embedded" is of what would be written.
+        let mut stored = work.positions.clone();
+        params.rounding.apply_all(&mut stored);
+        let rounds = stored != work.positions;
         // The given test is of `mesh`; it is `work`'s when the cleaning kept every face
-        // and vertex in place.
-        let unchanged = work.faces == mesh.faces && work.positions == mesh.positions;
+        // and vertex in place (and the format stores them as they are).
+        let unchanged =
+            !rounds && work.faces == mesh.faces && work.positions == mesh.positions;
         let (si, hit) = match tested.filter(|_| unchanged) {
             Some(t) => (t.intersector, Ok(t.intersects)),
             None => {
-                let si = SelfIntersector::new(&work);
-                let hit = si.any(&work, deadline);
+                let m = TriMesh::new(stored.clone(), work.faces.clone());
+                let si = SelfIntersector::new(&m);
+                let hit = si.any(&m, deadline);
                 (si, hit)
             }
         };
@@ -205,6 +212,7 @@ pub fn cmcf_tested(
                 return Ok(outcome);
             }
             Ok(false) => {
+                outcome.positions = stored;
                 outcome.stop_reason = StopReason::AlreadyEmbedded;
                 outcome.embedded = Some(true);
                 outcome.history[0].intersecting = Some(false);
@@ -310,6 +318,7 @@ pub fn cmcf_tested(
                 Some(u) => {
                     let mut out = Vec::new();
                     frame.to_input(u, &mut out);
+                    params.rounding.apply_all(&mut out);
                     out
                 }
                 None => work.positions.clone(),
@@ -324,6 +333,35 @@ pub fn cmcf_tested(
             outcome.final_delta = run.final_delta;
             break;
         }
+    }
+    let start_from = match outcome.stop_reason {
+        StopReason::Embedded => Some(true),
+        StopReason::BetweenComponents => Some(false),
+        _ => None,
+    };
+    if let (true, Some(embedded)) = (params.reinflate, start_from) {
+        let t = Instant::now();
+        let setup = super::reinflate::Setup {
+            mesh: &work,
+            frame: &frame,
+            pattern: &pattern,
+            laplacian: outcome.laplacian,
+            mass: params.mass,
+            time_step: outcome.time_step,
+            rounding: params.rounding,
+            components: &components,
+            embedded: embedded.then_some(&outcome.positions[..]),
+        };
+        match super::reinflate::reinflate(&setup, deadline) {
+            Ok(Some((positions, stats))) => {
+                outcome.embedded = Some(stats.kept == 0);
+                outcome.positions = positions;
+                outcome.reinflation = Some(stats);
+            }
+            Ok(None) => {}
+            Err(_) => outcome.stop_reason = StopReason::Timeout,
+        }
+        timings.reinflate += t.elapsed().as_secs_f64();
     }
     outcome.timings = timings;
     Ok(outcome)
@@ -600,6 +638,7 @@ impl Context<'_> {
             if want {
                 let t = Instant::now();
                 self.frame.to_input(&u, &mut tested.positions);
+                p.rounding.apply_all(&mut tested.positions);
                 timings.normalize += t.elapsed().as_secs_f64();
             }
             let mut intersecting = None;
@@ -921,6 +960,7 @@ impl Context<'_> {
             };
             let t = Instant::now();
             self.frame.to_input(&x, &mut tested.positions);
+            self.params.rounding.apply_all(&mut tested.positions);
             si.refit(&tested);
             let hit = si.any(&tested, self.deadline);
             timings.self_intersections += t.elapsed().as_secs_f64();

@@ -3,8 +3,89 @@
 //! inside self-intersecting surfaces", SGP; gptoolbox `untangle.m`; the idea
 //! underneath: Harmon, Panozzo, Sorkine, Zorin 2011, "Interference-aware geometric
 //! modeling").
+//!
+//! Sacht et al. flow the whole surface with cMCF until it is embedded and then march
+//! back through the flow's iterates, each move accepted where it creates no
+//! intersection. The flowed surface is globally smoothed and rescaled, so where the
+//! conflicts are it is far from the input, and a blend toward it leaves the
+//! conflict regions far too (measured on meshfix's flow: the cow 4.2 %, the camel
+//! 13.4 % of the diagonal away with nine vertices in ten back). Here the conflicts
+//! are separated where they are:
+//!
+//! 1. **Regions.** The vertices of the faces in an intersecting pair, grown by
+//!    [`RINGS`] rings, and every hole of the region (a part of the rest of a component
+//!    cut off by it, at most a quarter of the component: the tip of a finger pushed
+//!    through a wall, the wall inside the loop where it is crossed) added.
+//! 2. **Local flow.** cMCF on the region with everything else held at the input:
+//!    `(M_t − h·L0) U = M_t U_t` restricted to the region's rows, the held vertices
+//!    on the right-hand side (a Dirichlet boundary); `L0` the flow's stiffness of the
+//!    normalized input, `M_t` its lumped mass, `h` its time step, no normalization
+//!    (the held rest fixes scale and place). After each step the exact test; while
+//!    pairs remain and their number stops falling, the region grows around them.
+//!    The first embedded local iterate is the *target* `T`. If no local flow embeds
+//!    within [`MAX_GROWTHS`] growths or the region passes half the mesh, the target
+//!    is the flow's first embedded iterate (region: the whole mesh).
+//! 3. **Back toward the input.** Per region vertex a weight `w` (1 at the target),
+//!    its position `X + w·(T − X)` (`X` the input as the format stores it). Each
+//!    round proposes a smaller weight for every vertex still moving — first 0, the
+//!    input itself — and tests: the proposed vertices of the faces in a new pair,
+//!    and their ring, keep their weight and halve their next proposal (a bisection
+//!    per vertex, down to [`MIN_STEP`]); the rest are accepted. Every accepted state
+//!    is tested exactly on the coordinates as written ([`Rounding`]), so the result
+//!    is embedded as written, and every vertex that can return exactly (`w = 0`) has.
+//!
+//! Only faces with a vertex in the region move, so every test is of those faces
+//! ([`MovingTest`]); a last full test confirms the result, and anything that fails
+//! falls back to the flow's embedded iterate. The decisions are exact, the sums
+//! sequential: the result is the same for any thread count.
+//!
+//! Pairs between different components (through shared edges) that the input has
+//! are kept when the flow stopped at them (`between_components`): an assembly's parts
+//! are not flowed into each other; a part that intersects itself is repaired.
+
+use std::collections::HashSet;
+use std::sync::Arc;
 
 use serde::Serialize;
+
+use super::cmcf::{bbox_diagonal, largest_move};
+use super::components::vertex_components;
+use super::mass::mass_matrix;
+use super::normalize::Frame;
+use super::pattern::{Pattern, SparseSym};
+use super::stiffness::stiffness_matrix;
+use super::{Laplacian, Mass, Rounding};
+use crate::deadline::{Deadline, TimedOut};
+use crate::intersect::moving::MovingTest;
+use crate::intersect::SelfIntersector;
+use crate::mesh::TriMesh;
+use crate::predicates::is_degenerate_triangle;
+
+/// Rings of vertices around the faces in conflict that a region takes in (and adds
+/// at each growth): the faces next to a crossing bend with it.
+pub const RINGS: usize = 2;
+
+/// Times a region grows before the target falls back to the flow's iterate.
+pub const MAX_GROWTHS: u32 = 6;
+
+/// Local flow steps per region before it grows (also when the number of conflicts
+/// stops falling over [`STALL_STEPS`]).
+pub const STEPS_PER_REGION: u32 = 48;
+
+/// Steps over which the number of conflicts must fall.
+pub const STALL_STEPS: u32 = 8;
+
+/// A vertex stops moving once its next proposal would change its weight by less than
+/// this (its weight is then within this of the least the test accepts, per round).
+pub const MIN_STEP: f64 = 1.0 / 64.0;
+
+/// Rounds of moving back toward the input.
+pub const MAX_ROUNDS: u32 = 40;
+
+/// Conjugate-gradient iterations per local step (the step need not be exact: only
+/// the exact test decides) and the residual at which it stops.
+const CG_ITERS: usize = 400;
+const CG_TOLERANCE: f64 = 1e-10;
 
 /// Where the re-inflation took its embedded target from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -43,7 +124,601 @@ pub struct Reinflation {
     pub returned: usize,
     /// Vertices.
     pub vertices: usize,
+    /// Pairs between components that the input has and the result keeps (the flow
+    /// stopped at them: `between_components`).
+    pub kept: usize,
     /// The largest distance of a vertex from its input position over the input's
     /// bounding-box diagonal (an upper bound of the symmetric Hausdorff distance).
     pub moved: f64,
+}
+
+/// What the re-inflation starts from.
+pub struct Setup<'a> {
+    /// The cleaned input, input frame (faces distinct, welded).
+    pub mesh: &'a TriMesh,
+    /// Its normalization: the time step is in its units.
+    pub frame: &'a Frame,
+    /// The mesh's pattern (the flow's).
+    pub pattern: &'a Arc<Pattern>,
+    /// The flow's stiffness (resolved), mass and time step.
+    pub laplacian: Laplacian,
+    /// The lumped mass.
+    pub mass: Mass,
+    /// `h`, normalized units.
+    pub time_step: f64,
+    /// How the output stores coordinates.
+    pub rounding: Rounding,
+    /// Per face, its connected component through shared edges.
+    pub components: &'a [u32],
+    /// The flow's first embedded iterate, input frame, as the format stores it;
+    /// `None` when the flow stopped at pairs between components (then those of the
+    /// input are kept).
+    pub embedded: Option<&'a [[f64; 3]]>,
+}
+
+/// The re-inflated positions (input frame, as the format stores them) and what was
+/// done; `None` when nothing better than the flow's iterate was found (then it
+/// stands).
+pub fn reinflate(
+    s: &Setup<'_>,
+    deadline: &Deadline,
+) -> Result<Option<(Vec<[f64; 3]>, Reinflation)>, TimedOut> {
+    let faces = &s.mesh.faces;
+    let n = s.mesh.positions.len();
+    let mut x = s.mesh.positions.clone();
+    s.rounding.apply_all(&mut x);
+    let fixed = TriMesh::new(x.clone(), faces.clone());
+    let diagonal = bbox_diagonal(&x);
+    let mut stats = Reinflation {
+        target: Target::Local,
+        region: 0,
+        steps: 0,
+        rounds: 0,
+        tests: 1,
+        returned: 0,
+        vertices: n,
+        kept: 0,
+        moved: 0.0,
+    };
+    let si = SelfIntersector::new(&fixed);
+    let cap = 16usize.saturating_mul(faces.len());
+    let pairs0 = si.all_pairs_capped(&fixed, deadline, cap)?;
+    let allowed: HashSet<[u32; 2]> = match (&pairs0, s.embedded) {
+        (Some(p), None) => p
+            .iter()
+            .copied()
+            .filter(|&[f, g]| s.components[f as usize] != s.components[g as usize])
+            .collect(),
+        _ => HashSet::new(),
+    };
+    let degenerate0: Vec<bool> =
+        (0..faces.len()).map(|f| degenerate(&x, faces[f])).collect();
+    let adjacency = VertexFaces::new(n, faces);
+    let ctx = Ctx {
+        s,
+        faces,
+        x: &x,
+        allowed: &allowed,
+        degenerate0: &degenerate0,
+        adjacency: &adjacency,
+    };
+    let test = MovingTest::new(&fixed);
+
+    let local = match &pairs0 {
+        Some(pairs) => {
+            let conflict: Vec<[u32; 2]> =
+                pairs.iter().copied().filter(|p| !allowed.contains(p)).collect();
+            if conflict.is_empty() {
+                // Nothing to separate: the input (as written) is the answer.
+                stats.returned = n;
+                stats.kept = pairs.len();
+                return Ok(Some((x, stats)));
+            }
+            ctx.local_target(&conflict, &test, &mut stats, deadline)?
+        }
+        None => None,
+    };
+    let (target, region) = match local {
+        Some(t) => t,
+        None => {
+            let Some(y) = s.embedded else { return Ok(None) };
+            stats.target = Target::Flow;
+            (y.to_vec(), vec![true; n])
+        }
+    };
+    stats.region = region.iter().filter(|&&r| r).count();
+    let p = ctx.back(&target, &region, &test, &mut stats, deadline)?;
+    // The last word: the full test of the result.
+    let result = TriMesh::new(p, faces.clone());
+    let mut si = si;
+    si.refit(&result);
+    stats.tests += 1;
+    let left = si.all_pairs_capped(&result, deadline, cap)?;
+    let Some(left) = left else { return Ok(None) };
+    let clean = left.iter().all(|q| allowed.contains(q));
+    stats.kept = left.len();
+    if !clean
+        || (0..faces.len())
+            .any(|f| !degenerate0[f] && degenerate(&result.positions, faces[f]))
+    {
+        return Ok(None);
+    }
+    stats.returned = result.positions.iter().zip(&x).filter(|(a, b)| a == b).count();
+    stats.moved = largest_move(&x, &result.positions, diagonal);
+    Ok(Some((result.positions, stats)))
+}
+
+/// Whether face `t` is exactly degenerate at `positions`.
+fn degenerate(positions: &[[f64; 3]], t: [u32; 3]) -> bool {
+    let [a, b, c] = t.map(|v| positions[v as usize]);
+    is_degenerate_triangle(&a, &b, &c)
+}
+
+/// The faces at each vertex (compressed rows).
+struct VertexFaces {
+    start: Vec<usize>,
+    faces: Vec<u32>,
+}
+
+impl VertexFaces {
+    fn new(n: usize, faces: &[[u32; 3]]) -> VertexFaces {
+        let mut start = vec![0usize; n + 1];
+        for t in faces {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut at = start.clone();
+        let mut list = vec![0u32; start[n]];
+        for (f, t) in faces.iter().enumerate() {
+            for &v in t {
+                list[at[v as usize]] = f as u32;
+                at[v as usize] += 1;
+            }
+        }
+        VertexFaces { start, faces: list }
+    }
+
+    fn of(&self, v: u32) -> &[u32] {
+        &self.faces[self.start[v as usize]..self.start[v as usize + 1]]
+    }
+}
+
+/// What the phases share.
+struct Ctx<'a> {
+    s: &'a Setup<'a>,
+    faces: &'a [[u32; 3]],
+    /// The input as the format stores it.
+    x: &'a [[f64; 3]],
+    /// Pairs that may stay (between components, kept).
+    allowed: &'a HashSet<[u32; 2]>,
+    /// Per face, whether it is degenerate in `x` (a face that is not must not become).
+    degenerate0: &'a [bool],
+    adjacency: &'a VertexFaces,
+}
+
+impl Ctx<'_> {
+    /// Adds `rings` rings of vertices around `region`.
+    fn grow(&self, region: &mut [bool], rings: usize) {
+        for _ in 0..rings {
+            let now: Vec<u32> =
+                (0..region.len() as u32).filter(|&v| region[v as usize]).collect();
+            for v in now {
+                for &f in self.adjacency.of(v) {
+                    for w in self.faces[f as usize] {
+                        region[w as usize] = true;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds to `region` every part of the rest of a component that the region cuts
+    /// off from the rest's largest part there, if it has at most a quarter of the
+    /// component's vertices.
+    fn fill_holes(&self, region: &mut [bool]) {
+        let n = region.len();
+        let (groups, n_groups) = vertex_components(n, self.faces);
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(parent: &mut [u32], mut v: u32) -> u32 {
+            while parent[v as usize] != v {
+                parent[v as usize] = parent[parent[v as usize] as usize];
+                v = parent[v as usize];
+            }
+            v
+        }
+        for t in self.faces {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if !region[a as usize] && !region[b as usize] {
+                    let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                    if ra != rb {
+                        parent[ra.max(rb) as usize] = ra.min(rb);
+                    }
+                }
+            }
+        }
+        let mut size = vec![0usize; n];
+        let mut group_size = vec![0usize; n_groups];
+        for v in 0..n as u32 {
+            group_size[groups[v as usize] as usize] += 1;
+            if !region[v as usize] {
+                let r = find(&mut parent, v);
+                size[r as usize] += 1;
+            }
+        }
+        // Per component the largest part of the rest (ties: the lowest root).
+        let mut largest = vec![u32::MAX; n_groups];
+        for v in 0..n as u32 {
+            if region[v as usize] || parent[v as usize] != v {
+                continue;
+            }
+            let g = groups[v as usize] as usize;
+            let better =
+                largest[g] == u32::MAX || size[v as usize] > size[largest[g] as usize];
+            if better {
+                largest[g] = v;
+            }
+        }
+        for v in 0..n as u32 {
+            if region[v as usize] {
+                continue;
+            }
+            let r = find(&mut parent, v);
+            let g = groups[v as usize] as usize;
+            if r != largest[g] && 4 * size[r as usize] <= group_size[g] {
+                region[v as usize] = true;
+            }
+        }
+    }
+
+    /// The faces with a vertex in `region` (sorted) and their mask.
+    fn moving(&self, region: &[bool]) -> (Vec<u32>, Vec<bool>) {
+        let mask: Vec<bool> =
+            self.faces.iter().map(|t| t.iter().any(|&v| region[v as usize])).collect();
+        let list = (0..self.faces.len() as u32).filter(|&f| mask[f as usize]).collect();
+        (list, mask)
+    }
+
+    /// The pairs of `positions` with a moving face that may not stay, and the moving
+    /// faces that became degenerate (as pairs `[f, f]`).
+    fn conflicts(
+        &self,
+        positions: &[[f64; 3]],
+        test: &MovingTest,
+        moving: &(Vec<u32>, Vec<bool>),
+        stats: &mut Reinflation,
+        deadline: &Deadline,
+    ) -> Result<Vec<[u32; 2]>, TimedOut> {
+        stats.tests += 1;
+        let mut pairs =
+            test.pairs(positions, self.faces, &moving.0, &moving.1, deadline)?;
+        pairs.retain(|p| !self.allowed.contains(p));
+        for &f in &moving.0 {
+            if !self.degenerate0[f as usize]
+                && degenerate(positions, self.faces[f as usize])
+            {
+                pairs.push([f, f]);
+            }
+        }
+        Ok(pairs)
+    }
+
+    /// The local flow (module docs, 2): the target and its region, or `None`.
+    fn local_target(
+        &self,
+        conflict: &[[u32; 2]],
+        test: &MovingTest,
+        stats: &mut Reinflation,
+        deadline: &Deadline,
+    ) -> Result<Option<(Vec<[f64; 3]>, Vec<bool>)>, TimedOut> {
+        let s = self.s;
+        let n = self.x.len();
+        let mut region = vec![false; n];
+        let mark = |region: &mut Vec<bool>, pairs: &[[u32; 2]]| {
+            for p in pairs {
+                for &f in p {
+                    for v in self.faces[f as usize] {
+                        region[v as usize] = true;
+                    }
+                }
+            }
+        };
+        mark(&mut region, conflict);
+        self.grow(&mut region, RINGS);
+        self.fill_holes(&mut region);
+        let mut u = self.x.to_vec();
+        s.frame.to_normalized(&mut u);
+        let l0 = stiffness_matrix(&u, self.faces, s.pattern, s.laplacian);
+        let mut z = Vec::with_capacity(n);
+        for _growth in 0..=MAX_GROWTHS {
+            if 2 * region.iter().filter(|&&r| r).count() > n {
+                return Ok(None);
+            }
+            let free: Vec<u32> = (0..n as u32).filter(|&v| region[v as usize]).collect();
+            if free.iter().any(|&v| !row_finite(&l0, v)) {
+                return Ok(None);
+            }
+            let moving = self.moving(&region);
+            let mut history: Vec<usize> = Vec::new();
+            let mut left = Vec::new();
+            for step in 0..STEPS_PER_REGION {
+                deadline.check()?;
+                let mass = mass_matrix(&u, self.faces, s.mass).0;
+                if !local_step(&l0, &mass, s.time_step, &free, &region, &mut u) {
+                    return Ok(None);
+                }
+                stats.steps += 1;
+                z.clear();
+                s.frame.to_input(&u, &mut z);
+                s.rounding.apply_all(&mut z);
+                // Held vertices exactly at the input (the frame's round trip rounds).
+                for v in 0..n {
+                    if !region[v] {
+                        z[v] = self.x[v];
+                    }
+                }
+                left = self.conflicts(&z, test, &moving, stats, deadline)?;
+                if left.is_empty() {
+                    return Ok(Some((z, region)));
+                }
+                history.push(left.len());
+                let k = step as usize;
+                if k >= STALL_STEPS as usize
+                    && history[k] >= history[k - STALL_STEPS as usize]
+                {
+                    break;
+                }
+            }
+            // Grow around what is left, from the current iterate.
+            let conflict: Vec<[u32; 2]> = left;
+            mark(&mut region, &conflict);
+            self.grow(&mut region, RINGS);
+            self.fill_holes(&mut region);
+        }
+        Ok(None)
+    }
+
+    /// Back toward the input (module docs, 3) from `target` over `region`.
+    fn back(
+        &self,
+        target: &[[f64; 3]],
+        region: &[bool],
+        test: &MovingTest,
+        stats: &mut Reinflation,
+        deadline: &Deadline,
+    ) -> Result<Vec<[f64; 3]>, TimedOut> {
+        let s = self.s;
+        let n = self.x.len();
+        let moving = self.moving(region);
+        let verts: Vec<u32> = (0..n as u32)
+            .filter(|&v| region[v as usize] && target[v as usize] != self.x[v as usize])
+            .collect();
+        let mut w = vec![1.0f64; verts.len()];
+        let mut step = vec![1.0f64; verts.len()];
+        let mut accepted = target.to_vec();
+        let mut index = vec![u32::MAX; n];
+        for (i, &v) in verts.iter().enumerate() {
+            index[v as usize] = i as u32;
+        }
+        let at = |v: usize, w: f64| -> [f64; 3] {
+            if w <= 0.0 {
+                self.x[v]
+            } else if w >= 1.0 {
+                target[v]
+            } else {
+                let (a, b) = (self.x[v], target[v]);
+                s.rounding.apply(std::array::from_fn(|k| a[k] + w * (b[k] - a[k])))
+            }
+        };
+        for _ in 0..MAX_ROUNDS {
+            deadline.check()?;
+            // Proposals: every vertex still moving.
+            let mut proposed: Vec<u32> = Vec::new();
+            let mut next = w.clone();
+            for i in 0..verts.len() {
+                if w[i] > 0.0 && step[i] >= MIN_STEP {
+                    let mut nw = w[i] * (1.0 - step[i]);
+                    if nw < MIN_STEP * MIN_STEP {
+                        nw = 0.0;
+                    }
+                    next[i] = nw;
+                    proposed.push(i as u32);
+                }
+            }
+            if proposed.is_empty() {
+                break;
+            }
+            stats.rounds += 1;
+            let mut candidate = accepted.clone();
+            let mut is_proposed = vec![false; verts.len()];
+            for &i in &proposed {
+                is_proposed[i as usize] = true;
+                let v = verts[i as usize] as usize;
+                candidate[v] = at(v, next[i as usize]);
+            }
+            loop {
+                if !is_proposed.iter().any(|&p| p) {
+                    break;
+                }
+                let left = self.conflicts(&candidate, test, &moving, stats, deadline)?;
+                if left.is_empty() {
+                    break;
+                }
+                // Blame: the proposed vertices of the faces in conflict and their ring.
+                let mut blamed: Vec<u32> = Vec::new();
+                for p in &left {
+                    for &f in p {
+                        for v in self.faces[f as usize] {
+                            let i = index[v as usize];
+                            if i != u32::MAX && is_proposed[i as usize] {
+                                blamed.push(v);
+                            }
+                        }
+                    }
+                }
+                let mut around = blamed.clone();
+                for &v in &blamed {
+                    for &f in self.adjacency.of(v) {
+                        around.extend_from_slice(&self.faces[f as usize]);
+                    }
+                }
+                let mut reverted = false;
+                for v in around {
+                    let i = index[v as usize];
+                    if i != u32::MAX && is_proposed[i as usize] {
+                        is_proposed[i as usize] = false;
+                        next[i as usize] = w[i as usize];
+                        step[i as usize] *= 0.5;
+                        candidate[v as usize] = accepted[v as usize];
+                        reverted = true;
+                    }
+                }
+                if !reverted {
+                    // A conflict with no proposed vertex cannot be (the accepted
+                    // state has none): revert everything.
+                    for (i, p) in is_proposed.iter_mut().enumerate() {
+                        if *p {
+                            *p = false;
+                            next[i] = w[i];
+                            step[i] *= 0.5;
+                        }
+                    }
+                    candidate.clone_from(&accepted);
+                }
+            }
+            accepted = candidate;
+            w = next;
+        }
+        Ok(accepted)
+    }
+}
+
+/// Whether `l`'s row `v` is finite.
+fn row_finite(l: &SparseSym, v: u32) -> bool {
+    let p = &l.pattern;
+    l.values[p.row_ptr[v as usize]..p.row_ptr[v as usize + 1]]
+        .iter()
+        .all(|x| x.is_finite())
+}
+
+/// One local step: `(M − hL)_RR U_R = M_R U_R + h·L_RB U_B` for the `free` vertices
+/// (`region` their mask) of the normalized `u`, solved by the Jacobi-preconditioned
+/// conjugate gradient from `U_R` (sequential sums: the same for any thread count);
+/// `false` when it is not finite.
+fn local_step(
+    l: &SparseSym,
+    mass: &[f64],
+    h: f64,
+    free: &[u32],
+    region: &[bool],
+    u: &mut [[f64; 3]],
+) -> bool {
+    let p = &l.pattern;
+    let m = free.len();
+    let mut index = std::collections::HashMap::with_capacity(m);
+    for (i, &v) in free.iter().enumerate() {
+        index.insert(v, i);
+    }
+    // Rows: (local column, value of A) and the right-hand side.
+    let mut rows: Vec<Vec<(usize, f64)>> = Vec::with_capacity(m);
+    let mut b = vec![[0.0f64; 3]; m];
+    let mut diag = vec![0.0f64; m];
+    for (i, &v) in free.iter().enumerate() {
+        let v = v as usize;
+        let mut row = Vec::new();
+        let mut rhs = u[v].map(|c| c * mass[v]);
+        for k in p.row_ptr[v]..p.row_ptr[v + 1] {
+            let j = p.cols[k] as usize;
+            let lij = l.values[k];
+            if j == v {
+                let a = mass[v] - h * lij;
+                diag[i] = a;
+                row.push((i, a));
+            } else if region[j] {
+                row.push((index[&(j as u32)], -h * lij));
+            } else {
+                for c in 0..3 {
+                    rhs[c] += h * lij * u[j][c];
+                }
+            }
+        }
+        rows.push(row);
+        b[i] = rhs;
+    }
+    if diag.iter().any(|&d| !(d > 0.0 && d.is_finite())) {
+        return false;
+    }
+    let mul = |x: &[[f64; 3]], y: &mut [[f64; 3]]| {
+        for (i, row) in rows.iter().enumerate() {
+            let mut s = [0.0; 3];
+            for &(j, a) in row {
+                for c in 0..3 {
+                    s[c] += a * x[j][c];
+                }
+            }
+            y[i] = s;
+        }
+    };
+    let mut x: Vec<[f64; 3]> = free.iter().map(|&v| u[v as usize]).collect();
+    let mut r = vec![[0.0; 3]; m];
+    mul(&x, &mut r);
+    for i in 0..m {
+        for c in 0..3 {
+            r[i][c] = b[i][c] - r[i][c];
+        }
+    }
+    let norm_b: [f64; 3] =
+        std::array::from_fn(|c| b.iter().map(|v| v[c] * v[c]).sum::<f64>().sqrt());
+    let mut z: Vec<[f64; 3]> =
+        r.iter().zip(&diag).map(|(r, &d)| r.map(|x| x / d)).collect();
+    let mut dir = z.clone();
+    let dot = |a: &[[f64; 3]], b: &[[f64; 3]], c: usize| -> f64 {
+        a.iter().zip(b).map(|(x, y)| x[c] * y[c]).sum()
+    };
+    let mut rz: [f64; 3] = std::array::from_fn(|c| dot(&r, &z, c));
+    let mut q = vec![[0.0; 3]; m];
+    for _ in 0..CG_ITERS {
+        let done = (0..3).all(|c| {
+            dot(&r, &r, c).sqrt() <= CG_TOLERANCE * norm_b[c].max(f64::MIN_POSITIVE)
+        });
+        if done {
+            break;
+        }
+        mul(&dir, &mut q);
+        for c in 0..3 {
+            let pq = dot(&dir, &q, c);
+            if !(pq > 0.0) {
+                continue;
+            }
+            let alpha = rz[c] / pq;
+            for i in 0..m {
+                x[i][c] += alpha * dir[i][c];
+                r[i][c] -= alpha * q[i][c];
+            }
+        }
+        for i in 0..m {
+            for c in 0..3 {
+                z[i][c] = r[i][c] / diag[i];
+            }
+        }
+        for c in 0..3 {
+            let new = dot(&r, &z, c);
+            let beta = if rz[c] > 0.0 { new / rz[c] } else { 0.0 };
+            rz[c] = new;
+            for i in 0..m {
+                dir[i][c] = z[i][c] + beta * dir[i][c];
+            }
+        }
+    }
+    if x.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
+        return false;
+    }
+    for (i, &v) in free.iter().enumerate() {
+        u[v as usize] = x[i];
+    }
+    true
 }

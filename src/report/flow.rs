@@ -99,6 +99,9 @@ pub struct Reinflation {
     pub returned: usize,
     /// The mesh's vertices (cleaned).
     pub vertices: usize,
+    /// Pairs between components that the input has and the output keeps (the flow
+    /// stopped at them: `between_components`).
+    pub kept: usize,
     /// The largest distance of a vertex from its input position over the input's
     /// bounding-box diagonal (an upper bound of the symmetric Hausdorff distance).
     pub moved: Option<f64>,
@@ -149,6 +152,7 @@ impl FlowStats {
                 tests: r.tests,
                 returned: r.returned,
                 vertices: r.vertices,
+                kept: r.kept,
                 moved: finite(r.moved),
             }),
             timings_s: timings.then(|| outcome.timings.clone()),
