@@ -79,12 +79,28 @@ pub const STALL_STEPS: u32 = 8;
 /// this (its weight is then within this of the least the test accepts, per round).
 pub const MIN_STEP: f64 = 1.0 / 64.0;
 
+/// A mesh of at most this many vertices may flow locally as a whole (no vertex held:
+/// the flow without its normalization); a larger one falls back to the flow's
+/// iterate once its region passes three quarters of it.
+pub const SMALL_MESH: usize = 2000;
+
 /// Rounds of moving back toward the input.
-pub const MAX_ROUNDS: u32 = 40;
+pub const MAX_ROUNDS: u32 = 80;
+
+/// Rounds of moving back toward the input when the whole mesh moves (each tests the
+/// whole mesh).
+pub const MAX_ROUNDS_WHOLE: u32 = 12;
+
+/// Tests per round: after this many a round's remaining proposals are withdrawn.
+pub const TESTS_PER_ROUND: u32 = 6;
 
 /// Conjugate-gradient iterations per local step (the step need not be exact: only
 /// the exact test decides) and the residual at which it stops.
 const CG_ITERS: usize = 400;
+
+/// With more than one face in this many moving, a state is tested whole
+/// ([`SelfIntersector`], whose certificates skip most pairs).
+const FULL_TEST_SHARE: usize = 4;
 const CG_TOLERANCE: f64 = 1e-10;
 
 /// Where the re-inflation took its embedded target from.
@@ -132,6 +148,13 @@ pub struct Reinflation {
     pub moved: f64,
 }
 
+/// The re-inflated positions (input frame, as the format stores them) and what was
+/// done.
+pub type Reinflated = (Vec<[f64; 3]>, Reinflation);
+
+/// An embedded target and its region (per vertex, whether it may move).
+type Targeted = (Vec<[f64; 3]>, Vec<bool>);
+
 /// What the re-inflation starts from.
 pub struct Setup<'a> {
     /// The cleaned input, input frame (faces distinct, welded).
@@ -162,7 +185,7 @@ pub struct Setup<'a> {
 pub fn reinflate(
     s: &Setup<'_>,
     deadline: &Deadline,
-) -> Result<Option<(Vec<[f64; 3]>, Reinflation)>, TimedOut> {
+) -> Result<Option<Reinflated>, TimedOut> {
     let faces = &s.mesh.faces;
     let n = s.mesh.positions.len();
     let mut x = s.mesh.positions.clone();
@@ -201,6 +224,7 @@ pub fn reinflate(
         allowed: &allowed,
         degenerate0: &degenerate0,
         adjacency: &adjacency,
+        si: std::cell::RefCell::new(si),
     };
     let test = MovingTest::new(&fixed);
 
@@ -230,7 +254,7 @@ pub fn reinflate(
     let p = ctx.back(&target, &region, &test, &mut stats, deadline)?;
     // The last word: the full test of the result.
     let result = TriMesh::new(p, faces.clone());
-    let mut si = si;
+    let mut si = ctx.si.into_inner();
     si.refit(&result);
     stats.tests += 1;
     let left = si.all_pairs_capped(&result, deadline, cap)?;
@@ -298,6 +322,8 @@ struct Ctx<'a> {
     /// Per face, whether it is degenerate in `x` (a face that is not must not become).
     degenerate0: &'a [bool],
     adjacency: &'a VertexFaces,
+    /// The full test, for states in which most faces move.
+    si: std::cell::RefCell<SelfIntersector>,
 }
 
 impl Ctx<'_> {
@@ -394,8 +420,20 @@ impl Ctx<'_> {
         deadline: &Deadline,
     ) -> Result<Vec<[u32; 2]>, TimedOut> {
         stats.tests += 1;
-        let mut pairs =
-            test.pairs(positions, self.faces, &moving.0, &moving.1, deadline)?;
+        let mut pairs = if moving.0.len() * FULL_TEST_SHARE > self.faces.len() {
+            // Most faces move: the full test, with its certificates, is faster.
+            let mesh = TriMesh::new(positions.to_vec(), self.faces.to_vec());
+            let mut si = self.si.borrow_mut();
+            si.refit(&mesh);
+            let cap = 16usize.saturating_mul(self.faces.len());
+            match si.all_pairs_capped(&mesh, deadline, cap)? {
+                Some(p) => p,
+                // Crushed, not folded: every moving face is in conflict.
+                None => moving.0.iter().map(|&f| [f, f]).collect(),
+            }
+        } else {
+            test.pairs(positions, self.faces, &moving.0, &moving.1, deadline)?
+        };
         pairs.retain(|p| !self.allowed.contains(p));
         for &f in &moving.0 {
             if !self.degenerate0[f as usize]
@@ -414,7 +452,7 @@ impl Ctx<'_> {
         test: &MovingTest,
         stats: &mut Reinflation,
         deadline: &Deadline,
-    ) -> Result<Option<(Vec<[f64; 3]>, Vec<bool>)>, TimedOut> {
+    ) -> Result<Option<Targeted>, TimedOut> {
         let s = self.s;
         let n = self.x.len();
         let mut region = vec![false; n];
@@ -434,8 +472,8 @@ impl Ctx<'_> {
         s.frame.to_normalized(&mut u);
         let l0 = stiffness_matrix(&u, self.faces, s.pattern, s.laplacian);
         let mut z = Vec::with_capacity(n);
-        for _growth in 0..=MAX_GROWTHS {
-            if 2 * region.iter().filter(|&&r| r).count() > n {
+        for _ in 0..=MAX_GROWTHS {
+            if 4 * region.iter().filter(|&&r| r).count() > 3 * n && n > SMALL_MESH {
                 return Ok(None);
             }
             let free: Vec<u32> = (0..n as u32).filter(|&v| region[v as usize]).collect();
@@ -514,7 +552,11 @@ impl Ctx<'_> {
                 s.rounding.apply(std::array::from_fn(|k| a[k] + w * (b[k] - a[k])))
             }
         };
-        for _ in 0..MAX_ROUNDS {
+        let max_rounds = match s.embedded.is_some() && region.iter().all(|&r| r) {
+            true => MAX_ROUNDS_WHOLE,
+            false => MAX_ROUNDS,
+        };
+        for _ in 0..max_rounds {
             deadline.check()?;
             // Proposals: every vertex still moving.
             let mut proposed: Vec<u32> = Vec::new();
@@ -540,8 +582,19 @@ impl Ctx<'_> {
                 let v = verts[i as usize] as usize;
                 candidate[v] = at(v, next[i as usize]);
             }
-            loop {
+            for attempt in 0.. {
                 if !is_proposed.iter().any(|&p| p) {
+                    break;
+                }
+                if attempt == TESTS_PER_ROUND {
+                    for (i, p) in is_proposed.iter_mut().enumerate() {
+                        if *p {
+                            *p = false;
+                            next[i] = w[i];
+                            step[i] *= 0.5;
+                        }
+                    }
+                    candidate.clone_from(&accepted);
                     break;
                 }
                 let left = self.conflicts(&candidate, test, &moving, stats, deadline)?;
@@ -691,7 +744,7 @@ fn local_step(
         mul(&dir, &mut q);
         for c in 0..3 {
             let pq = dot(&dir, &q, c);
-            if !(pq > 0.0) {
+            if pq.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                 continue;
             }
             let alpha = rz[c] / pq;
