@@ -393,6 +393,11 @@ pub struct FlowOnlyArgs {
     /// Also write every iterate into <out>/<path>/<name>.steps/ (to animate the flow).
     #[arg(long)]
     pub save_steps: bool,
+    /// Warn (MOVED_FAR) when an output lies farther than this fraction of the input's
+    /// bounding-box diagonal from the input (Hausdorff distance; 0.02 = 2 %)
+    /// [default: 0.02].
+    #[arg(long, value_name = "FRACTION", allow_negative_numbers = true)]
+    pub moved_far: Option<f64>,
 }
 
 impl FlowOnlyArgs {
@@ -428,7 +433,13 @@ impl FlowOnlyArgs {
         let format = OutputFormat::from_name(&self.format).ok_or_else(|| {
             unknown("--format", &self.format, "same, obj, ply, stl or off")
         })?;
-        Ok(FlowConfig { params, out: self.out, format, save_steps: self.save_steps })
+        Ok(FlowConfig {
+            params,
+            out: self.out,
+            format,
+            save_steps: self.save_steps,
+            moved_far: self.moved_far.unwrap_or(meshfix::report::findings::MOVED_FAR),
+        })
     }
 }
 
@@ -534,22 +545,34 @@ impl StderrProgress {
             s.intersecting,
             s.embedded
         ));
-        // How far the flow moved the meshes it wrote (changed ones only).
-        let mut moved: Vec<(f64, &str)> = report
+        // How far the flow moved the meshes it wrote (changed ones only), and how
+        // much of them is back at the input exactly.
+        let mut moved: Vec<(f64, &str, Option<f64>)> = report
             .files
             .iter()
             .filter_map(|f| {
-                let r = f.output.as_ref()?.moved?.relative?;
-                (r > 0.0).then_some((r, f.path.as_str()))
+                let m = f.output.as_ref()?.moved?;
+                let r = m.relative?;
+                (r > 0.0).then_some((r, f.path.as_str(), m.returned))
             })
             .collect();
         if !moved.is_empty() {
             moved.sort_by(|a, b| a.0.total_cmp(&b.0));
             let median = moved[(moved.len() - 1) / 2].0;
-            let (max, far) = moved[moved.len() - 1];
+            let (max, far, _) = moved[moved.len() - 1];
+            let mut back: Vec<f64> = moved.iter().filter_map(|m| m.2).collect();
+            back.sort_by(f64::total_cmp);
+            let back = match back.get((back.len().max(1) - 1) / 2) {
+                Some(b) => format!(
+                    "; a median {:.1} % of their vertices are back at their input \
+                     coordinates exactly",
+                    100.0 * b
+                ),
+                None => String::new(),
+            };
             say(&format!(
                 "meshfix: {} moved from their inputs by a median {:.2} % of their bounding-box \
-                 diagonals, at most {:.2} % ({far})",
+                 diagonals, at most {:.2} % ({far}){back}",
                 count(moved.len(), "output", "outputs"),
                 100.0 * median,
                 100.0 * max,

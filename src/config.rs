@@ -239,6 +239,10 @@ pub struct FlowConfig {
     pub format: OutputFormat,
     /// Also write every iterate, `<out>/<relative dir>/<stem>.steps/<stem>.NNNN.<ext>`.
     pub save_steps: bool,
+    /// The distance moved, over the input's bounding-box diagonal, above which an
+    /// output gets `MOVED_FAR` (`--moved-far`; finite and > 0)
+    /// {[`crate::report::findings::MOVED_FAR`]}.
+    pub moved_far: f64,
 }
 
 impl Default for FlowConfig {
@@ -248,6 +252,7 @@ impl Default for FlowConfig {
             out: PathBuf::from(DEFAULT_OUT),
             format: OutputFormat::Same,
             save_steps: false,
+            moved_far: crate::report::findings::MOVED_FAR,
         }
     }
 }
@@ -378,6 +383,9 @@ impl Config {
                 if c.out.as_os_str().is_empty() {
                     return Err(ConfigError::EmptyOut);
                 }
+                if !(c.moved_far.is_finite() && c.moved_far > 0.0) {
+                    return Err(ConfigError::BadMovedFar(c.moved_far));
+                }
             }
         }
         Ok(())
@@ -416,6 +424,17 @@ impl Config {
         }
     }
 
+    /// The thresholds of the findings (`flow`'s `--moved-far`; the defaults for
+    /// `check`).
+    pub fn thresholds(&self) -> crate::report::findings::Thresholds {
+        match &self.command {
+            CommandConfig::Flow(c) => {
+                crate::report::findings::Thresholds { moved_far: c.moved_far }
+            }
+            CommandConfig::Check(_) => Default::default(),
+        }
+    }
+
     /// The report's `settings`: every effective option. `jobs` changes only speed, so
     /// it is left out under `--no-timings`, which promises identical bytes for any
     /// `--jobs`.
@@ -439,6 +458,7 @@ impl Config {
                 out: display_path(&c.out),
                 format: c.format.as_str(),
                 save_steps: c.save_steps,
+                moved_far: c.moved_far,
             }),
         };
         Settings {
@@ -554,6 +574,9 @@ pub struct FlowSettings {
     pub format: &'static str,
     /// `--save-steps`.
     pub save_steps: bool,
+    /// `--moved-far`: the fraction of the input's diagonal above which an output gets
+    /// `MOVED_FAR`.
+    pub moved_far: f64,
 }
 
 /// Settings of `check`.
@@ -646,6 +669,13 @@ pub enum ConfigError {
     /// `--out` is empty. Name a folder.
     #[error("--out must name a folder")]
     EmptyOut,
+    /// `--moved-far` is zero, negative or not finite. Pass a positive fraction of the
+    /// input's bounding-box diagonal (the default 0.02 is 2 %).
+    #[error(
+        "--moved-far must be a positive finite fraction of the input's bounding-box \
+         diagonal (0.02 = 2 %), got {0}"
+    )]
+    BadMovedFar(f64),
     /// Two inputs of one run would write the same output file (two folders that both
     /// hold `m.off`, or two files of the same name given as arguments, mirrored into
     /// one `--out`). Nothing is written: run them separately, with separate output
@@ -816,5 +846,30 @@ mod tests {
         c.no_timings = false;
         c.jobs = 3;
         assert_eq!(c.settings().to_sorted()["jobs"], 3);
+    }
+
+    /// `--moved-far` must be a positive finite fraction; it reaches the settings and
+    /// the findings' thresholds.
+    #[test]
+    fn moved_far_is_validated_and_recorded() {
+        let flow = |moved_far: f64| {
+            let command =
+                CommandConfig::Flow(FlowConfig { moved_far, ..FlowConfig::default() });
+            Config::new(vec![PathBuf::from("a")], command)
+        };
+        for bad in [0.0, -0.01, f64::NAN, f64::INFINITY] {
+            assert!(
+                matches!(flow(bad).validate(), Err(ConfigError::BadMovedFar(_))),
+                "{bad}"
+            );
+        }
+        let c = flow(0.05);
+        assert_eq!(c.validate(), Ok(()));
+        assert_eq!(c.settings().to_sorted()["moved_far"], 0.05);
+        assert_eq!(c.thresholds().moved_far, 0.05);
+        let default = Config::new(vec![PathBuf::from("a")], CommandConfig::Flow(FlowConfig::default()));
+        assert_eq!(default.settings().to_sorted()["moved_far"], 0.02);
+        assert_eq!(Config::check(vec![PathBuf::from("a")]).thresholds().moved_far, 0.02);
+        assert!(!Config::check(vec![PathBuf::from("a")]).settings().to_sorted().contains_key("moved_far"));
     }
 }

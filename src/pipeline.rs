@@ -24,7 +24,7 @@ use crate::error::{Error, Result};
 use crate::io::scene::SceneObject;
 use crate::io::{display_path, export::is_own_output};
 use crate::report::export::ExportManager;
-use crate::report::findings::findings_of;
+use crate::report::findings::findings_with;
 use crate::report::summarize;
 use crate::report::{ErrorReport, FileReport, Report, Status, Timings, Tool};
 
@@ -208,7 +208,7 @@ fn process_input(
             if let Some(t) = &mut r.timings_s {
                 t.load = Some(load);
             }
-            r.findings = config.policy.apply(&file.path, findings_of(&r));
+            r.findings = config.policy.apply(&file.path, findings_with(&r, &config.thresholds()));
             vec![r]
         }
     }
@@ -279,7 +279,7 @@ fn run_step(
             report.error = Some(ErrorReport::from(&e));
         }
     }
-    report.findings = config.policy.apply(&file.path, findings_of(&report));
+    report.findings = config.policy.apply(&file.path, findings_with(&report, &config.thresholds()));
     report
 }
 
@@ -549,7 +549,7 @@ pub fn interrupt(signal: &str) -> Option<(Interrupted, Result<()>)> {
             });
             r.exports = outputs.clone();
             r.timings_s = None;
-            r.findings = config.policy.apply(&file.path, findings_of(&r));
+            r.findings = config.policy.apply(&file.path, findings_with(&r, &config.thresholds()));
             r
         })
         .collect();
@@ -758,7 +758,7 @@ mod tests {
             stats: out,
             moved: None,
         });
-        repaired.findings = findings_of(&repaired);
+        repaired.findings = crate::report::findings::findings_of(&repaired);
         assert!(!config.fail_on.triggered_by(&repaired));
         let s = summarize(&[r, repaired]);
         assert_eq!((s.intersecting, s.embedded), (1, 1));

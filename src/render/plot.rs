@@ -25,16 +25,38 @@ const FOOT: f64 = 30.0;
 /// The most characters of one caption line: `(W − 2·PAD) / 6 px`.
 pub const CAPTION_CHARS: usize = 36;
 
+/// One point drawn apart from a chart's line, after it: the state a later phase
+/// left (the re-inflated mesh after the flow's iterates), with its label beside it.
+pub struct Marker<'a> {
+    /// Written beside the point and in the caption (`re-inflated`).
+    pub label: &'a str,
+    /// Where it is drawn: `(x, y)` in the series' units.
+    pub point: (f64, f64),
+}
+
 /// An SVG chart of `series` (a line with its first and last values labelled), the
 /// iterations where the mesh was still intersecting as a red band along the bottom
 /// (`intersecting[k]` for the k-th point, when tracked), and `stop` at the end.
 pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> String {
+    chart_marked(series, intersecting, stop, None)
+}
+
+/// [`chart`] with `marker`, when given and finite, drawn after the line's last point
+/// (a dashed segment to an orange diamond, its label beside it, its value last in
+/// the caption: `first → last → marker`).
+pub fn chart_marked(
+    series: &Series<'_>,
+    intersecting: &[Option<bool>],
+    stop: &str,
+    marker: Option<&Marker<'_>>,
+) -> String {
     let pts: Vec<(f64, f64)> = series
         .points
         .iter()
         .copied()
         .filter(|(x, y)| x.is_finite() && y.is_finite())
         .collect();
+    let marker = marker.filter(|m| m.point.0.is_finite() && m.point.1.is_finite());
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{}\" \
          viewBox=\"0 0 {W} {}\" role=\"img\"><title>{}</title>",
@@ -57,12 +79,11 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
         s.push_str("</svg>");
         return s;
     }
-    let (x0, x1) = pts
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (y0, y1) = pts
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let all = || pts.iter().chain(marker.map(|m| &m.point));
+    let (x0, x1) =
+        all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) =
+        all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
     let sx = |x: f64| {
         PAD + if x1 > x0 {
             (x - x0) / (x1 - x0) * (W - 2.0 * PAD)
@@ -97,7 +118,29 @@ pub fn chart(series: &Series<'_>, intersecting: &[Option<bool>], stop: &str) -> 
     }
     s.push_str("\"/>");
     let (first, last) = (pts[0], pts[pts.len() - 1]);
-    let values = format!("{} → {}", short(first.1), short(last.1));
+    let mut values = format!("{} → {}", short(first.1), short(last.1));
+    if let Some(m) = marker {
+        let (x, y) = (sx(m.point.0), sy(m.point.1));
+        // The label above the point, or below it when the point is at the top; its
+        // right end at the point, so it stays inside the picture.
+        let label_y = if y - 6.0 > top + 10.0 { y - 6.0 } else { y + 14.0 };
+        let _ = write!(
+            s,
+            "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{x:.1}\" y2=\"{y:.1}\" stroke=\"#dd6b20\" \
+             stroke-width=\"1\" stroke-dasharray=\"3 2\"/>\
+             <path d=\"M{x:.1} {:.1}l4 4l-4 4l-4 -4z\" fill=\"#dd6b20\"><title>{}: {}</title></path>\
+             <text x=\"{:.1}\" y=\"{label_y:.1}\" font-size=\"10\" text-anchor=\"end\" \
+             fill=\"#dd6b20\">{}</text>",
+            sx(last.0),
+            sy(last.1),
+            y - 4.0,
+            escape(m.label),
+            short(m.point.1),
+            x.max(PAD + 6.0 * m.label.chars().count() as f64),
+            escape(m.label),
+        );
+        values = fit(&format!("{values} → {}", short(m.point.1)));
+    }
     let steps = fit(&format!("after {} steps, {stop}", last.0));
     let _ = write!(
         s,
@@ -246,5 +289,31 @@ mod tests {
             assert!(y + 3.0 <= height, "{text} at y = {y} below {height}");
         }
         assert!(b.contains(">2.5000e37<") && b.contains(">input<"));
+    }
+
+    #[test]
+    fn a_marker_is_drawn_after_the_line_and_labelled() {
+        let s = Series { name: "moved % of diagonal", points: vec![(0.0, 0.0), (4.0, 3.0)] };
+        let m = Marker { label: "re-inflated", point: (5.0, 0.5) };
+        let svg = chart_marked(&s, &[], "embedded", Some(&m));
+        assert!(svg.contains(">re-inflated</text>"), "{svg}");
+        assert!(svg.contains("<title>re-inflated: 5.0000e-1</title>"), "{svg}");
+        assert!(svg.contains("stroke-dasharray"));
+        assert!(svg.contains("0.0000 → 3.0000 → 5.0000e-1"), "{svg}");
+        let height = view_height(&svg);
+        for (y, text) in texts(&svg) {
+            assert!(y + 3.0 <= height && y >= 10.0, "{text} at y = {y}");
+        }
+        // The marker's point is inside the plot: the x range reaches it.
+        let d = svg.split("<path d=\"M").nth(1).unwrap();
+        let x: f64 = d.split(' ').next().unwrap().parse().unwrap();
+        assert!((x - (W - PAD)).abs() < 0.11, "{x}");
+        // No marker, or a non-finite one: the plain chart.
+        assert_eq!(chart_marked(&s, &[], "embedded", None), chart(&s, &[], "embedded"));
+        let nan = Marker { label: "re-inflated", point: (5.0, f64::NAN) };
+        assert_eq!(
+            chart_marked(&s, &[], "embedded", Some(&nan)),
+            chart(&s, &[], "embedded")
+        );
     }
 }

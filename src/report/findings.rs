@@ -13,6 +13,8 @@
 //! per path ([`crate::policy::Policy`]), which is why the severity is stored with
 //! each finding rather than looked up from the code.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use super::{FileReport, Status};
@@ -84,8 +86,9 @@ pub enum Code {
     /// the output format's coordinates (STL's single precision) round it into
     /// intersections.
     PrecisionLoss,
-    /// `flow` wrote a mesh farther from its input than [`MOVED_FAR`] of the input's
-    /// bounding-box diagonal (Hausdorff distance): the repair changed the shape.
+    /// `flow` wrote a mesh farther from its input than `--moved-far` (default
+    /// [`MOVED_FAR`]) of the input's bounding-box diagonal (Hausdorff distance): the
+    /// repair changed the shape.
     MovedFar,
     /// Edges used by one face only: the surface has holes.
     OpenBoundary,
@@ -199,9 +202,9 @@ pub const CODES: &[CodeInfo] = &[
     CodeInfo {
         code: Code::MovedFar,
         severity: Severity::Warning,
-        meaning: "flow: the mesh as written lies more than 2 % of the input's \
-                  bounding-box diagonal from the input (Hausdorff distance): the \
-                  repair changed the shape",
+        meaning: "flow: the mesh as written lies more than --moved-far (default 2 %) \
+                  of the input's bounding-box diagonal from the input (Hausdorff \
+                  distance): the repair changed the shape",
         fix: "compare the output with the input (output.moved); a smaller \
               --time-step or --refine flows less",
     },
@@ -354,10 +357,45 @@ impl Finding {
     }
 }
 
-/// The findings of `file` at their default severities, in [`CODES`] order: a failed
-/// file's error, an export's failure, and what the statistics of the mesh left
-/// behind show ([`FileReport::result_stats`]).
+/// The limits above which a statistic of a file becomes a finding.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thresholds {
+    /// The distance moved, over the input's bounding-box diagonal, above which a
+    /// flowed output gets [`Code::MovedFar`] (`--moved-far`, finite and > 0)
+    /// {[`MOVED_FAR`]}.
+    pub moved_far: f64,
+}
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Thresholds { moved_far: MOVED_FAR }
+    }
+}
+
+impl Thresholds {
+    /// The thresholds a report was written with, from its `settings` (`moved_far`);
+    /// the defaults for a key that is missing (a report of an older meshfix, or of
+    /// `check`) or not a positive finite number.
+    pub fn of_settings(settings: &BTreeMap<String, serde_json::Value>) -> Thresholds {
+        let moved_far = settings
+            .get("moved_far")
+            .and_then(serde_json::Value::as_f64)
+            .filter(|x| x.is_finite() && *x > 0.0)
+            .unwrap_or(MOVED_FAR);
+        Thresholds { moved_far }
+    }
+}
+
+/// The findings of `file` at their default severities and thresholds
+/// ([`findings_with`] of [`Thresholds::default`]).
 pub fn findings_of(file: &FileReport) -> Vec<Finding> {
+    findings_with(file, &Thresholds::default())
+}
+
+/// The findings of `file` at their default severities under `limits`, in [`CODES`]
+/// order: a failed file's error, an export's failure, and what the statistics of the
+/// mesh left behind show ([`FileReport::result_stats`]).
+pub fn findings_with(file: &FileReport, limits: &Thresholds) -> Vec<Finding> {
     let mut out = Vec::new();
     if file.status == Status::Failed {
         if let Some(e) = &file.error {
@@ -435,7 +473,7 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     // Judged by the file as written against the input: a repair that embeds by
     // crushing or reshaping the mesh must not pass silently.
     if let Some(r) = file.output.as_ref().and_then(|o| o.moved?.relative) {
-        if r > MOVED_FAR {
+        if r > limits.moved_far {
             out.push(Finding::new(
                 Code::MovedFar,
                 1,
@@ -443,7 +481,7 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
                     "the mesh as written lies {:.2} % of the input's bounding-box diagonal \
                      from the input (Hausdorff distance; more than {} %)",
                     100.0 * r,
-                    100.0 * MOVED_FAR
+                    percent(limits.moved_far)
                 ),
             ));
         }
@@ -535,8 +573,21 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
 }
 
 /// The distance moved, over the input's bounding-box diagonal, above which a flowed
-/// output gets [`Code::MovedFar`].
+/// output gets [`Code::MovedFar`] unless `--moved-far` says otherwise
+/// ([`Thresholds`]).
 pub const MOVED_FAR: f64 = 0.02;
+
+/// `fraction` in percent, to at most 4 decimals without trailing zeros: `2` for
+/// 0.02, `0.5` for 0.005, `7` for 0.07 (not `7.000000000000001`).
+pub fn percent(fraction: f64) -> String {
+    let s = format!("{:.4}", 100.0 * fraction);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
 
 /// `count` and the words that follow it, in the singular for 1: `1 edge is`,
 /// `3 edges are`.
@@ -612,6 +663,7 @@ mod tests {
                 moved: Some(crate::report::Moved {
                     hausdorff: Some(relative),
                     relative: Some(relative),
+                    returned: None,
                 }),
             });
             let found = findings_of(&file).into_iter().find(|f| f.code == Code::MovedFar);
@@ -619,7 +671,62 @@ mod tests {
             if let Some(f) = found {
                 assert_eq!(f.severity, Severity::Warning);
                 assert!(f.message.contains("5.00 %"), "{}", f.message);
+                assert!(f.message.contains("more than 2 %)"), "{}", f.message);
             }
         }
+    }
+
+    /// `--moved-far` moves the line: the same output is far under a lower threshold
+    /// and near under a higher one, and the message names the threshold used.
+    #[test]
+    fn the_moved_far_threshold_is_configurable() {
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/meshes");
+        let config = crate::Config::check(vec![dir.join("cube.obj")]);
+        let files = crate::pipeline::collect_files(&config.inputs, &[]);
+        let mut file = crate::pipeline::process_file(&files[0], &config).remove(0);
+        let stats = file.input.clone().expect("stats");
+        file.output = Some(crate::report::OutputStats {
+            path: "out/cube.obj".into(),
+            format: "obj".into(),
+            stats,
+            moved: Some(crate::report::Moved {
+                hausdorff: Some(0.03),
+                relative: Some(0.03),
+                returned: Some(0.5),
+            }),
+        });
+        let far = |moved_far: f64| {
+            findings_with(&file, &Thresholds { moved_far })
+                .into_iter()
+                .find(|f| f.code == Code::MovedFar)
+        };
+        // The default (2 %) warns of 3 %; 5 % does not; exactly 3 % does not (strictly
+        // more than the threshold); 0.5 % does and says so.
+        assert!(findings_of(&file).iter().any(|f| f.code == Code::MovedFar));
+        assert!(far(0.05).is_none());
+        assert!(far(0.03).is_none());
+        let f = far(0.005).expect("far under 0.5 %");
+        assert_eq!(f.severity, Severity::Warning);
+        assert!(f.message.contains("3.00 %") && f.message.contains("more than 0.5 %)"));
+        let f = far(0.07 / 3.0).expect("far under 2.3333 %");
+        assert!(f.message.contains("more than 2.3333 %)"), "{}", f.message);
+    }
+
+    #[test]
+    fn thresholds_are_read_from_a_reports_settings() {
+        let mut settings = BTreeMap::new();
+        assert_eq!(Thresholds::of_settings(&settings), Thresholds::default());
+        assert_eq!(Thresholds::default().moved_far, MOVED_FAR);
+        settings.insert("moved_far".to_string(), serde_json::json!(0.1));
+        assert_eq!(Thresholds::of_settings(&settings).moved_far, 0.1);
+        for bad in [serde_json::json!(null), serde_json::json!("x"), serde_json::json!(-1)] {
+            settings.insert("moved_far".to_string(), bad);
+            assert_eq!(Thresholds::of_settings(&settings).moved_far, MOVED_FAR);
+        }
+        assert_eq!(percent(0.02), "2");
+        assert_eq!(percent(0.07), "7");
+        assert_eq!(percent(0.005), "0.5");
+        assert_eq!(percent(0.125), "12.5");
     }
 }

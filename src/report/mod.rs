@@ -152,6 +152,12 @@ pub struct FileReport {
     /// Pictures for `--html` (not in the JSON report).
     #[serde(skip, default)]
     pub thumbnails: Vec<Thumbnail>,
+    /// The `MOVED_FAR` threshold of the report this entry was read from
+    /// (`settings.moved_far`; 0.02 for a report without it), when `meshfix render`
+    /// merged it; `None` in a run (the run's own settings hold it) and for a JSONL
+    /// entry (which carries no settings). Not in the JSON report.
+    #[serde(skip, default)]
+    pub moved_far: Option<f64>,
 }
 
 impl FileReport {
@@ -173,6 +179,7 @@ impl FileReport {
             elapsed_s: None,
             timings_s: None,
             thumbnails: Vec::new(),
+            moved_far: None,
         }
     }
 

@@ -13,8 +13,9 @@ pub const MAX_REPORT_BYTES: u64 = 4 << 30;
 /// The reports in `paths`, merged: every file entry of each (a JSON report's `files`,
 /// or one FileReport per non-empty line of a JSONL file), sorted by path, and the
 /// summary recomputed (without `elapsed_s`: the runs were separate). The first JSON
-/// report's `settings` are kept; the merge is complete only when every JSON report in
-/// it is.
+/// report's `settings` are kept (each JSON report's own `MOVED_FAR` threshold stays
+/// with its entries, [`FileReport::moved_far`]); the merge is complete only when
+/// every JSON report in it is.
 ///
 /// Refused, naming the files: a report given twice (the same file under two names
 /// too), two reports that hold the same file entry (a shard merged twice), and
@@ -60,12 +61,19 @@ pub fn read_reports(paths: &[PathBuf]) -> Result<Report> {
                 None => command = Some((cmd, path)),
             }
         }
+        // The threshold the report's findings were made with (an older report's
+        // default): the page's red marking follows it, file by file.
+        let moved_far = one
+            .settings
+            .as_ref()
+            .map(|s| super::findings::Thresholds::of_settings(s).moved_far);
         if settings.is_none() {
             settings = one.settings;
         }
         complete &= one.complete;
         interrupted = interrupted.or(one.interrupted);
-        for f in one.files {
+        for mut f in one.files {
+            f.moved_far = moved_far;
             if let Some(first) = origin.insert(f.path.clone(), path) {
                 let also = if first == path.as_path() {
                     "twice in it".to_string()

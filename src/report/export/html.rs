@@ -26,8 +26,9 @@ use serde_json::Value;
 use super::Exporter;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
-use crate::render::plot::{bars, chart, escape, Series};
+use crate::render::plot::{bars, chart, chart_marked, escape, Marker, Series};
 use crate::render::{base64, Thumbnail};
+use crate::report::findings::{percent, Thresholds};
 use crate::report::{FileReport, Report};
 
 /// Rows shown per page of the table.
@@ -57,7 +58,8 @@ impl Exporter for HtmlExporter {
             .map_err(|e| Error::io(&self.path, std::io::Error::other(e)))?;
         let pictures: Vec<&[Thumbnail]> =
             report.files.iter().map(|f| &f.thumbnails[..]).collect();
-        let html = page(&json, &pictures);
+        let moved_far: Vec<Option<f64>> = report.files.iter().map(|f| f.moved_far).collect();
+        let html = page_with(&json, &pictures, &moved_far);
         write_atomic(&self.path, |w| w.write_all(html.as_bytes()))
     }
 }
@@ -95,6 +97,23 @@ fn cell(out: &mut String, key: Option<f64>, text: &str, class: &str) {
 /// The page of the report `report` (its JSON form); `pictures[i]` are the thumbnails
 /// of `report.files[i]` (missing or empty: none).
 pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
+    page_with(report, pictures, &[])
+}
+
+/// [`page`], with `moved_far[i]`, when given, the `MOVED_FAR` threshold of
+/// `report.files[i]` (the report it was read from, for a merge by `meshfix render`);
+/// else the report's `settings.moved_far`, else the default
+/// ([`crate::report::findings::MOVED_FAR`]). An output farther than it is marked red.
+pub fn page_with(
+    report: &Value,
+    pictures: &[&[Thumbnail]],
+    moved_far: &[Option<f64>],
+) -> String {
+    let settings: std::collections::BTreeMap<String, Value> = report["settings"]
+        .as_object()
+        .map(|m| m.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+        .unwrap_or_default();
+    let default_far = Thresholds::of_settings(&settings).moved_far;
     let command = report["command"].as_str().unwrap_or("check");
     let flow = command == "flow";
     let files = report["files"].as_array().map_or(&[][..], |v| &v[..]);
@@ -187,6 +206,7 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
             ("output signed volume", "num"),
             ("output solid volume", "num"),
             ("moved % of diagonal", "num"),
+            ("back exactly %", "num"),
         ]);
     }
     headers.extend([("seconds", "num"), ("pictures", "none")]);
@@ -199,12 +219,12 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
         // Rows past the first page start hidden, so the browser lays out one page
         // before the script runs.
         let hidden = i >= PAGE_ROWS;
+        let far = moved_far.get(i).copied().flatten().unwrap_or(default_far);
         row(
             &mut h,
             f,
             pictures.get(i).copied().unwrap_or(&[]),
-            flow,
-            hidden,
+            Shown { flow, hidden, moved_far: far },
             &mut budget,
         );
     }
@@ -216,14 +236,19 @@ pub fn page(report: &Value, pictures: &[&[Thumbnail]]) -> String {
     h
 }
 
-fn row(
-    h: &mut String,
-    f: &Value,
-    pictures: &[Thumbnail],
+/// How one row is shown.
+#[derive(Clone, Copy)]
+struct Shown {
+    /// A `flow` report's row (its columns).
     flow: bool,
+    /// Past the first page.
     hidden: bool,
-    budget: &mut usize,
-) {
+    /// The `MOVED_FAR` threshold the file's report was written with.
+    moved_far: f64,
+}
+
+fn row(h: &mut String, f: &Value, pictures: &[Thumbnail], shown: Shown, budget: &mut usize) {
+    let Shown { flow, hidden, moved_far } = shown;
     let path = f["path"].as_str().unwrap_or("");
     let status = f["status"].as_str().unwrap_or("");
     let input = &f["input"];
@@ -304,10 +329,24 @@ fn row(
         volumes(h, output);
         // How far the written mesh lies from the input (Hausdorff over the input's
         // bounding-box diagonal): what a repair is judged by besides its pairs.
+        // Red above the threshold the report was written with (`--moved-far`), as
+        // its MOVED_FAR finding.
         let moved = num(&output["moved"]["relative"]);
-        let far = moved.is_some_and(|m| m > crate::report::findings::MOVED_FAR);
+        let far = moved.is_some_and(|m| m > moved_far);
         let text = moved.map_or("—".into(), |m| format!("{:.2}", 100.0 * m));
+        let text = if far {
+            format!(
+                "<span title=\"more than {} % (--moved-far)\">{text}</span>",
+                percent(moved_far)
+            )
+        } else {
+            text
+        };
         cell(h, moved, &text, if far { "n bad" } else { "n" });
+        // The share of the output's vertices at their input coordinates exactly.
+        let back = num(&output["moved"]["returned"]);
+        let text = back.map_or("—".into(), |b| format!("{:.1}", 100.0 * b));
+        cell(h, back, &text, "n");
     }
     let secs = num(&f["elapsed_s"]);
     cell(h, secs, &secs.map_or("—".into(), |s| format!("{s:.3}")), "n");
@@ -361,11 +400,12 @@ fn bbox_diagonal(stats: &Value) -> Option<f64> {
 }
 
 /// The flow's charts of what it changes: the signed volume per iteration, the
-/// intersecting steps marked, and the bounding-box diagonal of the input against the
-/// output as written. Not the area: each iterate is rescaled to the input's area
-/// (cMCF's normalization to unit area, mapped back to the input's frame), so its plot
-/// was a flat line. The report holds no distance moved per step (only the last step's
-/// rate, `final_delta`), so none is drawn.
+/// intersecting steps marked; how far the vertices moved per iteration (`moved`, the
+/// largest vertex displacement in % of the input's diagonal), with the re-inflated
+/// mesh's (`flow.reinflation.moved`) as a last marker when `--reinflate` ran; and the
+/// bounding-box diagonal of the input against the output as written. Not the area:
+/// each iterate is rescaled to the input's area (cMCF's normalization to unit area,
+/// mapped back to the input's frame), so its plot was a flat line.
 fn plots(f: &Value, history: &[Value], stop: &str) -> String {
     let it = |e: &Value| num(&e["iteration"]).unwrap_or(f64::NAN);
     let series = |key: &str, name: &'static str| Series {
@@ -376,6 +416,18 @@ fn plots(f: &Value, history: &[Value], stop: &str) -> String {
         history.iter().map(|e| e["intersecting"].as_bool()).collect();
     let mut s = String::from("<div class=\"plots\">");
     s.push_str(&chart(&series("signed_volume", "signed volume"), &flags, stop));
+    let mut moved = series("moved", MOVED_SERIES);
+    for p in &mut moved.points {
+        p.1 *= 100.0;
+    }
+    if !moved.points.is_empty() {
+        // Re-inflation starts from the last iterate: its result is one step further.
+        let reinflated = num(&f["flow"]["reinflation"]["moved"]).map(|m| Marker {
+            label: "re-inflated",
+            point: (moved.points.last().map_or(0.0, |p| p.0) + 1.0, 100.0 * m),
+        });
+        s.push_str(&chart_marked(&moved, &flags, stop, reinflated.as_ref()));
+    }
     let diagonals: Vec<(&str, f64)> = [("input", &f["input"]), ("output", &f["output"])]
         .into_iter()
         .filter_map(|(label, stats)| Some((label, bbox_diagonal(stats)?)))
@@ -398,6 +450,9 @@ fn plots(f: &Value, history: &[Value], stop: &str) -> String {
     s.push_str("</div>");
     s
 }
+
+/// The name of the chart of `flow.history[].moved`.
+pub const MOVED_SERIES: &str = "largest move, % of diagonal";
 
 const STYLE: &str = "\
 body{font:14px/1.4 system-ui,-apple-system,'Segoe UI',sans-serif;margin:1em;color:#222}\
@@ -589,5 +644,83 @@ mod tests {
                 < thumbs.find("alt=\"output of").unwrap()
         );
         assert!(STYLE.contains(".thumbs{display:flex;flex-wrap:wrap"));
+    }
+
+    /// A flow report with `moved` per step, the output 3 % of the diagonal away with
+    /// `returned` 0.25, re-inflated when `reinflated` is given, and `settings`.
+    fn moved_report(reinflated: Option<f64>, settings: Value) -> Value {
+        let mut flow = json!({"iterations": 2, "stop_reason": "embedded", "history": [
+            {"iteration": 0, "intersecting": true, "signed_volume": 0.75, "moved": 0.0},
+            {"iteration": 1, "intersecting": true, "signed_volume": 0.5, "moved": 0.02},
+            {"iteration": 2, "intersecting": false, "signed_volume": 0.375, "moved": 0.04}
+        ]});
+        if let Some(m) = reinflated {
+            flow["reinflation"] = json!({"target": "local", "region": 10, "steps": 3,
+                "rounds": 2, "tests": 5, "returned": 90, "vertices": 100, "moved": m});
+        }
+        json!({
+            "command": "flow",
+            "tool": {"version": "0.1"},
+            "settings": settings,
+            "summary": {"files": 1, "ok": 1, "failed": 0, "intersecting": 0, "embedded": 1},
+            "files": [{
+                "path": "dented.obj", "status": "ok", "findings": [],
+                "input": {"faces": 12, "self_intersections": {"pairs": 3}},
+                "flow": flow,
+                "output": {"faces": 12, "self_intersections": {"pairs": 0},
+                           "moved": {"hausdorff": 0.09, "relative": 0.03, "returned": 0.25}}
+            }]
+        })
+    }
+
+    /// The cell of the `k`-th header named `header` in the page's first row.
+    fn cell_of<'a>(html: &'a str, header: &str) -> &'a str {
+        let heads = &html[..html.find("</thead>").unwrap()];
+        let col = heads
+            .split("<th ")
+            .skip(1)
+            .position(|t| t.contains(&format!(">{header}</th>")))
+            .unwrap_or_else(|| panic!("no column {header}"));
+        let row = &html[html.find("<tr data-tags=").unwrap()..];
+        row.split("<td").nth(col + 1).unwrap().split("</td>").next().unwrap()
+    }
+
+    #[test]
+    fn the_flow_plots_show_the_moves_and_the_reinflated_mesh() {
+        let html = page(&moved_report(None, json!({})), &[]);
+        let title = format!("<title>{MOVED_SERIES}</title>");
+        assert!(html.contains(&title), "the moved chart");
+        // In % of the diagonal: 0 → 4.
+        assert!(html.contains("0.0000 → 4.0000"), "moved in %");
+        assert!(!html.contains("re-inflated"), "no re-inflation: no marker");
+        // The share back exactly, as a percentage.
+        let back = cell_of(&html, "back exactly %");
+        assert!(back.contains("data-v=\"0.25\"") && back.ends_with(">25.0"), "{back}");
+        let html = page(&moved_report(Some(0.005), json!({})), &[]);
+        let chart = html.split(&title).nth(1).unwrap().split("</svg>").next().unwrap();
+        assert!(chart.contains(">re-inflated</text>"), "{chart}");
+        assert!(chart.contains("<title>re-inflated: 5.0000e-1</title>"), "{chart}");
+        assert!(chart.contains("0.0000 → 4.0000 → 5.0000e-1"), "{chart}");
+    }
+
+    #[test]
+    fn moved_far_marks_red_by_the_reports_threshold() {
+        let moved = |html: &str| cell_of(html, "moved % of diagonal").to_string();
+        // 3 % against the default 2 % (no settings, or settings without the key).
+        for settings in [json!(null), json!({"until_embedded": true})] {
+            let html = page(&moved_report(None, settings), &[]);
+            assert!(moved(&html).contains("n bad"), "{}", moved(&html));
+            assert!(moved(&html).contains("more than 2 %"), "{}", moved(&html));
+        }
+        // Recorded 5 %: not red; recorded 1 %: red, and the title says so.
+        let html = page(&moved_report(None, json!({"moved_far": 0.05})), &[]);
+        assert!(!moved(&html).contains("bad"), "{}", moved(&html));
+        let html = page(&moved_report(None, json!({"moved_far": 0.01})), &[]);
+        assert!(moved(&html).contains("n bad") && moved(&html).contains("more than 1 %"));
+        // A file's own threshold (a merged report's) wins over the settings'.
+        let html = page_with(&moved_report(None, json!({"moved_far": 0.01})), &[], &[Some(0.05)]);
+        assert!(!moved(&html).contains("bad"), "{}", moved(&html));
+        let html = page_with(&moved_report(None, json!({"moved_far": 0.05})), &[], &[None]);
+        assert!(!moved(&html).contains("bad"), "{}", moved(&html));
     }
 }
