@@ -284,6 +284,136 @@ fn the_flow_page_shows_input_and_output_and_the_plots() {
     assert!(page.contains("data-type=\"num\">output solid volume</th>"));
     assert!(!page.contains("<title>area</title>"), "no area plot");
     assert!(page.contains("<title>bounding-box diagonal</title>"));
+    // How far the vertices moved per step, and the share back exactly.
+    assert!(page.contains("<title>largest move, % of diagonal</title>"), "moved plot");
+    assert!(page.contains("data-type=\"num\">back exactly %</th>"));
+}
+
+/// The row of `page` whose path ends with `name`.
+fn row_of<'a>(page: &'a str, name: &str) -> &'a str {
+    page.split("<tr data-tags=")
+        .skip(1)
+        .find(|r| r.contains(&format!("{name}</span>")))
+        .and_then(|r| r.split("</tr>").next())
+        .unwrap_or_else(|| panic!("no row of {name}"))
+}
+
+/// `--moved-far`: a positive finite fraction, else a usage error naming it; recorded
+/// as `settings.moved_far`; it decides `MOVED_FAR`; and `render` marks the moved cell
+/// red by the threshold each merged report was written with (0.02 for a report
+/// without the key).
+#[test]
+fn moved_far_is_checked_recorded_and_rendered_by_each_reports_threshold() {
+    let d = tempdir();
+    let out = d.path().join("out");
+    let out_s = out.to_str().unwrap();
+    for bad in ["0", "-0.5", "nan", "inf"] {
+        let o = meshfix(&[
+            "flow",
+            "fixtures/meshes/cube.obj",
+            "--out",
+            out_s,
+            "--moved-far",
+            bad,
+        ]);
+        expected_got!(2, code(&o), "--moved-far {bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--moved-far must be a positive finite fraction"),
+            "{bad}: {err}"
+        );
+    }
+    let o = meshfix(&["flow", "fixtures/meshes/cube.obj", "--out", out_s, "--moved-far", "2%"]);
+    expected_got!(2, code(&o), "not a number");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--moved-far"));
+    assert!(!out.join("cube.obj").exists(), "nothing written");
+    let run = |input: &str, report: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "flow",
+            "--until-embedded",
+            input,
+            "--out",
+            out_s,
+            "--report",
+            report.to_str().unwrap(),
+            "--no-timings",
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        let o = meshfix(&args);
+        expected_got!(0, code(&o), "{}", String::from_utf8_lossy(&o.stderr));
+        read_json(report)
+    };
+    let moved_far_findings =
+        |r: &serde_json::Value| r["files"][0]["findings"].as_array().unwrap().iter().filter(|f| f["code"] == "MOVED_FAR").count();
+    let (dirty, dented) = ("dented_box_dirty.obj", "dented_box.off");
+    let first = run(&format!("fixtures/meshes/{dirty}"), &d.path().join("first.json"), &[]);
+    expected_got!(Some(0.02), first["settings"]["moved_far"].as_f64(), "the default");
+    let moved = |r: &serde_json::Value| r["files"][0]["output"]["moved"]["relative"].as_f64().unwrap();
+    let m = moved(&first);
+    assert!(m > 0.0, "the flow moved the mesh");
+    expected_got!(usize::from(m > 0.02), moved_far_findings(&first), "at the default");
+    // Half the distance: far; the other input with twice its own: near.
+    let (a, b) = (d.path().join("a.json"), d.path().join("b.json"));
+    let half = format!("{}", m / 2.0);
+    let ra = run(&format!("fixtures/meshes/{dirty}"), &a, &["--moved-far", &half]);
+    expected_got!(Some(m / 2.0), ra["settings"]["moved_far"].as_f64(), "recorded");
+    expected_got!(1, moved_far_findings(&ra), "far under half the distance");
+    let probe = run(&format!("fixtures/meshes/{dented}"), &b, &[]);
+    let twice = format!("{}", 2.0 * moved(&probe));
+    let rb = run(&format!("fixtures/meshes/{dented}"), &b, &["--moved-far", &twice]);
+    expected_got!(0, moved_far_findings(&rb), "near under twice the distance");
+    let render = |reports: &[&Path]| {
+        let html = d.path().join("merged.html");
+        let mut args = vec!["render".to_string(), "--html".into(), html.to_str().unwrap().into(), "-q".into()];
+        args.extend(reports.iter().map(|p| p.to_str().unwrap().to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = meshfix(&args);
+        assert!(code(&o) <= 1, "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(&html).unwrap()
+    };
+    let red = |row: &str| row.contains("(--moved-far)\">");
+    let page = render(&[&a, &b]);
+    assert!(red(row_of(&page, dirty)), "red by its report's {half}");
+    assert!(!red(row_of(&page, dented)), "not red by its report's {twice}");
+    let page = render(&[&b, &a]);
+    assert!(red(row_of(&page, dirty)), "whichever report comes first");
+    assert!(!red(row_of(&page, dented)));
+    // A report of an older meshfix (no moved_far): the default 2 %.
+    let mut old = read_json(&a);
+    old["settings"].as_object_mut().unwrap().remove("moved_far");
+    let old_path = d.path().join("old.json");
+    std::fs::write(&old_path, serde_json::to_string(&old).unwrap()).unwrap();
+    let page = render(&[&old_path]);
+    expected_got!(m > 0.02, red(row_of(&page, dirty)), "the default for an older report");
+}
+
+/// The flow summary on standard error: how far the outputs moved, and how many of
+/// their vertices are back at their input coordinates exactly.
+#[test]
+fn the_flow_summary_says_how_much_is_back_exactly() {
+    let d = tempdir();
+    let out = d.path().join("out");
+    let report = d.path().join("r.json");
+    let o = meshfix(&[
+        "flow",
+        "--until-embedded",
+        "fixtures/meshes/dented_box_dirty.obj",
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    expected_got!(0, code(&o), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = read_json(&report);
+    let back = r["files"][0]["output"]["moved"]["returned"].as_f64().expect("returned");
+    let err = String::from_utf8_lossy(&o.stderr);
+    let want = format!(
+        "a median {:.1} % of their vertices are back at their input coordinates exactly",
+        100.0 * back
+    );
+    assert!(err.contains("moved from their inputs by a median"), "{err}");
+    assert!(err.contains(&want), "{want}\n{err}");
 }
 
 #[test]
