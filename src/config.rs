@@ -867,9 +867,15 @@ mod tests {
         assert_eq!(c.validate(), Ok(()));
         assert_eq!(c.settings().to_sorted()["moved_far"], 0.05);
         assert_eq!(c.thresholds().moved_far, 0.05);
-        let default = Config::new(vec![PathBuf::from("a")], CommandConfig::Flow(FlowConfig::default()));
+        let default = Config::new(
+            vec![PathBuf::from("a")],
+            CommandConfig::Flow(FlowConfig::default()),
+        );
         assert_eq!(default.settings().to_sorted()["moved_far"], 0.02);
         assert_eq!(Config::check(vec![PathBuf::from("a")]).thresholds().moved_far, 0.02);
-        assert!(!Config::check(vec![PathBuf::from("a")]).settings().to_sorted().contains_key("moved_far"));
+        assert!(!Config::check(vec![PathBuf::from("a")])
+            .settings()
+            .to_sorted()
+            .contains_key("moved_far"));
     }
 }

@@ -208,7 +208,8 @@ fn process_input(
             if let Some(t) = &mut r.timings_s {
                 t.load = Some(load);
             }
-            r.findings = config.policy.apply(&file.path, findings_with(&r, &config.thresholds()));
+            r.findings =
+                config.policy.apply(&file.path, findings_with(&r, &config.thresholds()));
             vec![r]
         }
     }
@@ -279,7 +280,8 @@ fn run_step(
             report.error = Some(ErrorReport::from(&e));
         }
     }
-    report.findings = config.policy.apply(&file.path, findings_with(&report, &config.thresholds()));
+    report.findings =
+        config.policy.apply(&file.path, findings_with(&report, &config.thresholds()));
     report
 }
 
@@ -549,7 +551,8 @@ pub fn interrupt(signal: &str) -> Option<(Interrupted, Result<()>)> {
             });
             r.exports = outputs.clone();
             r.timings_s = None;
-            r.findings = config.policy.apply(&file.path, findings_with(&r, &config.thresholds()));
+            r.findings =
+                config.policy.apply(&file.path, findings_with(&r, &config.thresholds()));
             r
         })
         .collect();

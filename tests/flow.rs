@@ -323,7 +323,14 @@ fn moved_far_is_checked_recorded_and_rendered_by_each_reports_threshold() {
             "{bad}: {err}"
         );
     }
-    let o = meshfix(&["flow", "fixtures/meshes/cube.obj", "--out", out_s, "--moved-far", "2%"]);
+    let o = meshfix(&[
+        "flow",
+        "fixtures/meshes/cube.obj",
+        "--out",
+        out_s,
+        "--moved-far",
+        "2%",
+    ]);
     expected_got!(2, code(&o), "not a number");
     assert!(String::from_utf8_lossy(&o.stderr).contains("--moved-far"));
     assert!(!out.join("cube.obj").exists(), "nothing written");
@@ -344,12 +351,21 @@ fn moved_far_is_checked_recorded_and_rendered_by_each_reports_threshold() {
         expected_got!(0, code(&o), "{}", String::from_utf8_lossy(&o.stderr));
         read_json(report)
     };
-    let moved_far_findings =
-        |r: &serde_json::Value| r["files"][0]["findings"].as_array().unwrap().iter().filter(|f| f["code"] == "MOVED_FAR").count();
+    let moved_far_findings = |r: &serde_json::Value| {
+        r["files"][0]["findings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|f| f["code"] == "MOVED_FAR")
+            .count()
+    };
     let (dirty, dented) = ("dented_box_dirty.obj", "dented_box.off");
-    let first = run(&format!("fixtures/meshes/{dirty}"), &d.path().join("first.json"), &[]);
+    let first =
+        run(&format!("fixtures/meshes/{dirty}"), &d.path().join("first.json"), &[]);
     expected_got!(Some(0.02), first["settings"]["moved_far"].as_f64(), "the default");
-    let moved = |r: &serde_json::Value| r["files"][0]["output"]["moved"]["relative"].as_f64().unwrap();
+    let moved = |r: &serde_json::Value| {
+        r["files"][0]["output"]["moved"]["relative"].as_f64().unwrap()
+    };
     let m = moved(&first);
     assert!(m > 0.0, "the flow moved the mesh");
     expected_got!(usize::from(m > 0.02), moved_far_findings(&first), "at the default");
@@ -365,7 +381,12 @@ fn moved_far_is_checked_recorded_and_rendered_by_each_reports_threshold() {
     expected_got!(0, moved_far_findings(&rb), "near under twice the distance");
     let render = |reports: &[&Path]| {
         let html = d.path().join("merged.html");
-        let mut args = vec!["render".to_string(), "--html".into(), html.to_str().unwrap().into(), "-q".into()];
+        let mut args = vec![
+            "render".to_string(),
+            "--html".into(),
+            html.to_str().unwrap().into(),
+            "-q".into(),
+        ];
         args.extend(reports.iter().map(|p| p.to_str().unwrap().to_string()));
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let o = meshfix(&args);

@@ -80,10 +80,10 @@ pub fn chart_marked(
         return s;
     }
     let all = || pts.iter().chain(marker.map(|m| &m.point));
-    let (x0, x1) =
-        all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (y0, y1) =
-        all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (x0, x1) = all()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = all()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
     let sx = |x: f64| {
         PAD + if x1 > x0 {
             (x - x0) / (x1 - x0) * (W - 2.0 * PAD)
@@ -293,7 +293,8 @@ mod tests {
 
     #[test]
     fn a_marker_is_drawn_after_the_line_and_labelled() {
-        let s = Series { name: "moved % of diagonal", points: vec![(0.0, 0.0), (4.0, 3.0)] };
+        let s =
+            Series { name: "moved % of diagonal", points: vec![(0.0, 0.0), (4.0, 3.0)] };
         let m = Marker { label: "re-inflated", point: (5.0, 0.5) };
         let svg = chart_marked(&s, &[], "embedded", Some(&m));
         assert!(svg.contains(">re-inflated</text>"), "{svg}");

@@ -720,7 +720,9 @@ mod tests {
         assert_eq!(Thresholds::default().moved_far, MOVED_FAR);
         settings.insert("moved_far".to_string(), serde_json::json!(0.1));
         assert_eq!(Thresholds::of_settings(&settings).moved_far, 0.1);
-        for bad in [serde_json::json!(null), serde_json::json!("x"), serde_json::json!(-1)] {
+        for bad in
+            [serde_json::json!(null), serde_json::json!("x"), serde_json::json!(-1)]
+        {
             settings.insert("moved_far".to_string(), bad);
             assert_eq!(Thresholds::of_settings(&settings).moved_far, MOVED_FAR);
         }

@@ -58,7 +58,8 @@ impl Exporter for HtmlExporter {
             .map_err(|e| Error::io(&self.path, std::io::Error::other(e)))?;
         let pictures: Vec<&[Thumbnail]> =
             report.files.iter().map(|f| &f.thumbnails[..]).collect();
-        let moved_far: Vec<Option<f64>> = report.files.iter().map(|f| f.moved_far).collect();
+        let moved_far: Vec<Option<f64>> =
+            report.files.iter().map(|f| f.moved_far).collect();
         let html = page_with(&json, &pictures, &moved_far);
         write_atomic(&self.path, |w| w.write_all(html.as_bytes()))
     }
@@ -247,7 +248,13 @@ struct Shown {
     moved_far: f64,
 }
 
-fn row(h: &mut String, f: &Value, pictures: &[Thumbnail], shown: Shown, budget: &mut usize) {
+fn row(
+    h: &mut String,
+    f: &Value,
+    pictures: &[Thumbnail],
+    shown: Shown,
+    budget: &mut usize,
+) {
     let Shown { flow, hidden, moved_far } = shown;
     let path = f["path"].as_str().unwrap_or("");
     let status = f["status"].as_str().unwrap_or("");
@@ -718,9 +725,14 @@ mod tests {
         let html = page(&moved_report(None, json!({"moved_far": 0.01})), &[]);
         assert!(moved(&html).contains("n bad") && moved(&html).contains("more than 1 %"));
         // A file's own threshold (a merged report's) wins over the settings'.
-        let html = page_with(&moved_report(None, json!({"moved_far": 0.01})), &[], &[Some(0.05)]);
+        let html = page_with(
+            &moved_report(None, json!({"moved_far": 0.01})),
+            &[],
+            &[Some(0.05)],
+        );
         assert!(!moved(&html).contains("bad"), "{}", moved(&html));
-        let html = page_with(&moved_report(None, json!({"moved_far": 0.05})), &[], &[None]);
+        let html =
+            page_with(&moved_report(None, json!({"moved_far": 0.05})), &[], &[None]);
         assert!(!moved(&html).contains("bad"), "{}", moved(&html));
     }
 }
