@@ -775,3 +775,108 @@ fn local_step(
     }
     true
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flow::{cmcf, FlowOutcome, FlowParams, NoObserver};
+    use crate::mesh::families;
+
+    fn flow(m: &TriMesh, reinflate: bool, rounding: Rounding) -> FlowOutcome {
+        let p = FlowParams { reinflate, rounding, ..FlowParams::default() };
+        cmcf(m, &p, &Deadline::none(), &mut NoObserver).unwrap()
+    }
+
+    fn pairs(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<[u32; 2]> {
+        let m = TriMesh::new(positions.to_vec(), faces.to_vec());
+        SelfIntersector::new(&m).all_pairs(&m, &Deadline::none()).unwrap()
+    }
+
+    /// The poked sphere (a finger pushed through the opposite side) comes back: free
+    /// of intersections, most vertices exactly where the input has them, far closer
+    /// to the input than the flow's iterate.
+    #[test]
+    fn a_poked_sphere_is_embedded_and_mostly_back_exactly() {
+        let m = families::poked_sphere();
+        assert!(!pairs(&m.positions, &m.faces).is_empty());
+        let plain = flow(&m, false, Rounding::Exact);
+        let out = flow(&m, true, Rounding::Exact);
+        assert_eq!(out.embedded, Some(true));
+        assert!(pairs(&out.positions, &out.faces).is_empty());
+        let r = out.reinflation.as_ref().expect("re-inflated");
+        assert_eq!(r.target, Target::Local);
+        let back =
+            out.positions.iter().zip(&m.positions).filter(|(a, b)| a == b).count();
+        assert_eq!(back, r.returned);
+        assert!(back * 10 >= m.positions.len() * 8, "{back} of {}", m.positions.len());
+        // The flow's iterate has no vertex where the input has it.
+        let flowed = plain.positions.iter().zip(&m.positions).filter(|(a, b)| a == b);
+        assert_eq!(flowed.count(), 0);
+        let diagonal = bbox_diagonal(&m.positions);
+        assert_eq!(r.moved, largest_move(&m.positions, &out.positions, diagonal));
+        // No face of non-zero area is crushed to zero.
+        for t in &out.faces {
+            assert!(!degenerate(&out.positions, *t));
+        }
+    }
+
+    /// Every test runs on the coordinates as stored: in single precision, the result
+    /// is representable, and embedded as such.
+    #[test]
+    fn single_precision_results_are_embedded_as_stored() {
+        let mut m = families::poked_sphere();
+        // Coordinates that single precision does not hold.
+        for p in &mut m.positions {
+            for c in p.iter_mut() {
+                *c += 1e-9;
+            }
+        }
+        let out = flow(&m, true, Rounding::Single);
+        assert_eq!(out.embedded, Some(true));
+        assert!(out.positions.iter().all(|p| p.iter().all(|&c| c == c as f32 as f64)));
+        assert!(pairs(&out.positions, &out.faces).is_empty());
+    }
+
+    #[test]
+    fn same_result_for_any_thread_count() {
+        let m = families::poked_sphere();
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let four = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
+        let a = one.install(|| flow(&m, true, Rounding::Exact));
+        let b = four.install(|| flow(&m, true, Rounding::Exact));
+        assert_eq!(a.positions, b.positions);
+        assert_eq!(a.reinflation, b.reinflation);
+    }
+
+    /// When the flow stopped at pairs between components, those stay (the parts are
+    /// not flowed into each other) and a part that intersects itself is repaired.
+    #[test]
+    fn pairs_between_components_stay_and_a_part_is_repaired() {
+        let poked = families::poked_sphere();
+        let m = families::translated_union(&poked, &families::icosphere(2), [1.5, 0.0, 0.0]);
+        let all = pairs(&m.positions, &m.faces);
+        let (components, _) = crate::flow::face_components(&m.faces);
+        let between = |p: &[u32; 2]| components[p[0] as usize] != components[p[1] as usize];
+        assert!(all.iter().any(between) && all.iter().any(|p| !between(p)));
+        let frame = Frame::of(&m.positions, &m.faces).unwrap();
+        let pattern = Arc::new(Pattern::new(m.positions.len(), &m.faces));
+        let setup = Setup {
+            mesh: &m,
+            frame: &frame,
+            pattern: &pattern,
+            laplacian: Laplacian::Mollified,
+            mass: Mass::Barycentric,
+            time_step: 1e-3,
+            rounding: Rounding::Exact,
+            components: &components,
+            embedded: None,
+        };
+        let (positions, r) = reinflate(&setup, &Deadline::none()).unwrap().unwrap();
+        let left = pairs(&positions, &m.faces);
+        assert!(!left.is_empty() && left.iter().all(between));
+        assert_eq!(r.kept, left.len());
+        // The other sphere is where it was.
+        let first_of_other = poked.positions.len();
+        assert_eq!(positions[first_of_other..], m.positions[first_of_other..]);
+    }
+}
