@@ -708,6 +708,10 @@ def build_meshes():
                    area=xa, signed_volume=xvol, bbox=((0, 0, -1), (12, 2, 2)),
                    self_intersecting=True, solid_volume=None))
 
+    # Assemblies (issue #28): closed parts that meet only each other, none intersecting
+    # itself; `flow --until-embedded` stops `between_components` without a step. --------
+    build_assemblies(dv, dt, area_volume)
+
     # inverted_tet.off ---------------------------------------------------------------------
     # Consistently inward: oriented (no inconsistent edges) but signed volume -1. Its
     # winding number is -1 inside, so the positive-winding region is empty: solid 0.
@@ -746,6 +750,145 @@ def build_meshes():
                    components=1, boundary_edges=4, boundary_loops=1, area=1,
                    signed_volume=0, bbox=((0, 0, 0), (1, 1, 0)), closed=False,
                    manifold=True, solid_volume=None))
+
+
+def box_mesh(lo, hi):
+    """The closed box [lo, hi] (outward, 8 vertices, 12 triangles, as CUBE_T)."""
+    V = [tuple(lo[k] + c[k] * (hi[k] - lo[k]) for k in range(3)) for c in CUBE_V]
+    return V, list(CUBE_T)
+
+
+def joined(*parts):
+    """The parts (V, F) as one vertex and face list."""
+    V, F = [], []
+    for pv, pf in parts:
+        F += [tuple(i + len(V) for i in t) for t in pf]
+        V += pv
+    return V, F
+
+
+# The bolt's circle: 16 points, in each quadrant the rational points
+# ((1 - t^2) / (1 + t^2), 2t / (1 + t^2)) for t = 0, 1/4, 1/2, 3/4 (IEEE division is
+# correctly rounded: the same bytes everywhere, which cos and sin do not promise),
+# turned by exact quarter turns.
+def bolt_circle():
+    q = [((1 - t * t) / (1 + t * t), 2 * t / (1 + t * t)) for t in (0.0, 0.25, 0.5, 0.75)]
+    pts = []
+    for turn in range(4):
+        for x, y in q:
+            for _ in range(turn):
+                x, y = -y, x
+            pts.append((x, y))
+    return pts
+
+
+def polygon_area(pts):
+    return 0.5 * sum(pts[i][0] * pts[(i + 1) % len(pts)][1]
+                     - pts[(i + 1) % len(pts)][0] * pts[i][1] for i in range(len(pts)))
+
+
+def bolt_mesh(centre, profile):
+    """A closed solid of revolution about the vertical axis through `centre` (x, y):
+    `profile` is (radius, z) from the bottom pole to the top pole (radius 0 at both
+    ends), each inner point a ring of the 16 circle points; outward triangles."""
+    circle = bolt_circle()
+    n = len(circle)
+    V, rings = [], []
+    for r, z in profile:
+        if r == 0:
+            rings.append(len(V))
+            V.append((centre[0], centre[1], z))
+        else:
+            rings.append(len(V))
+            V += [(centre[0] + r * x, centre[1] + r * y, z) for x, y in circle]
+    F = []
+    last = len(profile) - 1
+    for i in range(last):
+        a, b = rings[i], rings[i + 1]
+        for j in range(n):
+            k = (j + 1) % n
+            if i == 0:                    # bottom pole fan, normal down
+                F.append((a, b + k, b + j))
+            elif i + 1 == last:           # top pole fan, normal up
+                F.append((a + j, a + k, b))
+            else:                         # a band between two rings
+                F.append((a + j, a + k, b + k))
+                F.append((a + j, b + k, b + j))
+    return V, F
+
+
+def rotated(V, q):
+    """V turned by the unit quaternion of the integer quaternion q = (w, x, y, z): its
+    matrix has the entries integer / |q|^2, rational and correctly rounded."""
+    w, x, y, z = q
+    n = float(w * w + x * x + y * y + z * z)
+    R = [[(w * w + x * x - y * y - z * z) / n, 2 * (x * y - w * z) / n, 2 * (x * z + w * y) / n],
+         [2 * (x * y + w * z) / n, (w * w - x * x + y * y - z * z) / n, 2 * (y * z - w * x) / n],
+         [2 * (x * z - w * y) / n, 2 * (y * z + w * x) / n, (w * w - x * x - y * y + z * z) / n]]
+    return [tuple(R[i][0] * p[0] + R[i][1] * p[1] + R[i][2] * p[2] for i in range(3))
+            for p in V]
+
+
+def bbox_of(V):
+    return (tuple(min(p[k] for p in V) for k in range(3)),
+            tuple(max(p[k] for p in V) for k in range(3)))
+
+
+def build_assemblies(dv, dt, area_volume):
+    def add(name, V, F, comment, desc, *, components, edges, solid, intersecting=True):
+        area, vol = area_volume(V, F)
+        data = (obj_text(V, F, [comment]) if name.endswith(".obj")
+                else off_text(V, F, comment))
+        add_mesh(name, data,
+                 stats(desc, file_vertices=len(V), vertices=len(V), faces=len(F),
+                       edges=edges, components=components, area=area,
+                       signed_volume=vol, bbox=bbox_of(V), genus=0,
+                       self_intersecting=intersecting, solid_volume=solid))
+
+    # A bolt through a plate: the plate [0,4]^2 x [0,1]; the bolt a shank of radius 0.4
+    # from z = -0.5 up through the plate and a head of radius 0.8 from z = 1 (resting
+    # on the plate's top face: a coplanar contact) to 1.5. Bolt: 4 rings of 16 and 2
+    # poles, V 66, F 16 * 8 = 128, E 192; plate V 8, F 12, E 18. The union is the plate
+    # and the bolt's parts outside it: 16 + 0.5 A(0.4) + 0.5 A(0.8), A(r) the area of
+    # the 16-gon of radius r.
+    profile = [(0, -0.5), (0.4, -0.5), (0.4, 1.0), (0.8, 1.0), (0.8, 1.5), (0, 1.5)]
+    plate = box_mesh((0.0, 0.0, 0.0), (4.0, 4.0, 1.0))
+    bolt = bolt_mesh((2.0, 2.0), profile)
+    area16 = lambda r: polygon_area([(r * x, r * y) for x, y in bolt_circle()])
+    bolt_solid = 16 + 0.5 * area16(0.4) + 0.5 * area16(0.8)
+    bv, bf = joined(plate, bolt)
+    assert area_volume(bolt[0], bolt[1])[1] > 0
+    add("bolt_plate.obj", bv, bf,
+        "plate [0,4]^2 x [0,1]; a 16-sided bolt through it, its head on the top face",
+        "an assembly: a bolt (shank through a plate, head resting on its top face: a "
+        "coplanar contact) and the plate, two closed parts; every pair between them",
+        components=2, edges=18 + 192, solid=bolt_solid)
+    # The same turned about the axis (1, 2, 3) by about 74 degrees (the quaternion
+    # (5, 1, 2, 3)): the rounded coordinates make the coplanar contact near-coplanar.
+    rv = rotated(bv, (5, 1, 2, 3))
+    add("bolt_plate_rotated.obj", rv, bf,
+        "bolt_plate.obj turned by the quaternion (5, 1, 2, 3) / sqrt(39)",
+        "bolt_plate.obj turned off-axis (quaternion (5, 1, 2, 3)): the head's contact "
+        "with the plate is near-coplanar after rounding",
+        components=2, edges=18 + 192, solid=bolt_solid)
+    # Two boxes touching face to face: [0,2]^3 and [2,3] x [0.5,1.5]^2, the small one's
+    # x = 2 face inside the large one's. Union 8 + 1 = 9.
+    tv, tf = joined(box_mesh((0.0, 0.0, 0.0), (2.0, 2.0, 2.0)),
+                    box_mesh((2.0, 0.5, 0.5), (3.0, 1.5, 1.5)))
+    add("touching_boxes.off", tv, tf,
+        "boxes [0,2]^3 and [2,3] x [0.5,1.5]^2, touching face to face at x = 2",
+        "an assembly: two boxes touching face to face (a coplanar contact, no overlap "
+        "of volume): signed and solid 9",
+        components=2, edges=36, solid=9)
+    # A mixed assembly: the dented box (intersecting itself) with a bar
+    # [-1,3] x [0.75,1.25] x [0.25,0.75] through it. The dented box flows; the bar,
+    # which meets only the box, is held where it is.
+    mv, mf = joined((dv, dt), box_mesh((-1.0, 0.75, 0.25), (3.0, 1.25, 0.75)))
+    add("dented_box_bar.off", mv, mf,
+        "dented_box.off with the bar [-1,3] x [0.75,1.25] x [0.25,0.75] through it",
+        "a mixed assembly: the dented box (intersecting itself) and a bar through it: "
+        "the box flows, the bar is held",
+        components=2, edges=33 + 18, solid="omit")
 
 
 # ----------------------------------------------------------------------------------------

@@ -11,7 +11,7 @@ use std::sync::Mutex;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use meshfix::config::{
-    parse_shard, CheckConfig, CommandConfig, ConfigError, FlowConfig, MessageFormat,
+    parse_shard, Assemblies, CheckConfig, CommandConfig, ConfigError, FlowConfig, MessageFormat,
     OutputFormat, ReportTarget,
 };
 use meshfix::flow::{FlowParams, Laplacian, Mass, Method};
@@ -393,6 +393,11 @@ pub struct FlowOnlyArgs {
     /// Also write every iterate into <out>/<path>/<name>.steps/ (to animate the flow).
     #[arg(long)]
     pub save_steps: bool,
+    /// What to write for an assembly (interpenetrating parts, none intersecting
+    /// itself: the flow stops `between_components`): keep (the parts as they are) or
+    /// union (the boundary of their solid, as check --export-solid builds it).
+    #[arg(long, value_name = "MODE", default_value = "keep")]
+    pub assemblies: String,
 }
 
 impl FlowOnlyArgs {
@@ -428,7 +433,15 @@ impl FlowOnlyArgs {
         let format = OutputFormat::from_name(&self.format).ok_or_else(|| {
             unknown("--format", &self.format, "same, obj, ply, stl or off")
         })?;
-        Ok(FlowConfig { params, out: self.out, format, save_steps: self.save_steps })
+        let assemblies = Assemblies::from_name(&self.assemblies)
+            .ok_or_else(|| unknown("--assemblies", &self.assemblies, "keep or union"))?;
+        Ok(FlowConfig {
+            params,
+            out: self.out,
+            format,
+            save_steps: self.save_steps,
+            assemblies,
+        })
     }
 }
 

@@ -226,6 +226,37 @@ impl OutputFormat {
     }
 }
 
+/// What `flow` writes for an assembly: an input whose flow stopped
+/// `between_components` (interpenetrating parts, none intersecting itself).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Assemblies {
+    /// The parts as they are (still interpenetrating) {default}.
+    #[default]
+    Keep,
+    /// Their union: the boundary of the solid (`check --export-solid`'s mesh), when
+    /// it can be built; else the parts, with a note.
+    Union,
+}
+
+impl Assemblies {
+    /// The `--assemblies` value named `name` (`keep`, `union`).
+    pub fn from_name(name: &str) -> Option<Assemblies> {
+        match name {
+            "keep" => Some(Assemblies::Keep),
+            "union" => Some(Assemblies::Union),
+            _ => None,
+        }
+    }
+
+    /// The `--assemblies` name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Assemblies::Keep => "keep",
+            Assemblies::Union => "union",
+        }
+    }
+}
+
 /// Options of `meshfix flow` (DESIGN.md "cMCF").
 #[derive(Clone, Debug, PartialEq)]
 pub struct FlowConfig {
@@ -239,6 +270,8 @@ pub struct FlowConfig {
     pub format: OutputFormat,
     /// Also write every iterate, `<out>/<relative dir>/<stem>.steps/<stem>.NNNN.<ext>`.
     pub save_steps: bool,
+    /// What is written for an assembly {keep}.
+    pub assemblies: Assemblies,
 }
 
 impl Default for FlowConfig {
@@ -248,6 +281,7 @@ impl Default for FlowConfig {
             out: PathBuf::from(DEFAULT_OUT),
             format: OutputFormat::Same,
             save_steps: false,
+            assemblies: Assemblies::Keep,
         }
     }
 }
@@ -439,6 +473,7 @@ impl Config {
                 out: display_path(&c.out),
                 format: c.format.as_str(),
                 save_steps: c.save_steps,
+                assemblies: c.assemblies.as_str(),
             }),
         };
         Settings {
@@ -554,6 +589,8 @@ pub struct FlowSettings {
     pub format: &'static str,
     /// `--save-steps`.
     pub save_steps: bool,
+    /// `--assemblies`.
+    pub assemblies: &'static str,
 }
 
 /// Settings of `check`.

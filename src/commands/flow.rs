@@ -22,7 +22,7 @@ use std::time::Instant;
 
 use super::diagnose::{diagnose, diagnose_attributed, Diagnosis};
 use super::{FileContext, FileOutcome, Step};
-use crate::config::{FlowConfig, OutputFormat};
+use crate::config::{Assemblies, FlowConfig, OutputFormat};
 use crate::error::{Error, Result};
 use crate::flow::{self, FlowObserver, StopReason};
 use crate::io::{self, display_path, refuse_input, Format};
@@ -67,7 +67,10 @@ impl Step for Flow {
         timings: &mut Timings,
     ) -> Result<FileOutcome> {
         let file = ctx.file;
-        let mut input = diagnose_attributed(ctx, timings, true, false)?;
+        // `--assemblies union` builds the input's solid mesh from its diagnosis.
+        let union = self.config.assemblies == Assemblies::Union
+            && self.config.params.until_embedded;
+        let mut input = diagnose_attributed(ctx, timings, true, union)?;
         let attributes = std::mem::take(&mut input.attributes);
         let mut thumbnails = Vec::new();
         let mut thumbnail_s = 0.0;
@@ -134,7 +137,30 @@ impl Step for Flow {
             // `--timeout` makes the file a `failed` entry, as for `check`.
             return Err(ctx.timed_out(crate::deadline::TimedOut));
         }
-        let flow_stats = FlowStats::new(&params, &outcome, self.timings);
+        let mut flow_stats = FlowStats::new(&params, &outcome, self.timings);
+        // An assembly under `--assemblies union`: the union of the input's parts (the
+        // flow's iterate, if it moved, is of no use: the parts only shrink), or the
+        // parts with a note when the solid mesh cannot be built.
+        let solid = if union && outcome.stop_reason == StopReason::BetweenComponents {
+            match super::check::solid_mesh_of(ctx, &input) {
+                Ok(c) => {
+                    flow_stats.assembly = Some("union".into());
+                    Some(c.mesh)
+                }
+                Err(e @ Error::Timeout { .. }) => return Err(e),
+                Err(e) => {
+                    let why = match e {
+                        Error::NoSolid { message, .. } => message,
+                        e => e.to_string(),
+                    };
+                    flow_stats.assembly_note =
+                        Some(format!("no union written, the parts kept: {why}"));
+                    None
+                }
+            }
+        } else {
+            None
+        };
 
         let t = Instant::now();
         let welded = &input.welded.mesh;
@@ -143,7 +169,8 @@ impl Step for Flow {
             .iter()
             .zip(&outcome.positions)
             .any(|(&v, p)| welded.positions.get(v as usize) != Some(p));
-        let copy = outcome.stop_reason == StopReason::AlreadyEmbedded
+        let copy = solid.is_none()
+            && outcome.stop_reason == StopReason::AlreadyEmbedded
             && !any_moved
             && outcome.repairs == flow::Repairs::default()
             && ctx.object.is_none()
@@ -158,12 +185,17 @@ impl Step for Flow {
                     welded.positions.get(v as usize) == Some(&rounding.apply(p))
                 })
                 .count();
-            (!outcome.positions.is_empty())
+            // A union's vertices are not the input's one for one.
+            (!outcome.positions.is_empty() && solid.is_none())
                 .then(|| back as f64 / outcome.positions.len() as f64)
         };
         // Announced before the rename, so that a signal in between still lists it.
         (ctx.written)(&out_path);
-        if copy {
+        if let Some(solid) = &solid {
+            // New faces and vertices where the parts cross: no attribute carries over.
+            drop(attributes);
+            write_mesh(&out_path, solid, &Attributes::default(), format)?;
+        } else if copy {
             drop(attributes);
             copy_file(&file.path, &out_path)?;
         } else {

@@ -5,6 +5,13 @@
 //! 2. With `until_embedded`, test the cleaned input exactly (or take the test that
 //!    `flow` already ran on it, when cleaning changed nothing: [`cmcf_tested`]):
 //!    embedded → zero iterations, positions unchanged ([`StopReason::AlreadyEmbedded`]).
+//!    Intersecting, but no pair lies within one component (through shared edges) → an
+//!    assembly of interpenetrating parts: zero iterations, positions unchanged
+//!    ([`StopReason::BetweenComponents`]). The flow would only shrink each part toward
+//!    a point until they no longer meet (issue 28: six CAD parts "embedded" in two
+//!    steps, crushed). Else the parts (vertex components) none of whose faces is in a
+//!    pair within its own part are held where the input has them for the whole flow,
+//!    and only the parts that intersect themselves flow (`assembly_parts`).
 //! 3. Build `L0` once from the normalized input ([`stiffness_matrix`]); the solver's
 //!    symbolic analysis once per mesh (a fallback attempt keeps it: the pattern is
 //!    the same).
@@ -184,6 +191,9 @@ pub fn cmcf_tested(
     };
 
     let mut intersector = None;
+    // With `until_embedded`: the face components, and the vertex components and those
+    // of them held from the start (`assembly_parts`), found by the input test.
+    let mut early = None;
     if params.until_embedded {
         let t = Instant::now();
         // The given test is of `mesh`; it is `work`'s when the cleaning kept every face
@@ -213,6 +223,33 @@ pub fn cmcf_tested(
             }
             Ok(true) => outcome.history[0].intersecting = Some(true),
         }
+        // An assembly: the flow would shrink each part toward a point (an embedded
+        // iterate is then a crushed one, issue 28), so it stops before a step when no
+        // pair lies within one part. In a mixed input, the parts that meet only
+        // other parts are held where they are while the rest flows.
+        let t = Instant::now();
+        let faced = face_components(&work.faces);
+        let within = si.any_within(&work, deadline, &faced.0);
+        let still = match within {
+            Ok(true) => assembly_parts(&si, &work, deadline, &faced.0).map(Some),
+            Ok(false) => Ok(None),
+            Err(e) => Err(e),
+        };
+        timings.self_intersections += t.elapsed().as_secs_f64();
+        match (within, still) {
+            (Err(_), _) | (_, Err(_)) => {
+                outcome.stop_reason = StopReason::Timeout;
+                outcome.timings = timings;
+                return Ok(outcome);
+            }
+            (Ok(false), _) => {
+                outcome.stop_reason = StopReason::BetweenComponents;
+                outcome.embedded = Some(false);
+                outcome.timings = timings;
+                return Ok(outcome);
+            }
+            (Ok(true), Ok(parts)) => early = Some((faced, parts)),
+        }
         intersector = Some(si);
     }
 
@@ -226,8 +263,15 @@ pub fn cmcf_tested(
     // What only a flow needs, after the input test (an embedded input needs none).
     let t = Instant::now();
     let pattern = Arc::new(Pattern::new(work.positions.len(), &work.faces));
-    let (components, n_components) = face_components(&work.faces);
-    let (groups, n_groups) = vertex_components(work.positions.len(), &work.faces);
+    let (faced, parts) = match early {
+        Some((faced, parts)) => (faced, parts),
+        None => (face_components(&work.faces), None),
+    };
+    let (components, n_components) = faced;
+    let ((groups, n_groups), still) = match parts {
+        Some((vertexed, still)) => (vertexed, still),
+        None => (vertex_components(work.positions.len(), &work.faces), Vec::new()),
+    };
     timings.clean += t.elapsed().as_secs_f64();
     let mut u0 = work.positions.clone();
     frame.to_normalized(&mut u0);
@@ -242,6 +286,7 @@ pub fn cmcf_tested(
         n_components,
         groups: &groups,
         n_groups,
+        still: &still,
         params,
         deadline,
     };
@@ -310,6 +355,17 @@ pub fn cmcf_tested(
                 Some(u) => {
                     let mut out = Vec::new();
                     frame.to_input(u, &mut out);
+                    // The parts held from the start are where the input has them, not
+                    // a frame's round trip away.
+                    if !still.is_empty() {
+                        let mut held = vec![false; n_groups];
+                        still.iter().for_each(|&g| held[g as usize] = true);
+                        for (v, &g) in groups.iter().enumerate() {
+                            if held[g as usize] {
+                                out[v] = work.positions[v];
+                            }
+                        }
+                    }
                     out
                 }
                 None => work.positions.clone(),
@@ -327,6 +383,38 @@ pub fn cmcf_tested(
     }
     outcome.timings = timings;
     Ok(outcome)
+}
+
+/// The vertex components of `work` (intersecting, with a pair within one of its face
+/// `components`) and those of them to hold from the start: the parts none of whose
+/// faces is in an intersecting pair within its own part. They meet only other parts,
+/// and flowing them would only shrink them (issue 28: an assembly "embedded" by
+/// crushing its parts). No part is held when more than [`STALL_PAIRS_PER_FACE`] pairs
+/// per face intersect (a list that long is a crushed mesh, not an assembly, and not
+/// worth its memory).
+fn assembly_parts(
+    si: &SelfIntersector,
+    work: &TriMesh,
+    deadline: &Deadline,
+    components: &[u32],
+) -> Result<((Vec<u32>, usize), Vec<u32>), crate::deadline::TimedOut> {
+    let (groups, n_groups) = vertex_components(work.positions.len(), &work.faces);
+    if n_groups < 2 {
+        return Ok(((groups, n_groups), Vec::new()));
+    }
+    let cap = STALL_PAIRS_PER_FACE.saturating_mul(work.faces.len() as u64);
+    let cap = usize::try_from(cap).unwrap_or(usize::MAX);
+    let Some(pairs) = si.all_pairs_capped(work, deadline, cap)? else {
+        return Ok(((groups, n_groups), Vec::new()));
+    };
+    let mut flows = vec![false; n_groups];
+    for &[f, g] in &pairs {
+        if components[f as usize] == components[g as usize] {
+            flows[groups[work.faces[f as usize][0] as usize] as usize] = true;
+        }
+    }
+    let still = (0..n_groups as u32).filter(|&g| !flows[g as usize]).collect();
+    Ok(((groups, n_groups), still))
 }
 
 /// The bounding-box diagonal of `positions` (0 when empty).
@@ -411,6 +499,9 @@ struct Context<'a> {
     /// Per vertex, its component through shared faces ([`vertex_components`]).
     groups: &'a [u32],
     n_groups: usize,
+    /// The vertex components held from the start: the parts of an intersecting input
+    /// that meet only other parts ([`assembly_parts`]).
+    still: &'a [u32],
     params: &'a FlowParams,
     deadline: &'a Deadline,
 }
@@ -474,6 +565,7 @@ impl Context<'_> {
             let mut held = Hold::default();
             let massless = self.massless(&mass_matrix(&u, faces, p.mass).0, &l0, h);
             held.add(&massless, self.groups, &u);
+            held.add(self.still, self.groups, &u);
             held.release_stiffness(&mut l0);
             if !l0.is_finite() {
                 run.stop_reason = StopReason::NumericalFailure;
@@ -522,6 +614,7 @@ impl Context<'_> {
             let hold = hold.get_or_insert_with(|| {
                 let mut hold = Hold::default();
                 hold.add(&self.massless(&mass, &l0, h), self.groups, &u);
+                hold.add(self.still, self.groups, &u);
                 hold.release_stiffness(&mut l0);
                 hold
             });
@@ -1421,6 +1514,7 @@ mod tests {
             n_components,
             groups: &groups,
             n_groups,
+            still: &[],
             params: &params,
             deadline: &deadline,
         };
@@ -1603,15 +1697,51 @@ mod tests {
 
     #[test]
     fn interpenetrating_parts_stop_between_components() {
-        let m = families::concentric_spheres();
+        // Only pairs between parts: the input test stops the flow before a step (the
+        // overlapping spheres would separate, each shrunk about its own centre: an
+        // assembly flowed apart is an assembly crushed).
+        for m in [families::concentric_spheres(), families::two_overlapping_spheres()] {
+            let out = run(&m, &FlowParams::default());
+            assert_eq!(out.stop_reason, StopReason::BetweenComponents, "{:?}", out.attempts);
+            assert_eq!(out.embedded, Some(false));
+            assert_eq!((out.iterations, out.attempts.len()), (0, 0));
+            assert_eq!(out.positions, m.positions);
+            assert_eq!(out.history.len(), 1);
+            assert_eq!(out.history[0].intersecting, Some(true));
+        }
+    }
+
+    #[test]
+    fn parts_that_meet_only_other_parts_are_held_while_the_rest_flows() {
+        // A poked sphere (intersecting itself) crossed by a smaller sphere off its
+        // centre, which meets only the poked one: the small sphere stays where the
+        // input has it, to the bit, while the poked one flows.
+        let poked = families::poked_sphere();
+        let small = families::icosphere(2);
+        let small = TriMesh::new(
+            small.positions.iter().map(|p| p.map(|c| 0.3 * c)).collect(),
+            small.faces.clone(),
+        );
+        let m = families::translated_union(&poked, &small, [0.9, 0.0, 0.0]);
+        let (components, _) = face_components(&m.faces);
+        let si = SelfIntersector::new(&m);
+        let none = Deadline::none();
+        let pairs = si.all_pairs(&m, &none).unwrap();
+        let within = |p: &[u32; 2]| components[p[0] as usize] == components[p[1] as usize];
+        assert!(pairs.iter().any(within) && !pairs.iter().all(within), "mixed");
+        let ((groups, _), still) = assembly_parts(&si, &m, &none, &components).unwrap();
+        let small_group = groups[poked.positions.len()];
+        assert_eq!(still, vec![small_group]);
         let out = run(&m, &FlowParams::default());
-        assert_eq!(out.stop_reason, StopReason::BetweenComponents, "{:?}", out.attempts);
-        assert_eq!(out.embedded, Some(false));
-        assert_eq!(out.attempts.len(), 1);
-        // Overlapping spheres, on the other hand, separate: each shrinks about its own
-        // centre while the pair is rescaled about theirs.
-        let out = run(&families::two_overlapping_spheres(), &FlowParams::default());
-        assert_eq!(out.stop_reason, StopReason::Embedded);
+        assert!(out.iterations > 0, "{:?}", out.attempts);
+        let n = poked.positions.len();
+        assert_eq!(out.positions[n..], m.positions[n..]);
+        assert!(out.positions[..n] != m.positions[..n]);
+        // The poked sphere's own pairs are gone.
+        let flowed = TriMesh::new(out.positions.clone(), out.faces.clone());
+        let si = SelfIntersector::new(&flowed);
+        let (components, _) = face_components(&flowed.faces);
+        assert!(!si.any_within(&flowed, &none, &components).unwrap(), "{:?}", out.stop_reason);
     }
 
     /// `k` copies of an icosphere, each turned a thousandth of a radian further about

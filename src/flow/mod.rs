@@ -342,9 +342,14 @@ pub enum StopReason {
     /// iterate before the collapsed one is returned.
     Collapsed,
     /// `"between_components"`: only pairs of faces in different connected components
-    /// intersect, and their number stopped decreasing (or the flow converged or ran
-    /// out of iterations so): an assembly of interpenetrating parts that this flow
-    /// does not separate.
+    /// (through shared edges) intersect: an assembly of interpenetrating parts, which
+    /// this flow does not separate (it would shrink each part toward a point). Tested
+    /// on the input first: an input whose pairs all lie between components stops at
+    /// once, zero iterations, positions unchanged; in an input that also has pairs
+    /// within a component, the parts that meet only other parts are held in place
+    /// while the rest flows. During the flow: the number of pairs stopped decreasing
+    /// at a checkpoint with all of them between components (or the flow converged or
+    /// ran out of iterations so).
     BetweenComponents,
     /// `"stalled"`: the number of intersecting pairs, counted at checkpoints
     /// (iterations 16, 32, 64, …), stopped decreasing: the flow stopped helping.

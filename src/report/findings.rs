@@ -433,8 +433,11 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
         }
     }
     // Judged by the file as written against the input: a repair that embeds by
-    // crushing or reshaping the mesh must not pass silently.
-    if let Some(r) = file.output.as_ref().and_then(|o| o.moved?.relative) {
+    // crushing or reshaping the mesh must not pass silently. The union of an assembly
+    // (`--assemblies union`) drops the parts' surfaces inside the solid on purpose:
+    // its distance from the input is theirs to the solid's boundary, not a move.
+    let union = file.flow.as_ref().and_then(|f| f.assembly.as_deref()) == Some("union");
+    if let (Some(r), false) = (file.output.as_ref().and_then(|o| o.moved?.relative), union) {
         if r > MOVED_FAR {
             out.push(Finding::new(
                 Code::MovedFar,

@@ -32,6 +32,14 @@ pub struct FlowStats {
     /// format's rounding: the `output` statistics say what was written); `null` when
     /// not tested (without `--until-embedded`).
     pub embedded: Option<bool>,
+    /// What was written for an assembly (`stop_reason` `between_components` only):
+    /// `"kept"`, the parts as they are, or `"union"`, the boundary of their solid
+    /// (`--assemblies union`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assembly: Option<Cow<'static, str>>,
+    /// Why `--assemblies union` kept the parts (no solid mesh could be built).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assembly_note: Option<String>,
     /// Every attempt in order (`--laplacian auto` may restart from the input with
     /// another stiffness).
     pub attempts: Vec<Attempt>,
@@ -118,6 +126,9 @@ impl FlowStats {
             repairs: outcome.repairs,
             stop_reason: Cow::Borrowed(outcome.stop_reason.as_str()),
             embedded: outcome.embedded,
+            assembly: (outcome.stop_reason == crate::flow::StopReason::BetweenComponents)
+                .then_some(Cow::Borrowed("kept")),
+            assembly_note: None,
             attempts: outcome
                 .attempts
                 .iter()
