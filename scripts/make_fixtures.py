@@ -865,12 +865,15 @@ def build_assemblies(dv, dt, area_volume):
         components=2, edges=18 + 192, solid=bolt_solid)
     # The same turned about the axis (1, 2, 3) by about 74 degrees (the quaternion
     # (5, 1, 2, 3)): the rounded coordinates make the coplanar contact near-coplanar.
+    # Its solid volume is left out: the winding number cannot be certified there (every
+    # ray meets a face within rounding of the near-coplanar contact), so meshfix
+    # reports none, and `--assemblies union` keeps the parts with a note.
     rv = rotated(bv, (5, 1, 2, 3))
     add("bolt_plate_rotated.obj", rv, bf,
         "bolt_plate.obj turned by the quaternion (5, 1, 2, 3) / sqrt(39)",
         "bolt_plate.obj turned off-axis (quaternion (5, 1, 2, 3)): the head's contact "
-        "with the plate is near-coplanar after rounding",
-        components=2, edges=18 + 192, solid=bolt_solid)
+        "with the plate is near-coplanar after rounding (no certified solid volume)",
+        components=2, edges=18 + 192, solid="omit")
     # Two boxes touching face to face: [0,2]^3 and [2,3] x [0.5,1.5]^2, the small one's
     # x = 2 face inside the large one's. Union 8 + 1 = 9.
     tv, tf = joined(box_mesh((0.0, 0.0, 0.0), (2.0, 2.0, 2.0)),

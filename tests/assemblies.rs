@@ -89,7 +89,8 @@ fn assemblies_stop_between_components_with_their_parts_intact() {
 #[test]
 fn assemblies_union_writes_the_boundary_of_the_solid() {
     let dir = tempdir();
-    for name in ASSEMBLIES {
+    // bolt_plate_rotated.obj has no certified solid volume (below).
+    for name in ASSEMBLIES.into_iter().filter(|&n| n != "bolt_plate_rotated.obj") {
         let input = fixture(&format!("meshes/{name}"));
         let (code, r, raw, _) = flow(&input, dir.path(), &["--assemblies", "union"]);
         let f = &r.files[0];
@@ -116,7 +117,25 @@ fn assemblies_union_writes_the_boundary_of_the_solid() {
 }
 
 #[test]
-fn an_assembly_without_a_solid_keeps_its_parts_with_a_note() {
+fn an_assembly_without_a_certified_solid_keeps_its_parts_with_a_note() {
+    // Turned off-axis, the bolt head's contact with the plate is near-coplanar: the
+    // winding number cannot be certified, so there is no solid to take the boundary
+    // of. The parts are written as they are, and the file does not fail for it.
+    let dir = tempdir();
+    let input = fixture("meshes/bolt_plate_rotated.obj");
+    let before = meshfix::io::read(&input).unwrap();
+    let (code, r, raw, written) = flow(&input, dir.path(), &["--assemblies", "union"]);
+    expected_got!(None, r.files[0].input.as_ref().unwrap().solid_volume, "no solid");
+    expected_got!("kept", raw["flow"]["assembly"].as_str().unwrap_or(""), "assembly");
+    let note = raw["flow"]["assembly_note"].as_str().unwrap_or("");
+    assert!(note.starts_with("no union written, the parts kept: "), "{note}");
+    assert!(note.contains("winding number"), "{note}");
+    assert!(sorted(&before.positions) == sorted(&written.positions), "moved");
+    expected_got!(1, code, "exit code: still intersecting");
+}
+
+#[test]
+fn an_open_assembly_keeps_its_parts_with_a_note() {
     // Two open grids crossing each other: all pairs between them, no solid volume.
     let dir = tempdir();
     let path = dir.path().join("crossing.obj");

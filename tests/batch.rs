@@ -283,9 +283,9 @@ fn a_failed_file_is_named_once_under_human_lines() {
     assert!(stderr(&run).contains("bad_magic.ply"), "{}", stderr(&run));
 }
 
-/// The flow summary lists the output's volumes: a repaired pair of interpenetrating
-/// cubes is embedded as written, so its signed and solid volumes agree and it is not
-/// listed (the input's differ: the overlap is counted twice).
+/// The flow summary lists the output's volumes: the union of a pair of
+/// interpenetrating cubes is embedded as written, so its signed and solid volumes
+/// agree and it is not listed (the input's differ: the overlap is counted twice).
 #[test]
 fn the_flow_summary_shows_the_output_volumes() {
     let dir = tempdir();
@@ -293,7 +293,8 @@ fn the_flow_summary_shows_the_output_volumes() {
     let cubes = "fixtures/meshes/interpenetrating_cubes.obj";
     let check = meshfix(&["check", cubes]);
     assert!(stderr(&check).contains("signed volume"), "{}", stderr(&check));
-    let flow = meshfix(&["flow", "--until-embedded", cubes, "--out", &out]);
+    let flow =
+        meshfix(&["flow", "--until-embedded", cubes, "--out", &out, "--assemblies", "union"]);
     let err = stderr(&flow);
     assert!(err.contains("1 file:"), "{err}");
     assert!(!err.contains("interpenetrating_cubes.obj: signed volume"), "{err}");

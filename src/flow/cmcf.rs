@@ -11,7 +11,8 @@
 //!    a point until they no longer meet (issue 28: six CAD parts "embedded" in two
 //!    steps, crushed). Else the parts (vertex components) none of whose faces is in a
 //!    pair within its own part are held where the input has them for the whole flow,
-//!    and only the parts that intersect themselves flow (`assembly_parts`).
+//!    and only the parts that intersect themselves flow (`assembly_parts`), until
+//!    no pair lies within a part ([`StopReason::BetweenComponents`]) or none is left.
 //! 3. Build `L0` once from the normalized input ([`stiffness_matrix`]); the solver's
 //!    symbolic analysis once per mesh (a fallback attempt keeps it: the pattern is
 //!    the same).
@@ -725,6 +726,26 @@ impl Context<'_> {
                     self.refine(&mut run, solver, l, &last, si, timings);
                 }
                 break;
+            }
+            if intersecting == Some(true) && !self.still.is_empty() {
+                // A mixed input whose flowing parts no longer intersect themselves is
+                // an assembly now: more steps would only shrink them inside the held
+                // parts (the first pair within a part ends the test).
+                let si = si.as_deref_mut().expect("tested");
+                let t = Instant::now();
+                let within = si.any_within(&tested, self.deadline, self.components);
+                timings.self_intersections += t.elapsed().as_secs_f64();
+                match within {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        run.stop_reason = StopReason::BetweenComponents;
+                        break;
+                    }
+                    Err(_) => {
+                        run.stop_reason = StopReason::Timeout;
+                        break;
+                    }
+                }
             }
             if intersecting == Some(true) && run.iterations == next_checkpoint {
                 next_checkpoint *= 2;
