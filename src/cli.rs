@@ -11,8 +11,8 @@ use std::sync::Mutex;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use meshfix::config::{
-    parse_shard, Assemblies, CheckConfig, CommandConfig, ConfigError, FlowConfig, MessageFormat,
-    OutputFormat, ReportTarget,
+    parse_shard, Assemblies, CheckConfig, CommandConfig, ConfigError, FlowConfig,
+    MessageFormat, OutputFormat, ReportTarget,
 };
 use meshfix::flow::{FlowParams, Laplacian, Mass, Method};
 use meshfix::io::display_path;

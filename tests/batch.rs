@@ -293,8 +293,15 @@ fn the_flow_summary_shows_the_output_volumes() {
     let cubes = "fixtures/meshes/interpenetrating_cubes.obj";
     let check = meshfix(&["check", cubes]);
     assert!(stderr(&check).contains("signed volume"), "{}", stderr(&check));
-    let flow =
-        meshfix(&["flow", "--until-embedded", cubes, "--out", &out, "--assemblies", "union"]);
+    let flow = meshfix(&[
+        "flow",
+        "--until-embedded",
+        cubes,
+        "--out",
+        &out,
+        "--assemblies",
+        "union",
+    ]);
     let err = stderr(&flow);
     assert!(err.contains("1 file:"), "{err}");
     assert!(!err.contains("interpenetrating_cubes.obj: signed volume"), "{err}");

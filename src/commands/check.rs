@@ -132,7 +132,10 @@ fn export_path(dir: &std::path::Path, stem: &std::path::Path, suffix: &str) -> P
 
 /// The checked solid mesh of the diagnosed mesh ([`solid_mesh::checked`]), or why
 /// there is none.
-pub(super) fn solid_mesh_of(ctx: &FileContext<'_>, d: &Diagnosis) -> Result<solid_mesh::Checked> {
+pub(super) fn solid_mesh_of(
+    ctx: &FileContext<'_>,
+    d: &Diagnosis,
+) -> Result<solid_mesh::Checked> {
     let no = |message: String| Error::NoSolid { path: ctx.file.path.clone(), message };
     let (Some((labels, connectivity)), Some(pairs), Some(want)) =
         (&d.labels, &d.pairs, d.stats.solid_volume)

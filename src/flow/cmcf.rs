@@ -387,8 +387,9 @@ pub fn cmcf_tested(
 }
 
 /// The vertex components of `work` (intersecting, with a pair within one of its face
-/// `components`) and those of them to hold from the start: the parts none of whose
-/// faces is in an intersecting pair within its own part. They meet only other parts,
+/// `components`) and those of them to hold from the start: the parts that intersect
+/// other parts and none of whose faces is in a pair within its own part. They meet
+/// only other parts,
 /// and flowing them would only shrink them (issue 28: an assembly "embedded" by
 /// crushing its parts). No part is held when more than [`STALL_PAIRS_PER_FACE`] pairs
 /// per face intersect (a list that long is a crushed mesh, not an assembly, and not
@@ -408,13 +409,23 @@ fn assembly_parts(
     let Some(pairs) = si.all_pairs_capped(work, deadline, cap)? else {
         return Ok(((groups, n_groups), Vec::new()));
     };
-    let mut flows = vec![false; n_groups];
+    // Per vertex component: whether a face of it is in a pair within its part
+    // (`flows`), and in a pair with another part (`meets`). A part that meets nothing
+    // flows as before: it is no part of an assembly, and holding it would change
+    // how the rest is normalized.
+    let (mut flows, mut meets) = (vec![false; n_groups], vec![false; n_groups]);
+    let group = |f: u32| groups[work.faces[f as usize][0] as usize] as usize;
     for &[f, g] in &pairs {
         if components[f as usize] == components[g as usize] {
-            flows[groups[work.faces[f as usize][0] as usize] as usize] = true;
+            flows[group(f)] = true;
+        } else {
+            meets[group(f)] = true;
+            meets[group(g)] = true;
         }
     }
-    let still = (0..n_groups as u32).filter(|&g| !flows[g as usize]).collect();
+    let still = (0..n_groups as u32)
+        .filter(|&g| meets[g as usize] && !flows[g as usize])
+        .collect();
     Ok(((groups, n_groups), still))
 }
 
@@ -1414,10 +1425,11 @@ mod tests {
                 cmcf_tested(&m, &p, &d, &mut NoObserver, tested(&m, hit)).unwrap();
             same(&given, &run(&m, &p));
         }
-        // It is used: told that an embedded mesh intersects, the flow flows it.
+        // It is used: told that an embedded mesh intersects, the flow believes it (and
+        // finding no pair within a part, takes it for an assembly).
         let m = families::bumpy_sphere();
         let told = cmcf_tested(&m, &p, &d, &mut NoObserver, tested(&m, true)).unwrap();
-        assert!(told.iterations > 0);
+        assert_eq!(told.stop_reason, StopReason::BetweenComponents);
         assert_eq!(told.history[0].intersecting, Some(true));
         // Not when cleaning changed the mesh (a duplicate face dropped): the flow then
         // tests its own mesh.
@@ -1529,6 +1541,8 @@ mod tests {
         let (params, deadline) = (FlowParams::default(), Deadline::none());
         let ctx = Context {
             work: m,
+            u0: &u,
+            diagonal: bbox_diagonal(&u),
             frame,
             pattern: &pattern,
             components: &components,
@@ -1710,9 +1724,12 @@ mod tests {
             [-0.9, 0.0, 0.0],
         );
         assert!(signed_volume(&m.positions, &m.faces) > 0.0);
+        // An assembly (every pair between parts) is not flowed at all now, so its
+        // parts cannot turn inside out; the per-part judgement is still needed beside
+        // parts that flow (the dented box beside a far sphere, below).
         let out = run(&m, &FlowParams::default());
-        assert_eq!(out.stop_reason, StopReason::Embedded, "{:?}", out.attempts);
-        assert!(out.history.last().unwrap().signed_volume < 0.0);
+        assert_eq!(out.stop_reason, StopReason::BetweenComponents, "{:?}", out.attempts);
+        assert_eq!(out.positions, m.positions);
         // One part turned inside out is still found: the dented sphere below.
     }
 
@@ -1723,7 +1740,12 @@ mod tests {
         // assembly flowed apart is an assembly crushed).
         for m in [families::concentric_spheres(), families::two_overlapping_spheres()] {
             let out = run(&m, &FlowParams::default());
-            assert_eq!(out.stop_reason, StopReason::BetweenComponents, "{:?}", out.attempts);
+            assert_eq!(
+                out.stop_reason,
+                StopReason::BetweenComponents,
+                "{:?}",
+                out.attempts
+            );
             assert_eq!(out.embedded, Some(false));
             assert_eq!((out.iterations, out.attempts.len()), (0, 0));
             assert_eq!(out.positions, m.positions);
@@ -1748,7 +1770,8 @@ mod tests {
         let si = SelfIntersector::new(&m);
         let none = Deadline::none();
         let pairs = si.all_pairs(&m, &none).unwrap();
-        let within = |p: &[u32; 2]| components[p[0] as usize] == components[p[1] as usize];
+        let within =
+            |p: &[u32; 2]| components[p[0] as usize] == components[p[1] as usize];
         assert!(pairs.iter().any(within) && !pairs.iter().all(within), "mixed");
         let ((groups, _), still) = assembly_parts(&si, &m, &none, &components).unwrap();
         let small_group = groups[poked.positions.len()];
@@ -1762,7 +1785,11 @@ mod tests {
         let flowed = TriMesh::new(out.positions.clone(), out.faces.clone());
         let si = SelfIntersector::new(&flowed);
         let (components, _) = face_components(&flowed.faces);
-        assert!(!si.any_within(&flowed, &none, &components).unwrap(), "{:?}", out.stop_reason);
+        assert!(
+            !si.any_within(&flowed, &none, &components).unwrap(),
+            "{:?}",
+            out.stop_reason
+        );
     }
 
     /// `k` copies of an icosphere, each turned a thousandth of a radian further about

@@ -437,7 +437,9 @@ pub fn findings_of(file: &FileReport) -> Vec<Finding> {
     // (`--assemblies union`) drops the parts' surfaces inside the solid on purpose:
     // its distance from the input is theirs to the solid's boundary, not a move.
     let union = file.flow.as_ref().and_then(|f| f.assembly.as_deref()) == Some("union");
-    if let (Some(r), false) = (file.output.as_ref().and_then(|o| o.moved?.relative), union) {
+    if let (Some(r), false) =
+        (file.output.as_ref().and_then(|o| o.moved?.relative), union)
+    {
         if r > MOVED_FAR {
             out.push(Finding::new(
                 Code::MovedFar,
@@ -615,6 +617,7 @@ mod tests {
                 moved: Some(crate::report::Moved {
                     hausdorff: Some(relative),
                     relative: Some(relative),
+                    returned: None,
                 }),
             });
             let found = findings_of(&file).into_iter().find(|f| f.code == Code::MovedFar);
