@@ -4,12 +4,12 @@
 //! `--assemblies union` the boundary of their solid; in a mixed input only the parts
 //! that intersect themselves flow.
 
-mod util;
-
 use std::path::Path;
 
 use meshfix::mesh::TriMesh;
-use util::*;
+
+use crate::expected_got;
+use crate::util::*;
 
 /// The assembly fixtures: every intersecting pair lies between two parts.
 const ASSEMBLIES: [&str; 4] = [
@@ -21,7 +21,11 @@ const ASSEMBLIES: [&str; 4] = [
 
 /// `meshfix flow --until-embedded FILE --out DIR` with `extra` options: the exit code,
 /// the typed report, the raw JSON of its one file and the mesh written.
-fn flow(file: &Path, out: &Path, extra: &[&str]) -> (i32, Report, serde_json::Value, TriMesh) {
+fn flow(
+    file: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> (i32, Report, serde_json::Value, TriMesh) {
     let mut args = vec![
         "flow",
         "--until-embedded",
@@ -56,7 +60,11 @@ fn has_zero_area_face(m: &TriMesh) -> bool {
             [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
             [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
         );
-        let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+        let n = [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ];
         n == [0.0; 3]
     })
 }
@@ -106,7 +114,10 @@ fn assemblies_union_writes_the_boundary_of_the_solid() {
         let si = out.self_intersections.expect("tested as written");
         expected_got!(0, si.pairs, "{name}: no self-intersection as written");
         let got = out.signed_volume.expect("a volume");
-        assert!((got - want).abs() <= 1e-9 * want.abs(), "{name}: volume {got} vs {want}");
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs(),
+            "{name}: volume {got} vs {want}"
+        );
         // Embedded as written: no finding fails the file.
         expected_got!(0, code, "{name}: exit code");
     }
@@ -144,7 +155,12 @@ fn an_open_assembly_keeps_its_parts_with_a_note() {
         &path,
         &[
             square([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0]]),
-            square([[1.0, 1.0, -1.0], [1.0, 1.5, -1.0], [1.0, 1.5, 1.0], [1.0, 1.0, 1.0]]),
+            square([
+                [1.0, 1.0, -1.0],
+                [1.0, 1.5, -1.0],
+                [1.0, 1.5, 1.0],
+                [1.0, 1.0, 1.0],
+            ]),
         ],
     );
     let before = meshfix::io::read(&path).unwrap();

@@ -2,6 +2,7 @@
 
 mod util;
 
+mod assemblies;
 mod batch;
 mod cli;
 mod flow;
