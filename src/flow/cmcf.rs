@@ -386,6 +386,9 @@ pub fn cmcf_tested(
     Ok(outcome)
 }
 
+/// Component ids (one per face or vertex) and their number.
+type Labels = (Vec<u32>, usize);
+
 /// The vertex components of `work` (intersecting, with a pair within one of its face
 /// `components`) and those of them to hold from the start: the parts that intersect
 /// other parts and none of whose faces is in a pair within its own part. They meet
@@ -399,7 +402,7 @@ fn assembly_parts(
     work: &TriMesh,
     deadline: &Deadline,
     components: &[u32],
-) -> Result<((Vec<u32>, usize), Vec<u32>), crate::deadline::TimedOut> {
+) -> Result<(Labels, Vec<u32>), crate::deadline::TimedOut> {
     let (groups, n_groups) = vertex_components(work.positions.len(), &work.faces);
     if n_groups < 2 {
         return Ok(((groups, n_groups), Vec::new()));
