@@ -11,8 +11,8 @@ use std::sync::Mutex;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use meshfix::config::{
-    parse_shard, CheckConfig, CommandConfig, ConfigError, FlowConfig, MessageFormat,
-    OutputFormat, ReportTarget,
+    parse_shard, Assemblies, CheckConfig, CommandConfig, ConfigError, FlowConfig,
+    MessageFormat, OutputFormat, ReportTarget,
 };
 use meshfix::flow::{FlowParams, Laplacian, Mass, Method};
 use meshfix::io::display_path;
@@ -403,6 +403,11 @@ pub struct FlowOnlyArgs {
     /// [default: 0.02].
     #[arg(long, value_name = "FRACTION", allow_negative_numbers = true)]
     pub moved_far: Option<f64>,
+    /// What to write for an assembly (interpenetrating parts, none intersecting
+    /// itself: the flow stops `between_components`): keep (the parts as they are) or
+    /// union (the boundary of their solid, as check --export-solid builds it).
+    #[arg(long, value_name = "MODE", default_value = "keep")]
+    pub assemblies: String,
 }
 
 impl FlowOnlyArgs {
@@ -439,12 +444,15 @@ impl FlowOnlyArgs {
         let format = OutputFormat::from_name(&self.format).ok_or_else(|| {
             unknown("--format", &self.format, "same, obj, ply, stl or off")
         })?;
+        let assemblies = Assemblies::from_name(&self.assemblies)
+            .ok_or_else(|| unknown("--assemblies", &self.assemblies, "keep or union"))?;
         Ok(FlowConfig {
             params,
             out: self.out,
             format,
             save_steps: self.save_steps,
             moved_far: self.moved_far.unwrap_or(meshfix::report::findings::MOVED_FAR),
+            assemblies,
         })
     }
 }

@@ -226,6 +226,37 @@ impl OutputFormat {
     }
 }
 
+/// What `flow` writes for an assembly: an input whose flow stopped
+/// `between_components` (interpenetrating parts, none intersecting itself).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Assemblies {
+    /// The parts as they are (still interpenetrating) {default}.
+    #[default]
+    Keep,
+    /// Their union: the boundary of the solid (`check --export-solid`'s mesh), when
+    /// it can be built; else the parts, with a note.
+    Union,
+}
+
+impl Assemblies {
+    /// The `--assemblies` value named `name` (`keep`, `union`).
+    pub fn from_name(name: &str) -> Option<Assemblies> {
+        match name {
+            "keep" => Some(Assemblies::Keep),
+            "union" => Some(Assemblies::Union),
+            _ => None,
+        }
+    }
+
+    /// The `--assemblies` name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Assemblies::Keep => "keep",
+            Assemblies::Union => "union",
+        }
+    }
+}
+
 /// Options of `meshfix flow` (DESIGN.md "cMCF").
 #[derive(Clone, Debug, PartialEq)]
 pub struct FlowConfig {
@@ -243,6 +274,8 @@ pub struct FlowConfig {
     /// output gets `MOVED_FAR` (`--moved-far`; finite and > 0)
     /// {[`crate::report::findings::MOVED_FAR`]}.
     pub moved_far: f64,
+    /// What is written for an assembly {keep}.
+    pub assemblies: Assemblies,
 }
 
 impl Default for FlowConfig {
@@ -253,6 +286,7 @@ impl Default for FlowConfig {
             format: OutputFormat::Same,
             save_steps: false,
             moved_far: crate::report::findings::MOVED_FAR,
+            assemblies: Assemblies::Keep,
         }
     }
 }
@@ -463,6 +497,7 @@ impl Config {
                 format: c.format.as_str(),
                 save_steps: c.save_steps,
                 moved_far: c.moved_far,
+                assemblies: c.assemblies.as_str(),
             }),
         };
         Settings {
@@ -583,6 +618,8 @@ pub struct FlowSettings {
     /// `--moved-far`: the fraction of the input's diagonal above which an output gets
     /// `MOVED_FAR`.
     pub moved_far: f64,
+    /// `--assemblies`.
+    pub assemblies: &'static str,
 }
 
 /// Settings of `check`.

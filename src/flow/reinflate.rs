@@ -805,8 +805,7 @@ mod tests {
         assert!(pairs(&out.positions, &out.faces).is_empty());
         let r = out.reinflation.as_ref().expect("re-inflated");
         assert_eq!(r.target, Target::Local);
-        let back =
-            out.positions.iter().zip(&m.positions).filter(|(a, b)| a == b).count();
+        let back = out.positions.iter().zip(&m.positions).filter(|(a, b)| a == b).count();
         assert_eq!(back, r.returned);
         assert!(back * 10 >= m.positions.len() * 8, "{back} of {}", m.positions.len());
         // The flow's iterate has no vertex where the input has it.
@@ -853,10 +852,12 @@ mod tests {
     #[test]
     fn pairs_between_components_stay_and_a_part_is_repaired() {
         let poked = families::poked_sphere();
-        let m = families::translated_union(&poked, &families::icosphere(2), [1.5, 0.0, 0.0]);
+        let m =
+            families::translated_union(&poked, &families::icosphere(2), [1.5, 0.0, 0.0]);
         let all = pairs(&m.positions, &m.faces);
         let (components, _) = crate::flow::face_components(&m.faces);
-        let between = |p: &[u32; 2]| components[p[0] as usize] != components[p[1] as usize];
+        let between =
+            |p: &[u32; 2]| components[p[0] as usize] != components[p[1] as usize];
         assert!(all.iter().any(between) && all.iter().any(|p| !between(p)));
         let frame = Frame::of(&m.positions, &m.faces).unwrap();
         let pattern = Arc::new(Pattern::new(m.positions.len(), &m.faces));
