@@ -405,7 +405,7 @@ pub struct FlowOnlyArgs {
     pub moved_far: Option<f64>,
     /// What to write for an assembly (interpenetrating parts, none intersecting
     /// itself: the flow stops `between_components`): keep (the parts as they are) or
-    /// union (the boundary of their solid, as check --export-solid builds it).
+    /// union (the boundary of their solid, the mesh check exports as the solid).
     #[arg(long, value_name = "MODE", default_value = "keep")]
     pub assemblies: String,
 }

@@ -452,11 +452,14 @@ fn an_stl_output_that_rounding_makes_intersect_says_why() {
         let f = file(&r, "far_and_tiny.obj");
         expected_got!("ok", f.status.as_str(), "{format}: status ({:?})", f.error);
         let fl = f.flow.as_ref().expect("flow stats");
-        expected_got!(
-            Some(true),
-            fl.embedded,
-            "{format}: the flow's iterate is embedded"
-        );
+        // As stored: STL's rounding intersects, so the flow never calls it embedded,
+        // and says that double precision would be.
+        let (embedded, in_double) = match want_loss {
+            true => (Some(false), Some(true)),
+            false => (Some(true), None),
+        };
+        expected_got!(embedded, fl.embedded, "{format}: embedded as stored");
+        expected_got!(in_double, fl.embedded_in_double, "{format}: embedded in double");
         let written = f.output.as_ref().expect("output").stats.self_intersections;
         let pairs = written.expect("re-checked").pairs;
         let loss = f.findings.iter().find(|x| x.code == "PRECISION_LOSS");

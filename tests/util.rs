@@ -156,6 +156,8 @@ pub struct FlowStats {
     pub repairs: Repairs,
     pub stop_reason: String,
     pub embedded: Option<bool>,
+    #[serde(default)]
+    pub embedded_in_double: Option<bool>,
     pub attempts: Vec<Attempt>,
     pub final_delta: Option<f64>,
     pub history: Vec<HistoryEntry>,

@@ -178,6 +178,7 @@ pub fn cmcf_tested(
         time_step: params.time_step,
         stop_reason: StopReason::MaxIters,
         embedded: None,
+        embedded_in_double: None,
         history: vec![HistoryEntry {
             iteration: 0,
             flow_time: 0.0,
@@ -206,12 +207,14 @@ pub fn cmcf_tested(
         // and vertex in place (and the format stores them as they are).
         let unchanged =
             !rounds && work.faces == mesh.faces && work.positions == mesh.positions;
+        // The mesh the test is of: the input as stored.
+        let stored_mesh = rounds.then(|| TriMesh::new(stored.clone(), work.faces.clone()));
+        let tm = stored_mesh.as_ref().unwrap_or(&work);
         let (si, hit) = match tested.filter(|_| unchanged) {
             Some(t) => (t.intersector, Ok(t.intersects)),
             None => {
-                let m = TriMesh::new(stored.clone(), work.faces.clone());
-                let si = SelfIntersector::new(&m);
-                let hit = si.any(&m, deadline);
+                let si = SelfIntersector::new(tm);
+                let hit = si.any(tm, deadline);
                 (si, hit)
             }
         };
@@ -238,9 +241,9 @@ pub fn cmcf_tested(
         // other parts are held where they are while the rest flows.
         let t = Instant::now();
         let faced = face_components(&work.faces);
-        let within = si.any_within(&work, deadline, &faced.0);
+        let within = si.any_within(tm, deadline, &faced.0);
         let still = match within {
-            Ok(true) => assembly_parts(&si, &work, deadline, &faced.0).map(Some),
+            Ok(true) => assembly_parts(&si, tm, deadline, &faced.0).map(Some),
             Ok(false) => Ok(None),
             Err(e) => Err(e),
         };
@@ -373,6 +376,16 @@ pub fn cmcf_tested(
                             if held[g as usize] {
                                 out[v] = work.positions[v];
                             }
+                        }
+                    }
+                    if params.rounding != super::Rounding::Exact
+                        && run.embedded == Some(false)
+                    {
+                        // Intersecting as stored: is it the rounding?
+                        let m = TriMesh::new(out.clone(), work.faces.clone());
+                        let si = SelfIntersector::new(&m);
+                        if let Ok(false) = si.any(&m, deadline) {
+                            outcome.embedded_in_double = Some(true);
                         }
                     }
                     params.rounding.apply_all(&mut out);

@@ -279,7 +279,12 @@ impl Rounding {
     pub fn apply(self, p: [f64; 3]) -> [f64; 3] {
         match self {
             Rounding::Exact => p,
-            Rounding::Single => p.map(|c| c as f32 as f64),
+            // Beyond f32's range the value stays: the writer refuses it, naming the
+            // formats that store it.
+            Rounding::Single => p.map(|c| match c as f32 {
+                r if r.is_finite() => r as f64,
+                _ => c,
+            }),
         }
     }
 
@@ -469,6 +474,10 @@ pub struct FlowOutcome {
     /// Whether `positions` are free of self-intersections (`None`: not tested, i.e.
     /// without `until_embedded`).
     pub embedded: Option<bool>,
+    /// `Some(true)` when `positions` intersect as [`FlowParams::rounding`] stores them
+    /// but the last iterate is embedded in double precision (the rounding is what
+    /// intersects); `None` otherwise.
+    pub embedded_in_double: Option<bool>,
     /// The final attempt's history, row 0 = the input.
     pub history: Vec<HistoryEntry>,
     /// The last step's convergence measure (see [`FlowParams::tolerance`]); 0 before

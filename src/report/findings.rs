@@ -440,7 +440,10 @@ pub fn findings_with(file: &FileReport, limits: &Thresholds) -> Vec<Finding> {
     // The flow's own test passed on the double-precision iterate, yet the file as
     // written (read back and re-checked) intersects: only the format's rounding is
     // left to explain it (meshfix writes PLY, OBJ and OFF coordinates exactly).
-    let embedded_flow = file.flow.as_ref().filter(|f| f.embedded == Some(true));
+    let embedded_flow = file
+        .flow
+        .as_ref()
+        .filter(|f| f.embedded == Some(true) || f.embedded_in_double == Some(true));
     if let (Some(fl), Some(o), Some(x)) =
         (embedded_flow, &file.output, s.self_intersections)
     {

@@ -28,10 +28,15 @@ pub struct FlowStats {
     pub repairs: Repairs,
     /// Why the flow stopped (see the README's list).
     pub stop_reason: Cow<'static, str>,
-    /// Whether the flowed positions are free of self-intersections (before the
-    /// format's rounding: the `output` statistics say what was written); `null` when
-    /// not tested (without `--until-embedded`).
+    /// Whether the flowed positions are free of self-intersections, tested on the
+    /// coordinates as the output format stores them (STL: single precision); `null`
+    /// when not tested (without `--until-embedded`).
     pub embedded: Option<bool>,
+    /// Only when the flow ended intersecting as the output format stores it though
+    /// its last iterate is free of self-intersections in double precision: `true`
+    /// (the format's rounding is what intersects).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub embedded_in_double: Option<bool>,
     /// What was written for an assembly (`stop_reason` `between_components` only):
     /// `"kept"`, the parts as they are, or `"union"`, the boundary of their solid
     /// (`--assemblies union`).
@@ -129,6 +134,7 @@ impl FlowStats {
             repairs: outcome.repairs,
             stop_reason: Cow::Borrowed(outcome.stop_reason.as_str()),
             embedded: outcome.embedded,
+            embedded_in_double: outcome.embedded_in_double,
             assembly: (outcome.stop_reason == crate::flow::StopReason::BetweenComponents)
                 .then_some(Cow::Borrowed("kept")),
             assembly_note: None,
