@@ -208,7 +208,8 @@ pub fn cmcf_tested(
         let unchanged =
             !rounds && work.faces == mesh.faces && work.positions == mesh.positions;
         // The mesh the test is of: the input as stored.
-        let stored_mesh = rounds.then(|| TriMesh::new(stored.clone(), work.faces.clone()));
+        let stored_mesh =
+            rounds.then(|| TriMesh::new(stored.clone(), work.faces.clone()));
         let tm = stored_mesh.as_ref().unwrap_or(&work);
         let (si, hit) = match tested.filter(|_| unchanged) {
             Some(t) => (t.intersector, Ok(t.intersects)),
