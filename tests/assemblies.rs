@@ -197,3 +197,31 @@ fn in_a_mixed_assembly_only_the_part_that_intersects_itself_flows() {
     }
     assert!((0..13).any(|v| before.positions[v] != written.positions[v]), "box moved");
 }
+
+/// With `--reinflate` the mixed assembly's box is repaired in place: its own pairs
+/// gone, the bar to the bit where it was, and the box far closer to its input than
+/// the plain flow leaves it.
+#[test]
+fn a_reinflated_mixed_assembly_repairs_the_part_in_place() {
+    let dir = tempdir();
+    let input = fixture("meshes/dented_box_bar.off");
+    let before = meshfix::io::read(&input).unwrap();
+    let (_, _, plain, _) = flow(&input, &dir.path().join("plain"), &[]);
+    let (_, r, raw, written) = flow(&input, &dir.path().join("re"), &["--reinflate"]);
+    let f = &r.files[0];
+    let out = f.output.as_ref().unwrap().stats.self_intersections.unwrap();
+    expected_got!(out.pairs, out.between_components, "no pair within a part: {out:?}");
+    expected_got!(
+        out.pairs as u64,
+        raw["flow"]["reinflation"]["kept"].as_u64().unwrap(),
+        "kept counts the pairs between parts"
+    );
+    for v in 13..21 {
+        expected_got!(before.positions[v], written.positions[v], "bar vertex {v}");
+    }
+    assert!(!has_zero_area_face(&written), "no face crushed");
+    let moved =
+        |f: &serde_json::Value| f["output"]["moved"]["relative"].as_f64().unwrap();
+    let (a, b) = (moved(&plain), moved(&raw));
+    assert!(b < 0.5 * a, "re-inflated {b} against plain {a}");
+}

@@ -426,6 +426,10 @@ pub fn cmcf_tested(
         match super::reinflate::reinflate(&setup, deadline) {
             Ok(Some((positions, stats))) => {
                 outcome.embedded = Some(stats.kept == 0);
+                if stats.kept == 0 {
+                    // The parts that met others no longer do.
+                    outcome.stop_reason = StopReason::Embedded;
+                }
                 outcome.positions = positions;
                 outcome.reinflation = Some(stats);
             }

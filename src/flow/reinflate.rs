@@ -23,8 +23,10 @@
 //!    (the held rest fixes scale and place). After each step the exact test; while
 //!    pairs remain and their number stops falling, the region grows around them.
 //!    The first embedded local iterate is the *target* `T`. If no local flow embeds
-//!    within [`MAX_GROWTHS`] growths or the region passes half the mesh, the target
-//!    is the flow's first embedded iterate (region: the whole mesh).
+//!    within [`MAX_GROWTHS`] growths and [`MAX_LOCAL_STEPS`] steps, or the region
+//!    passes three quarters of a mesh of more than [`SMALL_MESH`] vertices, the
+//!    target is the flow's first embedded iterate (region: the whole mesh; none when
+//!    the flow stopped between components: then the flow's result stands).
 //! 3. **Back toward the input.** Per region vertex a weight `w` (1 at the target),
 //!    its position `X + w·(T − X)` (`X` the input as the format stores it). Each
 //!    round proposes a smaller weight for every vertex still moving — first 0, the
@@ -39,11 +41,10 @@
 //! falls back to the flow's embedded iterate. The decisions are exact, the sums
 //! sequential: the result is the same for any thread count.
 //!
-//! Pairs between different components (through shared edges) that the input has
-//! are kept when the flow stopped at them (`between_components`): an assembly's parts
-//! are not flowed into each other; a part that intersects itself is repaired.
+//! When the flow stopped at pairs between different components (through shared
+//! edges; `between_components`), such pairs may stay: an assembly's parts are not
+//! pushed apart or into each other, and a part that intersects itself is repaired.
 
-use std::collections::HashSet;
 use std::sync::Arc;
 
 use serde::Serialize;
@@ -74,6 +75,11 @@ pub const STEPS_PER_REGION: u32 = 48;
 
 /// Steps over which the number of conflicts must fall.
 pub const STALL_STEPS: u32 = 8;
+
+/// Local flow steps in all, over every growth: the local flow's work stays within a
+/// small multiple of the flow's own (each step is a solve on the region and a test of
+/// its faces); beyond it the target is the flow's iterate.
+pub const MAX_LOCAL_STEPS: u32 = 96;
 
 /// A vertex stops moving once its next proposal would change its weight by less than
 /// this (its weight is then within this of the least the test accepts, per round).
@@ -140,8 +146,8 @@ pub struct Reinflation {
     pub returned: usize,
     /// Vertices.
     pub vertices: usize,
-    /// Pairs between components that the input has and the result keeps (the flow
-    /// stopped at them: `between_components`).
+    /// Pairs between components that the result has (when the flow stopped at
+    /// them, `between_components`, such pairs may stay).
     pub kept: usize,
     /// The largest distance of a vertex from its input position over the input's
     /// bounding-box diagonal (an upper bound of the symmetric Hausdorff distance).
@@ -206,14 +212,10 @@ pub fn reinflate(
     let si = SelfIntersector::new(&fixed);
     let cap = 16usize.saturating_mul(faces.len());
     let pairs0 = si.all_pairs_capped(&fixed, deadline, cap)?;
-    let allowed: HashSet<[u32; 2]> = match (&pairs0, s.embedded) {
-        (Some(p), None) => p
-            .iter()
-            .copied()
-            .filter(|&[f, g]| s.components[f as usize] != s.components[g as usize])
-            .collect(),
-        _ => HashSet::new(),
-    };
+    // When the flow stopped at pairs between components, any such pair may stay
+    // (the parts are not pushed apart, and a part repairing itself may meet
+    // another differently); otherwise none may.
+    let allowed = Allowed { components: s.components, between: s.embedded.is_none() };
     let degenerate0: Vec<bool> =
         (0..faces.len()).map(|f| degenerate(&x, faces[f])).collect();
     let adjacency = VertexFaces::new(n, faces);
@@ -272,6 +274,22 @@ pub fn reinflate(
     Ok(Some((result.positions, stats)))
 }
 
+/// Which intersecting pairs may stay.
+struct Allowed<'a> {
+    /// Per face, its component through shared edges.
+    components: &'a [u32],
+    /// Whether pairs between different components may.
+    between: bool,
+}
+
+impl Allowed<'_> {
+    fn contains(&self, p: &[u32; 2]) -> bool {
+        self.between
+            && p[0] != p[1]
+            && self.components[p[0] as usize] != self.components[p[1] as usize]
+    }
+}
+
 /// Whether face `t` is exactly degenerate at `positions`.
 fn degenerate(positions: &[[f64; 3]], t: [u32; 3]) -> bool {
     let [a, b, c] = t.map(|v| positions[v as usize]);
@@ -318,7 +336,7 @@ struct Ctx<'a> {
     /// The input as the format stores it.
     x: &'a [[f64; 3]],
     /// Pairs that may stay (between components, kept).
-    allowed: &'a HashSet<[u32; 2]>,
+    allowed: &'a Allowed<'a>,
     /// Per face, whether it is degenerate in `x` (a face that is not must not become).
     degenerate0: &'a [bool],
     adjacency: &'a VertexFaces,
@@ -485,6 +503,9 @@ impl Ctx<'_> {
             let mut left = Vec::new();
             for step in 0..STEPS_PER_REGION {
                 deadline.check()?;
+                if stats.steps >= MAX_LOCAL_STEPS {
+                    return Ok(None);
+                }
                 let mass = mass_matrix(&u, self.faces, s.mass).0;
                 if !local_step(&l0, &mass, s.time_step, &free, &region, &mut u) {
                     return Ok(None);

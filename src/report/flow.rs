@@ -112,8 +112,8 @@ pub struct Reinflation {
     pub returned: usize,
     /// The mesh's vertices (cleaned).
     pub vertices: usize,
-    /// Pairs between components that the input has and the output keeps (the flow
-    /// stopped at them: `between_components`).
+    /// Pairs between components that the output has (when the flow stopped at
+    /// them, `between_components`, such pairs may stay).
     pub kept: usize,
     /// The largest distance of a vertex from its input position over the input's
     /// bounding-box diagonal (an upper bound of the symmetric Hausdorff distance).
