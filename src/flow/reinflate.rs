@@ -95,7 +95,11 @@ pub const MAX_ROUNDS: u32 = 80;
 
 /// Rounds of moving back toward the input when the whole mesh moves (each tests the
 /// whole mesh).
-pub const MAX_ROUNDS_WHOLE: u32 = 12;
+pub const MAX_ROUNDS_WHOLE: u32 = 6;
+
+/// Moving the whole mesh back (the flow's iterate as the target) is tried only on
+/// meshes of at most this many faces.
+pub const WHOLE_UP_TO_FACES: usize = 20_000;
 
 /// Tests per round: after this many a round's remaining proposals are withdrawn.
 pub const TESTS_PER_ROUND: u32 = 6;
@@ -573,9 +577,14 @@ impl Ctx<'_> {
                 s.rounding.apply(std::array::from_fn(|k| a[k] + w * (b[k] - a[k])))
             }
         };
-        let max_rounds = match s.embedded.is_some() && region.iter().all(|&r| r) {
-            true => MAX_ROUNDS_WHOLE,
-            false => MAX_ROUNDS,
+        let whole = stats.target == Target::Flow;
+        let max_rounds = match (whole, self.faces.len() <= WHOLE_UP_TO_FACES) {
+            (false, _) => MAX_ROUNDS,
+            (true, true) => MAX_ROUNDS_WHOLE,
+            // Each round would test the whole of a large mesh at states far from
+            // embedded (crank: 5 s for 0.160 → 0.155 of the diagonal): the flow's
+            // iterate stands.
+            (true, false) => 0,
         };
         for _ in 0..max_rounds {
             deadline.check()?;
