@@ -59,7 +59,7 @@ use super::{Laplacian, Mass, Rounding};
 use crate::deadline::{Deadline, TimedOut};
 use crate::intersect::moving::MovingTest;
 use crate::intersect::SelfIntersector;
-use crate::mesh::TriMesh;
+use crate::mesh::{sort_corners, TriMesh};
 use crate::predicates::is_degenerate_triangle;
 
 /// Rings of vertices around the faces in conflict that a region takes in (and adds
@@ -230,6 +230,7 @@ pub fn reinflate(
         allowed: &allowed,
         degenerate0: &degenerate0,
         adjacency: &adjacency,
+        groups: vertex_components(n, faces),
         si: std::cell::RefCell::new(si),
     };
     let test = MovingTest::new(&fixed);
@@ -300,36 +301,23 @@ fn degenerate(positions: &[[f64; 3]], t: [u32; 3]) -> bool {
     is_degenerate_triangle(&a, &b, &c)
 }
 
-/// The faces at each vertex (compressed rows).
+/// The faces at each vertex: the mesh's corner sort ([`sort_corners`]), a corner
+/// `3f + k` being corner `k` of face `f`.
 struct VertexFaces {
-    start: Vec<usize>,
-    faces: Vec<u32>,
+    start: Vec<u32>,
+    corners: Vec<u32>,
 }
 
 impl VertexFaces {
     fn new(n: usize, faces: &[[u32; 3]]) -> VertexFaces {
-        let mut start = vec![0usize; n + 1];
-        for t in faces {
-            for &v in t {
-                start[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut at = start.clone();
-        let mut list = vec![0u32; start[n]];
-        for (f, t) in faces.iter().enumerate() {
-            for &v in t {
-                list[at[v as usize]] = f as u32;
-                at[v as usize] += 1;
-            }
-        }
-        VertexFaces { start, faces: list }
+        let (start, corners) = sort_corners(faces, n);
+        VertexFaces { start, corners }
     }
 
-    fn of(&self, v: u32) -> &[u32] {
-        &self.faces[self.start[v as usize]..self.start[v as usize + 1]]
+    /// The faces at `v`, ascending.
+    fn of(&self, v: u32) -> impl Iterator<Item = u32> + '_ {
+        let range = self.start[v as usize] as usize..self.start[v as usize + 1] as usize;
+        self.corners[range].iter().map(|&c| c / 3)
     }
 }
 
@@ -344,6 +332,8 @@ struct Ctx<'a> {
     /// Per face, whether it is degenerate in `x` (a face that is not must not become).
     degenerate0: &'a [bool],
     adjacency: &'a VertexFaces,
+    /// Per vertex, its component through shared faces, and their number.
+    groups: (Vec<u32>, usize),
     /// The full test, for states in which most faces move.
     si: std::cell::RefCell<SelfIntersector>,
 }
@@ -355,7 +345,7 @@ impl Ctx<'_> {
             let now: Vec<u32> =
                 (0..region.len() as u32).filter(|&v| region[v as usize]).collect();
             for v in now {
-                for &f in self.adjacency.of(v) {
+                for f in self.adjacency.of(v) {
                     for w in self.faces[f as usize] {
                         region[w as usize] = true;
                     }
@@ -369,7 +359,7 @@ impl Ctx<'_> {
     /// component's vertices.
     fn fill_holes(&self, region: &mut [bool]) {
         let n = region.len();
-        let (groups, n_groups) = vertex_components(n, self.faces);
+        let (groups, n_groups) = (&self.groups.0, self.groups.1);
         let mut parent: Vec<u32> = (0..n as u32).collect();
         fn find(parent: &mut [u32], mut v: u32) -> u32 {
             while parent[v as usize] != v {
@@ -645,7 +635,7 @@ impl Ctx<'_> {
                 }
                 let mut around = blamed.clone();
                 for &v in &blamed {
-                    for &f in self.adjacency.of(v) {
+                    for f in self.adjacency.of(v) {
                         around.extend_from_slice(&self.faces[f as usize]);
                     }
                 }

@@ -17,7 +17,9 @@ mod stats;
 mod weld;
 
 pub use attributes::{Attributes, ColorType, Colors, Corners, NO_VALUE};
-pub(crate) use connectivity::{face_adjacency_from_corners, sort_corners_with_ends};
+pub(crate) use connectivity::{
+    face_adjacency_from_corners, sort_corners, sort_corners_with_ends,
+};
 pub use connectivity::{Connectivity, Topology, NONE};
 pub use stats::{mesh_stats, MeshStats};
 pub use weld::{weld, Welded};
