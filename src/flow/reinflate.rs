@@ -90,6 +90,19 @@ pub const MIN_STEP: f64 = 1.0 / 64.0;
 /// iterate once its region passes three quarters of it.
 pub const SMALL_MESH: usize = 2000;
 
+/// The push's margins, least and greatest: a vertex on the wrong side of a face it
+/// is in conflict with moves past that face's plane by `diagonal · 2^level` more,
+/// the level raised while it stays (2⁻²⁰ … 2⁻⁵ of the bounding-box diagonal; no
+/// vertex is pushed farther than the greatest).
+pub const PUSH_LEVELS: (i32, i32) = (-20, -5);
+
+/// Tests per direction of the push.
+pub const PUSH_TESTS: u32 = 24;
+
+/// A direction of the push is given up once it has this many times the pairs it
+/// started from.
+pub const PUSH_DIVERGES: usize = 4;
+
 /// Rounds of moving back toward the input.
 pub const MAX_ROUNDS: u32 = 80;
 
@@ -117,6 +130,8 @@ const CG_TOLERANCE: f64 = 1e-10;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Target {
+    /// The faces in conflict pushed past each other's planes (module docs, 2).
+    Push,
     /// A local flow of the conflict regions, the rest of the mesh held at the input.
     Local,
     /// The flow's first embedded iterate (the local flow did not embed).
@@ -127,6 +142,7 @@ impl Target {
     /// The report's string.
     pub fn as_str(self) -> &'static str {
         match self {
+            Target::Push => "push",
             Target::Local => "local",
             Target::Flow => "flow",
         }
@@ -201,7 +217,6 @@ pub fn reinflate(
     let mut x = s.mesh.positions.clone();
     s.rounding.apply_all(&mut x);
     let fixed = TriMesh::new(x.clone(), faces.clone());
-    let diagonal = bbox_diagonal(&x);
     let mut stats = Reinflation {
         target: Target::Local,
         region: 0,
@@ -235,48 +250,50 @@ pub fn reinflate(
     };
     let test = MovingTest::new(&fixed);
 
-    let local = match &pairs0 {
-        Some(pairs) => {
-            let conflict: Vec<[u32; 2]> =
-                pairs.iter().copied().filter(|p| !allowed.contains(p)).collect();
-            if conflict.is_empty() {
-                // Nothing to separate: the input (as written) is the answer.
-                stats.returned = n;
-                stats.kept = pairs.len();
-                return Ok(Some((x, stats)));
-            }
-            ctx.local_target(&conflict, &test, &mut stats, deadline)?
-        }
-        None => None,
+    let Some(pairs) = &pairs0 else {
+        // Crushed beyond the test's cap: only the flow's iterate can be the target.
+        return ctx.finish(s.embedded.map(<[_]>::to_vec), &test, stats, cap, deadline);
     };
-    let (target, region) = match local {
-        Some(t) => t,
-        None => {
-            let Some(y) = s.embedded else { return Ok(None) };
-            stats.target = Target::Flow;
-            (y.to_vec(), vec![true; n])
-        }
-    };
-    stats.region = region.iter().filter(|&&r| r).count();
-    let p = ctx.back(&target, &region, &test, &mut stats, deadline)?;
-    // The last word: the full test of the result.
-    let result = TriMesh::new(p, faces.clone());
-    let mut si = ctx.si.into_inner();
-    si.refit(&result);
-    stats.tests += 1;
-    let left = si.all_pairs_capped(&result, deadline, cap)?;
-    let Some(left) = left else { return Ok(None) };
-    let clean = left.iter().all(|q| allowed.contains(q));
-    stats.kept = left.len();
-    if !clean
-        || (0..faces.len())
-            .any(|f| !degenerate0[f] && degenerate(&result.positions, faces[f]))
-    {
-        return Ok(None);
+    let conflict: Vec<[u32; 2]> =
+        pairs.iter().copied().filter(|p| !allowed.contains(p)).collect();
+    if conflict.is_empty() {
+        // Nothing to separate: the input (as written) is the answer.
+        stats.returned = n;
+        stats.kept = pairs.len();
+        return Ok(Some((x, stats)));
     }
-    stats.returned = result.positions.iter().zip(&x).filter(|(a, b)| a == b).count();
-    stats.moved = largest_move(&x, &result.positions, diagonal);
-    Ok(Some((result.positions, stats)))
+    // Both targets, each moved back; the result that moved least stands (ties: the
+    // push, found first).
+    let mut best: Option<Reinflated> = None;
+    for target in [Target::Push, Target::Local] {
+        let found = match target {
+            Target::Push => ctx.push_target(&conflict, &test, &mut stats, deadline)?,
+            _ => ctx.local_target(&conflict, &test, &mut stats, deadline)?,
+        };
+        let Some((goal, region)) = found else { continue };
+        let mut tried = stats.clone();
+        tried.target = target;
+        tried.region = region.iter().filter(|&&r| r).count();
+        tried.rounds = 0;
+        let p = ctx.back(&goal, &region, &test, &mut tried, deadline)?;
+        let result = ctx.confirm(p, &mut tried, cap, deadline)?;
+        // The work counts whichever stands.
+        stats.tests = tried.tests;
+        stats.steps = tried.steps;
+        if let Some((p, r)) = result {
+            if best.as_ref().is_none_or(|(_, b)| r.moved < b.moved) {
+                best = Some((p, r));
+            }
+        }
+    }
+    match best {
+        Some((p, mut r)) => {
+            r.tests = stats.tests;
+            r.steps = stats.steps;
+            Ok(Some((p, r)))
+        }
+        None => ctx.finish(s.embedded.map(<[_]>::to_vec), &test, stats, cap, deadline),
+    }
 }
 
 /// Which intersecting pairs may stay.
@@ -339,6 +356,54 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// The flow's iterate `embedded` (all vertices free) moved back and confirmed;
+    /// `None` without one or when that fails.
+    fn finish(
+        &self,
+        embedded: Option<Vec<[f64; 3]>>,
+        test: &MovingTest,
+        mut stats: Reinflation,
+        cap: usize,
+        deadline: &Deadline,
+    ) -> Result<Option<Reinflated>, TimedOut> {
+        let Some(y) = embedded else { return Ok(None) };
+        let n = self.x.len();
+        stats.target = Target::Flow;
+        stats.region = n;
+        let p = self.back(&y, &vec![true; n], test, &mut stats, deadline)?;
+        self.confirm(p, &mut stats, cap, deadline)
+    }
+
+    /// The last word on a result: the full test; `None` when a pair that may not
+    /// stay is left or a face of non-zero input area became degenerate.
+    fn confirm(
+        &self,
+        p: Vec<[f64; 3]>,
+        stats: &mut Reinflation,
+        cap: usize,
+        deadline: &Deadline,
+    ) -> Result<Option<Reinflated>, TimedOut> {
+        let faces = self.faces;
+        let result = TriMesh::new(p, faces.to_vec());
+        let mut si = self.si.borrow_mut();
+        si.refit(&result);
+        stats.tests += 1;
+        let Some(left) = si.all_pairs_capped(&result, deadline, cap)? else {
+            return Ok(None);
+        };
+        let clean = left.iter().all(|q| self.allowed.contains(q));
+        let crushed = (0..faces.len())
+            .any(|f| !self.degenerate0[f] && degenerate(&result.positions, faces[f]));
+        if !clean || crushed {
+            return Ok(None);
+        }
+        stats.kept = left.len();
+        stats.returned =
+            result.positions.iter().zip(self.x).filter(|(a, b)| a == b).count();
+        stats.moved = largest_move(self.x, &result.positions, bbox_diagonal(self.x));
+        Ok(Some((result.positions, stats.clone())))
+    }
+
     /// Adds `rings` rings of vertices around `region`.
     fn grow(&self, region: &mut [bool], rings: usize) {
         for _ in 0..rings {
@@ -455,6 +520,159 @@ impl Ctx<'_> {
             }
         }
         Ok(pairs)
+    }
+
+    /// The push (module docs, 2): the target and its region, or `None` when it does
+    /// not separate within [`PUSH_TESTS`] tests.
+    fn push_target(
+        &self,
+        conflict: &[[u32; 2]],
+        test: &MovingTest,
+        stats: &mut Reinflation,
+        deadline: &Deadline,
+    ) -> Result<Option<Targeted>, TimedOut> {
+        let n = self.x.len();
+        let x = self.x;
+        let faces = self.faces;
+        let diagonal = bbox_diagonal(x);
+        let least = diagonal * 2f64.powi(PUSH_LEVELS.0);
+        let most = diagonal * 2f64.powi(PUSH_LEVELS.1);
+        // The region: the faces in conflict and RINGS rings (no holes: a vertex moves
+        // only when a face of its own is pushed, or beside one).
+        let mut region = vec![false; n];
+        for p in conflict {
+            for &f in p {
+                for v in faces[f as usize] {
+                    region[v as usize] = true;
+                }
+            }
+        }
+        self.grow(&mut region, RINGS);
+        let moving = self.moving(&region);
+        let mut disp = vec![[0.0f64; 3]; n];
+        let mut margin = vec![0.0f64; n];
+        let mut spread = vec![[0.0f64; 3]; n];
+        let mut shown = vec![[0.0f64; 3]; n];
+        let mut z = x.to_vec();
+        let mut pairs: Vec<[u32; 2]> = conflict.to_vec();
+        let norm = |p: [f64; 3]| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        for flipped in [false, true] {
+            disp.iter_mut().for_each(|d| *d = [0.0; 3]);
+            margin.iter_mut().for_each(|m| *m = 0.0);
+            z.copy_from_slice(x);
+            pairs.clear();
+            pairs.extend_from_slice(conflict);
+            for _ in 0..PUSH_TESTS {
+                deadline.check()?;
+                // Each face in conflict: its vertices on the wrong side of the other's
+                // plane (behind it; flipped, in front) go to the right side, by their
+                // distance plus a margin that doubles while they stay in conflict.
+                let mut push = vec![[0.0f64; 3]; n];
+                let mut hit = vec![false; n];
+                for &[f, g] in &pairs {
+                    if f == g {
+                        for v in faces[f as usize] {
+                            hit[v as usize] = true;
+                        }
+                        continue;
+                    }
+                    for (a, b) in [(f, g), (g, f)] {
+                        let [p0, p1, p2] = faces[b as usize].map(|v| z[v as usize]);
+                        let e = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
+                        let h = [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]];
+                        let m = [
+                            e[1] * h[2] - e[2] * h[1],
+                            e[2] * h[0] - e[0] * h[2],
+                            e[0] * h[1] - e[1] * h[0],
+                        ];
+                        let len = norm(m);
+                        if !(len > 0.0 && len.is_finite()) {
+                            continue;
+                        }
+                        let nb = m.map(|c| c / len);
+                        let nb = if flipped { nb.map(|c| -c) } else { nb };
+                        for v in faces[a as usize] {
+                            let q = z[v as usize];
+                            let s = (q[0] - p0[0]) * nb[0]
+                                + (q[1] - p0[1]) * nb[1]
+                                + (q[2] - p0[2]) * nb[2];
+                            hit[v as usize] = true;
+                            if s > 0.0 {
+                                continue;
+                            }
+                            let vm = &mut margin[v as usize];
+                            *vm = if *vm == 0.0 { least } else { 2.0 * *vm };
+                            let d = (-s + *vm).min(most);
+                            let want = nb.map(|c| c * d);
+                            if norm(want) > norm(push[v as usize]) {
+                                push[v as usize] = want;
+                            }
+                        }
+                    }
+                }
+                let mut any = false;
+                for v in 0..n {
+                    if !hit[v] || !region[v] {
+                        continue;
+                    }
+                    any = true;
+                    for k in 0..3 {
+                        disp[v][k] += push[v][k];
+                    }
+                    let len = norm(disp[v]);
+                    if len > most {
+                        disp[v] = disp[v].map(|c| c * most / len);
+                    }
+                }
+                if !any {
+                    break;
+                }
+                // Spread over the rings, halved per ring (the longest of a face wins).
+                shown.copy_from_slice(&disp);
+                for _ in 0..RINGS {
+                    spread.copy_from_slice(&shown);
+                    for t in faces {
+                        let far = t
+                            .iter()
+                            .copied()
+                            .max_by(|&a, &b| {
+                                norm(shown[a as usize])
+                                    .total_cmp(&norm(shown[b as usize]))
+                            })
+                            .expect("three corners");
+                        let half = shown[far as usize].map(|c| 0.5 * c);
+                        for &v in t {
+                            if region[v as usize] && norm(spread[v as usize]) < norm(half)
+                            {
+                                spread[v as usize] = half;
+                            }
+                        }
+                    }
+                    shown.copy_from_slice(&spread);
+                }
+                for v in 0..n {
+                    if region[v] {
+                        let d = shown[v];
+                        z[v] = self
+                            .s
+                            .rounding
+                            .apply(std::array::from_fn(|k| x[v][k] + d[k]));
+                    }
+                }
+                pairs = self.conflicts(&z, test, &moving, stats, deadline)?;
+                if std::env::var_os("MESHFIX_DEBUG").is_some() {
+                    eprintln!("push flipped {flipped} left {}", pairs.len());
+                }
+                if pairs.is_empty() {
+                    return Ok(Some((z, region)));
+                }
+                if pairs.len() > PUSH_DIVERGES * conflict.len() {
+                    // Pushing folds more than it separates: this direction will not do.
+                    break;
+                }
+            }
+        }
+        Ok(None)
     }
 
     /// The local flow (module docs, 2): the target and its region, or `None`.
