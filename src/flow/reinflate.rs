@@ -16,17 +16,35 @@
 //!    [`RINGS`] rings, and every hole of the region (a part of the rest of a component
 //!    cut off by it, at most a quarter of the component: the tip of a finger pushed
 //!    through a wall, the wall inside the loop where it is crossed) added.
-//! 2. **Local flow.** cMCF on the region with everything else held at the input:
-//!    `(M_t − h·L0) U = M_t U_t` restricted to the region's rows, the held vertices
-//!    on the right-hand side (a Dirichlet boundary); `L0` the flow's stiffness of the
-//!    normalized input, `M_t` its lumped mass, `h` its time step, no normalization
-//!    (the held rest fixes scale and place). After each step the exact test; while
-//!    pairs remain and their number stops falling, the region grows around them.
-//!    The first embedded local iterate is the *target* `T`. If no local flow embeds
-//!    within [`MAX_GROWTHS`] growths and [`MAX_LOCAL_STEPS`] steps, or the region
-//!    passes three quarters of a mesh of more than [`SMALL_MESH`] vertices, the
-//!    target is the flow's first embedded iterate (region: the whole mesh; none when
-//!    the flow stopped between components: then the flow's result stands).
+//! 2. **Two targets**, each an embedded state of the region with the rest held at
+//!    the input:
+//!    - *The push.* The region is the faces in conflict and [`RINGS`] rings. Every
+//!      face in a pair has vertices on both sides of the other's plane (else the two
+//!      could not meet); those on its back move along its normal to its front, by
+//!      their distance plus a margin (2⁻²⁰ of the diagonal, doubling while the
+//!      vertex stays in conflict; [`PUSH_LEVELS`]), so both faces give way, each by
+//!      part of the crossing's depth. The displacements accumulate, spread over the
+//!      rings halved per ring, and the exact test decides after each push; if the
+//!      pairs multiply ([`PUSH_DIVERGES`]) or [`PUSH_TESTS`] pass, the same with front
+//!      and back swapped (a sheet pushed through the other from inside). This is
+//!      what separates shallow crossings of nearly parallel sheets (a cup's lip:
+//!      0.0113 → 0.0046 of the diagonal), which a smoothing flow moves far first.
+//!    - *The local flow.* cMCF on the region with everything else held at the input:
+//!      `(M_t − h·L0) U = M_t U_t` restricted to the region's rows, the held
+//!      vertices on the right-hand side (a Dirichlet boundary); `L0` the flow's
+//!      stiffness of the normalized input, `M_t` its lumped mass, `h` its time step,
+//!      no normalization (the held rest fixes scale and place). The region here also
+//!      takes in its holes; after each step the exact test, and while pairs remain
+//!      and their number stops falling, the region grows around them. The first
+//!      embedded local iterate is the target. It fails after [`MAX_GROWTHS`] growths
+//!      and [`MAX_LOCAL_STEPS`] steps, or when the region passes three quarters of a
+//!      mesh of more than [`SMALL_MESH`] vertices. This is what unfolds a fold and
+//!      pulls a finger back through a wall, where no push along planes will.
+//!
+//!    Each target found is moved back (3) and confirmed; the result that moved least
+//!    (largest vertex move) stands. When neither target is found, the target is the
+//!    flow's first embedded iterate (region: the whole mesh; none when the flow
+//!    stopped between components: then the flow's result stands).
 //! 3. **Back toward the input.** Per region vertex a weight `w` (1 at the target),
 //!    its position `X + w·(T − X)` (`X` the input as the format stores it). Each
 //!    round proposes a smaller weight for every vertex still moving — first 0, the
@@ -130,7 +148,8 @@ const CG_TOLERANCE: f64 = 1e-10;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Target {
-    /// The faces in conflict pushed past each other's planes (module docs, 2).
+    /// The faces in conflict pushed past each other's planes, the rest held at the
+    /// input (module docs, 2).
     Push,
     /// A local flow of the conflict regions, the rest of the mesh held at the input.
     Local,
@@ -660,9 +679,6 @@ impl Ctx<'_> {
                     }
                 }
                 pairs = self.conflicts(&z, test, &moving, stats, deadline)?;
-                if std::env::var_os("MESHFIX_DEBUG").is_some() {
-                    eprintln!("push flipped {flipped} left {}", pairs.len());
-                }
                 if pairs.is_empty() {
                     return Ok(Some((z, region)));
                 }
@@ -1072,6 +1088,49 @@ mod tests {
         assert_eq!(out.embedded, Some(true));
         assert!(out.positions.iter().all(|p| p.iter().all(|&c| c == c as f32 as f64)));
         assert!(pairs(&out.positions, &out.faces).is_empty());
+    }
+
+    /// A thin spheroid whose top pole is dipped through the bottom: a shallow
+    /// crossing of two nearly parallel sheets (a cup's lip, a scan's thin wall). The
+    /// local flow moves the pole back by about the crossing's depth; the push moves
+    /// both sheets, each by part of it, in any orientation.
+    #[test]
+    fn a_shallow_crossing_is_pushed_apart_by_less_than_its_depth() {
+        // A rotation with no axis-aligned direction (unit quaternion (4, 1, 2, 3)/√30).
+        let (w, a, b, c) = (4.0, 1.0, 2.0, 3.0);
+        let q: f64 = w * w + a * a + b * b + c * c;
+        let turn = [
+            [w * w + a * a - b * b - c * c, 2.0 * (a * b - w * c), 2.0 * (a * c + w * b)],
+            [2.0 * (a * b + w * c), w * w - a * a + b * b - c * c, 2.0 * (b * c - w * a)],
+            [2.0 * (a * c - w * b), 2.0 * (b * c + w * a), w * w - a * a - b * b + c * c],
+        ];
+        for (squash, dip) in [(0.05, 1.5), (0.02, 1.3)] {
+            let mut m = families::icosphere(3);
+            for p in &mut m.positions {
+                p[2] *= squash;
+            }
+            let top = (0..m.positions.len())
+                .max_by(|&a, &b| m.positions[a][2].total_cmp(&m.positions[b][2]))
+                .unwrap();
+            m.positions[top][2] = -squash * dip;
+            // The pole lies this far beyond the bottom sheet.
+            let depth = squash * (dip - 1.0);
+            let mut turned = m.clone();
+            for p in &mut turned.positions {
+                *p = std::array::from_fn(|i| (0..3).map(|j| turn[i][j] * p[j] / q).sum());
+            }
+            for m in [m, turned] {
+                assert!(!pairs(&m.positions, &m.faces).is_empty());
+                let out = flow(&m, true, Rounding::Exact);
+                assert_eq!(out.embedded, Some(true));
+                assert!(pairs(&out.positions, &out.faces).is_empty());
+                let r = out.reinflation.as_ref().expect("re-inflated");
+                assert_eq!(r.target, Target::Push, "{r:?}");
+                let bound = 0.8 * depth / bbox_diagonal(&m.positions);
+                assert!(r.moved <= bound, "{} > {bound}", r.moved);
+                assert!(r.returned * 10 >= r.vertices * 9, "{r:?}");
+            }
+        }
     }
 
     #[test]

@@ -97,8 +97,10 @@ pub struct HistoryEntry {
 /// What `--reinflate` did to the flow's first embedded iterate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Reinflation {
-    /// `"local"`: the embedded target is a local flow of the conflict regions, the
-    /// rest held at the input; `"flow"`: the flow's first embedded iterate.
+    /// `"push"`: the embedded target pushes the faces in conflict past each
+    /// other's planes; `"local"`: it is a local flow of the conflict regions (both
+    /// with the rest held at the input; of the two, the result that moved least);
+    /// `"flow"`: the flow's first embedded iterate.
     pub target: Cow<'static, str>,
     /// Vertices free to move (the conflict regions).
     pub region: usize,
