@@ -75,7 +75,7 @@ use super::pattern::{Pattern, SparseSym};
 use super::stiffness::stiffness_matrix;
 use super::{Laplacian, Mass, Rounding};
 use crate::deadline::{Deadline, TimedOut};
-use crate::intersect::moving::MovingTest;
+use crate::intersect::moving::{MovingTest, Swept};
 use crate::intersect::SelfIntersector;
 use crate::mesh::{sort_corners, TriMesh};
 use crate::predicates::is_degenerate_triangle;
@@ -134,6 +134,12 @@ pub const WHOLE_UP_TO_FACES: usize = 20_000;
 
 /// Tests per round: after this many a round's remaining proposals are withdrawn.
 pub const TESTS_PER_ROUND: u32 = 6;
+
+/// The local flow's second time step, as a fraction of the flow's: the first
+/// embedded local iterate of the flow's own step can lie far past the least flow
+/// that separates (one step of it flattens a fold), and the way back from there
+/// need not find the way the sheets part.
+pub const FINE_STEP: f64 = 1.0 / 16.0;
 
 /// Conjugate-gradient iterations per local step (the step need not be exact: only
 /// the exact test decides) and the residual at which it stops.
@@ -284,11 +290,20 @@ pub fn reinflate(
     // Both targets, each moved back; the result that moved least stands (ties: the
     // push, found first).
     let mut best: Option<Reinflated> = None;
-    for target in [Target::Push, Target::Local] {
+    let mut flows = true;
+    for (target, scale) in
+        [(Target::Push, 1.0), (Target::Local, 1.0), (Target::Local, FINE_STEP)]
+    {
         let found = match target {
             Target::Push => ctx.push_target(&conflict, &test, &mut stats, deadline)?,
-            _ => ctx.local_target(&conflict, &test, &mut stats, deadline)?,
+            // Where the flow's own step finds no local target, the finer one will
+            // not either (it moves less per step, within the same step budget).
+            _ if !flows => None,
+            _ => ctx.local_target(&conflict, scale, &test, &mut stats, deadline)?,
         };
+        if target == Target::Local && found.is_none() {
+            flows = false;
+        }
         let Some((goal, region)) = found else { continue };
         let mut tried = stats.clone();
         tried.target = target;
@@ -695,6 +710,7 @@ impl Ctx<'_> {
     fn local_target(
         &self,
         conflict: &[[u32; 2]],
+        scale: f64,
         test: &MovingTest,
         stats: &mut Reinflation,
         deadline: &Deadline,
@@ -735,7 +751,7 @@ impl Ctx<'_> {
                     return Ok(None);
                 }
                 let mass = mass_matrix(&u, self.faces, s.mass).0;
-                if !local_step(&l0, &mass, s.time_step, &free, &region, &mut u) {
+                if !local_step(&l0, &mass, s.time_step * scale, &free, &region, &mut u) {
                     return Ok(None);
                 }
                 stats.steps += 1;
@@ -787,6 +803,9 @@ impl Ctx<'_> {
         let mut w = vec![1.0f64; verts.len()];
         let mut step = vec![1.0f64; verts.len()];
         let mut accepted = target.to_vec();
+        let swept = Swept::new(target, self.x, self.faces, &moving.0, &moving.1);
+        let mut changed: Vec<u32> = Vec::new();
+        let mut is_changed = vec![false; self.faces.len()];
         let mut index = vec![u32::MAX; n];
         for (i, &v) in verts.iter().enumerate() {
             index[v as usize] = i as u32;
@@ -851,7 +870,36 @@ impl Ctx<'_> {
                     candidate.clone_from(&accepted);
                     break;
                 }
-                let left = self.conflicts(&candidate, test, &moving, stats, deadline)?;
+                // Only the faces at proposed vertices differ from the accepted state.
+                changed.clear();
+                for (i, &p) in is_proposed.iter().enumerate() {
+                    if p {
+                        for f in self.adjacency.of(verts[i]) {
+                            if !is_changed[f as usize] {
+                                is_changed[f as usize] = true;
+                                changed.push(f);
+                            }
+                        }
+                    }
+                }
+                stats.tests += 1;
+                let mut left = test.changed_pairs(
+                    &candidate,
+                    self.faces,
+                    &changed,
+                    &is_changed,
+                    &swept,
+                    deadline,
+                )?;
+                left.retain(|p| !self.allowed.contains(p));
+                for &f in &changed {
+                    is_changed[f as usize] = false;
+                    if !self.degenerate0[f as usize]
+                        && degenerate(&candidate, self.faces[f as usize])
+                    {
+                        left.push([f, f]);
+                    }
+                }
                 if left.is_empty() {
                     break;
                 }
