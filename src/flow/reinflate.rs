@@ -55,7 +55,10 @@
 //!    is embedded as written, and every vertex that can return exactly (`w = 0`) has.
 //!
 //! Only faces with a vertex in the region move, so every test is of those faces
-//! ([`MovingTest`]); a last full test confirms the result, and anything that fails
+//! ([`MovingTest`]); on the way back only the faces at the vertices proposed in a
+//! round differ from the accepted state, and they are tested against the fixed faces
+//! and against the moving faces' boxes swept over the whole way ([`Swept`], one tree
+//! per way back). A last full test confirms each result, and anything that fails
 //! falls back to the flow's embedded iterate. The decisions are exact, the sums
 //! sequential: the result is the same for any thread count.
 //!
