@@ -39,18 +39,12 @@
 //!      embedded local iterate is the target. It fails after [`MAX_GROWTHS`] growths
 //!      and [`MAX_LOCAL_STEPS`] steps, or when the region passes three quarters of a
 //!      mesh of more than [`SMALL_MESH`] vertices. This is what unfolds a fold and
-//!      pulls a finger back through a wall, where no push along planes will. It runs
-//!      twice, with the flow's `h` and with [`FINE_STEP`]`·h` (the finer steps stop
-//!      nearer the least flow that separates: mannequin-devil 0.0133 → 0.0083 of
-//!      the diagonal); the second is skipped when the first finds no target.
+//!      pulls a finger back through a wall, where no push along planes will.
 //!
-//!    Each target found is moved back (3) and confirmed; the result nearest the
-//!    input stands, by the report's own distance (the symmetric Hausdorff distance
-//!    at vertices and centroids, [`hausdorff`]: a measurement choosing between
-//!    results that are all embedded, not a geometric decision). When no target is
-//!    found, the target is the flow's first embedded iterate (region: the whole
-//!    mesh; none when the flow stopped between components: then the flow's result
-//!    stands).
+//!    Each target found is moved back (3) and confirmed; the result that moved least
+//!    (largest vertex move) stands. When neither target is found, the target is the
+//!    flow's first embedded iterate (region: the whole mesh; none when the flow
+//!    stopped between components: then the flow's result stands).
 //! 3. **Back toward the input.** Per region vertex a weight `w` (1 at the target),
 //!    its position `X + w·(T − X)` (`X` the input as the format stores it). Each
 //!    round proposes a smaller weight for every vertex still moving — first 0, the
@@ -86,7 +80,6 @@ use super::{Laplacian, Mass, Rounding};
 use crate::deadline::{Deadline, TimedOut};
 use crate::intersect::moving::{MovingTest, Swept};
 use crate::intersect::SelfIntersector;
-use crate::mesh::distance::hausdorff;
 use crate::mesh::{sort_corners, TriMesh};
 use crate::predicates::is_degenerate_triangle;
 
@@ -297,10 +290,9 @@ pub fn reinflate(
         stats.kept = pairs.len();
         return Ok(Some((x, stats)));
     }
-    // Every target, each moved back; the result nearest the input stands (ties: the
-    // one found first).
-    // The candidates confirmed, with their distance from the input.
-    let mut best: Option<(Vec<[f64; 3]>, Reinflation, f64)> = None;
+    // Both targets, each moved back; the result that moved least stands (ties: the
+    // push, found first).
+    let mut best: Option<Reinflated> = None;
     let mut flows = true;
     for (target, scale) in
         [(Target::Push, 1.0), (Target::Local, 1.0), (Target::Local, FINE_STEP)]
@@ -326,15 +318,13 @@ pub fn reinflate(
         stats.tests = tried.tests;
         stats.steps = tried.steps;
         if let Some((p, r)) = result {
-            // How far the result lies from the input, as the report measures it.
-            let d = hausdorff(&fixed, &TriMesh::new(p.clone(), faces.clone()));
-            if best.as_ref().is_none_or(|(_, _, b)| d < *b) {
-                best = Some((p, r, d));
+            if best.as_ref().is_none_or(|(_, b)| r.moved < b.moved) {
+                best = Some((p, r));
             }
         }
     }
     match best {
-        Some((p, mut r, _)) => {
+        Some((p, mut r)) => {
             r.tests = stats.tests;
             r.steps = stats.steps;
             Ok(Some((p, r)))

@@ -99,7 +99,7 @@ pub struct HistoryEntry {
 pub struct Reinflation {
     /// `"push"`: the embedded target pushes the faces in conflict past each
     /// other's planes; `"local"`: it is a local flow of the conflict regions (both
-    /// with the rest held at the input; of the results, the one nearest the input);
+    /// with the rest held at the input; of the two, the result that moved least);
     /// `"flow"`: the flow's first embedded iterate.
     pub target: Cow<'static, str>,
     /// Vertices free to move (the conflict regions).
