@@ -39,10 +39,14 @@
 //!      embedded local iterate is the target. It fails after [`MAX_GROWTHS`] growths
 //!      and [`MAX_LOCAL_STEPS`] steps, or when the region passes three quarters of a
 //!      mesh of more than [`SMALL_MESH`] vertices. This is what unfolds a fold and
-//!      pulls a finger back through a wall, where no push along planes will.
+//!      pulls a finger back through a wall, where no push along planes will. It runs
+//!      twice, with the flow's `h` and with [`FINE_STEP`]`·h` (the finer steps stop
+//!      nearer the least flow that separates: mannequin-devil 0.0133 → 0.0083 of
+//!      the diagonal); the second is skipped when the first finds no target.
 //!
 //!    Each target found is moved back (3) and confirmed; the result that moved least
-//!    (largest vertex move) stands. When neither target is found, the target is the
+//!    (largest vertex move, which bounds the distance from the input and costs
+//!    nothing to measure) stands. When neither target is found, the target is the
 //!    flow's first embedded iterate (region: the whole mesh; none when the flow
 //!    stopped between components: then the flow's result stands).
 //! 3. **Back toward the input.** Per region vertex a weight `w` (1 at the target),
