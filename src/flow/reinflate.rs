@@ -98,8 +98,10 @@ pub const MAX_GROWTHS: u32 = 6;
 /// stops falling over [`STALL_STEPS`]).
 pub const STEPS_PER_REGION: u32 = 48;
 
-/// Steps over which the number of conflicts must fall.
-pub const STALL_STEPS: u32 = 8;
+/// Steps over which the number of conflicts must fall (four: on the shared meshes the
+/// count that stops falling has stopped by then, and every region that stalls costs
+/// these steps again; eight gave the same results at 1.3× the local flow's time).
+pub const STALL_STEPS: u32 = 4;
 
 /// Local flow steps in all, over every growth: the local flow's work stays within a
 /// small multiple of the flow's own (each step is a solve on the region and a test of
