@@ -190,7 +190,7 @@ pub struct Reinflation {
     pub target: Target,
     /// Vertices free to move (the conflict regions).
     pub region: usize,
-    /// Local flow steps taken to reach the target.
+    /// Local flow steps taken, over both local flows (module docs, 2).
     pub steps: u32,
     /// Rounds of moving back toward the input.
     pub rounds: u32,
@@ -296,7 +296,7 @@ pub fn reinflate(
         stats.kept = pairs.len();
         return Ok(Some((x, stats)));
     }
-    // Both targets, each moved back; the result that moved least stands (ties: the
+    // Every target, each moved back; the result that moved least stands (ties: the
     // push, found first).
     let mut best: Option<Reinflated> = None;
     let mut flows = true;

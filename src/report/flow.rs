@@ -104,7 +104,7 @@ pub struct Reinflation {
     pub target: Cow<'static, str>,
     /// Vertices free to move (the conflict regions).
     pub region: usize,
-    /// Local flow steps taken to reach the target.
+    /// Local flow steps taken, over both of its local flows.
     pub steps: u32,
     /// Rounds of moving back toward the input.
     pub rounds: u32,
